@@ -1,0 +1,206 @@
+"""From a task to a realizability verdict (Eq. 23) and a timed path.
+
+Stages: model (MJCF -> VM), ranges (Eq. 31, Eq. 20), spaces (CRS stack -> MRS, GRS, PGRS),
+search (A* legs through the via poses), segments (fewest straight segments, continuous check),
+timing (quintic per segment) and integration (theta(t), Psi0(t)).
+
+An unrealizable task is a normal result: ``Plan.realizable`` is False and ``Plan.reason`` says
+why. Errors (bad model, bad task) raise.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .attitude import Annulus, annulus, base_attitude_ranges, pgrs_margin, practical_range
+from .grid import GridSpec
+from .kinematics import Kinematics, forward, make_kinematics
+from .model import Chain, chain_from_mjmodel, load_mjmodel
+from .search import fewest_segments, psi_scale, search_leg
+from .spaces import Spaces, spaces
+from .task import Task
+from .timing import quintic
+from .trajectory import Segment, SingularityError, Trajectory, integrate
+
+# Reasons, stable strings that reports and suites compare against.
+REASON_OK = "realizable"
+REASON_START_MRS = "start outside MRS"
+REASON_GOAL_MRS = "goal outside MRS"
+REASON_EMPTY_RANGE = "empty practical range"
+REASON_START_PGRS = "start outside PGRS"
+REASON_GOAL_PGRS = "goal outside PGRS"
+REASON_VIA_PGRS = "via pose outside PGRS"
+REASON_NO_PATH = "no connected path in PGRS"
+REASON_SINGULAR = "dynamic singularity on the path"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planner's result.
+
+    Attributes:
+      task: the task planned.
+      kin: kinematics of the planning model.
+      realizable: Eq. 23's verdict; reason: why (one of the REASON_* strings, plus detail).
+      start_pose, goal_pose: (3,) exact poses, rad for Psi_e.
+      start_ranges, goal_ranges: base-attitude ranges (Eq. 31), rad.
+      practical: (lo, hi) rad (Eq. 20), or None.
+      spaces: the rasterized MRS, GRS and PGRS, or None when not computed.
+      waypoints: (k, 3) corners of the path, or None.
+      trajectory: the integrated trajectory, or None.
+      timings_s: wall time of each stage.
+      search_expanded: cells expanded by A* over all legs.
+    """
+
+    task: Task
+    kin: Kinematics
+    realizable: bool
+    reason: str
+    start_pose: np.ndarray
+    goal_pose: np.ndarray
+    start_ranges: list
+    goal_ranges: list
+    practical: tuple[float, float] | None
+    spaces: Spaces | None = None
+    waypoints: np.ndarray | None = None
+    trajectory: Trajectory | None = None
+    timings_s: dict = field(default_factory=dict)
+    search_expanded: int = 0
+    detail: str = ""
+
+
+class _Clock:
+    def __init__(self):
+        self.times: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def lap(self, name: str):
+        now = time.perf_counter()
+        self.times[name] = self.times.get(name, 0.0) + (now - self._t)
+        self._t = now
+
+
+def check_task_against_model(task: Task, chain: Chain):
+    from .errors import TaskError
+
+    if len(task.start_joints) != chain.n:
+        raise TaskError(f"{task.source}: start.joints_deg: expected {chain.n} values for model "
+                        f"{task.model_path.name} ({', '.join(chain.joint_names)}), got {len(task.start_joints)}")
+
+
+def _check_in_grid(task: Task, grid: GridSpec, pose, what: str):
+    from .errors import TaskError
+
+    if not grid.contains(pose):
+        half = np.asarray(grid.size) / 2
+        raise TaskError(f"{task.source}: grid.size: the {what} pose "
+                        f"[{pose[0]:.4f} m, {pose[1]:.4f} m, {np.degrees(pose[2]):.4f} deg] lies outside the grid "
+                        f"(+-{half[0]:g} m, +-{half[1]:g} m, +-{np.degrees(half[2]):.4f} deg); enlarge [grid] size")
+
+
+def plan(task: Task, *, compute_spaces: bool = True) -> Plan:
+    """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55)."""
+    clock = _Clock()
+    chain = chain_from_mjmodel(load_mjmodel(task.model_path))
+    check_task_against_model(task, chain)
+    kin = make_kinematics(chain)
+    an = annulus(kin)
+    clock.lap("model")
+
+    start = forward(kin, task.start_joints, task.start_base_attitude)
+    goal = np.asarray(task.goal_pose, dtype=float)
+    grid = task.grid
+    _check_in_grid(task, grid, start, "start")
+    _check_in_grid(task, grid, goal, "goal")
+    for i, v in enumerate(task.via):
+        _check_in_grid(task, grid, v, f"via {i + 1}")
+    s_ranges = base_attitude_ranges(an, start)
+    g_ranges = base_attitude_ranges(an, goal)
+    practical = None
+    if s_ranges and g_ranges:
+        practical = practical_range(s_ranges, g_ranges, task.limits, task.start_base_attitude)
+    clock.lap("ranges")
+
+    base = dict(task=task, kin=kin, start_pose=start, goal_pose=goal, start_ranges=s_ranges,
+                goal_ranges=g_ranges, practical=practical)
+
+    sp = spaces(grid, an, practical) if compute_spaces else None
+    clock.lap("spaces")
+
+    def verdict(ok: bool, reason: str, **kw) -> Plan:
+        return Plan(realizable=ok, reason=reason, spaces=sp, timings_s=dict(clock.times), **base, **kw)
+
+    if not s_ranges:
+        return verdict(False, REASON_START_MRS)
+    if not g_ranges:
+        return verdict(False, REASON_GOAL_MRS)
+    if practical is None:
+        return verdict(False, REASON_EMPTY_RANGE,
+                       detail="start range, goal range and the allowed deflection share no interval "
+                              "containing the start's base attitude")
+    lo, hi = practical
+    margins = pgrs_margin(an, np.array([start, goal]), lo, hi)
+    if margins[0] < 0:
+        return verdict(False, REASON_START_PGRS)
+    if margins[1] < 0:
+        return verdict(False, REASON_GOAL_PGRS)
+    for i, v in enumerate(task.via):
+        if pgrs_margin(an, v, lo, hi) < 0:
+            return verdict(False, REASON_VIA_PGRS, detail=f"via pose {i + 1}")
+
+    free = sp.pgrs if sp is not None else spaces(grid, an, practical).pgrs
+    stops = [start, *task.via, goal]
+    rho = psi_scale(grid)
+    corners = [start]
+    expanded = 0
+    for a, b in zip(stops[:-1], stops[1:]):
+        leg, cut, tries = None, None, 0
+        blocked = free.copy()
+        while tries < 20:
+            leg = search_leg(grid, blocked, an, a, b, practical)
+            expanded += leg.expanded
+            if leg.points is None:
+                break
+            clock.lap("search")
+            cut = fewest_segments(an, leg.points, practical, rho)
+            clock.lap("segments")
+            if cut is not None:
+                break
+            # A diagonal step between cell centres left the continuous PGRS: drop the cells of
+            # the first unseen step and search again.
+            from .attitude import segment_in_pgrs
+
+            for i in range(len(leg.points) - 1):
+                if not segment_in_pgrs(an, leg.points[i], leg.points[i + 1], lo, hi):
+                    for p in (leg.points[i], leg.points[i + 1]):
+                        idx = grid.index_of(p)
+                        if idx is not None and not np.allclose(p, a) and not np.allclose(p, b):
+                            blocked[idx] = False
+                    break
+            tries += 1
+        clock.lap("search")
+        if leg is None or leg.points is None or cut is None:
+            return verdict(False, REASON_NO_PATH, search_expanded=expanded)
+        corners.extend(leg.points[cut[1:]])
+    waypoints = np.array(corners)
+
+    segs = []
+    t0 = 0.0
+    tm = task.timing
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        d_lin = float(np.hypot(*(b[:2] - a[:2])))
+        dist = d_lin if d_lin > 0 else float(abs(b[2] - a[2]))
+        prof = quintic(dist, tm.segment_duration_s, tm.interval_s, tm.a5)
+        segs.append(Segment(start=a, end=b, profile=prof, t0=t0))
+        t0 += tm.segment_duration_s
+    clock.lap("timing")
+    try:
+        traj = integrate(kin, segs, task.start_joints, task.start_base_attitude, tm.interval_s)
+    except SingularityError as exc:
+        clock.lap("integration")
+        return verdict(False, REASON_SINGULAR, detail=str(exc), waypoints=waypoints,
+                       search_expanded=expanded)
+    clock.lap("integration")
+    return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj, search_expanded=expanded)

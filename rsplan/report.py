@@ -1,0 +1,107 @@
+"""The plan's JSON report. Its keys are a contract (see README): add keys, never rename them.
+
+Degrees at this edge only, and every key says its unit.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .planner import Plan
+
+
+def _deg(x):
+    return float(np.degrees(x))
+
+
+def _pose(p):
+    return [float(p[0]), float(p[1]), _deg(p[2])]
+
+
+def _ranges(rs):
+    return [[_deg(lo), _deg(hi)] for lo, hi in rs]
+
+
+def plan_report(p: Plan) -> dict:
+    """The ``plan`` report as a JSON-ready dict."""
+    vm = p.kin.vm
+    L = vm.lengths
+    out: dict = {
+        "name": p.task.name,
+        "realizable": bool(p.realizable),
+        "reason": p.reason,
+        "detail": p.detail,
+        "planner": p.task.planner,
+        "model": str(p.task.model_path),
+        "task_source": p.task.source,
+        "vm": {"b0_m": float(L[0]), "links_m": [float(x) for x in L[1:]]},
+        "start": {"pose": _pose(p.start_pose), "base_attitude_ranges_deg": _ranges(p.start_ranges),
+                  "joints_deg": [_deg(x) for x in p.task.start_joints],
+                  "base_attitude_deg": _deg(p.task.start_base_attitude)},
+        "goal": {"pose": _pose(p.goal_pose), "base_attitude_ranges_deg": _ranges(p.goal_ranges)},
+        "limits": {"base_attitude_deg": [_deg(p.task.limits[0]), _deg(p.task.limits[1])]},
+        "practical_range_deg": None if p.practical is None else [_deg(p.practical[0]), _deg(p.practical[1])],
+    }
+    g = p.task.grid
+    cells = {"total": int(g.total)}
+    if p.spaces is not None:
+        cells.update(mrs=int(p.spaces.mrs.sum()), grs=int(p.spaces.grs.sum()), pgrs=int(p.spaces.pgrs.sum()),
+                     pgrs_attitudes=int(len(p.spaces.practical_attitudes)),
+                     full_attitudes=int(len(p.spaces.full_attitudes)))
+    out["cells"] = cells
+    out["grid"] = {"size": [float(g.size[0]), float(g.size[1]), _deg(g.size[2])],
+                   "size_units": ["m", "m", "deg"],
+                   "cells": [int(c) for c in g.cells], "base_step_deg": _deg(g.base_step),
+                   "cell_size": [float(g.cell_size[0]), float(g.cell_size[1]), _deg(g.cell_size[2])]}
+    if p.waypoints is not None:
+        segs = []
+        if p.trajectory is not None:
+            for s in p.trajectory.segments:
+                segs.append({"d_linear_m": s.d_linear, "d_angular_deg": _deg(s.d_angular),
+                             "duration_s": s.profile.duration_s,
+                             "coefficients": [float(c) for c in s.profile.coefficients]})
+        out["path"] = {"waypoints": [_pose(w) for w in p.waypoints], "segments": segs,
+                       "search_expanded": int(p.search_expanded)}
+    else:
+        out["path"] = None
+    if p.trajectory is not None:
+        tr = p.trajectory
+        from .trajectory import final_pose_error
+
+        pos_err, att_err = final_pose_error(tr)
+        out["predicted"] = {
+            "base_attitude_deg": {"min": _deg(tr.psi0.min()), "max": _deg(tr.psi0.max())},
+            "joints_final_deg": [_deg(x) for x in tr.theta[-1]],
+            "min_singular_value": float(tr.sigma_min.min()),
+            "duration_s": float(tr.duration_s),
+            "samples": int(len(tr.t)),
+            "final_position_error_m": pos_err,
+            "final_attitude_error_deg": _deg(att_err),
+        }
+    else:
+        out["predicted"] = None
+    out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
+    return out
+
+
+def write_json_atomic(path: str | Path, data: dict) -> Path:
+    """Write JSON to a temporary file beside ``path`` and rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=2, allow_nan=False)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path

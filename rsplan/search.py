@@ -1,0 +1,270 @@
+"""A* on the rasterized PGRS and the cut of its cell path into straight segments (paper §III).
+
+Metric. The search runs in the scaled space (x_e, y_e, rho * Psi_e) with
+rho = a_g,x / a_g,Psi (m per rad), which makes every grid cell a cube: for the paper grid
+rho = 0.2 m / 0.0875 rad = 2.286 m/rad. Edges join the 26 neighbours of a cell; an edge costs
+its Euclidean length in the scaled space (one cell: a_g,x; a face diagonal: sqrt(2) a_g,x; a
+body diagonal: sqrt(3) a_g,x). The heuristic is the straight-line distance in the same space,
+which is admissible and consistent, so A* returns a shortest cell path.
+
+Start and goal are the exact poses, not cell centres: the search starts from every PGRS cell
+within one cell of the start whose centre the start sees in a straight line inside the
+continuous PGRS, and likewise for the goal. The cell path is then cut into the fewest straight
+segments (breadth-first over the path's points) whose every point lies in the continuous PGRS,
+certified along each segment by :func:`rsplan.attitude.segment_in_pgrs`.
+"""
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+import numpy as np
+
+from .attitude import Annulus, segment_in_pgrs
+from .grid import GridSpec
+
+_OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
+                     if (i, j, k) != (0, 0, 0)])
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Outcome of one A* leg.
+
+    Attributes:
+      cells: (m, 3) cell indices from start to goal, or None when there is no path.
+      expanded: number of cells expanded.
+    """
+
+    cells: np.ndarray | None
+    expanded: int
+
+
+def psi_scale(grid: GridSpec) -> float:
+    """rho, m per rad: the factor that makes grid cells cubes in the search metric."""
+    g = grid.cell_size
+    return float(g[0] / g[2])
+
+
+def scaled(grid: GridSpec, poses) -> np.ndarray:
+    poses = np.asarray(poses, dtype=float)
+    return poses * np.array([1.0, 1.0, psi_scale(grid)])
+
+
+def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=None,
+          start_costs=None, goal_costs=None) -> SearchResult:
+    """A* over a boolean grid, 26-connected.
+
+    Args:
+      free: (nx, ny, nz) boolean traversable cells.
+      starts: (s, 3) seed cells; start_costs (s,) their initial cost (default 0).
+      goals: (t, 3) goal cells; goal_costs (t,) cost from each goal cell to the true goal.
+      cell_size: (3,) edge lengths of a cell in the metric space.
+      goal_point: (3,) point in the metric space, in cell-index units scaled by cell_size,
+        toward which the heuristic points (default: the first goal cell).
+    """
+    nx, ny, nz = free.shape
+    padded = np.zeros((nx + 2, ny + 2, nz + 2), dtype=bool)
+    padded[1:-1, 1:-1, 1:-1] = free
+    flat_free = padded.ravel()
+    strides = np.array([(ny + 2) * (nz + 2), nz + 2, 1])
+    offs = _OFFSETS @ strides
+    costs = np.linalg.norm(_OFFSETS * cell_size, axis=1)
+
+    def to_flat(c):
+        return int((np.asarray(c) + 1) @ strides)
+
+    def to_idx(f):
+        i, r = divmod(f, strides[0])
+        j, k = divmod(r, strides[1])
+        return (i - 1, j - 1, k - 1)
+
+    starts = np.atleast_2d(np.asarray(starts, dtype=int))
+    goals = np.atleast_2d(np.asarray(goals, dtype=int))
+    if len(starts) == 0 or len(goals) == 0:
+        return SearchResult(None, 0)
+    start_costs = np.zeros(len(starts)) if start_costs is None else np.asarray(start_costs, float)
+    goal_costs = np.zeros(len(goals)) if goal_costs is None else np.asarray(goal_costs, float)
+    goal_extra = {to_flat(g): float(c) for g, c in zip(goals, goal_costs)}
+    target = (goals[0] * cell_size) if goal_point is None else np.asarray(goal_point, float)
+
+    size = flat_free.size
+    gscore = np.full(size, np.inf)
+    parent = np.full(size, -1, dtype=np.int64)
+    closed = np.zeros(size, dtype=bool)
+    # Coordinates of every padded cell in the metric space, for the heuristic.
+    heap: list = []
+    counter = 0
+
+    cube = bool(np.allclose(cell_size, cell_size[0], rtol=1e-12, atol=0.0))
+    goal_pts = goals * cell_size
+
+    def h_of(flat_ids):
+        i, r = np.divmod(flat_ids, strides[0])
+        j, k = np.divmod(r, strides[1])
+        pts = np.stack([i - 1, j - 1, k - 1], axis=-1) * cell_size
+        if not cube:
+            return np.linalg.norm(pts - target, axis=-1)
+        # The 26-connected grid distance to each goal cell plus that cell's cost to the goal:
+        # exact without obstacles, so admissible, and consistent as a min of consistent terms.
+        return np.min(octile(pts[:, None, :] - goal_pts[None, :, :], cell_size[0])
+                      + goal_costs[None, :], axis=1)
+
+    for s, c in zip(starts, start_costs):
+        f = to_flat(s)
+        if flat_free[f] and c < gscore[f]:
+            gscore[f] = c
+            heapq.heappush(heap, (c + float(h_of(np.array([f]))[0]), counter, f))
+            counter += 1
+    best_goal, best_total = -1, np.inf
+    expanded = 0
+    while heap:
+        fval, _, cur = heapq.heappop(heap)
+        if closed[cur]:
+            continue
+        if fval >= best_total:
+            break
+        closed[cur] = True
+        expanded += 1
+        if cur in goal_extra:
+            total = gscore[cur] + goal_extra[cur]
+            if total < best_total:
+                best_goal, best_total = cur, total
+        nb = cur + offs
+        ok = flat_free[nb] & ~closed[nb]
+        if not ok.any():
+            continue
+        nb = nb[ok]
+        tentative = gscore[cur] + costs[ok]
+        better = tentative < gscore[nb]
+        if not better.any():
+            continue
+        nb, tentative = nb[better], tentative[better]
+        gscore[nb] = tentative
+        parent[nb] = cur
+        fs = tentative + h_of(nb)
+        for fv, node in zip(fs.tolist(), nb.tolist()):
+            heapq.heappush(heap, (fv, counter, node))
+            counter += 1
+    if best_goal < 0:
+        return SearchResult(None, expanded)
+    path = [best_goal]
+    while parent[path[-1]] >= 0:
+        path.append(int(parent[path[-1]]))
+    path.reverse()
+    return SearchResult(np.array([to_idx(f) for f in path], dtype=int), expanded)
+
+
+def octile(delta: np.ndarray, cell: float) -> np.ndarray:
+    """Shortest 26-connected path length over a free grid of cubes of side ``cell`` (..., 3)."""
+    d = np.sort(np.abs(delta), axis=-1) / cell  # ascending: d3 <= d2 <= d1
+    d3, d2, d1 = d[..., 0], d[..., 1], d[..., 2]
+    return cell * (np.sqrt(3.0) * d3 + np.sqrt(2.0) * (d2 - d3) + (d1 - d2))
+
+
+def _neighbourhood(grid: GridSpec, pose) -> np.ndarray:
+    """Cells whose centres are within one cell of ``pose`` on every axis (up to 27)."""
+    idx = np.floor((np.asarray(pose) + np.asarray(grid.size) / 2.0) / grid.cell_size - 0.5).astype(int)
+    cand = np.array([(idx[0] + i, idx[1] + j, idx[2] + k)
+                     for i in (0, 1) for j in (0, 1) for k in (0, 1)] +
+                    [(idx[0] + i, idx[1] + j, idx[2] + k)
+                     for i in (-1, 2) for j in (-1, 0, 1, 2) for k in (-1, 0, 1, 2)] +
+                    [(idx[0] + i, idx[1] + j, idx[2] + k)
+                     for i in (0, 1) for j in (-1, 2) for k in (-1, 0, 1, 2)] +
+                    [(idx[0] + i, idx[1] + j, idx[2] + k)
+                     for i in (0, 1) for j in (0, 1) for k in (-1, 2)])
+    shape = np.asarray(grid.shape)
+    ok = np.all((cand >= 0) & (cand < shape), axis=1)
+    return cand[ok]
+
+
+def _attach(grid: GridSpec, free, an: Annulus, pose, practical, rho) -> tuple[np.ndarray, np.ndarray]:
+    """Free cells near ``pose`` that the pose sees inside the continuous PGRS, and their costs."""
+    cells = _neighbourhood(grid, pose)
+    cells = cells[free[cells[:, 0], cells[:, 1], cells[:, 2]]] if len(cells) else cells
+    keep, cost = [], []
+    scale = np.array([1.0, 1.0, rho])
+    for c in cells:
+        centre = grid.centre_of(c)
+        if segment_in_pgrs(an, pose, centre, *practical):
+            keep.append(c)
+            cost.append(float(np.linalg.norm((centre - pose) * scale)))
+    if not keep:
+        return np.zeros((0, 3), dtype=int), np.zeros(0)
+    order = np.lexsort(np.array(keep).T[::-1])
+    return np.array(keep)[order], np.array(cost)[order]
+
+
+@dataclass(frozen=True)
+class Leg:
+    """A searched leg between two exact poses: the points of its cell path, ends exact."""
+
+    points: np.ndarray | None  # (m, 3) poses: start, cell centres..., goal
+    expanded: int
+
+
+def search_leg(grid: GridSpec, free: np.ndarray, an: Annulus, start, goal, practical) -> Leg:
+    """A* from the exact pose ``start`` to the exact pose ``goal`` through ``free`` cells."""
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    if segment_in_pgrs(an, start, goal, *practical) and np.all(np.abs(goal - start) <= grid.cell_size):
+        return Leg(np.array([start, goal]), 0)
+    rho = psi_scale(grid)
+    s_cells, s_cost = _attach(grid, free, an, start, practical, rho)
+    g_cells, g_cost = _attach(grid, free, an, goal, practical, rho)
+    if len(s_cells) == 0 or len(g_cells) == 0:
+        return Leg(None, 0)
+    metric_cell = np.array([grid.cell_size[0], grid.cell_size[1], grid.cell_size[2] * rho])
+    goal_idx = (goal + np.asarray(grid.size) / 2.0) / grid.cell_size - 0.5
+    res = astar(free, s_cells, g_cells, metric_cell, goal_point=goal_idx * metric_cell,
+                start_costs=s_cost, goal_costs=g_cost)
+    if res.cells is None:
+        return Leg(None, res.expanded)
+    centres = grid.centre_of(res.cells)
+    return Leg(np.vstack([start, centres, goal]), res.expanded)
+
+
+def fewest_segments(an: Annulus, points: np.ndarray, practical, rho: float) -> list[int] | None:
+    """Indices into ``points`` of the fewest straight segments that stay in the continuous PGRS.
+
+    Breadth-first over the path's points: layer k holds the points reachable with k segments.
+    Among cuts with the fewest segments, the shortest (in the search metric) is kept.
+    Returns None when two consecutive points do not see each other (the cell path is not
+    continuously connected there).
+    """
+    m = len(points)
+    scale = np.array([1.0, 1.0, rho])
+    dist = np.full(m, np.inf)
+    layer = np.full(m, -1)
+    parent = np.full(m, -1)
+    layer[0], dist[0] = 0, 0.0
+    frontier = [0]
+    vis_cache: dict[tuple[int, int], bool] = {}
+
+    def visible(i, j):
+        key = (i, j)
+        if key not in vis_cache:
+            vis_cache[key] = segment_in_pgrs(an, points[i], points[j], *practical)
+        return vis_cache[key]
+
+    k = 0
+    while frontier and layer[m - 1] < 0:
+        k += 1
+        nxt = []
+        for j in range(1, m):
+            if layer[j] >= 0:
+                continue
+            for i in frontier:
+                if i < j and visible(i, j):
+                    d = dist[i] + float(np.linalg.norm((points[j] - points[i]) * scale))
+                    if layer[j] < 0 or d < dist[j]:
+                        layer[j], dist[j], parent[j] = k, d, i
+            if layer[j] == k:
+                nxt.append(j)
+        frontier = nxt
+    if layer[m - 1] < 0:
+        return None
+    cut = [m - 1]
+    while cut[-1] != 0:
+        cut.append(int(parent[cut[-1]]))
+    return cut[::-1]

@@ -1,0 +1,292 @@
+"""Task files (TOML): parsing and validation, degrees at the edge, radians inside.
+
+Every problem is reported as one TaskError line naming the file, the key and what was expected.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TaskError
+from .grid import GridSpec
+
+INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+
+
+@dataclass(frozen=True)
+class TimingSpec:
+    """[timing]: quintic profile per segment (Eq. 37-39)."""
+
+    segment_duration_s: float = 20.0
+    interval_s: float = 0.05
+    a5: float = 0.0
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """[sim]: how the plan is executed and judged in MuJoCo (see sim/).
+
+    Attributes:
+      integrator: MuJoCo integrator name; timestep_s: its step.
+      model: MJCF to execute, when it differs from the planning model (to test robustness).
+      kp, kd: joint PD feedback gains on top of the computed torque, 1/s^2 and 1/s.
+      *_tol*: pass/fail tolerances of the verdict.
+    """
+
+    integrator: str = "RK4"
+    timestep_s: float = 0.001
+    model: Path | None = None
+    kp: float = 100.0
+    kd: float = 20.0
+    linear_momentum_tol: float = 1e-6
+    angular_momentum_tol: float = 1e-6
+    ee_position_tol_m: float = 1e-3
+    ee_attitude_tol_deg: float = 0.05
+
+
+@dataclass(frozen=True)
+class Task:
+    """A planning task. Angles in rad, lengths in m.
+
+    Attributes:
+      name: base name of reports and logs.
+      model_path: MJCF of the manipulator.
+      source: where the task came from (a path, or "<embedded paper example>").
+      text: the task file's text, kept so that logs can carry it.
+      start_joints: (n,) rad; start_base_attitude: rad.
+      goal_pose: (3,) x m, y m, Psi_e rad, in the centre-of-mass frame.
+      limits: (lo, hi) allowed base attitude, rad.
+      via: via poses, each (3,).
+      expect: optional expected outcome, for task suites.
+    """
+
+    name: str
+    model_path: Path
+    source: str
+    text: str
+    start_joints: np.ndarray
+    start_base_attitude: float
+    goal_pose: np.ndarray
+    limits: tuple[float, float]
+    via: tuple[np.ndarray, ...] = ()
+    grid: GridSpec = field(default_factory=GridSpec)
+    timing: TimingSpec = field(default_factory=TimingSpec)
+    sim: SimSpec = field(default_factory=SimSpec)
+    expect: dict = field(default_factory=dict)
+    planner: str = "paper"
+
+
+_SCHEMA = {
+    "": {"name", "model", "planner", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect"},
+    "start": {"joints_deg", "base_attitude_deg"},
+    "goal": {"pose"},
+    "limits": {"base_attitude_deg"},
+    "path": {"via"},
+    "grid": {"size", "cells", "base_step_deg"},
+    "timing": {"segment_duration_s", "interval_s", "a5"},
+    "sim": {"integrator", "timestep_s", "model", "kp", "kd", "linear_momentum_tol",
+            "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg"},
+}
+_REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints_deg", "base_attitude_deg"},
+             "goal": {"pose"}, "limits": {"base_attitude_deg"}}
+
+
+class _Reader:
+    def __init__(self, origin: str):
+        self.origin = origin
+
+    def fail(self, key: str, msg: str):
+        raise TaskError(f"{self.origin}: {key}: {msg}")
+
+    def number(self, table: dict, section: str, key: str, *, positive=False, default=None):
+        full = f"{section}.{key}" if section else key
+        if key not in table:
+            if default is None:
+                self.fail(full, "missing")
+            return default
+        v = table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(full, f"expected a number, got {type(v).__name__} {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            self.fail(full, f"expected a finite number, got {v}")
+        if positive and not v > 0:
+            self.fail(full, f"expected a positive number, got {v}")
+        return v
+
+    def vector(self, table: dict, section: str, key: str, length: int | None = None, *,
+               integer=False) -> list:
+        full = f"{section}.{key}" if section else key
+        if key not in table:
+            self.fail(full, "missing")
+        v = table[key]
+        if not isinstance(v, list):
+            self.fail(full, f"expected a list of numbers, got {type(v).__name__}")
+        if length is not None and len(v) != length:
+            self.fail(full, f"expected {length} values, got {len(v)}")
+        out = []
+        for i, x in enumerate(v):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                self.fail(full, f"item {i}: expected a number, got {x!r}")
+            if integer and not isinstance(x, int):
+                self.fail(full, f"item {i}: expected an integer, got {x!r}")
+            if not math.isfinite(float(x)):
+                self.fail(full, f"item {i}: expected a finite number, got {x}")
+            out.append(x if integer else float(x))
+        return out
+
+    def check_keys(self, table: dict, section: str):
+        allowed = _SCHEMA[section]
+        for key in table:
+            if key not in allowed:
+                full = f"{section}.{key}" if section else key
+                self.fail(full, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+        for key in sorted(_REQUIRED.get(section, ())):
+            if key not in table:
+                full = f"{section}.{key}" if section else key
+                self.fail(full, "missing")
+
+    def table(self, data: dict, section: str, required=False) -> dict:
+        if section not in data:
+            if required:
+                self.fail(section, "missing table")
+            return {}
+        t = data[section]
+        if not isinstance(t, dict):
+            self.fail(section, f"expected a table [{section}], got {type(t).__name__}")
+        self.check_keys(t, section)
+        return t
+
+
+def parse_task(text: str, origin: str, base_dir: Path) -> Task:
+    """Parse and validate task TOML ``text``; relative paths resolve against ``base_dir``."""
+    r = _Reader(origin)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise TaskError(f"{origin}: not valid TOML: {exc}") from None
+    r.check_keys(data, "")
+    name = data["name"]
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
+        r.fail("name", f"expected a non-empty file-name-safe string, got {name!r}")
+    model = data["model"]
+    if not isinstance(model, str) or not model:
+        r.fail("model", f"expected a path string, got {model!r}")
+    model_path = (base_dir / model).resolve()
+    if not model_path.is_file():
+        r.fail("model", f"model file {model_path} does not exist")
+    planner = data.get("planner", "paper")
+    if planner not in ("paper",):
+        r.fail("planner", f"expected 'paper', got {planner!r}")
+
+    start = r.table(data, "start", required=True)
+    joints = np.radians(r.vector(start, "start", "joints_deg"))
+    if len(joints) < 1:
+        r.fail("start.joints_deg", "expected at least one joint angle")
+    psi0 = math.radians(r.number(start, "start", "base_attitude_deg"))
+    if not -math.pi <= psi0 <= math.pi:
+        r.fail("start.base_attitude_deg", "expected a value in [-180, 180]")
+
+    goal = r.table(data, "goal", required=True)
+    g = r.vector(goal, "goal", "pose", 3)
+    goal_pose = np.array([g[0], g[1], math.radians(g[2])])
+    if not -180.0 <= g[2] <= 180.0:
+        r.fail("goal.pose", f"psi_e must lie in [-180, 180] deg, got {g[2]}")
+
+    limits = r.table(data, "limits", required=True)
+    lim = r.vector(limits, "limits", "base_attitude_deg", 2)
+    if not (-180.0 <= lim[0] < lim[1] <= 180.0):
+        r.fail("limits.base_attitude_deg", f"expected [lo, hi] with -180 <= lo < hi <= 180, got {lim}")
+
+    path = r.table(data, "path")
+    via: list[np.ndarray] = []
+    if "via" in path:
+        raw = path["via"]
+        if not isinstance(raw, list):
+            r.fail("path.via", "expected a list of [x_m, y_m, psi_e_deg] poses")
+        for i, p in enumerate(raw):
+            v = r.vector({"via": p} if isinstance(p, list) else {"via": p}, "path", "via", 3)
+            if not -180.0 <= v[2] <= 180.0:
+                r.fail("path.via", f"pose {i}: psi_e must lie in [-180, 180] deg, got {v[2]}")
+            via.append(np.array([v[0], v[1], math.radians(v[2])]))
+
+    gt = r.table(data, "grid")
+    grid = GridSpec()
+    if gt:
+        size = r.vector(gt, "grid", "size", 3) if "size" in gt else [16.0, 16.0, math.degrees(7.0)]
+        if any(s <= 0 for s in size):
+            r.fail("grid.size", f"expected positive sizes, got {size}")
+        cells = r.vector(gt, "grid", "cells", 3, integer=True) if "cells" in gt else [80, 80, 80]
+        if any(c <= 0 for c in cells):
+            r.fail("grid.cells", f"expected positive cell counts, got {cells}")
+        step = r.number(gt, "grid", "base_step_deg", positive=True, default=1.0)
+        grid = GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells),
+                        base_step=math.radians(step))
+
+    tt = r.table(data, "timing")
+    timing = TimingSpec(
+        segment_duration_s=r.number(tt, "timing", "segment_duration_s", positive=True, default=20.0),
+        interval_s=r.number(tt, "timing", "interval_s", positive=True, default=0.05),
+        a5=r.number(tt, "timing", "a5", default=0.0) if "a5" in tt else 0.0,
+    )
+    steps = timing.segment_duration_s / timing.interval_s
+    if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 3:
+        r.fail("timing.interval_s", f"segment_duration_s must be a whole number (>= 3) of intervals, "
+               f"got {timing.segment_duration_s} / {timing.interval_s}")
+
+    st = r.table(data, "sim")
+    sim = SimSpec()
+    if st:
+        integ = st.get("integrator", "RK4")
+        if integ not in INTEGRATORS:
+            r.fail("sim.integrator", f"expected one of {', '.join(INTEGRATORS)}, got {integ!r}")
+        sim_model = None
+        if "model" in st:
+            if not isinstance(st["model"], str) or not st["model"]:
+                r.fail("sim.model", f"expected a path string, got {st['model']!r}")
+            sim_model = (base_dir / st["model"]).resolve()
+            if not sim_model.is_file():
+                r.fail("sim.model", f"model file {sim_model} does not exist")
+        d = SimSpec()
+        sim = SimSpec(
+            integrator=integ,
+            timestep_s=r.number(st, "sim", "timestep_s", positive=True, default=d.timestep_s),
+            model=sim_model,
+            kp=r.number(st, "sim", "kp", default=d.kp),
+            kd=r.number(st, "sim", "kd", default=d.kd),
+            linear_momentum_tol=r.number(st, "sim", "linear_momentum_tol", positive=True,
+                                         default=d.linear_momentum_tol),
+            angular_momentum_tol=r.number(st, "sim", "angular_momentum_tol", positive=True,
+                                          default=d.angular_momentum_tol),
+            ee_position_tol_m=r.number(st, "sim", "ee_position_tol_m", positive=True,
+                                       default=d.ee_position_tol_m),
+            ee_attitude_tol_deg=r.number(st, "sim", "ee_attitude_tol_deg", positive=True,
+                                         default=d.ee_attitude_tol_deg),
+        )
+        if sim.kp < 0 or sim.kd < 0:
+            r.fail("sim.kp", "gains must be non-negative")
+
+    expect = data.get("expect", {})
+    if not isinstance(expect, dict):
+        r.fail("expect", "expected a table [expect]")
+
+    return Task(name=name, model_path=model_path, source=origin, text=text, start_joints=joints,
+                start_base_attitude=psi0, goal_pose=goal_pose,
+                limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via), grid=grid,
+                timing=timing, sim=sim, expect=dict(expect), planner=planner)
+
+
+def load_task(path: str | Path) -> Task:
+    """Read and validate a task file."""
+    path = Path(path)
+    if not path.is_file():
+        raise TaskError(f"{path}: task file does not exist")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TaskError(f"{path}: cannot read: {exc}") from None
+    return parse_task(text, str(path), path.resolve().parent)

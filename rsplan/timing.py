@@ -1,0 +1,106 @@
+"""Quintic velocity profile of one straight segment (Eq. 35-40).
+
+v(t) = a0 + a1 t + ... + a5 t^5 (Eq. 37) with v(0) = v(te) = 0, v'(0) = v'(te) = 0 and the
+displacement condition of Eq. 39. The paper writes that condition as the sum
+sum_{i=1}^{s} v(i dt) dt = d with s = te / dt; ``rule="sum"`` (the default) keeps it, and
+``rule="integral"`` uses the exact integral instead. a5 is free (Eq. 41) and 0 by default.
+
+Eq. 40 prints closed forms for a2, a3, a4; they contain typos (a3's a5 A5 t_e^5 term has the
+wrong dimension), so the 3x3 linear system of Eq. 39 is solved directly instead.
+
+The angular velocity follows Eq. 38: omega(t) = (d_angular / d_linear) v(t). A segment with no
+linear displacement (a pure turn of the end-effector) profiles its angle instead: then v is in
+rad/s.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Timing of one segment.
+
+    Attributes:
+      coefficients: (6,) a0..a5 of v(t), m/s (rad/s for a pure turn).
+      duration_s: t_e.
+      distance: the displacement the profile was solved for (d_linear, or d_angular if zero).
+      travelled: the exact integral of v over [0, t_e]; progress is normalised by it so the
+        segment ends exactly at its end pose.
+    """
+
+    coefficients: np.ndarray
+    duration_s: float
+    distance: float
+    travelled: float
+
+    def velocity(self, t) -> np.ndarray:
+        return np.polynomial.polynomial.polyval(np.asarray(t, dtype=float), self.coefficients)
+
+    def progress(self, t) -> np.ndarray:
+        """sigma(t) in [0, 1]: the fraction of the segment covered at time t."""
+        integ = np.polynomial.polynomial.polyint(self.coefficients)
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration_s)
+        if self.travelled == 0.0:
+            return np.where(t >= self.duration_s, 1.0, 0.0) * 0.0
+        return np.polynomial.polynomial.polyval(t, integ) / self.travelled
+
+    def progress_rate(self, t) -> np.ndarray:
+        """d sigma / dt."""
+        if self.travelled == 0.0:
+            return np.zeros_like(np.asarray(t, dtype=float))
+        return self.velocity(t) / self.travelled
+
+
+def quintic(distance: float, duration_s: float, interval_s: float, a5: float = 0.0,
+            *, rule: str = "sum") -> Profile:
+    """Solve Eq. 39 for a2, a3, a4 given a5 (a0 = a1 = 0)."""
+    te = float(duration_s)
+    if not te > 0:
+        raise ValueError("segment duration must be positive")
+    if rule == "sum":
+        s = int(round(te / interval_s))
+        if s < 3 or abs(s * interval_s - te) > 1e-9 * te:
+            raise ValueError(f"duration {te} s is not a whole number (>= 3) of intervals {interval_s} s")
+        ti = np.arange(1, s + 1) * interval_s
+        S = {p: float(np.sum(ti ** p) * interval_s) for p in (2, 3, 4, 5)}
+    elif rule == "integral":
+        S = {p: te ** (p + 1) / (p + 1) for p in (2, 3, 4, 5)}
+    else:
+        raise ValueError(f"unknown rule {rule!r}")
+    A = np.array([
+        [te ** 2, te ** 3, te ** 4],
+        [2 * te, 3 * te ** 2, 4 * te ** 3],
+        [S[2], S[3], S[4]],
+    ])
+    rhs = np.array([-a5 * te ** 5, -5 * a5 * te ** 4, distance - a5 * S[5]])
+    a2, a3, a4 = np.linalg.solve(A, rhs)
+    coef = np.array([0.0, 0.0, a2, a3, a4, a5])
+    travelled = float(np.polynomial.polynomial.polyval(te, np.polynomial.polynomial.polyint(coef)))
+    return Profile(coefficients=coef, duration_s=te, distance=float(distance), travelled=travelled)
+
+
+def a5_nonnegative_range(distance: float, duration_s: float, interval_s: float, *,
+                         rule: str = "sum", grid: int = 2001) -> tuple[float, float]:
+    """The interval of a5 for which v(t) >= 0 on [0, t_e], found by bisection on each side.
+
+    v depends linearly on a5, so the admissible set is an interval containing 0.
+    """
+    t = np.linspace(0.0, duration_s, grid)
+
+    def ok(a5):
+        return bool(np.all(quintic(distance, duration_s, interval_s, a5, rule=rule).velocity(t)
+                           >= -1e-12 * max(distance, 1e-300)))
+
+    def edge(sign):
+        lo, hi = 0.0, 1e-12
+        while ok(sign * hi) and hi < 1e6:
+            lo, hi = hi, hi * 2
+        for _ in range(80):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if ok(sign * mid) else (lo, mid)
+        return sign * lo
+
+    return edge(-1.0), edge(1.0)

@@ -1,0 +1,178 @@
+"""The joint trajectory theta(t) and predicted base attitude Psi0(t) of a segmented path.
+
+theta_dot = J_g^-1 xi_dot (Eq. 55) and Psi0_dot = J_bm theta_dot (Eq. 53), integrated from the
+start state with SciPy's DOP853 at ``RTOL`` / ``ATOL`` (stated here, tested by convergence in
+tests/test_trajectory.py). For n > 3 joints J_g^-1 is the Moore-Penrose pseudo-inverse.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import PlanningError
+from .kinematics import Kinematics, forward, jacobians
+from .timing import Profile
+
+RTOL = 1e-10
+ATOL = 1e-12
+SINGULAR_SIGMA = 1e-6  # smallest singular value of J_g below which integration stops
+
+
+class SingularityError(PlanningError):
+    """J_g lost rank on the path: a dynamic singularity (Appendix, after Eq. 55)."""
+
+    def __init__(self, t: float, sigma: float):
+        super().__init__(f"dynamic singularity at t = {t:.3f} s (smallest singular value {sigma:.3g})")
+        self.t = t
+        self.sigma = sigma
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A straight segment of the path with its timing (Eq. 35-38)."""
+
+    start: np.ndarray  # (3,) pose
+    end: np.ndarray  # (3,) pose
+    profile: Profile
+    t0: float  # absolute start time, s
+
+    @property
+    def d_linear(self) -> float:
+        return float(np.hypot(*(self.end[:2] - self.start[:2])))
+
+    @property
+    def d_angular(self) -> float:
+        return float(abs(self.end[2] - self.start[2]))
+
+    def pose(self, t) -> np.ndarray:
+        s = self.profile.progress(np.asarray(t) - self.t0)
+        return self.start + s[..., None] * (self.end - self.start)
+
+    def pose_rate(self, t) -> np.ndarray:
+        sd = self.profile.progress_rate(np.asarray(t) - self.t0)
+        return sd[..., None] * (self.end - self.start)
+
+
+def _rates(kin: Kinematics, theta, psi0, xi_dot):
+    """Joint rates for xi_dot at (theta, psi0), batched; also sigma_min of J_g."""
+    J = jacobians(kin, theta, psi0)
+    if kin.n == 3:
+        theta_dot = np.linalg.solve(J.Jg, xi_dot[..., None])[..., 0]
+    else:
+        theta_dot = (np.linalg.pinv(J.Jg) @ xi_dot[..., None])[..., 0]
+    sigma = np.linalg.svd(J.Jg, compute_uv=False)[..., -1]
+    psi_dot = np.sum(J.Jbm_psi * theta_dot, axis=-1)
+    return theta_dot, psi_dot, sigma
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Integrated joint trajectory over all segments.
+
+    Attributes:
+      segments: the timed segments, back to back.
+      t: (k,) sample times, s (interval_s apart within each segment).
+      theta: (k, n) joint angles, rad; theta_dot: (k, n) rad/s.
+      psi0: (k,) predicted base attitude, rad.
+      sigma_min: (k,) smallest singular value of J_g at each sample.
+      solutions: one dense-output solution per segment (callable on time).
+    """
+
+    segments: tuple[Segment, ...]
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    psi0: np.ndarray
+    sigma_min: np.ndarray
+    solutions: tuple
+    kin: Kinematics
+
+    @property
+    def duration_s(self) -> float:
+        last = self.segments[-1]
+        return last.t0 + last.profile.duration_s
+
+    def desired_pose(self, t) -> np.ndarray:
+        """Planned end-effector pose at times t (..., 3)."""
+        t = np.asarray(t, dtype=float)
+        out = np.empty(t.shape + (3,))
+        for i, seg in enumerate(self.segments):
+            lo = seg.t0
+            hi = seg.t0 + seg.profile.duration_s
+            sel = (t >= lo) & ((t < hi) | (i == len(self.segments) - 1))
+            out[sel] = seg.pose(t[sel])
+        return out
+
+    def evaluate(self, t):
+        """(theta, theta_dot, psi0) at arbitrary times t (k,), from the dense solutions."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        theta = np.empty((len(t), self.kin.n))
+        psi0 = np.empty(len(t))
+        seg_of = np.clip(np.searchsorted([s.t0 for s in self.segments], t, side="right") - 1,
+                         0, len(self.segments) - 1)
+        xi_dot = np.empty((len(t), 3))
+        for i, (seg, sol) in enumerate(zip(self.segments, self.solutions)):
+            sel = seg_of == i
+            if not np.any(sel):
+                continue
+            tt = np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s)
+            y = sol(tt).T
+            theta[sel] = y[:, :-1]
+            psi0[sel] = y[:, -1]
+            xi_dot[sel] = seg.pose_rate(tt)
+        theta_dot, _, _ = _rates(self.kin, theta, psi0, xi_dot)
+        return theta, theta_dot, psi0
+
+
+def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: float,
+              *, rtol: float = RTOL, atol: float = ATOL) -> Trajectory:
+    """Integrate theta and Psi0 along ``segments`` from (theta0, psi0_start)."""
+    y = np.concatenate([np.asarray(theta0, dtype=float), [float(psi0_start)]])
+    ts, ths, psis, sols = [], [], [], []
+    n = kin.n
+    for idx, seg in enumerate(segments):
+        te = seg.profile.duration_s
+
+        def rhs(t, yy, seg=seg):
+            xi_dot = seg.pose_rate(t)
+            td, pd, sigma = _rates(kin, yy[:n], yy[n], xi_dot)
+            if sigma < SINGULAR_SIGMA:
+                raise SingularityError(float(t), float(sigma))
+            return np.concatenate([td, [pd]])
+
+        sol = solve_ivp(rhs, (seg.t0, seg.t0 + te), y, method="DOP853", rtol=rtol, atol=atol,
+                        dense_output=True)
+        if not sol.success:
+            raise PlanningError(f"integration of segment {idx + 1} failed: {sol.message}")
+        steps = int(round(te / interval_s))
+        tt = seg.t0 + np.linspace(0.0, te, steps + 1)
+        if idx > 0:
+            tt = tt[1:]
+        yy = sol.sol(tt).T
+        ts.append(tt)
+        ths.append(yy[:, :n])
+        psis.append(yy[:, n])
+        sols.append(sol.sol)
+        y = sol.y[:, -1]
+    t = np.concatenate(ts)
+    theta = np.concatenate(ths)
+    psi0 = np.concatenate(psis)
+    traj = Trajectory(segments=tuple(segments), t=t, theta=theta, theta_dot=np.zeros_like(theta),
+                      psi0=psi0, sigma_min=np.zeros_like(t), solutions=tuple(sols), kin=kin)
+    xi_dot = np.empty((len(t), 3))
+    for i, seg in enumerate(segments):
+        sel = (t >= seg.t0 - 1e-12) & (t <= seg.t0 + seg.profile.duration_s + 1e-12)
+        xi_dot[sel] = seg.pose_rate(t[sel])
+    theta_dot, _, sigma = _rates(kin, theta, psi0, xi_dot)
+    return Trajectory(segments=tuple(segments), t=t, theta=theta, theta_dot=theta_dot, psi0=psi0,
+                      sigma_min=sigma, solutions=tuple(sols), kin=kin)
+
+
+def final_pose_error(traj: Trajectory) -> tuple[float, float]:
+    """(position error m, attitude error rad) of the integrated end pose against the path end."""
+    end = traj.segments[-1].end
+    pose = forward(traj.kin, traj.theta[-1], traj.psi0[-1], wrap=False)
+    dpsi = (pose[2] - end[2] + np.pi) % (2 * np.pi) - np.pi
+    return float(np.hypot(*(pose[:2] - end[:2]))), float(abs(dpsi))
