@@ -192,35 +192,48 @@ def pgrs_margin(an: Annulus, poses, lo: float, hi: float) -> np.ndarray:
     return np.minimum(dmin - an.r_in, an.r_out - dmax)
 
 
-def segment_in_pgrs(an: Annulus, a, b, lo: float, hi: float, *, max_depth: int = 40,
-                    samples: int = 33) -> bool:
-    """Certify that every point of the straight segment a -> b (poses) lies in PGRS[lo, hi].
+def segments_in_pgrs(an: Annulus, a, b, lo: float, hi: float, *, max_depth: int = 40,
+                     samples: int = 33) -> np.ndarray:
+    """Certify, for each straight segment a[i] -> b[i] (poses, (m, 3)), that every point of it
+    lies in PGRS[lo, hi]. Returns (m,) booleans.
 
-    Sampled margins with the Lipschitz bound K = |dp| + |l^_n| |dPsi_e| along the segment:
-    on [s_i, s_i+1] the margin is at least (m_i + m_i+1)/2 - K h / 2. Intervals that this does
-    not certify are bisected; a negative sampled margin refutes. Undecided after ``max_depth``
-    halvings counts as outside (conservative).
+    Sampled margins with the Lipschitz bound K = |dp| + |l^_n| |dPsi_e| of each segment: on
+    [s_j, s_j+1] the margin is at least (m_j + m_j+1)/2 - K h / 2. Intervals that this does not
+    certify are bisected; a negative sampled margin refutes. A segment still undecided after
+    ``max_depth`` halvings counts as outside (conservative).
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    m_seg = len(a)
     d = b - a
-    K = float(np.hypot(d[0], d[1]) + an.lipschitz_psi * abs(d[2]))
+    K = np.hypot(d[:, 0], d[:, 1]) + an.lipschitz_psi * np.abs(d[:, 2])
     s = np.linspace(0.0, 1.0, samples)
-    m = pgrs_margin(an, a + s[:, None] * d, lo, hi)
-    if np.any(m < 0):
-        return False
-    lefts, rights, ml, mr = s[:-1], s[1:], m[:-1], m[1:]
-    for _ in range(max_depth):
-        h = rights - lefts
-        bad = (ml + mr) / 2.0 < K * h / 2.0
+    m = pgrs_margin(an, a[:, None, :] + s[None, :, None] * d[:, None, :], lo, hi)  # (m, samples)
+    refuted = np.any(m < 0, axis=1)
+    seg = np.repeat(np.arange(m_seg), samples - 1)
+    lefts = np.tile(s[:-1], m_seg)
+    rights = np.tile(s[1:], m_seg)
+    ml = m[:, :-1].ravel()
+    mr = m[:, 1:].ravel()
+    for depth in range(max_depth + 1):
+        keep = ~refuted[seg]
+        bad = keep & ((ml + mr) / 2.0 < K[seg] * (rights - lefts) / 2.0)
         if not np.any(bad):
-            return True
-        lefts, rights, ml, mr = lefts[bad], rights[bad], ml[bad], mr[bad]
+            return ~refuted
+        seg, lefts, rights, ml, mr = seg[bad], lefts[bad], rights[bad], ml[bad], mr[bad]
+        if depth == max_depth:
+            break
         mid = (lefts + rights) / 2.0
-        mm = pgrs_margin(an, a + mid[:, None] * d, lo, hi)
-        if np.any(mm < 0):
-            return False
-        lefts = np.concatenate([lefts, mid])
-        rights = np.concatenate([mid, rights])
+        mm = pgrs_margin(an, a[seg] + mid[:, None] * d[seg], lo, hi)
+        np.logical_or.at(refuted, seg[mm < 0], True)
+        seg = np.concatenate([seg, seg])
+        lefts, rights = np.concatenate([lefts, mid]), np.concatenate([mid, rights])
         ml, mr = np.concatenate([ml, mm]), np.concatenate([mm, mr])
-    return False
+    undecided = np.zeros(m_seg, dtype=bool)
+    undecided[seg] = True
+    return ~refuted & ~undecided
+
+
+def segment_in_pgrs(an: Annulus, a, b, lo: float, hi: float, **kw) -> bool:
+    """:func:`segments_in_pgrs` for one segment."""
+    return bool(segments_in_pgrs(an, np.asarray(a)[None], np.asarray(b)[None], lo, hi, **kw)[0])

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .attitude import Annulus, segment_in_pgrs
+from .attitude import Annulus, segment_in_pgrs, segments_in_pgrs
 from .grid import GridSpec
 
 _OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
@@ -182,17 +182,17 @@ def _attach(grid: GridSpec, free, an: Annulus, pose, practical, rho) -> tuple[np
     """Free cells near ``pose`` that the pose sees inside the continuous PGRS, and their costs."""
     cells = _neighbourhood(grid, pose)
     cells = cells[free[cells[:, 0], cells[:, 1], cells[:, 2]]] if len(cells) else cells
-    keep, cost = [], []
-    scale = np.array([1.0, 1.0, rho])
-    for c in cells:
-        centre = grid.centre_of(c)
-        if segment_in_pgrs(an, pose, centre, *practical):
-            keep.append(c)
-            cost.append(float(np.linalg.norm((centre - pose) * scale)))
-    if not keep:
+    if len(cells) == 0:
         return np.zeros((0, 3), dtype=int), np.zeros(0)
-    order = np.lexsort(np.array(keep).T[::-1])
-    return np.array(keep)[order], np.array(cost)[order]
+    centres = grid.centre_of(cells)
+    seen = segments_in_pgrs(an, np.broadcast_to(pose, centres.shape), centres, *practical)
+    if not np.any(seen):
+        return np.zeros((0, 3), dtype=int), np.zeros(0)
+    scale = np.array([1.0, 1.0, rho])
+    keep = cells[seen]
+    cost = np.linalg.norm((centres[seen] - pose) * scale, axis=1)
+    order = np.lexsort(keep.T[::-1])
+    return keep[order], cost[order]
 
 
 @dataclass(frozen=True)
@@ -239,28 +239,26 @@ def fewest_segments(an: Annulus, points: np.ndarray, practical, rho: float) -> l
     parent = np.full(m, -1)
     layer[0], dist[0] = 0, 0.0
     frontier = [0]
-    vis_cache: dict[tuple[int, int], bool] = {}
-
-    def visible(i, j):
-        key = (i, j)
-        if key not in vis_cache:
-            vis_cache[key] = segment_in_pgrs(an, points[i], points[j], *practical)
-        return vis_cache[key]
-
     k = 0
     while frontier and layer[m - 1] < 0:
         k += 1
+        todo = np.flatnonzero(layer < 0)
+        fr = np.asarray(frontier)
+        I, J = np.meshgrid(fr, todo, indexing="ij")
+        pairs = I < J
+        I, J = I[pairs], J[pairs]
+        if len(I) == 0:
+            break
+        ok = segments_in_pgrs(an, points[I], points[J], *practical)
+        I, J = I[ok], J[ok]
+        d = dist[I] + np.linalg.norm((points[J] - points[I]) * scale, axis=1)
+        # For each newly reached point keep the shortest way in (ties: the smaller index).
+        order = np.lexsort((I, d, J))
         nxt = []
-        for j in range(1, m):
-            if layer[j] >= 0:
-                continue
-            for i in frontier:
-                if i < j and visible(i, j):
-                    d = dist[i] + float(np.linalg.norm((points[j] - points[i]) * scale))
-                    if layer[j] < 0 or d < dist[j]:
-                        layer[j], dist[j], parent[j] = k, d, i
-            if layer[j] == k:
-                nxt.append(j)
+        for i, j, dd in zip(I[order], J[order], d[order]):
+            if layer[j] < 0:
+                layer[j], dist[j], parent[j] = k, dd, i
+                nxt.append(int(j))
         frontier = nxt
     if layer[m - 1] < 0:
         return None
