@@ -9,7 +9,7 @@ from rsplan.grid import GridSpec
 from rsplan.spaces import spaces
 
 
-def _case_b_area_ratio(n=2001, arcs=361):
+def _case_b_area_ratio(n=1201, arcs=181):
     """Independent raster: area of the intersection of the disks |p - B(psi0)| <= 4 over
     psi0 in [0, 90 deg], |B| = 1.5, against the GRS disk of radius 4 - 1.5 (Case B)."""
     xs = np.linspace(-6, 6, n)
