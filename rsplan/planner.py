@@ -69,6 +69,7 @@ class Plan:
     timings_s: dict = field(default_factory=dict)
     search_expanded: int = 0
     detail: str = ""
+    cross_check: dict | None = None
 
 
 class _Clock:
@@ -100,7 +101,32 @@ def _check_in_grid(task: Task, grid: GridSpec, pose, what: str):
                         f"(+-{half[0]:g} m, +-{half[1]:g} m, +-{np.degrees(half[2]):.4f} deg); enlarge [grid] size")
 
 
-def plan(task: Task, *, compute_spaces: bool = True) -> Plan:
+CROSS_CHECK_SAMPLES_PER_JOINT = 40
+
+
+def cross_check(grid: GridSpec, kin: Kinematics, an: Annulus, psi0: float,
+                samples_per_joint: int = CROSS_CHECK_SAMPLES_PER_JOINT) -> dict:
+    """CRS(psi0) three ways: exact at cell centres, the paper's any-pose rule, and the paper's
+    Step 3 joint-space sampling; with the cells where they disagree (reported, not hidden)."""
+    from .spaces import crs, crs_any_pose, crs_sampled
+
+    exact = crs(grid, an, psi0)
+    any_pose = crs_any_pose(grid, an, psi0)
+    sampled = crs_sampled(grid, kin, psi0, samples_per_joint)
+    return {
+        "base_attitude_deg": float(np.degrees(psi0)),
+        "samples_per_joint": int(samples_per_joint),
+        "exact_cells": int(exact.sum()),
+        "any_pose_cells": int(any_pose.sum()),
+        "sampled_cells": int(sampled.sum()),
+        "sampled_missing_exact": int((exact & ~sampled).sum()),
+        "sampled_outside_exact": int((sampled & ~exact).sum()),
+        "exact_outside_any_pose": int((exact & ~any_pose).sum()),
+        "sampled_outside_any_pose": int((sampled & ~any_pose).sum()),
+    }
+
+
+def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True) -> Plan:
     """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55)."""
     clock = _Clock()
     chain = chain_from_mjmodel(load_mjmodel(task.model_path))
@@ -128,9 +154,12 @@ def plan(task: Task, *, compute_spaces: bool = True) -> Plan:
 
     sp = spaces(grid, an, practical) if compute_spaces else None
     clock.lap("spaces")
+    xc = cross_check(grid, kin, an, task.start_base_attitude) if with_cross_check else None
+    clock.lap("cross_check")
 
     def verdict(ok: bool, reason: str, **kw) -> Plan:
-        return Plan(realizable=ok, reason=reason, spaces=sp, timings_s=dict(clock.times), **base, **kw)
+        return Plan(realizable=ok, reason=reason, spaces=sp, timings_s=dict(clock.times),
+                    cross_check=xc, **base, **kw)
 
     if not s_ranges:
         return verdict(False, REASON_START_MRS)
