@@ -85,6 +85,15 @@ def build_parser() -> argparse.ArgumentParser:
 _COMMANDS: dict = {}
 
 
+def _view_builder(subparsers):
+    from .view import build
+
+    build(subparsers)
+
+
+_COMMANDS["view"] = _view_builder
+
+
 def main(argv=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
