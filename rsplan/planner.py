@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .attitude import Annulus, annulus, base_attitude_ranges, pgrs_margin, practical_range
+from .attitude import Annulus, annulus, base_attitude_ranges, pgrs_margin, practical_range, segment_in_pgrs
 from .grid import GridSpec
 from .kinematics import Kinematics, forward, make_kinematics
 from .model import Chain, chain_from_mjmodel, load_mjmodel
@@ -34,6 +34,7 @@ REASON_GOAL_PGRS = "goal outside PGRS"
 REASON_VIA_PGRS = "via pose outside PGRS"
 REASON_NO_PATH = "no connected path in PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
+REASON_ATTITUDE = "every PGRS path leaves the base limit"
 
 
 @dataclass(frozen=True)
@@ -181,8 +182,43 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
 
     free = sp.pgrs if sp is not None else spaces(grid, an, practical).pgrs
     stops = [start, *task.via, goal]
+    waypoints, expanded = _paper_path(grid, free, an, stops, practical, clock)
+    if waypoints is None:
+        return verdict(False, REASON_NO_PATH, search_expanded=expanded)
+    try:
+        traj = _timed(kin, task, waypoints)
+    except SingularityError as exc:
+        clock.lap("integration")
+        return verdict(False, REASON_SINGULAR, detail=str(exc), waypoints=waypoints,
+                       search_expanded=expanded)
+    clock.lap("integration")
+    if task.planner == "paper":
+        return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj, search_expanded=expanded)
+
+    # Attitude-aware planner: the shortest PGRS path is the answer when it already keeps the
+    # predicted base attitude inside the practical range; otherwise search for one that does.
+    if task.objective == "length" and _inside(traj, practical):
+        return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
+                       search_expanded=expanded, detail="the shortest PGRS path keeps the base inside its limits")
+    found = _attitude_path(kin, grid, free, an, task, stops, practical, clock)
+    if found is None:
+        return verdict(False, REASON_ATTITUDE, search_expanded=expanded,
+                       detail=f"no path found with the predicted base attitude inside "
+                              f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
+    waypoints, traj, exp2 = found
+    return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
+                   search_expanded=expanded + exp2)
+
+
+def _inside(traj: Trajectory, bounds) -> bool:
+    return bool(traj.psi0.min() >= bounds[0] - 1e-12 and traj.psi0.max() <= bounds[1] + 1e-12)
+
+
+def _paper_path(grid, free, an, stops, practical, clock):
+    """§III: A* legs through the stops, each cut into the fewest straight segments."""
+    lo, hi = practical
     rho = psi_scale(grid)
-    corners = [start]
+    corners = [stops[0]]
     expanded = 0
     for a, b in zip(stops[:-1], stops[1:]):
         leg, cut, tries = None, None, 0
@@ -199,8 +235,6 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                 break
             # A diagonal step between cell centres left the continuous PGRS: drop the cells of
             # the first unseen step and search again.
-            from .attitude import segment_in_pgrs
-
             for i in range(len(leg.points) - 1):
                 if not segment_in_pgrs(an, leg.points[i], leg.points[i + 1], lo, hi):
                     for p in (leg.points[i], leg.points[i + 1]):
@@ -211,10 +245,13 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
             tries += 1
         clock.lap("search")
         if leg is None or leg.points is None or cut is None:
-            return verdict(False, REASON_NO_PATH, search_expanded=expanded)
+            return None, expanded
         corners.extend(leg.points[cut[1:]])
-    waypoints = np.array(corners)
+    return np.array(corners), expanded
 
+
+def _timed(kin, task, waypoints) -> Trajectory:
+    """Quintic timing per segment (Eq. 37-40) and the integrated trajectory (Eq. 53-55)."""
     segs = []
     t0 = 0.0
     tm = task.timing
@@ -224,12 +261,52 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         prof = quintic(dist, tm.segment_duration_s, tm.interval_s, tm.a5)
         segs.append(Segment(start=a, end=b, profile=prof, t0=t0))
         t0 += tm.segment_duration_s
-    clock.lap("timing")
-    try:
-        traj = integrate(kin, segs, task.start_joints, task.start_base_attitude, tm.interval_s)
-    except SingularityError as exc:
+    return integrate(kin, segs, task.start_joints, task.start_base_attitude, tm.interval_s)
+
+
+ATTITUDE_MARGINS_DEG = (0.1, 0.3, 1.0)
+ATTITUDE_BIN_DEG = 0.25
+
+
+def _attitude_path(kin, grid, free, an, task, stops, practical, clock):
+    """Attitude-aware legs (rsplan.attitude_search), re-integrated exactly; the margin grows
+    until the exact prediction stays inside the practical range."""
+    from .attitude_search import attitude_astar, cut_with_attitude
+
+    expanded = 0
+    for margin_deg in ATTITUDE_MARGINS_DEG:
+        margin = np.radians(margin_deg)
+        theta, psi = np.asarray(task.start_joints, float), float(task.start_base_attitude)
+        corners = [stops[0]]
+        failed = False
+        for a, b in zip(stops[:-1], stops[1:]):
+            path = attitude_astar(kin, grid, free, an, a, theta, psi, b, practical, margin=margin,
+                                  bin_width=np.radians(ATTITUDE_BIN_DEG), objective=task.objective)
+            clock.lap("attitude_search")
+            if path is None:
+                failed = True
+                break
+            expanded += path.expanded
+            bounds = practical
+            if task.objective == "peak":
+                # Keep the straight cut within the peak the search achieved (plus the margin).
+                bounds = (max(practical[0], task.start_base_attitude - path.peak - margin),
+                          min(practical[1], task.start_base_attitude + path.peak + margin))
+            cut = cut_with_attitude(kin, an, path, bounds, margin=margin / 2, pgrs_range=practical)
+            clock.lap("segments")
+            corners.extend(path.points[cut[1:]])
+            theta, psi = path.theta[-1], float(path.psi0[-1])
+        if failed:
+            if margin_deg == ATTITUDE_MARGINS_DEG[0]:
+                return None
+            continue
+        waypoints = np.array(corners)
+        try:
+            traj = _timed(kin, task, waypoints)
+        except SingularityError:
+            clock.lap("integration")
+            continue
         clock.lap("integration")
-        return verdict(False, REASON_SINGULAR, detail=str(exc), waypoints=waypoints,
-                       search_expanded=expanded)
-    clock.lap("integration")
-    return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj, search_expanded=expanded)
+        if _inside(traj, practical):
+            return waypoints, traj, expanded
+    return None

@@ -15,6 +15,8 @@ from .errors import TaskError
 from .grid import GridSpec
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper planner
+OBJECTIVES = ("length", "peak")  # attitude-aware: shortest under the limit, or smallest peak
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,9 @@ class Task:
       limits: (lo, hi) allowed base attitude, rad.
       via: via poses, each (3,).
       expect: optional expected outcome, for task suites.
+      planner: "attitude" (keeps the predicted base attitude inside the practical range along
+        the whole path) or "paper" (the plain PGRS planner of §III).
+      objective: for the attitude-aware planner, "length" or "peak".
     """
 
     name: str
@@ -77,11 +82,12 @@ class Task:
     timing: TimingSpec = field(default_factory=TimingSpec)
     sim: SimSpec = field(default_factory=SimSpec)
     expect: dict = field(default_factory=dict)
-    planner: str = "paper"
+    planner: str = "attitude"
+    objective: str = "length"
 
 
 _SCHEMA = {
-    "": {"name", "model", "planner", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect"},
+    "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect"},
     "start": {"joints_deg", "base_attitude_deg"},
     "goal": {"pose"},
     "limits": {"base_attitude_deg"},
@@ -179,9 +185,12 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     model_path = (base_dir / model).resolve()
     if not model_path.is_file():
         r.fail("model", f"model file {model_path} does not exist")
-    planner = data.get("planner", "paper")
-    if planner not in ("paper",):
-        r.fail("planner", f"expected 'paper', got {planner!r}")
+    planner = data.get("planner", "attitude")
+    if planner not in PLANNERS:
+        r.fail("planner", f"expected one of {', '.join(PLANNERS)}, got {planner!r}")
+    objective = data.get("objective", "length")
+    if objective not in OBJECTIVES:
+        r.fail("objective", f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
 
     start = r.table(data, "start", required=True)
     joints = np.radians(r.vector(start, "start", "joints_deg"))
@@ -277,7 +286,8 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     return Task(name=name, model_path=model_path, source=origin, text=text, start_joints=joints,
                 start_base_attitude=psi0, goal_pose=goal_pose,
                 limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via), grid=grid,
-                timing=timing, sim=sim, expect=dict(expect), planner=planner)
+                timing=timing, sim=sim, expect=dict(expect), planner=planner,
+                objective=objective)
 
 
 def load_task(path: str | Path) -> Task:
