@@ -108,7 +108,7 @@ def write_rrd(data, path: Path) -> None:
 
     from .record import report_json
 
-    rec = rr.RecordingStream("rsplan", recording_id=f"rsplan-{data.name}", send_properties=True)
+    rec = rr.RecordingStream("rsplan", send_properties=True)  # a fresh recording id per run
     rec.save(str(path), default_blueprint=blueprint(data))
     try:
         _log_all(rr, rec, data, report_json)
@@ -121,7 +121,7 @@ def _log_all(rr, rec, data, report_json):
     rec.send_recording_name(data.name)
     rec.send_property("rsplan", rr.AnyValues(**{k.replace(" ", "_"): v for k, v in data.metadata().items()}))
     t = np.asarray(data.t, dtype=float)
-    times = rr.TimeColumn(TIMELINE, duration=t)
+    times = rr.TimeColumn(TIMELINE, duration=data.t_ns.astype("timedelta64[ns]"))
     s = data.series
 
     # --- the manipulator, geometry from the MJCF ------------------------------------------------
@@ -160,7 +160,7 @@ def _log_all(rr, rec, data, report_json):
     rec.send_columns("/rs/ee", indexes=[times], columns=rr.Transform3D.columns(translation=data.ee_rs))
 
     # --- time series -----------------------------------------------------------------------------
-    ends = rr.TimeColumn(TIMELINE, duration=np.array([t[0], t[-1]]) if len(t) else np.zeros(0))
+    ends = rr.TimeColumn(TIMELINE, duration=data.t_ns[[0, -1]].astype("timedelta64[ns]"))
     _series(rr, rec, "/plots/base_attitude/measured", times, s["base_attitude_deg"], "measured", (31, 119, 180), 2.5)
     _series(rr, rec, "/plots/base_attitude/predicted", times, s["predicted_deg"], "predicted", (255, 127, 14), 1.5)
     lo, hi = data.limits_deg
