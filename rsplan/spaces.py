@@ -117,7 +117,6 @@ def spaces(grid: GridSpec, an: Annulus, practical: tuple[float, float] | None) -
     """MRS and GRS over Psi0 in [-180 deg, 180 deg], PGRS over the practical range (Eq. 16-22)."""
     cw = cell_wrists(grid, an)
     full = grid.base_attitudes(-np.pi, np.pi)
-    mrs_c, grs_c = union_intersection(cw, an, full)
     if practical is None:
         prac = np.zeros(0)
         pgrs = np.zeros(grid.shape, dtype=bool)
@@ -125,6 +124,10 @@ def spaces(grid: GridSpec, an: Annulus, practical: tuple[float, float] | None) -
         prac = grid.base_attitudes(*practical)
         _, pg_c = union_intersection(cw, an, prac)
         pgrs = _scatter(grid, cw, pg_c)
+        # The practical range's ends need not be multiples of base_step; sample MRS and GRS
+        # at them too, so that Eq. 24 (GRS <= PGRS <= CRS(Psi0) <= MRS) holds on the grid.
+        full = np.union1d(full, prac)
+    mrs_c, grs_c = union_intersection(cw, an, full)
     return Spaces(mrs=_scatter(grid, cw, mrs_c), grs=_scatter(grid, cw, grs_c), pgrs=pgrs,
                   full_attitudes=full, practical_attitudes=prac)
 
