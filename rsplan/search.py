@@ -61,7 +61,9 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
       goals: (t, 3) goal cells; goal_costs (t,) cost from each goal cell to the true goal.
       cell_size: (3,) edge lengths of a cell in the metric space.
       goal_point: (3,) point in the metric space, in cell-index units scaled by cell_size,
-        toward which the heuristic points (default: the first goal cell).
+        toward which the heuristic points when cells are not cubes; admissible when each goal
+        cost is at least its cell's distance to goal_point (default: the nearest goal cell,
+        counting its goal cost).
     """
     nx, ny, nz = free.shape
     padded = np.zeros((nx + 2, ny + 2, nz + 2), dtype=bool)
@@ -104,7 +106,12 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
         j, k = np.divmod(r, strides[1])
         pts = np.stack([i - 1, j - 1, k - 1], axis=-1) * cell_size
         if not cube:
-            return np.linalg.norm(pts - target, axis=-1)
+            if goal_point is not None:
+                return np.linalg.norm(pts - target, axis=-1)
+            # Straight-line distance to each goal cell plus its cost: admissible with several
+            # goal cells (the distance to the first one alone is not).
+            return np.min(np.linalg.norm(pts[:, None, :] - goal_pts[None, :, :], axis=-1)
+                          + goal_costs[None, :], axis=1)
         # The 26-connected grid distance to each goal cell plus that cell's cost to the goal:
         # exact without obstacles, so admissible, and consistent as a min of consistent terms.
         return np.min(octile(pts[:, None, :] - goal_pts[None, :, :], cell_size[0])
