@@ -35,6 +35,9 @@ from .kinematics import Kinematics, forward, jacobians, wrap_angle
 from .search import _OFFSETS, _attach, octile, psi_scale
 
 
+SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have
+
+
 @dataclass(frozen=True)
 class AttitudePath:
     """A path found by the attitude-aware search.
@@ -94,9 +97,13 @@ def integrate_straight(kin: Kinematics, theta0, psi00, a, b, *, steps: int):
 
 def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, start, theta0,
                    psi0_start: float, goal, bounds: tuple[float, float], *, margin: float,
-                   bin_width: float, objective: str = "length",
+                   bin_width: float, objective: str = "length", sigma_floor: float = SIGMA_FLOOR,
                    max_expansions: int = 400_000) -> AttitudePath | None:
-    """A* over (cell, Psi0 bin) from the exact start state to the exact goal pose."""
+    """A* over (cell, Psi0 bin) from the exact start state to the exact goal pose.
+
+    States whose configuration has a smallest singular value of J_g below ``sigma_floor`` are
+    not entered: the search routes around dynamic singularities.
+    """
     lo, hi = bounds[0] + margin, bounds[1] - margin
     if not lo <= psi0_start <= hi:
         return None
@@ -210,6 +217,9 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
             nth = nth + np.linalg.solve(J.J_theta, err[..., None])[..., 0]
         else:
             nth = nth + (np.linalg.pinv(J.J_theta) @ err[..., None])[..., 0]
+        if sigma_floor > 0:
+            regular = np.linalg.svd(J.Jg, compute_uv=False)[:, -1] >= sigma_floor
+            nb, costs, nth, nps = nb[regular], costs[regular], nth[regular], nps[regular]
         for c, t_, p_, cst in zip(nb, nth, nps, costs):
             pk = max(peak, abs(float(p_) - psi0_start))
             push(tuple(int(x) for x in c), t_, float(p_), g + float(cst), pk, nid)

@@ -185,26 +185,37 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     waypoints, expanded = _paper_path(grid, free, an, stops, practical, clock)
     if waypoints is None:
         return verdict(False, REASON_NO_PATH, search_expanded=expanded)
+    singular = None
     try:
         traj = _timed(kin, task, waypoints)
     except SingularityError as exc:
-        clock.lap("integration")
-        return verdict(False, REASON_SINGULAR, detail=str(exc), waypoints=waypoints,
-                       search_expanded=expanded)
+        singular = exc
+        traj = None
     clock.lap("integration")
     if task.planner == "paper":
+        if singular is not None:
+            return verdict(False, REASON_SINGULAR, detail=str(singular), waypoints=waypoints,
+                           search_expanded=expanded)
         return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj, search_expanded=expanded)
 
     # Attitude-aware planner: the shortest PGRS path is the answer when it already keeps the
-    # predicted base attitude inside the practical range; otherwise search for one that does.
-    if task.objective == "length" and _inside(traj, practical):
+    # predicted base attitude inside the practical range (and meets no dynamic singularity);
+    # otherwise search for one that does.
+    if traj is not None and task.objective == "length" and _inside(traj, practical):
         return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
                        search_expanded=expanded, detail="the shortest PGRS path keeps the base inside its limits")
     found = _attitude_path(kin, grid, free, an, task, stops, practical, clock)
     if found is None:
-        return verdict(False, REASON_ATTITUDE, search_expanded=expanded,
-                       detail=f"no path found with the predicted base attitude inside "
-                              f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
+        why = (f"the shortest PGRS path meets a {singular}; " if singular is not None else "")
+        return verdict(False, REASON_ATTITUDE if singular is None else REASON_SINGULAR,
+                       search_expanded=expanded,
+                       detail=why + f"no path found with the predicted base attitude inside "
+                                    f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
+    if singular is not None:
+        waypoints, traj, exp2 = found
+        return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
+                       search_expanded=expanded + exp2,
+                       detail=f"the shortest PGRS path meets a {singular}; this path avoids it")
     waypoints, traj, exp2 = found
     return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
                    search_expanded=expanded + exp2)
