@@ -5,7 +5,7 @@ Samples are taken every ``record_every`` physics steps (including t = 0 and the 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,8 +29,15 @@ class SimResult:
       psi0_pred: (k,) planner's predicted base attitude, rad.
       body_pos: (k, nbody, 3) and body_quat: (k, nbody, 4, wxyz) of the chain's bodies
         (base first) for animation; site_pos: (k, 3) the end-effector site.
-      integrator, timestep_s, steps (physics steps taken), wall_s (wall time of the loop).
+      integrator, timestep_s, steps (physics steps taken), wall_s (wall time of the whole of
+        simulate(): building the plant, the control table, stepping and measuring).
       model_path: the MJCF that was executed.
+      body_names: names of the bodies in body_pos / body_quat.
+      record_every: physics steps between samples (the last sample is the final time).
+      step_max: maxima over every physics step, each (value, t_s): "linear_momentum_max" (kg m/s),
+        "angular_momentum_max" (kg m^2/s), "tilt_max" (rad), "com_drift_max" (m).
+      timings_s: wall time of each stage of simulate() (build, control, step, measure).
+      controller: how the joints were driven (kind, task gains kp / kd, torque gains).
     """
 
     t: np.ndarray
@@ -56,6 +63,10 @@ class SimResult:
     wall_s: float
     model_path: str
     body_names: tuple[str, ...] = ()
+    record_every: int = 1
+    step_max: dict = field(default_factory=dict)
+    timings_s: dict = field(default_factory=dict)
+    controller: dict = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
