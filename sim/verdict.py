@@ -1,0 +1,137 @@
+"""Pass or fail: what the measured run must show, and every failure as a readable line.
+
+A run passes when all of these hold (each is one :class:`Check`):
+
+- the measured base attitude stays inside the allowed deflection ``[limits] base_attitude_deg``
+  and inside the practical range of Eq. 20 (which lies inside the allowed deflection), as Eq. 41
+  requires along the whole path;
+- momentum stays conserved (Eq. 50-52 with zero initial momentum): max |P| <=
+  ``[sim] linear_momentum_tol`` (default 1e-6 kg m/s) and max |L| about the centre of mass <=
+  ``[sim] angular_momentum_tol`` (default 1e-6 kg m^2/s), over every physics step;
+- the end-effector follows the planned path in the centre-of-mass frame: position error <=
+  ``[sim] ee_position_tol_m`` (default 1e-3 m) and attitude error <= ``[sim] ee_attitude_tol_deg``
+  (default 0.05 deg).
+
+The defaults are those of :class:`rsplan.task.SimSpec`. They sit well above what RK4 at 1 ms
+achieves on the paper task (|P|, |L| ~ 4e-8, end-effector error ~ 4e-9 m) and far below what a
+base that is not free, or a model that differs from the planning model, produces.
+
+:func:`precheck` runs before any simulation: an unrealizable plan gets the verdict
+"unrealizable"; a plan whose *predicted* base attitude (the planner's Psi0(t), Eq. 53) already
+leaves the limits gets "fail" without being simulated.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .measure import Measured
+
+PASS, FAIL, UNREALIZABLE = "pass", "fail", "unrealizable"
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Verdict tolerances, SI units and radians."""
+
+    linear_momentum: float = 1e-6
+    angular_momentum: float = 1e-6
+    ee_position_m: float = 1e-3
+    ee_attitude: float = math.radians(0.05)
+
+    @classmethod
+    def from_spec(cls, spec) -> "Tolerances":
+        """From a task's :class:`rsplan.task.SimSpec`."""
+        return cls(linear_momentum=spec.linear_momentum_tol, angular_momentum=spec.angular_momentum_tol,
+                   ee_position_m=spec.ee_position_tol_m, ee_attitude=math.radians(spec.ee_attitude_tol_deg))
+
+
+@dataclass(frozen=True)
+class Check:
+    """One figure against its limit. ``ok`` is whether it holds; ``failure`` the line when not."""
+
+    figure: str
+    value: float
+    limit: str
+    ok: bool
+    failure: str = ""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """status: "pass", "fail" or "unrealizable"; failures: one readable line per failed figure."""
+
+    status: str
+    failures: tuple[str, ...]
+    checks: tuple[Check, ...] = ()
+    simulated: bool = True
+
+    @property
+    def passed(self) -> bool:
+        return self.status == PASS
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.4g}" if (x != 0 and (abs(x) < 1e-3 or abs(x) >= 1e4)) else f"{x:.4f}"
+
+
+def _ceiling(figure: str, value: float, limit: float, unit: str) -> Check:
+    ok = bool(value <= limit)
+    fail = "" if ok else (f"{figure} {_fmt(value)} {unit} exceeds its tolerance {_fmt(limit)} {unit} "
+                          f"by {_fmt(value - limit)} {unit} ({value / limit:.3g} times the tolerance)")
+    return Check(figure, float(value), f"<= {_fmt(limit)} {unit}", ok, fail)
+
+
+def _bounds(what: str, lo_val: float, hi_val: float, limits, practical) -> list[Check]:
+    """Base attitude extremes (rad) against the allowed deflection and the practical range.
+
+    One check per extreme; a failure names the allowed deflection when that is left, else the
+    practical range (which lies inside it).
+    """
+    d = math.degrees
+    ranges = [("allowed deflection", limits)] + ([("practical range", practical)] if practical else [])
+    limit = " and ".join(f"inside the {name} [{d(lo):.4f}, {d(hi):.4f}] deg" for name, (lo, hi) in ranges)
+    checks = []
+    for side, val in (("min", lo_val), ("max", hi_val)):
+        fig = f"{what} {side}"
+        fail = ""
+        for name, (lo, hi) in ranges:
+            by = (lo - val) if side == "min" else (val - hi)
+            if by > 0:
+                fail = (f"{fig} {d(val):.4f} deg leaves the {name} [{d(lo):.4f}, {d(hi):.4f}] deg "
+                        f"by {d(by):.4f} deg")
+                break
+        checks.append(Check(fig, float(d(val)), limit, not fail, fail))
+    return checks
+
+
+def precheck(plan) -> Verdict | None:
+    """The verdict that needs no simulation, or None when the plan must be simulated."""
+    if not plan.realizable or plan.trajectory is None:
+        why = plan.reason + (f": {plan.detail}" if getattr(plan, "detail", "") else "")
+        return Verdict(UNREALIZABLE, (f"the task is not realizable: {why}",), simulated=False)
+    psi = plan.trajectory.psi0
+    checks = _bounds("predicted base attitude", float(psi.min()), float(psi.max()),
+                     plan.task.limits, plan.practical)
+    failures = tuple(c.failure + " (planner's prediction, before simulation)" for c in checks if c.failure)
+    if failures:
+        return Verdict(FAIL, failures, tuple(checks), simulated=False)
+    return None
+
+
+def judge(plan, measured: Measured, tol: Tolerances | None = None) -> Verdict:
+    """Judge a measured run of ``plan`` (see the module docstring)."""
+    tol = Tolerances.from_spec(plan.task.sim) if tol is None else tol
+    checks = _bounds("measured base attitude", measured.base_attitude_min, measured.base_attitude_max,
+                     plan.task.limits, plan.practical)
+    checks += [
+        _ceiling("linear momentum max", measured.linear_momentum_max, tol.linear_momentum, "kg m/s"),
+        _ceiling("angular momentum max", measured.angular_momentum_max, tol.angular_momentum, "kg m^2/s"),
+        _ceiling("end-effector position error max", measured.ee_position_error_max, tol.ee_position_m, "m"),
+        _ceiling("end-effector attitude error max", float(np.degrees(measured.ee_attitude_error_max)),
+                 float(np.degrees(tol.ee_attitude)), "deg"),
+    ]
+    failures = tuple(c.failure for c in checks if c.failure)
+    return Verdict(FAIL if failures else PASS, failures, tuple(checks))
