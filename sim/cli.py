@@ -94,6 +94,15 @@ def _view_builder(subparsers):
 _COMMANDS["view"] = _view_builder
 
 
+def _run_builder(subparsers):
+    from .run import build
+
+    build(subparsers)
+
+
+_COMMANDS["run"] = _run_builder
+
+
 def main(argv=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)

@@ -1,0 +1,158 @@
+"""``rsplan run [TASK.toml] [--out DIR] [--no-record]``: plan, simulate, verify, report.
+
+1. Plan the task (the embedded paper example when none is given).
+2. :func:`sim.verdict.precheck`: an unrealizable task (exit 3), or a plan whose predicted base
+   attitude already leaves the limits (exit 1), is reported without simulating.
+3. :func:`sim.execute.simulate` with the task's ``[sim]`` settings, progress on stderr.
+4. :func:`sim.measure.measure` and :func:`sim.verdict.judge`.
+5. Recordings (``sim.record.record_run``: ``DIR/<name>.mcap`` and ``.rrd``) unless
+   ``--no-record``; their paths go into the report under ``logs``.
+6. ``DIR/<name>.json`` last, atomically: the plan report (rsplan.report.plan_report) plus
+   ``measured``, ``verdict``, ``failures`` and ``sim``. A run that stops on an error leaves nothing
+   under that name.
+
+Exit codes: 0 pass, 1 fail, 2 bad input (one line on stderr), 3 not realizable.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
+
+
+def build(subparsers):
+    """Register ``run`` on the ``rsplan`` command's subparsers."""
+    p = subparsers.add_parser("run", help="plan, simulate in MuJoCo, verify and write the run's report")
+    p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
+    p.add_argument("--out", default="logs", help="output folder (default logs/)")
+    p.add_argument("--no-record", action="store_true", help="do not write the MCAP and Rerun recordings")
+    p.set_defaults(func=cmd_run)
+
+
+class _Progress:
+    """A percentage on stderr: one updating line on a terminal, a line per quarter otherwise."""
+
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.last_quarter = -1
+        self.t0 = time.perf_counter()
+
+    def __call__(self, fraction: float, t_sim: float):
+        pct = 100.0 * fraction
+        if self.tty:
+            self.stream.write(f"\r  simulating: {pct:5.1f}%  (t = {t_sim:.2f} s)")
+            if fraction >= 1.0:
+                self.stream.write("\n")
+        else:
+            q = int(fraction * 4 + 1e-9)
+            if q > self.last_quarter:
+                self.last_quarter = q
+                self.stream.write(f"  simulating: {pct:5.1f}%  (t = {t_sim:.2f} s, "
+                                  f"{time.perf_counter() - self.t0:.2f} s wall)\n")
+        self.stream.flush()
+
+
+def sim_block(result) -> dict:
+    """The report's ``sim`` block."""
+    return {
+        "integrator": result.integrator,
+        "timestep_s": float(result.timestep_s),
+        "steps": int(result.steps),
+        "wall_s": float(result.wall_s),
+        "real_time_factor": float(result.real_time_factor),
+        "simulated_s": float(result.steps * result.timestep_s),
+        "sample_interval_s": float(result.record_every * result.timestep_s),
+        "samples": int(len(result.t)),
+        "model": result.model_path,
+        "controller": result.controller,
+        "timings_s": {k: float(v) for k, v in result.timings_s.items()},
+    }
+
+
+def run_summary(report: dict) -> str:
+    """Readable lines for the measured part of a run report."""
+    lines = []
+    m = report.get("measured")
+    if m:
+        ba = m["base_attitude_deg"]
+        pred = (report.get("predicted") or {}).get("base_attitude_deg")
+        ptxt = f" (predicted [{pred['min']:.4f}, {pred['max']:.4f}])" if pred else ""
+        lines += [
+            f"  measured base attitude: [{ba['min']:.4f}, {ba['max']:.4f}] deg{ptxt}, "
+            f"max diff from prediction {m['diff_from_predicted_deg_max']:.3g} deg, tilt max {m['tilt_deg_max']:.3g} deg",
+            f"  momentum max: |P| {m['linear_momentum_max']:.3g} kg m/s, |L| {m['angular_momentum_max']:.3g} kg m^2/s; "
+            f"CoM drift max {m['com_drift_m_max']:.3g} m",
+            f"  tracking max: joints {m['joint_error_deg_max']:.3g} deg, end-effector {m['ee_position_error_m_max']:.3g} m"
+            f" / {m['ee_attitude_error_deg_max']:.3g} deg",
+        ]
+    s = report.get("sim")
+    if s:
+        lines.append(f"  sim: {s['integrator']} at {s['timestep_s']:g} s, {s['steps']} steps, {s['wall_s']:.2f} s wall, "
+                     f"{s['real_time_factor']:.1f}x real time")
+    lines.append(f"  verdict: {report['verdict'].upper()}")
+    for f in report["failures"]:
+        lines.append(f"    - {f}")
+    for key, path in (report.get("logs") or {}).items():
+        lines.append(f"  {key}: {path}")
+    return "\n".join(lines)
+
+
+def _record(p, result, report, out_dir) -> dict:
+    try:
+        from sim.record import record_run
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("sim.record", "sim"):
+            raise
+        print("rsplan: note: recordings skipped: sim.record is not available", file=sys.stderr)
+        return {}
+    paths = record_run(p, result, report, out_dir)
+    return {k: str(v) for k, v in paths.items()}
+
+
+def cmd_run(args) -> int:
+    from rsplan.planner import plan
+    from rsplan.report import plan_report, write_json_atomic
+
+    from .cli import _load, plan_summary
+    from .execute import simulate
+    from .measure import measure
+    from .verdict import FAIL, UNREALIZABLE, judge, precheck
+
+    task = _load(args.task)
+    out_dir = Path(args.out)
+    final = out_dir / f"{task.name}.json"
+    p = plan(task)
+    report = plan_report(p)
+    report.update(measured=None, verdict=None, failures=[], sim=None)
+    print(plan_summary(report))
+
+    pre = precheck(p)
+    result = None
+    if pre is not None:
+        report["verdict"] = pre.status
+        report["failures"] = list(pre.failures)
+        report["simulated"] = False
+    else:
+        result = simulate(p, progress=_Progress())
+        measured = measure(result)
+        v = judge(p, measured)
+        report["measured"] = measured.report()
+        report["verdict"] = v.status
+        report["failures"] = list(v.failures)
+        report["simulated"] = True
+        report["sim"] = sim_block(result)
+        report["checks"] = [{"figure": c.figure, "value": c.value, "limit": c.limit, "ok": c.ok}
+                            for c in v.checks]
+    if result is not None and not args.no_record:
+        t0 = time.perf_counter()
+        report["logs"] = _record(p, result, report, out_dir)
+        report["sim"]["timings_s"]["record"] = time.perf_counter() - t0
+    write_json_atomic(final, report)
+    print(run_summary(report))
+    print(f"  report: {final}")
+    if report["verdict"] == UNREALIZABLE:
+        return EXIT_UNREALIZABLE
+    return EXIT_FAIL if report["verdict"] == FAIL else EXIT_OK
