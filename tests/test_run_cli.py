@@ -1,0 +1,124 @@
+"""``rsplan run``: exit codes, the JSON report's blocks, the gate failing, and bad input.
+
+Runs the CLI in-process (sim.cli.main) on task files written to tmp_path.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+from sim.measure import measure
+from sim_helpers import model_variant, paper_run, perturbed_base_mass, write_task
+
+MEASURED_KEYS = {"base_attitude_deg", "tilt_deg_max", "diff_from_predicted_deg_max", "linear_momentum_max",
+                 "angular_momentum_max", "com_drift_m_max", "joint_error_deg_max", "ee_position_error_m_max",
+                 "ee_attitude_error_deg_max"}
+SIM_KEYS = {"integrator", "timestep_s", "steps", "wall_s", "real_time_factor"}
+
+
+def _report(folder, name="paper-3dof"):
+    return json.loads((folder / f"{name}.json").read_text())
+
+
+def _error_lines(err: str) -> list[str]:
+    return [line for line in err.splitlines() if line.startswith("rsplan: error:")]
+
+
+def test_paper_run_passes_with_the_default_out_dir(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--no-record"]) == 0
+    out, err = capsys.readouterr()
+    rep = _report(tmp_path / "logs")
+    # The plan report of the planning issue, plus the run's blocks.
+    for key in ("name", "realizable", "reason", "vm", "start", "goal", "practical_range_deg", "cells", "path",
+                "predicted", "timings_s"):
+        assert key in rep, key
+    assert rep["verdict"] == "pass" and rep["failures"] == []
+    assert MEASURED_KEYS <= set(rep["measured"])
+    assert set(rep["measured"]["base_attitude_deg"]) == {"min", "max"}
+    assert SIM_KEYS <= set(rep["sim"])
+    assert rep["sim"]["integrator"] == "RK4" and rep["sim"]["timestep_s"] == 0.001 and rep["sim"]["steps"] == 40000
+    assert rep["sim"]["real_time_factor"] > 0
+    m, pred = rep["measured"], rep["predicted"]["base_attitude_deg"]
+    assert abs(m["base_attitude_deg"]["min"] - pred["min"]) < 1e-3
+    assert abs(m["base_attitude_deg"]["max"] - pred["max"]) < 1e-3
+    assert max(abs(m["base_attitude_deg"]["min"]), abs(m["base_attitude_deg"]["max"])) <= 3.0  # Fig. 45
+    assert m["linear_momentum_max"] < 1e-6 and m["angular_momentum_max"] < 1e-6
+    assert m["tilt_deg_max"] < 1e-6 and m["ee_position_error_m_max"] < 1e-4
+    assert "verdict: PASS" in out and "real time" in out
+    assert "simulating" in err and "100.0%" in err
+    assert [p.name for p in (tmp_path / "logs").iterdir()] == ["paper-3dof.json"]
+
+
+def test_limit_tighter_than_the_drift_fails_with_exit_1(tmp_path):
+    """[-1, 20] deg keeps the start (0 deg) inside and the task realizable, but the path's drift of
+    about -2.1 deg leaves it: reported from the prediction, before any simulation."""
+    task = write_task(tmp_path, limits=(-1.0, 20.0))
+    assert main(["run", str(task), "--out", str(tmp_path / "out"), "--no-record"]) == 1
+    rep = _report(tmp_path / "out")
+    assert rep["realizable"] is True and rep["verdict"] == "fail"
+    assert rep["simulated"] is False and rep["measured"] is None
+    assert len(rep["failures"]) == 1 and "predicted base attitude min" in rep["failures"][0]
+    assert "allowed deflection [-1.0000, 20.0000] deg" in rep["failures"][0]
+
+
+def test_perturbed_model_shows_a_prediction_error_that_fails_the_gate(tmp_path):
+    """The plan assumes a 600 kg base; the executed MJCF has 300 kg. Under a lower limit the
+    prediction keeps (-2.1157 deg) but the physics does not (about -2.138 deg), the report
+    exposes the difference and the gate fails (exit 1)."""
+    model = perturbed_base_mass(tmp_path, 300.0)
+    task = write_task(tmp_path, limits=(-2.125, 20.0), sim={"model": model})
+    assert main(["run", str(task), "--out", str(tmp_path / "out"), "--no-record"]) == 1
+    rep = _report(tmp_path / "out")
+    assert rep["simulated"] is True and rep["sim"]["model"] == str(model)
+    diff = rep["measured"]["diff_from_predicted_deg_max"]
+    paper_diff = math.degrees(measure(paper_run()).diff_from_predicted_max)
+    assert diff > 1e-2 and diff > 1e4 * paper_diff
+    assert rep["predicted"]["base_attitude_deg"]["min"] > -2.125 > rep["measured"]["base_attitude_deg"]["min"]
+    assert any(f.startswith("measured base attitude min") for f in rep["failures"])
+    assert any(f.startswith("end-effector position error max") for f in rep["failures"])
+    # Physics still conserves momentum: the model differs, the base is still free.
+    assert rep["measured"]["angular_momentum_max"] < 1e-6
+
+
+def test_unrealizable_task_exits_3(tmp_path):
+    task = write_task(tmp_path, goal=(7.5, 7.5, 0.0), planner=None)
+    assert main(["run", str(task), "--out", str(tmp_path / "out"), "--no-record"]) == 3
+    rep = _report(tmp_path / "out")
+    assert rep["verdict"] == "unrealizable" and rep["realizable"] is False and rep["measured"] is None
+
+
+@pytest.mark.parametrize("sim, text", [
+    ({"integrator": "Verlet"}, "sim.integrator"),
+    ({"timestep_s": 0.0}, "sim.timestep_s"),
+    ({"timestep_s": -0.001}, "sim.timestep_s"),
+    ({"kp": 1e9}, "diverged at t = 0.0000 s"),
+    ({"timestep_s": 2.0}, "diverged at t ="),
+    ("renamed", "do not match the plan's"),
+])
+def test_bad_input_exits_2_with_one_line_and_no_report(tmp_path, capsys, sim, text):
+    if sim == "renamed":
+        sim = {"model": model_variant(tmp_path, "renamed.xml", 'name="joint2"', 'name="elbow"')}
+    task = write_task(tmp_path, sim=sim)
+    out_dir = tmp_path / "out"
+    assert main(["run", str(task), "--out", str(out_dir), "--no-record"]) == 2
+    err = capsys.readouterr().err
+    lines = _error_lines(err)
+    assert len(lines) == 1 and text in lines[0]
+    assert "Traceback" not in err
+    assert not out_dir.exists() or list(out_dir.iterdir()) == []
+
+
+def test_recordings_are_written_before_the_report(tmp_path):
+    pytest.importorskip("sim.record")
+    assert main(["run", "--out", str(tmp_path)]) == 0
+    rep = _report(tmp_path)
+    assert set(rep["logs"]) >= {"mcap", "rrd"}
+    for path in rep["logs"].values():
+        assert Path(path).is_file() and Path(path).parent == tmp_path
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["paper-3dof.json", "paper-3dof.mcap", "paper-3dof.rrd"]
