@@ -71,6 +71,7 @@ class Plan:
     search_expanded: int = 0
     detail: str = ""
     cross_check: dict | None = None
+    eq41: dict | None = None
 
 
 class _Clock:
@@ -192,6 +193,15 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         singular = exc
         traj = None
     clock.lap("integration")
+    eq41 = None
+    if traj is not None and not _inside(traj, practical):
+        # Eq. 41: the paper's lever, a5; it cannot move the base (rsplan.drift), and says so.
+        from .drift import eq41_search
+
+        eq41 = eq41_search(kin, waypoints, task.start_joints, task.start_base_attitude, practical,
+                           duration_s=task.timing.segment_duration_s, interval_s=task.timing.interval_s)
+        base["eq41"] = eq41
+        clock.lap("eq41")
     if task.planner == "paper":
         if singular is not None:
             return verdict(False, REASON_SINGULAR, detail=str(singular), waypoints=waypoints,
