@@ -22,11 +22,12 @@ the system's linear momentum and its angular momentum about the base origin (Eq.
 base pose of the reference state is the origin with zero yaw; the dynamics of a free-floating
 system do not depend on where it is or how it is turned, so tau does not either.
 
-Why this design, by measurement on the paper task (RK4, 1 ms, 2-core machine): computed torque
-evaluated in Python at every step from the measured state, held over the step, ran at ~24x real
-time with a joint tracking error of 2e-7 rad; the precomputed feedforward with the PD inside
-MuJoCo's actuators (evaluated at every RK4 stage) stepped by ``mujoco.rollout`` runs at ~70x real
-time with 3e-9 rad. The feedforward is evaluated on a coarse grid (:data:`FF_STEP_S`) and
+Why this design, by measurement on the paper task (``benchmarks/controllers.py``; RK4, 1 ms,
+2-core machine): computed torque evaluated in Python at every step from the measured state,
+held over the step, runs at ~20x real time with a joint tracking error of 2e-7 rad; the
+precomputed feedforward with the PD inside MuJoCo's actuators (evaluated at every RK4 stage),
+stepped by ``mujoco.rollout``, runs at ~70-90x real time with 3e-9 rad. The feedforward is
+evaluated on a coarse grid (:data:`FF_STEP_S`) and
 interpolated with cubic splines per segment (the trajectory's jerk jumps at segment joins); each
 step's control uses the reference at the step's midpoint, the average time of the RK4 stages.
 

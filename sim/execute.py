@@ -239,7 +239,7 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
                 k, why = _locate(plant, d, state, ctrl_c, int(bits), s, dt, messages)
                 t_bad = k * dt
                 raise DivergenceError(
-                    f"{path.name}: the simulation diverged at t = {t_bad:.4f} s (step {k + 1} of {nsteps}): "
+                    f"{path}: the simulation diverged at t = {t_bad:.4f} s (step {k + 1} of {nsteps}): "
                     f"{why}; check [sim] timestep_s ({dt:g} s), integrator ({integrator}), kp ({kp:g}) "
                     f"and kd ({kd:g})", t_bad, why)
             # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
@@ -257,7 +257,7 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
             d.xfrc_applied[plant.base_body, 5] = float(base_disturbance_nm)
         mujoco.mj_forward(m, d)
         if _warning_count(d) or not np.all(np.isfinite(d.sensordata)):
-            raise DivergenceError(f"{path.name}: the simulation diverged at t = {nsteps * dt:.4f} s: "
+            raise DivergenceError(f"{path}: the simulation diverged at t = {nsteps * dt:.4f} s: "
                                   f"{_explain(plant, messages, d)}", nsteps * dt, "final state")
         account(np.array(d.sensordata)[None, :], state[None, :], np.array([nsteps]))
     timings["step"] = time.perf_counter() - t2

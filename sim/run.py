@@ -53,6 +53,14 @@ class _Progress:
                 self.stream.write(f"  simulating: {pct:5.1f}%  (t = {t_sim:.2f} s, "
                                   f"{time.perf_counter() - self.t0:.2f} s wall)\n")
         self.stream.flush()
+        self.open = self.tty and fraction < 1.0
+
+    def close(self):
+        """End an unfinished terminal line (a run that stops early)."""
+        if getattr(self, "open", False):
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open = False
 
 
 def sim_block(result) -> dict:
@@ -136,7 +144,11 @@ def cmd_run(args) -> int:
         report["failures"] = list(pre.failures)
         report["simulated"] = False
     else:
-        result = simulate(p, progress=_Progress())
+        progress = _Progress()
+        try:
+            result = simulate(p, progress=progress)
+        finally:
+            progress.close()
         measured = measure(result)
         v = judge(p, measured)
         report["measured"] = measured.report()

@@ -195,3 +195,18 @@ def test_the_mjcf_file_is_left_as_it_is():
     paper_run()
     raw = mujoco.MjModel.from_xml_path(str(PAPER_MJCF))
     assert raw.nu == 0 and raw.nsensor == 0
+
+
+def test_planar_base_gives_the_same_physics(tmp_path):
+    """A base on slide x, slide y and hinge z (the other base the planner accepts) is as free in
+    the plane as the free joint: the same run, to integration precision."""
+    import re
+
+    path = model_variant(tmp_path, "planar.xml", '<freejoint name="base_free"/>',
+                         '<joint name="bx" type="slide" axis="1 0 0"/><joint name="by" type="slide" axis="0 1 0"/>'
+                         '<joint name="bz" type="hinge" axis="0 0 1"/>')
+    path.write_text(re.sub(r"<keyframe>.*</keyframe>", "", path.read_text(), flags=re.S))
+    r, ref = simulate(paper_plan(), model_path=path), paper_run()
+    np.testing.assert_allclose(r.base_attitude, ref.base_attitude, atol=1e-9)
+    np.testing.assert_allclose(r.ee_pose, ref.ee_pose, atol=1e-9)
+    assert r.step_max["angular_momentum_max"][0] < 1e-6
