@@ -272,50 +272,51 @@ def write_mcap(data, path: Path) -> None:
         mom = tel["Momentum"]()
         Joints, Tracking = tel["Joints"], tel["TrackingErrors"]
 
-        pos, quat = data.rel_pos, data.rel_quat
-        ba, pred, diff, tilt = (s[k] for k in ("base_attitude_deg", "predicted_deg",
-                                               "diff_from_predicted_deg", "tilt_deg"))
-        lin, ang = s["linear_momentum"], s["angular_momentum"]
-        ln, an, cd = s["linear_momentum_norm"], s["angular_momentum_norm"], s["com_drift_m"]
-        th, thd, thr, thdr, tau = (s[k].tolist() for k in ("theta_deg", "theta_dot_deg_s", "theta_ref_deg",
-                                                         "theta_dot_ref_deg_s", "torque_nm"))
-        je = s["joint_error_deg"].tolist()
-        pe, ae = s["ee_position_error_m"], s["ee_attitude_error_deg"]
-        ers = data.ee_rs
+        # Plain Python lists: per-sample access to numpy scalars costs more than the encoding.
+        pos, quat = data.rel_pos.tolist(), data.rel_quat.tolist()
+        ba, pred, diff, tilt = (s[k].tolist() for k in ("base_attitude_deg", "predicted_deg",
+                                                        "diff_from_predicted_deg", "tilt_deg"))
+        lin, ang = s["linear_momentum"].tolist(), s["angular_momentum"].tolist()
+        ln, an, cd = (s[k].tolist() for k in ("linear_momentum_norm", "angular_momentum_norm", "com_drift_m"))
+        th, thd, thr, thdr, tau, je = (s[k].tolist() for k in ("theta_deg", "theta_dot_deg_s", "theta_ref_deg",
+                                                             "theta_dot_ref_deg_s", "torque_nm",
+                                                             "joint_error_deg"))
+        pe, ae = s["ee_position_error_m"].tolist(), s["ee_attitude_error_deg"].tolist()
+        ers = data.ee_rs.tolist()
+        stamps = [x.timestamp for x in tf.transforms] + [att.timestamp, mom.timestamp]
+        nmov = range(len(moving))
         for k in range(m):
             ns = int(t_ns[k])
-            for tr in fixed:
-                tr.timestamp.FromNanoseconds(ns)
-            for i, tr in enumerate(moving):
-                tr.timestamp.FromNanoseconds(ns)
-                p, q = pos[k, i], quat[k, i]
-                tr.translation.x, tr.translation.y, tr.translation.z = float(p[0]), float(p[1]), float(p[2])
-                tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w = (float(q[0]), float(q[1]),
-                                                                              float(q[2]), float(q[3]))
-            ee_rs.timestamp.FromNanoseconds(ns)
-            ee_rs.translation.x, ee_rs.translation.y, ee_rs.translation.z = (float(v) for v in ers[k])
+            sec, nanos = divmod(ns, 1_000_000_000)
+            for st in stamps:
+                st.seconds, st.nanos = sec, nanos
+            pk, qk = pos[k], quat[k]
+            for i in nmov:
+                tr = moving[i]
+                tv, rv = tr.translation, tr.rotation
+                tv.x, tv.y, tv.z = pk[i]
+                rv.x, rv.y, rv.z, rv.w = qk[i]
+            tv = ee_rs.translation
+            tv.x, tv.y, tv.z = ers[k]
             w.add_message(ch_tf, ns, tf.SerializeToString(), ns)
 
-            att.timestamp.FromNanoseconds(ns)
-            att.measured_deg, att.predicted_deg = float(ba[k]), float(pred[k])
-            att.diff_from_predicted_deg, att.tilt_deg = float(diff[k]), float(tilt[k])
+            att.measured_deg, att.predicted_deg = ba[k], pred[k]
+            att.diff_from_predicted_deg, att.tilt_deg = diff[k], tilt[k]
             w.add_message(ch_att, ns, att.SerializeToString(), ns)
 
-            mom.timestamp.FromNanoseconds(ns)
-            mom.linear_x_kg_m_s, mom.linear_y_kg_m_s, mom.linear_z_kg_m_s = (float(v) for v in lin[k])
-            mom.angular_x_kg_m2_s, mom.angular_y_kg_m2_s, mom.angular_z_kg_m2_s = (float(v) for v in ang[k])
-            mom.linear_norm_kg_m_s, mom.angular_norm_kg_m2_s = float(ln[k]), float(an[k])
-            mom.com_drift_m = float(cd[k])
+            mom.linear_x_kg_m_s, mom.linear_y_kg_m_s, mom.linear_z_kg_m_s = lin[k]
+            mom.angular_x_kg_m2_s, mom.angular_y_kg_m2_s, mom.angular_z_kg_m2_s = ang[k]
+            mom.linear_norm_kg_m_s, mom.angular_norm_kg_m2_s, mom.com_drift_m = ln[k], an[k], cd[k]
             w.add_message(ch_mom, ns, mom.SerializeToString(), ns)
 
             jm = Joints(angle_deg=th[k], rate_deg_s=thd[k], ref_angle_deg=thr[k], ref_rate_deg_s=thdr[k],
                         torque_nm=tau[k])
-            jm.timestamp.FromNanoseconds(ns)
+            jm.timestamp.seconds, jm.timestamp.nanos = sec, nanos
             w.add_message(ch_j, ns, jm.SerializeToString(), ns)
 
-            te = Tracking(joint_error_deg=je[k], ee_position_error_m=float(pe[k]),
-                          ee_attitude_error_deg=float(ae[k]), base_attitude_diff_deg=float(diff[k]))
-            te.timestamp.FromNanoseconds(ns)
+            te = Tracking(joint_error_deg=je[k], ee_position_error_m=pe[k], ee_attitude_error_deg=ae[k],
+                          base_attitude_diff_deg=diff[k])
+            te.timestamp.seconds, te.timestamp.nanos = sec, nanos
             w.add_message(ch_tr, ns, te.SerializeToString(), ns)
 
         end = int(t_ns[-1]) if m else 0

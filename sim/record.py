@@ -16,10 +16,12 @@ Conventions fixed here, once:
   Rerun's ``sim_time`` duration timeline).
 - Angles in the recorded series are degrees (as in the JSON report); lengths in metres.
 - Decimation: samples are taken every ``stride`` SimResult samples so that the recording rate is
-  at most ``rate_hz`` (default :data:`DEFAULT_RATE_HZ` = 50 Hz of simulation time), plus the first
-  and last samples and the samples where a reported extreme occurs (minimum and maximum of the base
-  attitude, peaks of momentum, tilt and tracking errors), so that the recorded series' extremes
-  are the report's. :func:`sample_indices` is the rule.
+  at most ``rate_hz`` (default :data:`DEFAULT_RATE_HZ` = 25 Hz of simulation time: the paper run
+  moves on quintic profiles 20 s long, so 25 Hz draws every curve smoothly while keeping the
+  recording cheap; measured cost in docs/recordings.md), plus the first and last samples and the
+  samples where a reported extreme occurs (minimum and maximum of the base attitude, peaks of
+  momentum, tilt and tracking errors), so that the recorded series' extremes are the report's.
+  :func:`sample_indices` is the rule.
 - Files are written under a temporary name in ``out_dir`` and renamed at the end; on any failure
   (or KeyboardInterrupt) the temporaries are removed and nothing appears under the final names.
 """
@@ -33,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-DEFAULT_RATE_HZ = 50.0
+DEFAULT_RATE_HZ = 25.0
 DEFAULT_MAX_PGRS_POINTS = 50_000
 SCHEMA_VERSION = 1
 

@@ -59,8 +59,11 @@ def body_paths(data) -> list[str]:
     return paths
 
 
-def blueprint(data):
-    """The default layout: the two 3D views on the left, the time series on the right."""
+def blueprint(data, *, time_panel=None):
+    """The default layout: the two 3D views on the left, the time series on the right.
+
+    ``time_panel`` replaces the default time panel (used to pose screenshots).
+    """
     import rerun.blueprint as rrb
 
     plots = rrb.Vertical(
@@ -74,13 +77,23 @@ def blueprint(data):
         ),
         row_shares=[1.2, 1.0, 1.0],
     )
+    reach = float(np.max(np.abs(data.waypoints[:, :2]))) if len(data.waypoints) else 5.0
     scenes = rrb.Vertical(
-        rrb.Spatial3DView(origin="/world", name="Manipulator (world frame)"),
-        rrb.Spatial3DView(origin="/rs", name="Representation space: PGRS and path (x, y, Ψe)"),
+        rrb.Spatial3DView(origin="/world", name="Manipulator (world frame)",
+                          eye_controls=rrb.EyeControls3D(position=[1.5, -1.0 * reach - 1, 1.0 * reach + 1],
+                                                         look_target=[1.5, 0.3, 0.0], eye_up=[0.0, 0.0, 1.0])),
+        rrb.Spatial3DView(origin="/rs", name="Representation space: PGRS and path (x, y, Ψe)",
+                          eye_controls=rrb.EyeControls3D(position=[0.0, -13.0, 9.0], look_target=[0.0, 0.0, -0.5],
+                                                         eye_up=[0.0, 0.0, 1.0])),
         rrb.TextDocumentView(origin="/run/report", name="Report"),
-        row_shares=[1.3, 1.0, 0.4],
+        row_shares=[1.4, 1.1, 0.35],
     )
-    return rrb.Blueprint(rrb.Horizontal(scenes, plots, column_shares=[1.1, 1.0]), collapse_panels=False)
+    return rrb.Blueprint(
+        rrb.Horizontal(scenes, plots, column_shares=[1.1, 1.0]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        time_panel or rrb.TimePanel(state="collapsed", timeline=TIMELINE),
+    )
 
 
 def _geom_archetype(rr, g):

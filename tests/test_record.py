@@ -20,6 +20,8 @@ from _record_fixture import report_for, simulate_plan  # noqa: E402
 mcap_reader = pytest.importorskip("mcap.reader")
 pytest.importorskip("foxglove_schemas_protobuf")
 
+from sim.record import DEFAULT_RATE_HZ  # noqa: E402
+
 NUMERIC = ("/base_attitude", "/momentum", "/joints", "/tracking")
 
 
@@ -101,14 +103,14 @@ def test_mcap_topics_and_message_counts(run, mcap_data):
     k = len(run["result"].t)
     m = int(meta["rsplan.recording"]["samples"])
     stride = int(meta["rsplan.recording"]["stride"])
-    assert k // stride <= m <= k // stride + 12  # the 50 Hz grid plus a few extreme samples
+    assert k // stride <= m <= k // stride + 12  # the 25 Hz grid plus a few extreme samples
     counts = summary.statistics.channel_message_counts
     by_topic = {c.topic: counts[cid] for cid, c in summary.channels.items()}
     assert by_topic == {"/tf": m, "/scene/robot": 1, "/scene/path": 1, "/pgrs": 1,
                         **{t: m for t in NUMERIC}}
     assert {t: len(v) for t, v in msgs.items()} == by_topic
     dt = np.diff([lt for lt, _ in msgs["/base_attitude"]]) / 1e9
-    assert np.median(dt) == pytest.approx(0.02, rel=1e-6)  # 50 Hz of simulation time
+    assert np.median(dt) == pytest.approx(1 / DEFAULT_RATE_HZ, rel=1e-6)  # 25 Hz of simulation time
 
 
 def test_mcap_timestamps_are_simulation_time_and_monotonic(run, mcap_data):
@@ -376,7 +378,7 @@ def test_decimation_keeps_the_extremes(run):
     from sim.record import sample_indices
 
     res = run["result"]
-    idx, stride = sample_indices(res, 50.0)
+    idx, stride = sample_indices(res, 25.0)
     assert np.argmin(res.base_attitude) in idx and np.argmax(res.base_attitude) in idx
     assert idx[0] == 0 and idx[-1] == len(res.t) - 1
     assert np.all(np.diff(idx) > 0)
