@@ -153,8 +153,9 @@ def load_mjmodel(path: str | Path):
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:  # mujoco raises ValueError with a multi-line message
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelError(f"{path}: MJCF does not compile: {first}") from None
+        # Its first line alone ("XML parse error 15:") loses the element and line number.
+        line = " ".join(x.strip() for x in str(exc).strip().splitlines() if x.strip()) or type(exc).__name__
+        raise ModelError(f"{path}: MJCF does not compile: {line}") from None
 
 
 def chain_from_mjmodel(model) -> Chain:

@@ -85,6 +85,20 @@ class _Clock:
         self._t = now
 
 
+def load_task_model(task: Task) -> Chain:
+    """The task's chain; a model that does not compile or has the wrong shape is a bad task
+    input, reported as one line that names the task file, its ``model`` key and the model file."""
+    from .errors import ModelError
+
+    try:
+        return chain_from_mjmodel(load_mjmodel(task.model_path))
+    except ModelError as exc:
+        msg = str(exc)
+        if not msg.startswith(str(task.model_path)):
+            msg = f"{task.model_path}: {msg}"
+        raise ModelError(f"{task.source}: model: {msg}") from None
+
+
 def check_task_against_model(task: Task, chain: Chain):
     from .errors import TaskError
 
@@ -131,7 +145,7 @@ def cross_check(grid: GridSpec, kin: Kinematics, an: Annulus, psi0: float,
 def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True) -> Plan:
     """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55)."""
     clock = _Clock()
-    chain = chain_from_mjmodel(load_mjmodel(task.model_path))
+    chain = load_task_model(task)
     check_task_against_model(task, chain)
     kin = make_kinematics(chain)
     an = annulus(kin)

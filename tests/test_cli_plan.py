@@ -1,0 +1,234 @@
+"""`rsplan plan`: exit codes, the one-line bad-input errors of issue 2 §11, and the JSON report
+contract of §10."""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rs_helpers import PAPER_MJCF, PAPER_TASK, write
+from sim.cli import main
+
+DEG = math.pi / 180
+PAPER_TEXT = PAPER_TASK.read_text().replace('"../mjcf/ffsm_3dof.xml"', f'"{PAPER_MJCF}"')
+
+SLIDE_MODEL = PAPER_MJCF.read_text().replace(
+    '<joint name="joint2" type="hinge" axis="0 0 1" pos="0 0 0"/>',
+    '<joint name="joint2" type="slide" axis="1 0 0" pos="0 0 0"/>')
+
+
+def run_plan(args, capsys, monkeypatch, cwd: Path):
+    """Run `rsplan plan ARGS` in-process from ``cwd``; (exit code, stdout, stderr)."""
+    monkeypatch.chdir(cwd)
+    rc = main(["plan", *args])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _edit(old, new, text=PAPER_TEXT):
+    assert old in text, old
+    return text.replace(old, new)
+
+
+def _model_file(tmp_path, name, text):
+    p = write(tmp_path, name, text)
+    return _edit(f'"{PAPER_MJCF}"', f'"{p}"')
+
+
+# (case, task text or a function of tmp_path giving it, the key the error must name, words)
+BAD = [
+    ("not_toml", "name = 'x'\n[start\n", None, ["not valid TOML"]),
+    ("unknown_key", "colour = 'red'\n" + PAPER_TEXT, "colour", ["unknown key"]),
+    ("missing_key", _edit("[goal]\npose = [0.0, -4.0, -90.0]", "[goal]"), "goal.pose", ["missing"]),
+    ("nan", _edit("base_attitude_deg = 0.0", "base_attitude_deg = nan"), "start.base_attitude_deg", ["finite"]),
+    ("infinite", _edit("pose = [0.0, -4.0, -90.0]", "pose = [0.0, -inf, -90.0]"), "goal.pose", ["finite"]),
+    ("goal_wrong_length", _edit("pose = [0.0, -4.0, -90.0]", "pose = [0.0, -4.0]"), "goal.pose",
+     ["expected 3 values"]),
+    ("start_joints_wrong_length", _edit("joints_deg = [30.0, 90.0, -30.0]", "joints_deg = [30.0, 90.0]"),
+     "start.joints_deg", ["expected 3 values", "got 2"]),
+    ("model_does_not_exist", _edit(f'"{PAPER_MJCF}"', '"no/such/model.xml"'), "model", ["does not exist"]),
+    ("model_wrong_shape", lambda tmp: _model_file(tmp, "slide.xml", SLIDE_MODEL), "model",
+     ["slide.xml", "joint 2", "slide joint; only hinge joints are supported"]),
+    ("model_does_not_compile", lambda tmp: _model_file(tmp, "broken.xml", "<mujoco><worldbody><bogus/>"), "model",
+     ["broken.xml", "does not compile"]),
+    ("grid_nonpositive_cells", _edit("cells = [80, 80, 80]", "cells = [80, 0, 80]"), "grid.cells", ["positive"]),
+    ("goal_outside_grid", _edit("size = [16.0, 16.0, 401.0704]", "size = [6.0, 6.0, 401.0704]"), "grid.size",
+     ["outside the grid"]),
+]
+
+
+@pytest.mark.parametrize("case,text,key,words", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, case, text, key, words):
+    text = text(tmp_path) if callable(text) else text
+    task = write(tmp_path, f"{case}.toml", text)
+    out_json = tmp_path / "out" / "report.json"
+    rc, out, err = run_plan([str(task), "--json", str(out_json)], capsys, monkeypatch, tmp_path)
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    line = lines[0]
+    assert "Traceback" not in err
+    assert line.startswith("rsplan: error: ")
+    assert str(task) in line, line  # names the file ...
+    if key is not None:
+        assert f": {key}: " in line, line  # ... and the key
+    for w in words:
+        assert w in line, (w, line)
+    assert not out_json.exists() and not out_json.parent.exists()
+    assert not (tmp_path / "logs").exists()
+
+
+def test_missing_task_file(tmp_path, capsys, monkeypatch):
+    rc, out, err = run_plan([str(tmp_path / "nope.toml")], capsys, monkeypatch, tmp_path)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "nope.toml" in err
+    assert not (tmp_path / "logs").exists()
+
+
+def test_console_script_bad_input(tmp_path):
+    """The installed entry point: exit code 2, one line, no traceback, nothing written."""
+    exe = shutil.which("rsplan", path=str(Path(sys.executable).parent))
+    cmd = [exe] if exe else [sys.executable, "-m", "sim.cli"]
+    task = write(tmp_path, "bad.toml", _edit("base_attitude_deg = 0.0", "base_attitude_deg = nan"))
+    r = subprocess.run([*cmd, "plan", str(task), "--json", str(tmp_path / "r.json")], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert "start.base_attitude_deg" in r.stderr and str(task) in r.stderr
+    assert not (tmp_path / "r.json").exists()
+
+
+# --- good runs ------------------------------------------------------------------------------------
+
+def _no_nan(s):
+    raise ValueError(f"non-finite number {s} in the report")
+
+
+def read_report(path):
+    return json.loads(Path(path).read_text(), parse_constant=_no_nan)
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    """`rsplan plan` with no task (the embedded paper example), once for the module."""
+    d = tmp_path_factory.mktemp("default")
+    mp = pytest.MonkeyPatch()
+    mp.chdir(d)
+    try:
+        import io
+        from contextlib import redirect_stderr, redirect_stdout
+
+        o, e = io.StringIO(), io.StringIO()
+        with redirect_stdout(o), redirect_stderr(e):
+            rc = main(["plan", "--json", str(d / "paper.plan.json")])
+    finally:
+        mp.undo()
+    return rc, o.getvalue(), e.getvalue(), read_report(d / "paper.plan.json")
+
+
+def test_default_plan_exits_0(default_run):
+    rc, out, err, rep = default_run
+    assert rc == 0
+    assert err == ""
+    assert "REALIZABLE" in out and "NOT REALIZABLE" not in out
+    assert rep["name"] == "paper-3dof" and rep["realizable"] is True
+
+
+def test_default_json_path(tmp_path, capsys, monkeypatch):
+    """Without --json the report goes to logs/<name>.plan.json under the working directory."""
+    rc, out, err = run_plan([str(write(tmp_path, "t.toml", PAPER_TEXT.replace("[path]\nvia = [[2.1, 0.7, -12.5363]]\n", "")))],
+                            capsys, monkeypatch, tmp_path)
+    assert rc == 0
+    rep = read_report(tmp_path / "logs" / "paper-3dof.plan.json")
+    assert rep["realizable"] is True
+    assert "logs/paper-3dof.plan.json" in out
+
+
+def _is_num(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _pose(p):
+    assert isinstance(p, list) and len(p) == 3 and all(_is_num(v) for v in p)
+
+
+def _ranges(rs):
+    assert isinstance(rs, list)
+    for r in rs:
+        assert isinstance(r, list) and len(r) == 2 and all(_is_num(v) for v in r) and -180 <= r[0] <= r[1] <= 180
+
+
+def check_contract(rep, realizable: bool):
+    for k in ("name", "realizable", "reason", "vm", "start", "goal", "practical_range_deg", "cells", "path",
+              "predicted", "timings_s"):
+        assert k in rep, k
+    assert isinstance(rep["name"], str) and rep["realizable"] is realizable and isinstance(rep["reason"], str)
+    assert _is_num(rep["vm"]["b0_m"]) and all(_is_num(x) for x in rep["vm"]["links_m"])
+    for k in ("start", "goal"):
+        _pose(rep[k]["pose"])
+        _ranges(rep[k]["base_attitude_ranges_deg"])
+    pr = rep["practical_range_deg"]
+    assert pr is None or (len(pr) == 2 and all(_is_num(v) for v in pr) and pr[0] < pr[1])
+    c = rep["cells"]
+    assert isinstance(c["total"], int)
+    for k in ("mrs", "grs", "pgrs"):
+        assert isinstance(c[k], int) and 0 <= c[k] <= c["total"]
+    assert c["grs"] <= c["pgrs"] <= c["mrs"] or pr is None
+    t = rep["timings_s"]
+    assert isinstance(t, dict) and t and all(_is_num(v) and v >= 0 for v in t.values())
+    assert {"model", "ranges", "spaces"} <= set(t)
+    if realizable:
+        path = rep["path"]
+        assert len(path["waypoints"]) >= 2
+        for w in path["waypoints"]:
+            _pose(w)
+        assert len(path["segments"]) == len(path["waypoints"]) - 1
+        for s in path["segments"]:
+            assert all(_is_num(s[k]) for k in ("d_linear_m", "d_angular_deg", "duration_s"))
+            assert len(s["coefficients"]) == 6 and all(_is_num(a) for a in s["coefficients"])
+        p = rep["predicted"]
+        assert _is_num(p["base_attitude_deg"]["min"]) and _is_num(p["base_attitude_deg"]["max"])
+        assert p["base_attitude_deg"]["min"] <= p["base_attitude_deg"]["max"]
+        assert len(p["joints_final_deg"]) == len(rep["vm"]["links_m"])
+        assert _is_num(p["min_singular_value"]) and p["min_singular_value"] > 0
+        assert pr[0] <= p["base_attitude_deg"]["min"] and p["base_attitude_deg"]["max"] <= pr[1]
+
+
+def test_report_contract_and_paper_values(default_run):
+    rep = default_run[3]
+    check_contract(rep, True)
+    assert rep["vm"]["b0_m"] == pytest.approx(10 / 7, abs=1e-12)
+    assert rep["vm"]["links_m"] == pytest.approx([122 / 63, 122 / 63, 125 / 63], abs=1e-12)
+    assert rep["start"]["pose"] == pytest.approx([2.137383, 4.629446, 90.0], abs=1e-6)
+    assert rep["goal"]["base_attitude_ranges_deg"] == [[-180.0, 180.0]]
+    assert rep["practical_range_deg"] == pytest.approx([-20.0, 20.0], abs=1e-12)
+    assert rep["cells"]["total"] == 512000
+    assert (rep["cells"]["mrs"], rep["cells"]["grs"], rep["cells"]["pgrs"]) == (158912, 33738, 71174)
+    wp = rep["path"]["waypoints"]
+    assert len(wp) == 3 and wp[1] == pytest.approx([2.1, 0.7, -12.5363], abs=1e-12)
+    assert wp[2] == pytest.approx([0.0, -4.0, -90.0], abs=1e-12)
+    assert [round(s["d_linear_m"], 4) for s in rep["path"]["segments"]] == [3.9296, 5.1478]
+    assert max(abs(rep["predicted"]["base_attitude_deg"]["min"]), abs(rep["predicted"]["base_attitude_deg"]["max"])) < 3
+
+
+@pytest.mark.parametrize("case,edit,reason", [
+    ("goal_outside_mrs", ("pose = [0.0, -4.0, -90.0]", "pose = [7.5, 0.0, 0.0]"), "goal outside MRS"),
+    ("start_attitude_excluded", ("base_attitude_deg = [-20.0, 20.0]", "base_attitude_deg = [5.0, 20.0]"),
+     "empty practical range"),
+])
+def test_unrealizable_exits_3(tmp_path, capsys, monkeypatch, case, edit, reason):
+    text = _edit(*edit).replace("[path]\nvia = [[2.1, 0.7, -12.5363]]\n", "")
+    task = write(tmp_path, f"{case}.toml", text)
+    out_json = tmp_path / f"{case}.json"
+    rc, out, err = run_plan([str(task), "--json", str(out_json)], capsys, monkeypatch, tmp_path)
+    assert rc == 3, err
+    assert err == ""
+    assert "NOT REALIZABLE" in out and reason in out
+    rep = read_report(out_json)
+    check_contract(rep, False)
+    assert rep["reason"].startswith(reason)
+    assert rep["path"] is None and rep["predicted"] is None
