@@ -1,8 +1,9 @@
 """``rsplan run [TASK.toml] [--out DIR] [--no-record]``: plan, simulate, verify, report.
 
 1. Plan the task (the embedded paper example when none is given).
-2. :func:`sim.verdict.precheck`: an unrealizable task (exit 3), or a plan whose predicted base
-   attitude already leaves the limits (exit 1), is reported without simulating.
+2. :func:`sim.verdict.precheck`: an unrealizable task (exit 3) is reported without simulating;
+   a plan whose predicted base attitude already leaves the limits is reported as such before
+   the simulation (exit 1), and simulated all the same so that the report holds the measurement.
 3. :func:`sim.execute.simulate` with the task's ``[sim]`` settings, progress on stderr.
 4. :func:`sim.measure.measure` and :func:`sim.verdict.judge`.
 5. Recordings (``sim.record.record_run``: ``DIR/<name>.mcap`` and ``.rrd``) unless
@@ -28,6 +29,8 @@ def build(subparsers):
     p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
     p.add_argument("--out", default="logs", help="output folder (default logs/)")
     p.add_argument("--no-record", action="store_true", help="do not write the MCAP and Rerun recordings")
+    p.add_argument("--planner", choices=("attitude", "paper"),
+                   help="override the task's planner: attitude-aware (default) or the plain paper planner")
     p.set_defaults(func=cmd_run)
 
 
@@ -120,51 +123,73 @@ def _record(p, result, report, out_dir) -> dict:
     return {k: str(v) for k, v in paths.items()}
 
 
-def cmd_run(args) -> int:
+def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) -> dict:
+    """Plan, simulate, judge and (optionally) record ``task``; write and return its report.
+
+    ``echo`` receives the plan summary before the simulation starts (e.g. ``print``).
+    A plan whose predicted base attitude already leaves the limits is reported as such first
+    (its failures lead the list) and then simulated all the same, so that the report also
+    holds what physics measured.
+    """
     from rsplan.planner import plan
     from rsplan.report import plan_report, write_json_atomic
 
-    from .cli import _load, plan_summary
+    from .cli import plan_summary
     from .execute import simulate
     from .measure import measure
-    from .verdict import FAIL, UNREALIZABLE, judge, precheck
+    from .verdict import FAIL, judge, precheck
 
-    task = _load(args.task)
-    out_dir = Path(args.out)
+    out_dir = Path(out_dir)
     final = out_dir / f"{task.name}.json"
     p = plan(task)
     report = plan_report(p)
-    report.update(measured=None, verdict=None, failures=[], sim=None)
-    print(plan_summary(report))
+    report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
+    if echo is not None:
+        echo(plan_summary(report))
 
     pre = precheck(p)
     result = None
     if pre is not None:
         report["verdict"] = pre.status
         report["failures"] = list(pre.failures)
-        report["simulated"] = False
-    else:
-        progress = _Progress()
-        try:
-            result = simulate(p, progress=progress)
-        finally:
-            progress.close()
+        report["predicted_leaves_limits"] = pre.status == FAIL
+        if echo is not None and pre.status == FAIL:
+            echo("  " + "\n  ".join(pre.failures))
+    if p.trajectory is not None and p.realizable:
+        result = simulate(p, progress=progress)
         measured = measure(result)
         v = judge(p, measured)
         report["measured"] = measured.report()
-        report["verdict"] = v.status
-        report["failures"] = list(v.failures)
+        report["verdict"] = FAIL if (pre is not None or not v.passed) else v.status
+        report["failures"] = list(pre.failures if pre is not None else ()) + list(v.failures)
         report["simulated"] = True
         report["sim"] = sim_block(result)
         report["checks"] = [{"figure": c.figure, "value": c.value, "limit": c.limit, "ok": c.ok}
                             for c in v.checks]
-    if result is not None and not args.no_record:
+    if result is not None and record:
         t0 = time.perf_counter()
         report["logs"] = _record(p, result, report, out_dir)
         report["sim"]["timings_s"]["record"] = time.perf_counter() - t0
     write_json_atomic(final, report)
+    return report
+
+
+def cmd_run(args) -> int:
+    from .cli import _load
+    from .verdict import FAIL, UNREALIZABLE
+
+    task = _load(args.task)
+    if getattr(args, "planner", None):
+        import dataclasses
+
+        task = dataclasses.replace(task, planner=args.planner)
+    progress = _Progress()
+    try:
+        report = run_task(task, args.out, record=not args.no_record, progress=progress, echo=print)
+    finally:
+        progress.close()
     print(run_summary(report))
-    print(f"  report: {final}")
+    print(f"  report: {Path(args.out) / (task.name + '.json')}")
     if report["verdict"] == UNREALIZABLE:
         return EXIT_UNREALIZABLE
     return EXIT_FAIL if report["verdict"] == FAIL else EXIT_OK

@@ -56,14 +56,17 @@ def test_paper_run_passes_with_the_default_out_dir(tmp_path, monkeypatch, capsys
 
 def test_limit_tighter_than_the_drift_fails_with_exit_1(tmp_path):
     """[-1, 20] deg keeps the start (0 deg) inside and the task realizable, but the path's drift of
-    about -2.1 deg leaves it: reported from the prediction, before any simulation."""
+    about -2.1 deg leaves it: reported from the prediction first, then measured by physics too."""
     task = write_task(tmp_path, limits=(-1.0, 20.0))
     assert main(["run", str(task), "--out", str(tmp_path / "out"), "--no-record"]) == 1
     rep = _report(tmp_path / "out")
     assert rep["realizable"] is True and rep["verdict"] == "fail"
-    assert rep["simulated"] is False and rep["measured"] is None
-    assert len(rep["failures"]) == 1 and "predicted base attitude min" in rep["failures"][0]
+    assert rep["predicted_leaves_limits"] is True
+    assert "predicted base attitude min" in rep["failures"][0]
     assert "allowed deflection [-1.0000, 20.0000] deg" in rep["failures"][0]
+    # The simulation still ran, and physics shows the same violation.
+    assert rep["simulated"] is True and rep["measured"]["base_attitude_deg"]["min"] < -1.0
+    assert any(f.startswith("measured base attitude min") for f in rep["failures"][1:])
 
 
 def test_perturbed_model_shows_a_prediction_error_that_fails_the_gate(tmp_path):
