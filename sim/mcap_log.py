@@ -197,7 +197,7 @@ def write_mcap(data, path: Path) -> None:
     from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
     from mcap.writer import CompressionType, Writer
 
-    from .record import report_json
+    from .record import ordinal, report_json
 
     tel = _telemetry_classes()
     t_ns = data.t_ns
@@ -233,7 +233,7 @@ def write_mcap(data, path: Path) -> None:
             "content": "PGRS cell centres (x m, y m, z = Psi_e rad) in the rs frame",
             "cells_total": data.pgrs_total, "cells_shown": len(data.pgrs_points),
             "subsampled": "true" if data.pgrs_every > 1 else "false",
-            "subsample_rule": (f"every {data.pgrs_every}th cell along x, y and Psi_e" if data.pgrs_every > 1
+            "subsample_rule": (f"every {ordinal(data.pgrs_every)} cell along x, y and Psi_e" if data.pgrs_every > 1
                                else "all cells"),
             "cell_size": ", ".join(f"{c:g}" for c in data.pgrs_cell) + " (m, m, rad)"})
         ch_att = channel("/base_attitude", tel["BaseAttitude"], {
@@ -263,7 +263,6 @@ def write_mcap(data, path: Path) -> None:
         _pose_tf(rs, off, [0, 0, 0, 1])
         ee_rs = tf.transforms.add(parent_frame_id="rs", child_frame_id="ee_rs")
         ee_rs.rotation.w = 1.0
-        fixed = [ee, rs]
 
         att = tel["BaseAttitude"]()
         att.limit_lo_deg, att.limit_hi_deg = data.limits_deg

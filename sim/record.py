@@ -43,6 +43,13 @@ SCHEMA_VERSION = 1
 _GEOM_KINDS = {2: "sphere", 3: "capsule", 4: "ellipsoid", 5: "cylinder", 6: "box"}
 
 
+def ordinal(n: int) -> str:
+    """1st, 2nd, 3rd, 4th, ... 11th, 12th, 13th, 21st."""
+    n = int(n)
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def wxyz_to_xyzw(q) -> np.ndarray:
     """MuJoCo (w, x, y, z) quaternions (..., 4) -> (x, y, z, w), the order Rerun and Foxglove use."""
     q = np.asarray(q, dtype=float)
@@ -133,14 +140,14 @@ class RunData:
             "rate_hz": f"{self.rate_hz:g}",
             "source_rate_hz": f"{self.source_rate_hz:g}",
             "stride": str(self.stride),
-            "decimation": (f"every {self.stride}th SimResult sample ({self.rate_hz:g} Hz of simulation "
+            "decimation": (f"every {ordinal(self.stride)} SimResult sample ({self.rate_hz:g} Hz of simulation "
                            "time), plus the first and last samples and those where a reported extreme "
                            "occurs (base attitude min/max, peaks of momentum, tilt and tracking errors)"),
             "quaternions": "x, y, z, w",
             "angles": "degrees in the numeric series; Psi_e in rad along z of the rs frame",
             "pgrs": (f"{len(self.pgrs_points)} of {self.pgrs_total} cells"
                      + ("" if self.pgrs_every == 1 else
-                        f", subsampled: every {self.pgrs_every}th cell along x, y and Psi_e")),
+                        f", subsampled: every {ordinal(self.pgrs_every)} cell along x, y and Psi_e")),
             "skipped_geoms": ", ".join(self.skipped_geoms) or "none",
         }
 
