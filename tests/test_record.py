@@ -17,8 +17,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from _record_fixture import report_for, simulate_plan  # noqa: E402
 
-mcap_reader = pytest.importorskip("mcap.reader")
-pytest.importorskip("foxglove_schemas_protobuf")
+import mcap.reader as mcap_reader  # noqa: E402
 
 from sim.record import DEFAULT_RATE_HZ  # noqa: E402
 
