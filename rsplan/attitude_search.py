@@ -56,6 +56,24 @@ class AttitudePath:
     peak: float
 
 
+def _det_sign(kin: Kinematics, theta, psi0) -> float:
+    """Sign of det J_g for a square J_g (n = 3), else 0 (no sign test)."""
+    if kin.n != 3:
+        return 0.0
+    return float(np.sign(np.linalg.det(jacobians(kin, theta, psi0).Jg)))
+
+
+def _regular(kin: Kinematics, Jg, sigma_floor: float, det_sign: float) -> np.ndarray:
+    """States away from dynamic singularities: sigma_min(J_g) >= floor and, for a square J_g,
+    det J_g of the start's sign. Sampled states on both sides of the singular surface can each
+    have a comfortable sigma_min while the straight motion between them crosses sigma = 0; the
+    sign test keeps the whole search on the start's side."""
+    ok = np.linalg.svd(Jg, compute_uv=False)[..., -1] >= sigma_floor
+    if det_sign != 0.0:
+        ok &= np.sign(np.linalg.det(Jg)) == det_sign
+    return ok
+
+
 def _joint_rates(kin: Kinematics, theta, psi0, dxi):
     """d theta and d Psi0 for pose steps dxi at configurations (theta, psi0), batched."""
     J = jacobians(kin, theta, psi0)
@@ -107,6 +125,7 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
     lo, hi = bounds[0] + margin, bounds[1] - margin
     if not lo <= psi0_start <= hi:
         return None
+    det_sign = _det_sign(kin, theta0, psi0_start)
     rho = psi_scale(grid)
     metric = np.array([grid.cell_size[0], grid.cell_size[1], grid.cell_size[2] * rho])
     cube = bool(np.allclose(metric, metric[0], rtol=1e-12))
@@ -218,7 +237,7 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         else:
             nth = nth + (np.linalg.pinv(J.J_theta) @ err[..., None])[..., 0]
         if sigma_floor > 0:
-            regular = np.linalg.svd(J.Jg, compute_uv=False)[:, -1] >= sigma_floor
+            regular = _regular(kin, J.Jg, sigma_floor, det_sign)
             nb, costs, nth, nps = nb[regular], costs[regular], nth[regular], nps[regular]
         for c, t_, p_, cst in zip(nb, nth, nps, costs):
             pk = max(peak, abs(float(p_) - psi0_start))
@@ -238,12 +257,14 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
 
 
 def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, *, margin: float,
-                      step_m: float = 0.05, pgrs_range=None) -> list[int]:
+                      step_m: float = 0.05, pgrs_range=None, sigma_floor: float = SIGMA_FLOOR) -> list[int]:
     """Greedy straight cut of ``path``: from the current point, the farthest point it sees inside
     the continuous PGRS[pgrs_range] with the integrated Psi0 inside [lo + margin, hi - margin]
-    of ``bounds`` (pgrs_range defaults to bounds)."""
+    of ``bounds`` (pgrs_range defaults to bounds), and the smallest singular value of J_g at
+    least ``sigma_floor`` along the way."""
     pgrs_range = bounds if pgrs_range is None else pgrs_range
     lo, hi = bounds[0] + margin, bounds[1] - margin
+    det_sign = _det_sign(kin, path.theta[0], path.psi0[0])
     pts = path.points
     m = len(pts)
     rho = 1.0
@@ -262,6 +283,9 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
         # Keep the cut's base attitude close to the searched path's at the point it jumps to:
         # the rest of the path was found feasible from that attitude, and Psi0 is path-dependent.
         ok = np.all((pss >= lo) & (pss <= hi), axis=1) & (np.abs(pss[:, -1] - path.psi0[cand]) <= margin)
+        if sigma_floor > 0 and ok.any():
+            reg = _regular(kin, jacobians(kin, ths[ok], pss[ok]).Jg, sigma_floor, det_sign)
+            ok[np.flatnonzero(ok)] = np.all(reg, axis=1)
         if not ok.any():
             ok[cand == i + 1] = True
         j_idx = int(np.max(np.flatnonzero(ok)))

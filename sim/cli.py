@@ -75,32 +75,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
     p.add_argument("--json", help="report path (default logs/<name>.plan.json)")
     p.set_defaults(func=cmd_plan)
+    import importlib
+
     for name in ("run", "view", "verify"):
-        mod = _COMMANDS.get(name)
-        if mod is not None:
-            mod(sub)
+        importlib.import_module(_COMMANDS[name]).build(sub)
     return ap
 
 
-_COMMANDS: dict = {}
-
-
-def _view_builder(subparsers):
-    from .view import build
-
-    build(subparsers)
-
-
-_COMMANDS["view"] = _view_builder
-
-
-def _run_builder(subparsers):
-    from .run import build
-
-    build(subparsers)
-
-
-_COMMANDS["run"] = _run_builder
+# Subcommands that live in their own modules: each module has build(subparsers).
+_COMMANDS = {"run": "sim.run", "view": "sim.view", "verify": "sim.verify"}
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,122 @@
+"""``rsplan verify [DIR]``: run every task of a suite in MuJoCo and check its expected outcome.
+
+Each task file carries its expectation in ``[expect]``:
+
+- ``verdict``: "pass", "fail" or "unrealizable" for the task's own planner (attitude-aware by
+  default); ``reason``: the planner's reason, when it matters.
+- ``verdict_paper`` / ``reason_paper``: the same for the plain paper planner (``--planner paper``).
+- ``failures`` / ``failures_paper``: for an expected "fail", the figures allowed to fail (each
+  failure line must name one of them, e.g. "base attitude"); any other failed figure, such as
+  momentum or end-effector error, crosses its limit unexpectedly and fails the suite.
+
+The command prints a table (verdict, predicted and measured peak |Psi0|, path length, planning
+time, for each planner), writes ``OUT/verify.json`` and exits 1 when anything differs from what
+was expected, 0 otherwise.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAIL = 0, 1
+PLANNERS = (("attitude", ""), ("paper", "_paper"))
+
+
+def build(subparsers):
+    p = subparsers.add_parser("verify", help="run every task of a suite and check the expected verdicts")
+    p.add_argument("dir", nargs="?", default="tasks", help="folder of task files (default tasks/)")
+    p.add_argument("--out", default="logs/verify", help="where the reports go (default logs/verify)")
+    p.set_defaults(func=cmd_verify)
+
+
+def _peak(block):
+    if not block:
+        return None
+    b = block["base_attitude_deg"]
+    return max(abs(b["min"]), abs(b["max"]))
+
+
+def check_one(report: dict, expect: dict, suffix: str) -> list[str]:
+    """Differences between a run report and the expectation for one planner (empty when ok)."""
+    problems = []
+    want = expect.get("verdict" + suffix)
+    if want is not None and report["verdict"] != want:
+        problems.append(f"verdict {report['verdict']!r}, expected {want!r}"
+                        + (f" ({'; '.join(report['failures'])})" if report.get("failures") else ""))
+    reason = expect.get("reason" + suffix)
+    if reason is not None and report["reason"] != reason:
+        problems.append(f"reason {report['reason']!r}, expected {reason!r}")
+    allowed = expect.get("failures" + suffix)
+    if report["verdict"] == "fail" and allowed is not None:
+        for f in report.get("failures", []):
+            if not any(a in f for a in allowed):
+                problems.append(f"unexpected failure: {f}")
+    return problems
+
+
+def verify(folder, out_dir, *, echo=print) -> tuple[list[dict], bool]:
+    from rsplan.errors import RsplanError
+    from rsplan.task import load_task
+
+    from .run import run_task
+
+    folder = Path(folder)
+    files = sorted(folder.glob("*.toml"))
+    if not files:
+        raise RsplanError(f"{folder}: no task files (*.toml)")
+    rows, ok = [], True
+    for path in files:
+        task = load_task(path)
+        for planner, suffix in PLANNERS:
+            if ("verdict" + suffix) not in task.expect:
+                continue
+            t = dataclasses.replace(task, planner=planner, name=f"{task.name}.{planner}")
+            report = run_task(t, out_dir, record=False)
+            problems = check_one(report, task.expect, suffix)
+            segs = (report.get("path") or {}).get("segments") or []
+            plan_s = sum(v for k, v in report["timings_s"].items())
+            row = {
+                "task": path.name, "planner": planner, "expected": task.expect["verdict" + suffix],
+                "verdict": report["verdict"], "reason": report["reason"],
+                "predicted_peak_deg": _peak(report.get("predicted")),
+                "measured_peak_deg": _peak(report.get("measured")),
+                "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None,
+                "segments": len(segs), "planning_s": plan_s, "problems": problems,
+            }
+            rows.append(row)
+            ok &= not problems
+            echo(format_row(row))
+    return rows, ok
+
+
+def _f(x, fmt):
+    return "-" if x is None else format(x, fmt)
+
+
+HEADER = (f"{'task':28s} {'planner':8s} {'expected':12s} {'verdict':12s} {'pred |Psi0|':>11s} "
+          f"{'meas |Psi0|':>11s} {'length m':>9s} {'segs':>4s} {'plan s':>7s}  ok")
+
+
+def format_row(r) -> str:
+    return (f"{r['task']:28s} {r['planner']:8s} {r['expected']:12s} {r['verdict']:12s} "
+            f"{_f(r['predicted_peak_deg'], '11.4f')} {_f(r['measured_peak_deg'], '11.4f')} "
+            f"{_f(r['path_length_m'], '9.4f')} {r['segments']:4d} {r['planning_s']:7.2f}  "
+            + ("yes" if not r["problems"] else "NO: " + "; ".join(r["problems"])))
+
+
+def cmd_verify(args) -> int:
+    print(HEADER)
+    rows, ok = verify(args.dir, args.out)
+    out = Path(args.out) / "verify.json"
+    from rsplan.report import write_json_atomic
+
+    write_json_atomic(out, {"suite": str(args.dir), "ok": ok, "rows": rows})
+    bad = [r for r in rows if r["problems"]]
+    print(f"verify: {len(rows) - len(bad)} as expected, {len(bad)} differ")
+    print(f"  summary: {out}")
+    if bad:
+        print("rsplan verify: " + "; ".join(f"{r['task']} ({r['planner']}): {r['problems'][0]}" for r in bad),
+              file=sys.stderr)
+    return EXIT_OK if ok else EXIT_FAIL
