@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
-from rs_helpers import MjOracle, compile_xml, paper_kin, random_chain, wrap
+from rs_helpers import MjOracle, compile_xml, paper_kin, random_chain
 from rsplan.attitude import Annulus, annulus, pgrs_margin
 from rsplan.grid import GridSpec
 from rsplan.kinematics import make_kinematics
