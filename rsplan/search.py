@@ -91,10 +91,10 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
     target = (goals[0] * cell_size) if goal_point is None else np.asarray(goal_point, float)
 
     size = flat_free.size
-    gscore = np.full(size, np.inf)
-    parent = np.full(size, -1, dtype=np.int64)
-    closed = np.zeros(size, dtype=bool)
-    # Coordinates of every padded cell in the metric space, for the heuristic.
+    # Sparse bookkeeping: A* touches a few thousand cells of a grid of ~10^5-10^6.
+    gscore: dict[int, float] = {}
+    parent: dict[int, int] = {}
+    closed = np.zeros(size, dtype=bool)  # calloc'd: free until touched
     heap: list = []
     counter = 0
 
@@ -117,56 +117,66 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
         return np.min(octile(pts[:, None, :] - goal_pts[None, :, :], cell_size[0])
                       + goal_costs[None, :], axis=1)
 
-    for s, c in zip(starts, start_costs):
-        f = to_flat(s)
-        if flat_free[f] and c < gscore[f]:
+    seeds = np.array([to_flat(st) for st in starts], dtype=np.int64)
+    seed_h = h_of(seeds)
+    for f, c, hh in zip(seeds.tolist(), start_costs.tolist(), seed_h.tolist()):
+        if flat_free[f] and c < gscore.get(f, np.inf):
             gscore[f] = c
-            heapq.heappush(heap, (c + float(h_of(np.array([f]))[0]), counter, f))
+            heapq.heappush(heap, (c + hh, -c, counter, f))
             counter += 1
     best_goal, best_total = -1, np.inf
     expanded = 0
+    inf = float("inf")
     while heap:
-        fval, _, cur = heapq.heappop(heap)
+        fval, _, _, cur = heapq.heappop(heap)
         if closed[cur]:
             continue
         if fval >= best_total:
             break
         closed[cur] = True
         expanded += 1
+        gcur = gscore[cur]
         if cur in goal_extra:
-            total = gscore[cur] + goal_extra[cur]
+            total = gcur + goal_extra[cur]
             if total < best_total:
                 best_goal, best_total = cur, total
         nb = cur + offs
         ok = flat_free[nb] & ~closed[nb]
         if not ok.any():
             continue
-        nb = nb[ok]
-        tentative = gscore[cur] + costs[ok]
-        better = tentative < gscore[nb]
-        if not better.any():
+        cand, tent = [], []
+        for node, t in zip(nb[ok].tolist(), (gcur + costs[ok]).tolist()):
+            if t < gscore.get(node, inf):
+                gscore[node] = t
+                parent[node] = cur
+                cand.append(node)
+                tent.append(t)
+        if not cand:
             continue
-        nb, tentative = nb[better], tentative[better]
-        gscore[nb] = tentative
-        parent[nb] = cur
-        fs = tentative + h_of(nb)
-        for fv, node in zip(fs.tolist(), nb.tolist()):
-            heapq.heappush(heap, (fv, counter, node))
+        fs = np.asarray(tent) + h_of(np.asarray(cand, dtype=np.int64))
+        # Ties on f go to the deeper node: 26-connected grids have many equally short paths.
+        for fv, gv, node in zip(fs.tolist(), tent, cand):
+            heapq.heappush(heap, (fv, -gv, counter, node))
             counter += 1
     if best_goal < 0:
         return SearchResult(None, expanded)
     path = [best_goal]
-    while parent[path[-1]] >= 0:
-        path.append(int(parent[path[-1]]))
+    while path[-1] in parent:
+        path.append(parent[path[-1]])
     path.reverse()
     return SearchResult(np.array([to_idx(f) for f in path], dtype=int), expanded)
 
 
 def octile(delta: np.ndarray, cell: float) -> np.ndarray:
-    """Shortest 26-connected path length over a free grid of cubes of side ``cell`` (..., 3)."""
-    d = np.sort(np.abs(delta), axis=-1) / cell  # ascending: d3 <= d2 <= d1
-    d3, d2, d1 = d[..., 0], d[..., 1], d[..., 2]
-    return cell * (np.sqrt(3.0) * d3 + np.sqrt(2.0) * (d2 - d3) + (d1 - d2))
+    """Shortest 26-connected path length over a free grid of cubes of side ``cell`` (..., 3).
+
+    With |delta| sorted as d1 >= d2 >= d3 (in cells): sqrt(3) d3 + sqrt(2) (d2 - d3) + (d1 - d2).
+    """
+    a = np.abs(delta)
+    mx = a.max(axis=-1)
+    mn = a.min(axis=-1)
+    md = a.sum(axis=-1) - mx - mn
+    return (np.sqrt(3.0) - np.sqrt(2.0)) * mn + (np.sqrt(2.0) - 1.0) * md + mx
 
 
 def _neighbourhood(grid: GridSpec, pose) -> np.ndarray:

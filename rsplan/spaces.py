@@ -102,14 +102,59 @@ class Spaces:
     practical_attitudes: np.ndarray
 
 
-def union_intersection(cw: CellWrists, an: Annulus, psi0s) -> tuple[np.ndarray, np.ndarray]:
-    """(union, intersection) of CRS over psi0s, on the candidate cells of ``cw``."""
-    union = np.zeros(len(cw.flat), dtype=bool)
-    inter = np.ones(len(cw.flat), dtype=bool)
-    for p in psi0s:
-        m = _crs_candidates(cw, an, float(p))
-        union |= m
-        inter &= m
+def spread_order(k: int) -> np.ndarray:
+    """0..k-1 reordered so that each next index is far from those already taken (ends first,
+    then midpoints, ...): intersections and unions over attitudes settle after a few of them."""
+    if k <= 2:
+        return np.arange(k)
+    order, seen = [0, k - 1], {0, k - 1}
+    step = k - 1
+    while len(order) < k:
+        step = max(step // 2, 1)
+        for i in range(step, k, step):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+    return np.array(order)
+
+
+def union_intersection(cw: CellWrists, an: Annulus, psi0s, *, union: bool = True,
+                       intersection: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(union, intersection) of CRS over psi0s, on the candidate cells of ``cw``.
+
+    Each cell is tested with exactly the expression of :func:`crs`, but only while its answer
+    can still change: the intersection drops a cell at its first miss and the union stops
+    testing a cell at its first hit. Attitudes are visited in :func:`spread_order`, so both
+    sets settle after a few attitudes; the result equals the plain loop bit for bit.
+    """
+    m = len(cw.flat)
+    psi0s = np.asarray(psi0s, dtype=float)
+    want_union, want_inter = union, intersection
+    union = np.zeros(m, dtype=bool)
+    inter = np.zeros(m, dtype=bool)
+    all_idx = np.arange(m)
+    empty = all_idx[:0]
+    i_idx = all_idx if want_inter else empty
+    u_idx = all_idx if want_union else empty
+    i_wx, i_wy, i_lo, i_hi = (a[i_idx] if not want_inter else a for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
+    u_wx, u_wy, u_lo, u_hi = (a[u_idx] if not want_union else a for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
+    for k in spread_order(len(psi0s)):
+        g = float(psi0s[k]) + an.gamma0
+        c, s_ = np.cos(g), np.sin(g)
+        if len(i_idx):
+            dot = i_wx * c + i_wy * s_
+            keep = (dot >= i_lo) & (dot <= i_hi)
+            if not keep.all():
+                i_idx, i_wx, i_wy, i_lo, i_hi = (a[keep] for a in (i_idx, i_wx, i_wy, i_lo, i_hi))
+        if len(u_idx):
+            dot = u_wx * c + u_wy * s_
+            hit = (dot >= u_lo) & (dot <= u_hi)
+            if hit.any():
+                union[u_idx[hit]] = True
+                miss = ~hit
+                u_idx, u_wx, u_wy, u_lo, u_hi = (a[miss] for a in (u_idx, u_wx, u_wy, u_lo, u_hi))
+    if len(psi0s) and want_inter:
+        inter[i_idx] = True
     return union, inter
 
 
@@ -122,7 +167,7 @@ def spaces(grid: GridSpec, an: Annulus, practical: tuple[float, float] | None) -
         pgrs = np.zeros(grid.shape, dtype=bool)
     else:
         prac = grid.base_attitudes(*practical)
-        _, pg_c = union_intersection(cw, an, prac)
+        _, pg_c = union_intersection(cw, an, prac, union=False)
         pgrs = _scatter(grid, cw, pg_c)
         # The practical range's ends need not be multiples of base_step; sample MRS and GRS
         # at them too, so that Eq. 24 (GRS <= PGRS <= CRS(Psi0) <= MRS) holds on the grid.
