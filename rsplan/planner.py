@@ -118,14 +118,27 @@ def _check_in_grid(task: Task, grid: GridSpec, pose, what: str):
 
 
 CROSS_CHECK_SAMPLES_PER_JOINT = 40
+CROSS_CHECK_SAMPLE_BUDGET = 40 ** 3  # joint-space samples of the Step 3 cross-check
+
+
+def cross_check_samples_per_joint(n: int) -> int:
+    """Samples per joint of the Step 3 cross-check: 40 (the paper's 3 joints: 64000 poses), fewer
+    for longer chains so that samples_per_joint ** n stays within CROSS_CHECK_SAMPLE_BUDGET
+    (4 joints: 15, 6 joints: 6); the report says how many were used."""
+    k = CROSS_CHECK_SAMPLES_PER_JOINT
+    while k > 2 and k ** n > CROSS_CHECK_SAMPLE_BUDGET:
+        k -= 1
+    return k
 
 
 def cross_check(grid: GridSpec, kin: Kinematics, an: Annulus, psi0: float,
-                samples_per_joint: int = CROSS_CHECK_SAMPLES_PER_JOINT) -> dict:
+                samples_per_joint: int | None = None) -> dict:
     """CRS(psi0) three ways: exact at cell centres, the paper's any-pose rule, and the paper's
     Step 3 joint-space sampling; with the cells where they disagree (reported, not hidden)."""
     from .spaces import crs, crs_any_pose, crs_sampled
 
+    if samples_per_joint is None:
+        samples_per_joint = cross_check_samples_per_joint(kin.n)
     exact = crs(grid, an, psi0)
     any_pose = crs_any_pose(grid, an, psi0)
     sampled = crs_sampled(grid, kin, psi0, samples_per_joint)
