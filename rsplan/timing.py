@@ -83,24 +83,25 @@ def quintic(distance: float, duration_s: float, interval_s: float, a5: float = 0
 
 
 def a5_nonnegative_range(distance: float, duration_s: float, interval_s: float, *,
-                         rule: str = "sum", grid: int = 2001) -> tuple[float, float]:
-    """The interval of a5 for which v(t) >= 0 on [0, t_e], found by bisection on each side.
+                         rule: str = "sum") -> tuple[float, float]:
+    """The interval of a5 for which v(t) >= 0 on [0, t_e], in closed form.
 
-    v depends linearly on a5, so the admissible set is an interval containing 0.
+    With v(0) = v'(0) = v(t_e) = v'(t_e) = 0 the quintic factors as
+    v(t) = t^2 (t_e - t)^2 (alpha + beta t) with beta = a5 and alpha = a2 / t_e^2, so v >= 0 on
+    [0, t_e] exactly when alpha >= 0 and alpha + beta t_e >= 0. Both are linear in a5 (a2 is,
+    by Eq. 39), which gives the interval; it contains 0 for a positive distance. The ends are
+    pulled in by 1e-9 (relative) so that, after rounding, v >= 0 still holds at them.
     """
-    t = np.linspace(0.0, duration_s, grid)
-
-    def ok(a5):
-        return bool(np.all(quintic(distance, duration_s, interval_s, a5, rule=rule).velocity(t)
-                           >= -1e-12 * max(distance, 1e-300)))
-
-    def edge(sign):
-        lo, hi = 0.0, 1e-12
-        while ok(sign * hi) and hi < 1e6:
-            lo, hi = hi, hi * 2
-        for _ in range(80):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if ok(sign * mid) else (lo, mid)
-        return sign * lo
-
-    return edge(-1.0), edge(1.0)
+    a2_0 = quintic(distance, duration_s, interval_s, 0.0, rule=rule).coefficients[2]
+    da2 = quintic(distance, duration_s, interval_s, 1.0, rule=rule).coefficients[2] - a2_0
+    te = float(duration_s)
+    lo, hi = -np.inf, np.inf
+    for p, q in ((a2_0, da2), (a2_0 / te ** 2, da2 / te ** 2 + te)):  # p + q a5 >= 0
+        if q > 0:
+            lo = max(lo, -p / q)
+        elif q < 0:
+            hi = min(hi, -p / q)
+        elif p < 0:
+            return (np.nan, np.nan)
+    shrink = 1.0 - 1e-9
+    return float(lo * shrink if lo < 0 else lo / shrink), float(hi * shrink if hi > 0 else hi / shrink)

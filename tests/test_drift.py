@@ -101,8 +101,8 @@ def test_a5_range_ends_keep_v_nonnegative_and_just_beyond_do_not(d):
 @pytest.mark.parametrize("d", DISTANCES)
 def test_a5_range_ends_match_the_closed_form_edges(d):
     """v = t^2 (te - t)^2 (alpha + beta t) and (alpha, beta) are affine in a5, so the exact edges
-    are where alpha = 0 or alpha + beta te = 0. Measured: the bisection's ends lie 0.1004 % outside
-    them (e.g. +-3.7538e-6 against the exact +-3.75e-6 for d = 4 m)."""
+    are where alpha = 0 or alpha + beta te = 0 (a5_nonnegative_range now uses that closed form;
+    its former bisection on a 2001-point grid put the ends 0.1 % outside)."""
     te, dt = 20.0, 0.05
     lo, hi = a5_nonnegative_range(d, te, dt)
     f0 = _v_over_double_roots(quintic(d, te, dt, 0.0).coefficients, te)[0]
@@ -113,13 +113,10 @@ def test_a5_range_ends_match_the_closed_form_edges(d):
         edges.append(-g0 / g1)
     exact_lo, exact_hi = min(edges), max(edges)
     assert exact_lo < 0 < exact_hi
-    assert abs(lo - exact_lo) <= 2e-3 * abs(exact_lo)
-    assert abs(hi - exact_hi) <= 2e-3 * abs(exact_hi)
+    assert abs(lo - exact_lo) <= 1e-7 * abs(exact_lo)
+    assert abs(hi - exact_hi) <= 1e-7 * abs(exact_hi)
 
 
-@pytest.mark.xfail(strict=True, reason="a5_nonnegative_range bisects on a 2001-point grid: its ends "
-                   "lie ~0.1 % beyond the exact edges, where v dips to -2e-10 m/s within 7 ms of "
-                   "a segment end (rsplan/timing.py; closed form: v = t^2 (te-t)^2 (alpha + beta t))")
 @pytest.mark.parametrize("d", DISTANCES[:1])
 def test_a5_range_ends_keep_v_nonnegative_exactly(d):
     lo, hi = a5_nonnegative_range(d, 20.0, 0.05)
