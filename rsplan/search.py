@@ -180,7 +180,8 @@ def octile(delta: np.ndarray, cell: float) -> np.ndarray:
 
 
 def _neighbourhood(grid: GridSpec, pose) -> np.ndarray:
-    """Cells whose centres are within one cell of ``pose`` on every axis (up to 27)."""
+    """The 4 x 4 x 4 block of cells around ``pose`` (up to 64): every cell whose centre lies
+    within 1.5 cells of the pose on each axis."""
     idx = np.floor((np.asarray(pose) + np.asarray(grid.size) / 2.0) / grid.cell_size - 0.5).astype(int)
     cand = np.array([(idx[0] + i, idx[1] + j, idx[2] + k)
                      for i in (0, 1) for j in (0, 1) for k in (0, 1)] +
@@ -244,10 +245,11 @@ def search_leg(grid: GridSpec, free: np.ndarray, an: Annulus, start, goal, pract
 def fewest_segments(an: Annulus, points: np.ndarray, practical, rho: float) -> list[int] | None:
     """Indices into ``points`` of the fewest straight segments that stay in the continuous PGRS.
 
-    Breadth-first over the path's points: layer k holds the points reachable with k segments.
-    Among cuts with the fewest segments, the shortest (in the search metric) is kept.
-    Returns None when two consecutive points do not see each other (the cell path is not
-    continuously connected there).
+    Breadth-first over the path's points: layer k holds the points reachable with k segments
+    (segments only go forward along the path). Among cuts with the fewest segments, the
+    shortest (in the search metric) is kept. Returns None when the last point cannot be reached
+    at all, e.g. when a diagonal step between two cell centres leaves the continuous PGRS and
+    no longer segment jumps over it.
     """
     m = len(points)
     scale = np.array([1.0, 1.0, rho])
