@@ -38,9 +38,15 @@ def _peak(block):
     return max(abs(b["min"]), abs(b["max"]))
 
 
+EXPECT_KEYS = {k + s for k in ("verdict", "reason", "failures") for _, s in PLANNERS}
+
+
 def check_one(report: dict, expect: dict, suffix: str) -> list[str]:
-    """Differences between a run report and the expectation for one planner (empty when ok)."""
-    problems = []
+    """Differences between a run report and the expectation for one planner (empty when ok).
+
+    An unknown ``[expect]`` key (a misspelling would check nothing) is a problem too."""
+    problems = [f"unknown [expect] key {k!r} (expected one of: {', '.join(sorted(EXPECT_KEYS))})"
+                for k in sorted(set(expect) - EXPECT_KEYS)]
     want = expect.get("verdict" + suffix)
     if want is not None and report["verdict"] != want:
         problems.append(f"verdict {report['verdict']!r}, expected {want!r}"
@@ -49,6 +55,8 @@ def check_one(report: dict, expect: dict, suffix: str) -> list[str]:
     if reason is not None and report["reason"] != reason:
         problems.append(f"reason {report['reason']!r}, expected {reason!r}")
     allowed = expect.get("failures" + suffix)
+    if isinstance(allowed, str):
+        allowed = [allowed]  # one figure; iterating its characters would let any failure through
     if report["verdict"] == "fail" and allowed is not None:
         for f in report.get("failures", []):
             if not any(a in f for a in allowed):
