@@ -38,6 +38,8 @@ class Kinematics:
     vm: VirtualManipulator
     w: np.ndarray
     T: np.ndarray
+    hA: np.ndarray | None = None
+    hB: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -60,7 +62,12 @@ def make_kinematics(chain: Chain) -> Kinematics:
     T = np.zeros((n + 1, n))
     for l_ in range(1, n + 1):
         T[l_, :l_] = chain.signs[:l_]
-    return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T)
+    # h_l = I_l + sum_k (hA[k, l] cos(phi_l - phi_k) + hB[k, l] sin(phi_l - phi_k)), see
+    # generalized_jacobian: hA[k, l] = sum_i m_i w_ik . w_il, hB[k, l] = -sum_i m_i w_ik x w_il.
+    m = chain.masses
+    hA = np.einsum("i,ikd,ild->kl", m, w, w)
+    hB = -np.einsum("i,ik,il->kl", m, w[..., 0], w[..., 1]) + np.einsum("i,ik,il->kl", m, w[..., 1], w[..., 0])
+    return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T, hA=hA, hB=hB)
 
 
 def link_angles(kin: Kinematics, theta, psi0) -> np.ndarray:
@@ -152,6 +159,61 @@ def jacobians(kin: Kinematics, theta, psi0) -> Jacobians:
     dphi = kin.T + np.ones((n + 1, 1)) * Jbm_psi[..., None, :]  # (..., k, n)
     Jbm_v = S0 @ dphi
     return Jacobians(Jg=Jg, Jbm_psi=Jbm_psi, Jbm_v=Jbm_v, J_psi=J_psi, J_theta=J_theta)
+
+
+def generalized_jacobian(kin: Kinematics, theta, psi0) -> tuple[np.ndarray, np.ndarray]:
+    """(J_g (..., 3, n), J_bm_psi (..., n)) as in :func:`jacobians`, in fewer operations.
+
+    The angular-momentum weights h_l = I_l + sum_i m_i r_i . V_il of :func:`jacobians` are
+    written with the constant matrices of :func:`make_kinematics`: since
+    (R(phi_k) u) . (R(phi_l) v) = cos(phi_l - phi_k) u . v - sin(phi_l - phi_k) u x v,
+    h_l = I_l + sum_k (hA[k, l] cos(phi_l - phi_k) + hB[k, l] sin(phi_l - phi_k)), which depends on
+    theta only (a turn of the whole system changes no h_l). For the grid-wide checks of
+    :mod:`rsplan.constraints`, where :func:`jacobians` is the slow part.
+    """
+    chain = kin.chain
+    n = chain.n
+    phi = link_angles(kin, theta, psi0)  # (..., n+1)
+    # With c_k = cos phi_k, s_k = sin phi_k the angle-difference formulas give
+    # h = I + c * (c hA - s hB) + s * (s hA + c hB) (matrix products over k).
+    c, s = np.cos(phi), np.sin(phi)
+    h = chain.inertias + c * (c @ kin.hA - s @ kin.hB) + s * (s @ kin.hA + c @ kin.hB)
+    Jbm_psi = -(h @ kin.T) / h.sum(axis=-1)[..., None]
+    v = kin.vm.vectors
+    px = c * v[:, 0] - s * v[:, 1]  # the rotated VM vectors (..., k)
+    py = s * v[:, 0] + c * v[:, 1]
+    # d p_e / d theta_j = s_j sum_{k >= j} S R(phi_k) vm_k and d p_e / d Psi0 = the sum over all k;
+    # d Psi_e / d theta_j = s_j and d Psi_e / d Psi0 = 1.
+    tx = np.cumsum(px[..., ::-1], axis=-1)[..., ::-1]
+    ty = np.cumsum(py[..., ::-1], axis=-1)[..., ::-1]
+    Jg = np.empty(phi.shape[:-1] + (3, n))
+    Jg[..., 0, :] = -ty[..., 1:] * chain.signs - ty[..., :1] * Jbm_psi
+    Jg[..., 1, :] = tx[..., 1:] * chain.signs + tx[..., :1] * Jbm_psi
+    Jg[..., 2, :] = chain.signs + Jbm_psi
+    return Jg, Jbm_psi
+
+
+def smallest_singular_value(J) -> np.ndarray:
+    """Smallest singular value of (..., 3, n) matrices with n >= 3, in closed form.
+
+    sigma_min^2 is the smallest eigenvalue of the symmetric 3x3 G = J J^T, from the
+    trigonometric solution of its characteristic cubic (eigenvalues 2 sqrt(p/3) cos(...) +
+    tr G / 3). Absolute error about 1e-15 times the largest eigenvalue: far below the margins
+    it is compared with. Batched; numpy's SVD is ~10x slower on 3x3 stacks.
+    """
+    J = np.asarray(J, dtype=float)
+    G = J @ np.swapaxes(J, -1, -2)
+    q = np.trace(G, axis1=-2, axis2=-1) / 3.0
+    a, b, c = G[..., 0, 0] - q, G[..., 1, 1] - q, G[..., 2, 2] - q
+    d, e, f = G[..., 0, 1], G[..., 0, 2], G[..., 1, 2]
+    p2 = (a * a + b * b + c * c + 2.0 * (d * d + e * e + f * f)) / 6.0
+    p = np.sqrt(p2)
+    det = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(p > 0, det / (2.0 * p2 * p), 0.0)
+    ang = np.arccos(np.clip(r, -1.0, 1.0)) / 3.0
+    lam_min = q + 2.0 * p * np.cos(ang + 2.0 * np.pi / 3.0)
+    return np.sqrt(np.maximum(lam_min, 0.0))
 
 
 def angular_momentum_inertia(kin: Kinematics, theta, psi0):

@@ -35,6 +35,10 @@ REASON_VIA_PGRS = "via pose outside PGRS"
 REASON_NO_PATH = "no connected path in PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
 REASON_ATTITUDE = "every PGRS path leaves the base limit"
+REASON_START_SIGMA = "start below the singular-value margin"
+REASON_GOAL_SIGMA = "goal below the singular-value margin"
+REASON_VIA_SIGMA = "via pose below the singular-value margin"
+REASON_SIGMA_PATH = "the path leaves the singular-value margin"
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,8 @@ class Plan:
       trajectory: the integrated trajectory, or None.
       timings_s: wall time of each stage.
       search_expanded: cells expanded by A* over all legs.
+      constraints: what the task's [constraints] did (rsplan.constraints): the singular-value
+        margin asked for, the cells it removed, and the margin the trajectory kept.
     """
 
     task: Task
@@ -72,6 +78,7 @@ class Plan:
     detail: str = ""
     cross_check: dict | None = None
     eq41: dict | None = None
+    constraints: dict | None = None
 
 
 class _Clock:
@@ -186,9 +193,17 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     xc = cross_check(grid, kin, an, task.start_base_attitude) if with_cross_check else None
     clock.lap("cross_check")
 
+    sigma_req = float(task.constraints.min_singular_value)
+    cons: dict = {"min_singular_value": sigma_req}
+
     def verdict(ok: bool, reason: str, **kw) -> Plan:
+        traj_ = kw.get("trajectory")
+        if traj_ is not None:
+            i = int(np.argmin(traj_.sigma_min))
+            cons.update(path_min_singular_value=float(traj_.sigma_min[i]), t_of_path_min_s=float(traj_.t[i]),
+                        margin_kept=float(traj_.sigma_min[i] - sigma_req))
         return Plan(realizable=ok, reason=reason, spaces=sp, timings_s=dict(clock.times),
-                    cross_check=xc, **base, **kw)
+                    cross_check=xc, constraints=dict(cons), **base, **kw)
 
     if not s_ranges:
         return verdict(False, REASON_START_MRS)
@@ -210,7 +225,14 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
 
     free = sp.pgrs if sp is not None else spaces(grid, an, practical).pgrs
     stops = [start, *task.via, goal]
-    waypoints, expanded = _paper_path(grid, free, an, stops, practical, clock)
+    cell_checked = False
+    if sigma_req > 0:
+        found = _singular_margin(kin, grid, free, task, stops, practical, sp, sigma_req, cons)
+        clock.lap("constraints")
+        if isinstance(found, tuple):
+            return verdict(False, found[0], detail=found[1])
+        free, cell_checked = found, cons["applied_to_grid"]
+    waypoints, expanded = _paper_path(grid, free, an, stops, practical, clock, cell_checked=cell_checked)
     if waypoints is None:
         return verdict(False, REASON_NO_PATH, search_expanded=expanded)
     singular = None
@@ -229,25 +251,36 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                            duration_s=task.timing.segment_duration_s, interval_s=task.timing.interval_s)
         base["eq41"] = eq41
         clock.lap("eq41")
+    keeps = traj is not None and _keeps_margin(traj, sigma_req)
     if task.planner == "paper":
         if singular is not None:
             return verdict(False, REASON_SINGULAR, detail=str(singular), waypoints=waypoints,
                            search_expanded=expanded)
+        if not keeps:
+            return verdict(False, REASON_SIGMA_PATH, detail=_margin_detail(traj, sigma_req),
+                           waypoints=waypoints, search_expanded=expanded)
         return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj, search_expanded=expanded)
 
     # Attitude-aware planner: the shortest PGRS path is the answer when it already keeps the
     # predicted base attitude inside the practical range (and meets no dynamic singularity);
     # otherwise search for one that does.
-    if traj is not None and task.objective == "length" and _inside(traj, practical):
+    if traj is not None and task.objective == "length" and _inside(traj, practical) and keeps:
         return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
                        search_expanded=expanded, detail="the shortest PGRS path keeps the base inside its limits")
-    found = _attitude_path(kin, grid, free, an, task, stops, practical, clock)
+    found = _attitude_path(kin, grid, free, an, task, stops, practical, clock, sigma_req=sigma_req)
     if found is None:
         why = (f"the shortest PGRS path meets a {singular}; " if singular is not None else "")
+        margin_only = singular is None and traj is not None and _inside(traj, practical) and not keeps
+        if margin_only:
+            return verdict(False, REASON_SIGMA_PATH, search_expanded=expanded,
+                           detail=f"the shortest PGRS path: {_margin_detail(traj, sigma_req)}; no path found "
+                                  f"that keeps sigma_min(J_g) >= {sigma_req:g} and the base inside "
+                                  f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
         return verdict(False, REASON_ATTITUDE if singular is None else REASON_SINGULAR,
                        search_expanded=expanded,
                        detail=why + f"no path found with the predicted base attitude inside "
-                                    f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
+                                    f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg"
+                              + (f" and sigma_min(J_g) >= {sigma_req:g}" if sigma_req > 0 else ""))
     if singular is not None:
         waypoints, traj, exp2 = found
         return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
@@ -262,8 +295,73 @@ def _inside(traj: Trajectory, bounds) -> bool:
     return bool(traj.psi0.min() >= bounds[0] - 1e-12 and traj.psi0.max() <= bounds[1] + 1e-12)
 
 
-def _paper_path(grid, free, an, stops, practical, clock):
-    """§III: A* legs through the stops, each cut into the fewest straight segments."""
+def _keeps_margin(traj: Trajectory, sigma_req: float) -> bool:
+    """The trajectory's samples keep sigma_min(J_g) >= sigma_req (always, when it is off)."""
+    return sigma_req <= 0 or bool(traj.sigma_min.min() >= sigma_req)
+
+
+def _margin_detail(traj: Trajectory, sigma_req: float) -> str:
+    i = int(np.argmin(traj.sigma_min))
+    return (f"smallest singular value of J_g {traj.sigma_min[i]:.4g} at t = {traj.t[i]:.3f} s, "
+            f"below the margin {sigma_req:g}")
+
+
+def _singular_margin(kin, grid, free, task, stops, practical, sp, sigma_req, cons):
+    """[constraints] min_singular_value (rsplan.constraints): the start configuration exactly,
+    then for 3 joints the goal and via poses and the PGRS cells on the start's elbow branch at
+    every attitude sample of the practical range. Returns the free space left, or
+    (reason, detail) when the start, goal or a via pose breaks the margin."""
+    from .constraints import GRID_RULE, PATH_RULE, apply_singular_margin, pose_sigma_min, sigma_min_of
+    from .ik import elbow_of
+
+    s0 = float(sigma_min_of(kin, task.start_joints, task.start_base_attitude))
+    cons["start_singular_value"] = s0
+    if s0 < sigma_req:
+        return (REASON_START_SIGMA, f"smallest singular value of J_g at the start {s0:.4g} < {sigma_req:g}")
+    attitudes = sp.practical_attitudes if sp is not None else grid.base_attitudes(*practical)
+    grid_rule = kin.n == 3
+    cons.update(applied_to_grid=grid_rule, rule=GRID_RULE if grid_rule else PATH_RULE.format(n=kin.n))
+    if grid_rule:
+        elbow = float(elbow_of(kin, task.start_joints))
+        cons["elbow"] = elbow
+        for what, reason, pose in [("goal", REASON_GOAL_SIGMA, stops[-1])] + [
+                (f"via pose {i + 1}", REASON_VIA_SIGMA, v) for i, v in enumerate(stops[1:-1])]:
+            sg = float(pose_sigma_min(kin, pose, attitudes, elbow)[0])
+            cons[f"{what.replace(' ', '_')}_singular_value_min"] = sg
+            if sg < sigma_req:
+                return (reason, f"smallest singular value of J_g at the {what} {sg:.4g} < {sigma_req:g} "
+                                "(start's elbow branch, over the practical range)")
+    res = apply_singular_margin(kin, grid, free, attitudes, sigma_req, task.start_joints)
+    cons["cells_removed"] = res.removed
+    return res.free
+
+
+def _refine_cut(grid, free, points, cut):
+    """Split the segments of a cut that leave the ``free`` cells (rsplan.constraints
+    segment_in_free) at the middle of their run of path points, until every one stays in."""
+    from .constraints import segment_in_free
+
+    out = [cut[0]]
+
+    def add(i, j):
+        if j == i + 1 or segment_in_free(grid, free, points[i], points[j]):
+            out.append(j)
+            return
+        k = (i + j) // 2
+        add(i, k)
+        add(k, j)
+
+    for i, j in zip(cut[:-1], cut[1:]):
+        add(i, j)
+    return out
+
+
+def _paper_path(grid, free, an, stops, practical, clock, *, cell_checked: bool = False):
+    """§III: A* legs through the stops, each cut into the fewest straight segments.
+
+    ``cell_checked``: ``free`` is PGRS with cells removed by a constraint (rsplan.constraints);
+    the straight cut, which sees only the continuous PGRS, is then split until every segment
+    stays in free cells."""
     lo, hi = practical
     rho = psi_scale(grid)
     corners = [stops[0]]
@@ -278,6 +376,8 @@ def _paper_path(grid, free, an, stops, practical, clock):
                 break
             clock.lap("search")
             cut = fewest_segments(an, leg.points, practical, rho)
+            if cut is not None and cell_checked:
+                cut = _refine_cut(grid, blocked, leg.points, cut)
             clock.lap("segments")
             if cut is not None:
                 break
@@ -316,10 +416,14 @@ ATTITUDE_MARGINS_DEG = (0.1, 0.3, 1.0)
 ATTITUDE_BIN_DEG = 0.25
 
 
-def _attitude_path(kin, grid, free, an, task, stops, practical, clock):
+def _attitude_path(kin, grid, free, an, task, stops, practical, clock, *, sigma_req: float = 0.0):
     """Attitude-aware legs (rsplan.attitude_search), re-integrated exactly; the margin grows
-    until the exact prediction stays inside the practical range."""
-    from .attitude_search import attitude_astar, cut_with_attitude
+    until the exact prediction stays inside the practical range. With a singular-value margin
+    (``sigma_req`` > 0) the search and the cut enter no configuration below it, and the exact
+    trajectory must keep it too."""
+    from .attitude_search import SIGMA_FLOOR, attitude_astar, cut_with_attitude
+
+    floor = max(SIGMA_FLOOR, sigma_req)
 
     expanded = 0
     for margin_deg in ATTITUDE_MARGINS_DEG:
@@ -329,7 +433,8 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock):
         failed = False
         for a, b in zip(stops[:-1], stops[1:]):
             path = attitude_astar(kin, grid, free, an, a, theta, psi, b, practical, margin=margin,
-                                  bin_width=np.radians(ATTITUDE_BIN_DEG), objective=task.objective)
+                                  bin_width=np.radians(ATTITUDE_BIN_DEG), objective=task.objective,
+                                  sigma_floor=floor)
             clock.lap("attitude_search")
             if path is None:
                 failed = True
@@ -340,7 +445,8 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock):
                 # Keep the straight cut within the peak the search achieved (plus the margin).
                 bounds = (max(practical[0], task.start_base_attitude - path.peak - margin),
                           min(practical[1], task.start_base_attitude + path.peak + margin))
-            cut = cut_with_attitude(kin, an, path, bounds, margin=margin / 2, pgrs_range=practical)
+            cut = cut_with_attitude(kin, an, path, bounds, margin=margin / 2, pgrs_range=practical,
+                                    sigma_floor=floor)
             clock.lap("segments")
             corners.extend(path.points[cut[1:]])
             theta, psi = path.theta[-1], float(path.psi0[-1])
@@ -355,6 +461,6 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock):
             clock.lap("integration")
             continue
         clock.lap("integration")
-        if _inside(traj, practical):
+        if _inside(traj, practical) and _keeps_margin(traj, sigma_req):
             return waypoints, traj, expanded
     return None

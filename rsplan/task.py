@@ -29,6 +29,19 @@ class TimingSpec:
 
 
 @dataclass(frozen=True)
+class ConstraintSpec:
+    """[constraints]: regions removed from the representation spaces (Eq. 3).
+
+    Attributes:
+      min_singular_value: sigma_min, the smallest singular value of J_g (Eq. 54) that a
+        configuration on the path may have (m/rad-like units of J_g); 0 = off (the default).
+        See :mod:`rsplan.constraints` for which cells it removes.
+    """
+
+    min_singular_value: float = 0.0
+
+
+@dataclass(frozen=True)
 class SimSpec:
     """[sim]: how the plan is executed and judged in MuJoCo (see sim/).
 
@@ -84,16 +97,19 @@ class Task:
     expect: dict = field(default_factory=dict)
     planner: str = "attitude"
     objective: str = "length"
+    constraints: ConstraintSpec = field(default_factory=ConstraintSpec)
 
 
 _SCHEMA = {
-    "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect"},
+    "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect",
+         "constraints"},
     "start": {"joints_deg", "base_attitude_deg"},
     "goal": {"pose"},
     "limits": {"base_attitude_deg"},
     "path": {"via"},
     "grid": {"size", "cells", "base_step_deg"},
     "timing": {"segment_duration_s", "interval_s", "a5"},
+    "constraints": {"min_singular_value"},
     "sim": {"integrator", "timestep_s", "model", "kp", "kd", "linear_momentum_tol",
             "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg"},
 }
@@ -279,6 +295,14 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         if sim.kp < 0 or sim.kd < 0:
             r.fail("sim.kp", "gains must be non-negative")
 
+    ct = r.table(data, "constraints")
+    constraints = ConstraintSpec(
+        min_singular_value=r.number(ct, "constraints", "min_singular_value", default=0.0),
+    )
+    if constraints.min_singular_value < 0:
+        r.fail("constraints.min_singular_value", f"expected a number >= 0 (0 = off), got "
+               f"{constraints.min_singular_value}")
+
     expect = data.get("expect", {})
     if not isinstance(expect, dict):
         r.fail("expect", "expected a table [expect]")
@@ -287,7 +311,7 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
                 start_base_attitude=psi0, goal_pose=goal_pose,
                 limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via), grid=grid,
                 timing=timing, sim=sim, expect=dict(expect), planner=planner,
-                objective=objective)
+                objective=objective, constraints=constraints)
 
 
 def load_task(path: str | Path) -> Task:

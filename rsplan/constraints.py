@@ -1,0 +1,116 @@
+"""Constraints that remove regions of the representation spaces (Eq. 3): the dynamic-singularity
+margin, sigma_min(J_g) >= sigma_min.
+
+J_g (Eq. 54) depends on the configuration theta, not on the pose alone, so "the cells where the
+smallest singular value of J_g is below sigma_min" needs a rule that says which configuration a
+cell stands for. The rule used here:
+
+- **3 joints.** A pose and a base attitude Psi0 fix theta up to the elbow branch
+  (:mod:`rsplan.ik`), and a path inside PGRS keeps the branch it starts on. A PGRS cell is kept
+  when, on the start's branch, sigma_min(J_g) >= sigma_min at its centre for *every* base
+  attitude sample of the practical range (the samples PGRS itself is built from): whatever
+  attitude the base has drifted to when the path reaches the cell, the configuration there keeps
+  the margin. The goal pose is checked in the same way, and the start configuration exactly.
+- **More than 3 joints.** theta at a pose depends on the path that led there (the self-motion
+  of the redundant arm), so no configuration belongs to a cell and no cell is removed. The
+  constraint is enforced on configurations instead: the attitude-aware search enters no state
+  below sigma_min, and every planned trajectory is checked along its samples.
+
+Either way the planner then checks the integrated trajectory (between cell centres and between
+the attitude samples the margin is not certified) and the report gives the smallest sigma_min
+along the path against the constraint.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .grid import GridSpec
+from .ik import elbow_of, ik3
+from .kinematics import Kinematics, generalized_jacobian, smallest_singular_value
+
+CHUNK = 16384  # configurations per batch (large temporaries are slow to allocate)
+GRID_RULE = ("3 joints: a PGRS cell is kept when sigma_min(J_g) >= the margin at its centre on the "
+             "start's elbow branch for every base-attitude sample of the practical range")
+PATH_RULE = ("{n} joints: theta at a pose depends on the path (self-motion), so no cell is removed; "
+             "the search and the trajectory are held to the margin")
+
+
+def sigma_min_of(kin: Kinematics, theta, psi0) -> np.ndarray:
+    """Smallest singular value of J_g at configurations (theta (..., n), psi0 (...))."""
+    return smallest_singular_value(generalized_jacobian(kin, theta, psi0)[0])
+
+
+def pose_sigma_min(kin: Kinematics, poses, attitudes, elbow: float) -> np.ndarray:
+    """min over ``attitudes`` of sigma_min(J_g) at poses (m, 3) on elbow branch ``elbow``
+    (3 joints); +inf never: a pose unreachable at some attitude counts as 0 there."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    out = np.full(len(poses), np.inf)
+    for psi0 in np.atleast_1d(attitudes):
+        for i in range(0, len(poses), CHUNK):
+            p = poses[i:i + CHUNK]
+            th, ok = ik3(kin, p, np.full(len(p), float(psi0)), elbow)
+            s = np.where(ok, sigma_min_of(kin, th, np.full(len(p), float(psi0))), 0.0)
+            out[i:i + CHUNK] = np.minimum(out[i:i + CHUNK], s)
+    return out
+
+
+@dataclass(frozen=True)
+class SingularMargin:
+    """Outcome of applying the margin to a grid.
+
+    Attributes:
+      sigma_min: the constraint.
+      elbow: the start's elbow branch (3 joints), or 0 when no cell was removed by rule.
+      applied_to_grid: whether cells were removed (3 joints only, see the module docstring).
+      removed: cells taken out of the free space.
+      free: the free space left (nx, ny, npsi).
+    """
+
+    sigma_min: float
+    elbow: float
+    applied_to_grid: bool
+    removed: int
+    free: np.ndarray
+
+
+def apply_singular_margin(kin: Kinematics, grid: GridSpec, free: np.ndarray, attitudes,
+                          sigma_min: float, theta_start) -> SingularMargin:
+    """Remove from ``free`` (PGRS) the cells that break sigma_min(J_g) >= sigma_min (the rule
+    of the module docstring). A cell found below the margin at one attitude is not evaluated
+    at the others."""
+    if kin.n != 3:
+        return SingularMargin(float(sigma_min), 0.0, False, 0, free)
+    elbow = float(elbow_of(kin, theta_start))
+    flat = np.flatnonzero(free)
+    centres = grid.centre_of(np.stack(np.unravel_index(flat, grid.shape), axis=-1))
+    alive = np.ones(len(flat), dtype=bool)
+    for psi0 in np.atleast_1d(attitudes):
+        idx = np.flatnonzero(alive)
+        if len(idx) == 0:
+            break
+        s = pose_sigma_min(kin, centres[idx], [psi0], elbow)
+        alive[idx[s < sigma_min]] = False
+    out = np.zeros(grid.total, dtype=bool)
+    out[flat[alive]] = True
+    return SingularMargin(float(sigma_min), elbow, True, int((~alive).sum()), out.reshape(grid.shape))
+
+
+def segment_in_free(grid: GridSpec, free: np.ndarray, a, b) -> bool:
+    """Every point of the straight segment a -> b (poses) lies in a ``free`` cell, sampled at a
+    quarter of the smallest cell side (in cells); the cells of the two end points themselves
+    are not asked for (the exact start and goal may sit in a removed cell next to free ones)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    span = np.abs((b - a) / grid.cell_size).max()
+    k = max(2, int(np.ceil(span * 4)))
+    s = np.linspace(0.0, 1.0, k + 1)[1:-1]
+    ends = {grid.index_of(a), grid.index_of(b)}
+    for p in a + s[:, None] * (b - a):
+        idx = grid.index_of(p)
+        if idx is None:
+            return False
+        if idx not in ends and not free[idx]:
+            return False
+    return True
