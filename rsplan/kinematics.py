@@ -32,6 +32,9 @@ class Kinematics:
       vm: its Virtual Manipulator (Eq. 1).
       w: (n+1, n+1, 2) centroid i = sum_k R(phi_k) w[i, k] in the centre-of-mass frame.
       T: (n+1, n) d phi / d theta.
+      hA, hB: (n+1, n+1) constants of the angular-momentum weights (see generalized_jacobian).
+      redundancy: how joint rates are resolved for n > 3 joints, "pinv" or "min_base_rotation"
+        (rsplan.redundancy); every integration of this kinematics (rsplan.trajectory) uses it.
     """
 
     chain: Chain
@@ -40,13 +43,14 @@ class Kinematics:
     T: np.ndarray
     hA: np.ndarray | None = None
     hB: np.ndarray | None = None
+    redundancy: str = "pinv"
 
     @property
     def n(self) -> int:
         return self.chain.n
 
 
-def make_kinematics(chain: Chain) -> Kinematics:
+def make_kinematics(chain: Chain, redundancy: str = "pinv") -> Kinematics:
     n = chain.n
     l = chain.link_vectors
     # u[i, k]: centroid i relative to the base centroid, as a sum of body-frame vectors.
@@ -67,7 +71,12 @@ def make_kinematics(chain: Chain) -> Kinematics:
     m = chain.masses
     hA = np.einsum("i,ikd,ild->kl", m, w, w)
     hB = -np.einsum("i,ik,il->kl", m, w[..., 0], w[..., 1]) + np.einsum("i,ik,il->kl", m, w[..., 1], w[..., 0])
-    return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T, hA=hA, hB=hB)
+    from .redundancy import MODES
+
+    if redundancy not in MODES:
+        raise ValueError(f"unknown redundancy resolution {redundancy!r}; expected one of {', '.join(MODES)}")
+    return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T, hA=hA, hB=hB,
+                      redundancy=redundancy)
 
 
 def link_angles(kin: Kinematics, theta, psi0) -> np.ndarray:

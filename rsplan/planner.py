@@ -167,7 +167,7 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     clock = _Clock()
     chain = load_task_model(task)
     check_task_against_model(task, chain)
-    kin = make_kinematics(chain)
+    kin = make_kinematics(chain, redundancy=task.timing.redundancy)
     an = annulus(kin)
     clock.lap("model")
 

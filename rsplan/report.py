@@ -36,6 +36,7 @@ def plan_report(p: Plan) -> dict:
         "reason": p.reason,
         "detail": p.detail,
         "planner": p.task.planner,
+        "redundancy": p.kin.redundancy if p.kin.n > 3 else None,
         "model": str(p.task.model_path),
         "task_source": p.task.source,
         "vm": {"b0_m": float(L[0]), "links_m": [float(x) for x in L[1:]]},

@@ -21,11 +21,18 @@ OBJECTIVES = ("length", "peak")  # attitude-aware: shortest under the limit, or 
 
 @dataclass(frozen=True)
 class TimingSpec:
-    """[timing]: quintic profile per segment (Eq. 37-39)."""
+    """[timing]: quintic profile per segment (Eq. 37-39), and how joint rates follow the path.
+
+    Attributes:
+      redundancy: for chains with more than 3 joints, "pinv" (J_g's pseudo-inverse, Eq. 55;
+        the default) or "min_base_rotation" (plus a null-space term that cancels the base
+        rotation, rsplan.redundancy). No effect with 3 joints.
+    """
 
     segment_duration_s: float = 20.0
     interval_s: float = 0.05
     a5: float = 0.0
+    redundancy: str = "pinv"
 
 
 @dataclass(frozen=True)
@@ -108,7 +115,7 @@ _SCHEMA = {
     "limits": {"base_attitude_deg"},
     "path": {"via"},
     "grid": {"size", "cells", "base_step_deg"},
-    "timing": {"segment_duration_s", "interval_s", "a5"},
+    "timing": {"segment_duration_s", "interval_s", "a5", "redundancy"},
     "constraints": {"min_singular_value"},
     "sim": {"integrator", "timestep_s", "model", "kp", "kd", "linear_momentum_tol",
             "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg"},
@@ -253,10 +260,16 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
                         base_step=math.radians(step))
 
     tt = r.table(data, "timing")
+    from .redundancy import MODES
+
+    redundancy = tt.get("redundancy", "pinv")
+    if redundancy not in MODES:
+        r.fail("timing.redundancy", f"expected one of {', '.join(MODES)}, got {redundancy!r}")
     timing = TimingSpec(
         segment_duration_s=r.number(tt, "timing", "segment_duration_s", positive=True, default=20.0),
         interval_s=r.number(tt, "timing", "interval_s", positive=True, default=0.05),
         a5=r.number(tt, "timing", "a5", default=0.0) if "a5" in tt else 0.0,
+        redundancy=redundancy,
     )
     steps = timing.segment_duration_s / timing.interval_s
     if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 3:

@@ -2,7 +2,9 @@
 
 theta_dot = J_g^-1 xi_dot (Eq. 55) and Psi0_dot = J_bm theta_dot (Eq. 53), integrated from the
 start state with SciPy's DOP853 at ``RTOL`` / ``ATOL`` (stated here, tested by convergence in
-tests/test_trajectory.py). For n > 3 joints J_g^-1 is the Moore-Penrose pseudo-inverse.
+tests/test_trajectory.py). For n > 3 joints the kinematics' ``redundancy`` says how the joint
+rates are resolved (rsplan.redundancy): the Moore-Penrose pseudo-inverse (default), or with a
+null-space term that cancels the base rotation ("min_base_rotation").
 """
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import PlanningError
-from .kinematics import Kinematics, forward, jacobians
+from .kinematics import Kinematics, forward
 from .timing import Profile
 
 RTOL = 1e-10
@@ -56,15 +58,11 @@ class Segment:
 
 
 def _rates(kin: Kinematics, theta, psi0, xi_dot):
-    """Joint rates for xi_dot at (theta, psi0), batched; also sigma_min of J_g."""
-    J = jacobians(kin, theta, psi0)
-    if kin.n == 3:
-        theta_dot = np.linalg.solve(J.Jg, xi_dot[..., None])[..., 0]
-    else:
-        theta_dot = (np.linalg.pinv(J.Jg) @ xi_dot[..., None])[..., 0]
-    sigma = np.linalg.svd(J.Jg, compute_uv=False)[..., -1]
-    psi_dot = np.sum(J.Jbm_psi * theta_dot, axis=-1)
-    return theta_dot, psi_dot, sigma
+    """Joint rates for xi_dot at (theta, psi0), batched, resolved as ``kin.redundancy`` says
+    (rsplan.redundancy.joint_rates); also Psi0_dot and sigma_min of J_g."""
+    from .redundancy import joint_rates
+
+    return joint_rates(kin, theta, psi0, xi_dot, kin.redundancy)
 
 
 @dataclass(frozen=True)
