@@ -86,9 +86,8 @@ def test_a5_range_ends_keep_v_nonnegative_and_just_beyond_do_not(d):
         coef = quintic(d, te, dt, a5).coefficients
         q, r = _v_over_double_roots(coef, te)
         assert np.abs(r).max() < 1e-12 * vmax  # the double-root factorisation holds
-        # Measured: the ends dip to -2.2e-10 m/s (-7e-10 of the peak speed) within 7 ms of a
-        # segment end: the range is found on a 2001-point grid (see the strict test below).
-        assert _v_min_dense(coef, te) >= -1e-8 * vmax
+        # Measured: -5.6e-15 m/s at worst (rounding; the former grid bisection dipped to -2.2e-10).
+        assert _v_min_dense(coef, te) >= -1e-12 * vmax
     for a5 in (lo * 1.01, hi * 1.01):
         coef = quintic(d, te, dt, a5).coefficients
         assert _v_min_sign_exact(coef, te) < 0
