@@ -10,7 +10,8 @@ does not depend on how fast the path is travelled. These tests measure that thre
   and at equal time.
 
 Measured on the paper path (with the via point), a5 over its whole admissible range:
-  prediction, equal arc length: a5_sweep spread 9e-10 deg; own RK4 5e-11 deg (1000 steps/segment);
+  prediction, equal arc length: a5_sweep spread 9.0e-10 deg (1.4e-9 on the direct path); own RK4
+                                6e-11 deg (1.5e-10 direct), 1000 steps per segment;
   prediction, equal time:       own RK4 spread 1.44 deg (3.26 deg on the direct path);
   MuJoCo, equal arc length:     8e-9 deg (5e-9 deg for a5 max), cubic interpolation in s;
   MuJoCo, equal time:           0.72 deg (a5 min) and 0.81 deg (a5 max) against a5 = 0.
@@ -221,7 +222,7 @@ def test_a5_sweep_psi0_at_equal_arc_length_is_the_same(name):
 @pytest.mark.parametrize("name,min_time_spread_deg", [("paper_3dof", 1.0), ("paper_3dof_direct", 2.0)])
 def test_own_rk4_equal_arc_length_vs_equal_time(name, min_time_spread_deg):
     """The timing laws differ (Psi0 at equal time moves by over a degree), Psi0 at equal arc
-    length does not (measured 5e-11 deg, the RK4's own error; 0.7 / 1.3e-10 at 500 steps)."""
+    length does not (measured 6e-11 / 1.5e-10 deg, the RK4's own error, falling as h^4)."""
     at_s, at_t = own_sweep(name)
     spread_s = np.max(np.ptp(at_s, axis=0))
     spread_t = np.max(np.ptp(at_t, axis=0))
