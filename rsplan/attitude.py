@@ -52,6 +52,10 @@ def annulus(kin: Kinematics) -> Annulus:
     mid = L[1:-1]
     r_out = float(mid.sum())
     r_in = float(max(0.0, 2.0 * mid.max() - r_out)) if len(mid) else 0.0
+    if r_in <= 1e-12 * r_out:
+        # Equal middle links (the paper's l^_1 = l^_2) leave a rounding residue of ~4e-16 m,
+        # which would put the fully folded wrist a hair outside the annulus.
+        r_in = 0.0
     # Fixed frame rotations beta_k enter through phi_n = Psi_e - delta, and b^_0's frame is the base.
     last = _rot2(vm.vectors[-1], 0.0)
     return Annulus(L0=float(L[0]), gamma0=float(np.arctan2(vm.vectors[0, 1], vm.vectors[0, 0])),
