@@ -186,6 +186,7 @@ def frs(grid: GridSpec, kin: Kinematics, base_position, base_attitude: float) ->
     mid = lens[1:-1]
     r_out = mid.sum()
     r_in = max(0.0, 2 * mid.max() - r_out)
+    r_in = 0.0 if r_in <= 1e-12 * r_out else r_in  # equal links: no rounding residue
     c = grid.centres()
     phi_n = c[..., 2] - chain.ee_offset
     cn, sn = np.cos(phi_n), np.sin(phi_n)
