@@ -36,6 +36,16 @@ from .search import _OFFSETS, _attach, octile, psi_scale
 
 
 SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have
+MAX_EXPANSIONS = 30_000  # states a search may expand (about 20 s here) before it gives up
+
+
+class SearchBudgetExceeded(Exception):
+    """The attitude-aware search expanded ``MAX_EXPANSIONS`` states without reaching the goal:
+    no verdict about the task can be drawn from it."""
+
+    def __init__(self, expanded: int):
+        super().__init__(f"the attitude-aware search gave up after {expanded} states")
+        self.expanded = expanded
 
 
 @dataclass(frozen=True)
@@ -116,7 +126,7 @@ def integrate_straight(kin: Kinematics, theta0, psi00, a, b, *, steps: int):
 def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, start, theta0,
                    psi0_start: float, goal, bounds: tuple[float, float], *, margin: float,
                    bin_width: float, objective: str = "length", sigma_floor: float = SIGMA_FLOOR,
-                   max_expansions: int = 400_000) -> AttitudePath | None:
+                   max_expansions: int = MAX_EXPANSIONS) -> AttitudePath | None:
     """A* over (cell, Psi0 bin) from the exact start state to the exact goal pose.
 
     States whose configuration has a smallest singular value of J_g below ``sigma_floor`` are
@@ -197,7 +207,9 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         closed.add(key)
         expanded += 1
         if expanded > max_expansions:
-            break
+            if best_goal < 0:
+                raise SearchBudgetExceeded(expanded - 1)
+            break  # keep the best path found so far (optimal only when the heap ran dry)
         cell = cells_l[nid]
         th, ps, g, peak = theta_l[nid], psi_l[nid], g_l[nid], peak_l[nid]
         if cell in goal_cost:
@@ -257,11 +269,13 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
 
 
 def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, *, margin: float,
-                      step_m: float = 0.05, pgrs_range=None, sigma_floor: float = SIGMA_FLOOR) -> list[int]:
+                      step_m: float = 0.05, pgrs_range=None, sigma_floor: float = SIGMA_FLOOR) -> list[int] | None:
     """Greedy straight cut of ``path``: from the current point, the farthest point it sees inside
     the continuous PGRS[pgrs_range] with the integrated Psi0 inside [lo + margin, hi - margin]
     of ``bounds`` (pgrs_range defaults to bounds), and the smallest singular value of J_g at
-    least ``sigma_floor`` along the way."""
+    least ``sigma_floor`` along the way. When no farther point qualifies the next point of the
+    cell path is taken, provided the straight step to it lies in the continuous PGRS; when even
+    that step does not, the cut fails (None)."""
     pgrs_range = bounds if pgrs_range is None else pgrs_range
     lo, hi = bounds[0] + margin, bounds[1] - margin
     det_sign = _det_sign(kin, path.theta[0], path.psi0[0])
@@ -275,8 +289,9 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
         vis = segments_in_pgrs(an, np.broadcast_to(pts[i], (len(cand), 3)), pts[cand], *pgrs_range)
         cand = cand[vis]
         if len(cand) == 0 or cand[0] != i + 1:
-            # The cell path's own step is always acceptable in the search; keep it.
-            cand = np.concatenate([[i + 1], cand[cand != i + 1]]) if len(cand) else np.array([i + 1])
+            # The step between two neighbouring cell centres can graze the PGRS boundary (the
+            # search checks only centres): without it the cut cannot follow the path.
+            return None
         length = np.max(np.hypot(*(pts[cand, :2] - pts[i, :2]).T) + rho * np.abs(pts[cand, 2] - pts[i, 2]))
         steps = int(max(4, np.ceil(length / step_m)))
         ths, pss = integrate_straight(kin, th, ps, pts[i], pts[cand], steps=steps)

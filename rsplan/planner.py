@@ -35,6 +35,7 @@ REASON_VIA_PGRS = "via pose outside PGRS"
 REASON_NO_PATH = "no connected path in PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
 REASON_ATTITUDE = "every PGRS path leaves the base limit"
+REASON_BUDGET = "attitude-aware search budget exhausted"
 REASON_START_SIGMA = "start below the singular-value margin"
 REASON_GOAL_SIGMA = "goal below the singular-value margin"
 REASON_VIA_SIGMA = "via pose below the singular-value margin"
@@ -267,7 +268,14 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     if traj is not None and task.objective == "length" and _inside(traj, practical) and keeps:
         return verdict(True, REASON_OK, waypoints=waypoints, trajectory=traj,
                        search_expanded=expanded, detail="the shortest PGRS path keeps the base inside its limits")
-    found = _attitude_path(kin, grid, free, an, task, stops, practical, clock, sigma_req=sigma_req)
+    from .attitude_search import SearchBudgetExceeded
+
+    try:
+        found = _attitude_path(kin, grid, free, an, task, stops, practical, clock, sigma_req=sigma_req)
+    except SearchBudgetExceeded as exc:
+        return verdict(False, REASON_BUDGET, search_expanded=expanded + exc.expanded,
+                       detail=f"{exc}; no verdict on whether a path keeps the base inside "
+                              f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
     if found is None:
         why = (f"the shortest PGRS path meets a {singular}; " if singular is not None else "")
         margin_only = singular is None and traj is not None and _inside(traj, practical) and not keeps
@@ -437,8 +445,8 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock, *, sigma_
                                   sigma_floor=floor)
             clock.lap("attitude_search")
             if path is None:
-                failed = True
-                break
+                # The search ran out of states: with a larger margin it only has fewer.
+                return None
             expanded += path.expanded
             bounds = practical
             if task.objective == "peak":
@@ -448,11 +456,12 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock, *, sigma_
             cut = cut_with_attitude(kin, an, path, bounds, margin=margin / 2, pgrs_range=practical,
                                     sigma_floor=floor)
             clock.lap("segments")
+            if cut is None:
+                failed = True
+                break
             corners.extend(path.points[cut[1:]])
             theta, psi = path.theta[-1], float(path.psi0[-1])
         if failed:
-            if margin_deg == ATTITUDE_MARGINS_DEG[0]:
-                return None
             continue
         waypoints = np.array(corners)
         try:

@@ -86,7 +86,9 @@ def check_ranges(an, pose):
     assert not bad.any(), (rs, PSI[bad][:5])
     # in_crs is the same test, exactly.
     agree = in_crs(an, np.broadcast_to(np.asarray(pose, float), (len(PSI), 3)), PSI) == brute
-    assert agree[~near_endpoint(rs, PSI, 1e-6)].all()
+    # Distances that tie with a radius to rounding may fall either way in two computations.
+    tie = (np.abs(d - an.r_in) < 1e-12) | (np.abs(d - an.r_out) < 1e-12)
+    assert agree[~near_endpoint(rs, PSI, 1e-6) & ~tie].all()
     return rs
 
 
