@@ -28,7 +28,7 @@ from rsplan.attitude import annulus  # noqa: E402
 from rsplan.examples import PAPER_MODEL, paper_task  # noqa: E402
 from rsplan.kinematics import make_kinematics  # noqa: E402
 from rsplan.model import chain_from_mjmodel, load_mjmodel  # noqa: E402
-from rsplan.planner import _paper_path, _timed, plan  # noqa: E402
+from rsplan.planner import _timed, plan  # noqa: E402
 from rsplan.search import fewest_segments, psi_scale, search_leg  # noqa: E402
 from rsplan.spaces import _crs_candidates, cell_wrists, crs, crs_sampled, spaces, union_intersection  # noqa: E402
 
@@ -91,7 +91,6 @@ def stages(repeat):
     grid = task.grid
     p = plan(task)
     practical = p.practical
-    cw = cell_wrists(grid, an)
     full = grid.base_attitudes()
     prac = grid.base_attitudes(*practical)
     def stack():
@@ -130,11 +129,6 @@ def stages(repeat):
             from sim.record import record_run
 
             with tempfile.TemporaryDirectory() as d:
-                report = {"name": task.name}
-                try:
-                    from sim.run import build_report  # noqa: F401
-                except Exception:
-                    pass
                 from rsplan.report import plan_report
 
                 report = plan_report(p)

@@ -16,7 +16,6 @@ was expected, 0 otherwise.
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 from pathlib import Path
 
