@@ -27,6 +27,7 @@ def build(subparsers):
     p = subparsers.add_parser("verify", help="run every task of a suite and check the expected verdicts")
     p.add_argument("dir", nargs="?", default="tasks", help="folder of task files (default tasks/)")
     p.add_argument("--out", default="logs/verify", help="where the reports go (default logs/verify)")
+    p.add_argument("--markdown", help="also write the table as Markdown to this file")
     p.set_defaults(func=cmd_verify)
 
 
@@ -113,6 +114,21 @@ def format_row(r) -> str:
             + ("yes" if not r["problems"] else "NO: " + "; ".join(r["problems"])))
 
 
+def markdown_table(rows) -> str:
+    """The suite table in Markdown, one row per task and planner (as in the README)."""
+    out = ["| task | planner | expected | verdict | predicted peak \\|Ψ0\\| | measured peak \\|Ψ0\\| "
+           "| path length | segments | planning time |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        deg = lambda x: "–" if x is None else f"{x:.4f}°"  # noqa: E731
+        length = "–" if r["path_length_m"] is None else f"{r['path_length_m']:.4f} m"
+        verdict = r["verdict"] + ("" if r["verdict"] != "unrealizable" else f" ({r['reason']})")
+        out.append(f"| {r['task']} | {r['planner']} | {r['expected']} | {verdict} | "
+                   f"{deg(r['predicted_peak_deg'])} | {deg(r['measured_peak_deg'])} | {length} | "
+                   f"{r['segments']} | {r['planning_s']:.2f} s |")
+    return "\n".join(out) + "\n"
+
+
 def cmd_verify(args) -> int:
     print(HEADER)
     rows, ok = verify(args.dir, args.out)
@@ -120,6 +136,8 @@ def cmd_verify(args) -> int:
     from rsplan.report import write_json_atomic
 
     write_json_atomic(out, {"suite": str(args.dir), "ok": ok, "rows": rows})
+    if args.markdown:
+        Path(args.markdown).write_text(markdown_table(rows), encoding="utf-8")
     bad = [r for r in rows if r["problems"]]
     print(f"verify: {len(rows) - len(bad)} as expected, {len(bad)} differ")
     print(f"  summary: {out}")
