@@ -387,25 +387,92 @@ def _temp_beside(final: Path) -> Path:
     return Path(tmp)
 
 
+class RrdWorker:
+    """A helper process that imports the Rerun SDK ahead of time and writes ``.rrd`` files.
+
+    ``import rerun`` (with pyarrow) takes ~0.3 s, about as long as a whole paper simulation; a
+    run that will record starts this worker first, so the import happens on the other core while
+    the task is planned and simulated. The worker is a fresh interpreter ("spawn"): it shares no
+    state with MuJoCo. It receives the :class:`RunData` bundle by pipe, writes the file and
+    answers "ok" or the error; closing the pipe ends it.
+    """
+
+    def __init__(self):
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_rrd_worker_main, args=(child,), daemon=True,
+                                 name="rsplan-rrd-writer")
+        self._proc.start()
+        child.close()
+
+    def submit(self, data, path: Path):
+        self._conn.send((data, str(path)))
+
+    def wait(self):
+        """Block until the submitted file is written; raise RuntimeError with the worker's error."""
+        try:
+            status, message = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the Rerun writer process ended unexpectedly") from None
+        if status != "ok":
+            raise RuntimeError(f"writing the .rrd failed: {message}")
+
+    def close(self):
+        try:
+            self._conn.close()
+        finally:
+            self._proc.join(timeout=5)
+            if self._proc.is_alive():
+                self._proc.terminate()
+
+
+def _rrd_worker_main(conn):
+    import rerun  # noqa: F401  (the slow import this process exists for)
+
+    from . import rerun_log
+
+    while True:
+        try:
+            data, path = conn.recv()
+        except (EOFError, KeyboardInterrupt):
+            return
+        try:
+            rerun_log.write_rrd(data, Path(path))
+            conn.send(("ok", ""))
+        except BaseException as exc:  # report, do not die: the parent decides
+            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+
+
 def record_run(plan, result, report: dict, out_dir, *, rate_hz: float = DEFAULT_RATE_HZ,
                max_pgrs_points: int = DEFAULT_MAX_PGRS_POINTS, mcap: bool = True,
-               rrd: bool = True) -> dict[str, Path]:
+               rrd: bool = True, worker: RrdWorker | None = None) -> dict[str, Path]:
     """Write ``out_dir/<name>.mcap`` and ``out_dir/<name>.rrd`` for one run; return their paths.
 
     Both are written to temporary names beside the final ones and renamed only when both are
     complete; if anything fails (or the run is interrupted) the temporaries are removed and no
-    file appears under a final name.
+    file appears under a final name. With a :class:`RrdWorker` the ``.rrd`` is written by it,
+    while this process writes the ``.mcap``.
     """
-    from . import mcap_log, rerun_log
+    from . import mcap_log
+
+    if worker is not None:
+        def write_rrd(data, tmp):
+            worker.submit(data, tmp)
+    else:
+        from . import rerun_log
+
+        write_rrd = rerun_log.write_rrd
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     data = prepare(plan, result, report, rate_hz=rate_hz, max_pgrs_points=max_pgrs_points)
     jobs = []
+    if rrd:  # first, so that a worker writes it while the MCAP is written here
+        jobs.append(("rrd", out_dir / f"{data.name}.rrd", write_rrd))
     if mcap:
         jobs.append(("mcap", out_dir / f"{data.name}.mcap", mcap_log.write_mcap))
-    if rrd:
-        jobs.append(("rrd", out_dir / f"{data.name}.rrd", rerun_log.write_rrd))
     temps: list[Path] = []
     try:
         done = []
@@ -414,6 +481,8 @@ def record_run(plan, result, report: dict, out_dir, *, rate_hz: float = DEFAULT_
             temps.append(tmp)
             writer(data, tmp)
             done.append((key, tmp, final))
+        if rrd and worker is not None:
+            worker.wait()
         paths = {}
         for key, tmp, final in done:
             os.replace(tmp, final)

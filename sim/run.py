@@ -111,7 +111,7 @@ def run_summary(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _record(p, result, report, out_dir) -> dict:
+def _record(p, result, report, out_dir, worker=None) -> dict:
     try:
         from sim.record import record_run
     except ModuleNotFoundError as exc:
@@ -119,7 +119,7 @@ def _record(p, result, report, out_dir) -> dict:
             raise
         print("rsplan: note: recordings skipped: sim.record is not available", file=sys.stderr)
         return {}
-    paths = record_run(p, result, report, out_dir)
+    paths = record_run(p, result, report, out_dir, worker=worker)
     return {k: str(v) for k, v in paths.items()}
 
 
@@ -129,8 +129,31 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
     ``echo`` receives the plan summary before the simulation starts (e.g. ``print``).
     A plan whose predicted base attitude already leaves the limits is reported as such first
     (its failures lead the list) and then simulated all the same, so that the report also
-    holds what physics measured.
+    holds what physics measured. When recording, the Rerun writer process starts first so that
+    its imports overlap planning and simulation.
     """
+    out_dir = Path(out_dir)
+    final = out_dir / f"{task.name}.json"
+    worker = _start_rrd_worker() if record else None
+    try:
+        return _run_task(task, out_dir, final, record=record, progress=progress, echo=echo,
+                         worker=worker)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _start_rrd_worker():
+    """Start the Rerun writer early (see sim.record.RrdWorker); None when it cannot start."""
+    try:
+        from sim.record import RrdWorker
+
+        return RrdWorker()
+    except Exception:  # recording still works in-process, only slower
+        return None
+
+
+def _run_task(task, out_dir, final, *, record, progress, echo, worker):
     from rsplan.planner import plan
     from rsplan.report import plan_report, write_json_atomic
 
@@ -139,8 +162,6 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
     from .measure import measure
     from .verdict import FAIL, judge, precheck
 
-    out_dir = Path(out_dir)
-    final = out_dir / f"{task.name}.json"
     p = plan(task)
     report = plan_report(p)
     report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
@@ -168,7 +189,7 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
                             for c in v.checks]
     if result is not None and record:
         t0 = time.perf_counter()
-        report["logs"] = _record(p, result, report, out_dir)
+        report["logs"] = _record(p, result, report, out_dir, worker)
         report["sim"]["timings_s"]["record"] = time.perf_counter() - t0
     write_json_atomic(final, report)
     return report

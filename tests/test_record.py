@@ -419,3 +419,38 @@ def test_view_bad_input_exits_2(tmp_path, capsys):
     assert main(["view", str(tmp_path / "x.txt")]) == 2
     err = capsys.readouterr().err
     assert "no such recording" in err and "not a recording" in err
+
+
+def test_rrd_written_by_the_worker_process_is_the_same_file(run, tmp_path):
+    """`rsplan run` writes the .rrd in a helper process that imported Rerun while the task was
+    planned and simulated: the result must verify and hold the same entities and samples."""
+    from sim.record import RrdWorker, record_run
+
+    worker = RrdWorker()
+    try:
+        paths = record_run(run["plan"], run["result"], run["report"], tmp_path, worker=worker)
+    finally:
+        worker.close()
+    assert _only_finals(tmp_path) == sorted(p.name for p in paths.values())
+    out = subprocess.run(_rerun() + ["rrd", "stats", str(paths["rrd"])], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    listed = {line.split(":")[0].strip() for line in out.stdout.splitlines() if line.startswith("/")}
+    assert set(EXPECTED_ENTITIES) <= listed
+    ref = subprocess.run(_rerun() + ["rrd", "stats", str(run["paths"]["rrd"])], capture_output=True, text=True)
+    # Data entities and their counts (blueprint containers carry fresh ids in every file).
+    rows = lambda txt: sorted(l for l in txt.splitlines()  # noqa: E731
+                              if l.startswith(("/world", "/rs", "/plots", "/run")))
+    assert rows(out.stdout) == rows(ref.stdout)
+
+
+def test_failed_worker_write_leaves_no_file(run, tmp_path):
+    from sim.record import RrdWorker, record_run
+
+    worker = RrdWorker()
+    try:
+        bad_report = dict(run["report"], not_json=object())  # the worker cannot serialize it
+        with pytest.raises(Exception):
+            record_run(run["plan"], run["result"], bad_report, tmp_path, worker=worker)
+    finally:
+        worker.close()
+    assert _only_finals(tmp_path) == []
