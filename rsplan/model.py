@@ -45,6 +45,8 @@ class Chain:
       ee_offset: the end-effector site's rotation about z in body n's frame, rad.
       body_names: names of the n+1 bodies; joint_names: names of the n hinges.
       base_kind: "free" (free joint) or "planar" (slide x, slide y, hinge z).
+      joint_ranges: (n, 2) [lo, hi] of each hinge in rad, from the MJCF ``range`` of a limited
+        joint; (-inf, inf) for a joint without limits. None means no joint is limited.
     """
 
     masses: np.ndarray
@@ -58,6 +60,7 @@ class Chain:
     joint_names: tuple[str, ...]
     base_kind: str
     base_frame_offset: float = 0.0
+    joint_ranges: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -219,7 +222,7 @@ def chain_from_mjmodel(model) -> Chain:
         raise ModelError(f"site 'end_effector' is on body '{_name(model, OBJ_BODY, model.site_bodyid[site])}'"
                          f"; it must be on the last body of the chain, '{_name(model, OBJ_BODY, bodies[-1])}'")
 
-    joint_names, signs, jpos = [], [], []
+    joint_names, signs, jpos, ranges = [], [], [], []
     for k, body in enumerate(bodies[1:], start=1):
         bname = _name(model, OBJ_BODY, body)
         if model.body_jntnum[body] != 1:
@@ -236,6 +239,13 @@ def chain_from_mjmodel(model) -> Chain:
                              "parallel to the base z axis")
         joint_names.append(jname)
         signs.append(1.0 if axis[2] > 0 else -1.0)
+        if model.jnt_limited[j]:
+            lo, hi = (float(x) for x in model.jnt_range[j])
+            if not lo < hi:
+                raise ModelError(f"joint {k} ('{jname}') has an empty range [{lo}, {hi}] rad")
+            ranges.append((lo, hi))
+        else:
+            ranges.append((-np.inf, np.inf))
         jpos.append(_planar(model.jnt_pos[j], f"joint {k} ('{jname}') position"))
 
     masses = np.array([float(model.body_mass[b]) for b in bodies])
@@ -286,6 +296,7 @@ def chain_from_mjmodel(model) -> Chain:
         joint_names=tuple(joint_names),
         base_kind=base_kind,
         base_frame_offset=float(base_offset),
+        joint_ranges=np.array(ranges) if np.isfinite(np.array(ranges)).any() else None,
     )
 
 

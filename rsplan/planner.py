@@ -22,7 +22,7 @@ from .search import fewest_segments, psi_scale, search_leg
 from .spaces import Spaces, spaces
 from .task import Task
 from .timing import quintic
-from .trajectory import Segment, SingularityError, Trajectory, integrate
+from .trajectory import JointLimitError, Segment, SingularityError, Trajectory, integrate
 
 # Reasons, stable strings that reports and suites compare against.
 REASON_OK = "realizable"
@@ -40,6 +40,10 @@ REASON_START_SIGMA = "start below the singular-value margin"
 REASON_GOAL_SIGMA = "goal below the singular-value margin"
 REASON_VIA_SIGMA = "via pose below the singular-value margin"
 REASON_SIGMA_PATH = "the path leaves the singular-value margin"
+REASON_START_LIMITS = "start outside the joint limits"
+REASON_GOAL_LIMITS = "goal outside the joint limits"
+REASON_VIA_LIMITS = "via pose outside the joint limits"
+REASON_JOINT_LIMIT = "a joint leaves its range on the path"
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,9 @@ class Plan:
       search_expanded: cells expanded by A* over all legs.
       constraints: what the task's [constraints] did (rsplan.constraints): the singular-value
         margin asked for, the cells it removed, and the margin the trajectory kept.
+      joint_limits: for a model with limited joints (rsplan.limits): the ranges, the rule, the
+        cells removed, the membership check and its miss rate, and the margin the trajectory
+        kept to the ends of the ranges; None when no joint is limited.
     """
 
     task: Task
@@ -80,6 +87,7 @@ class Plan:
     cross_check: dict | None = None
     eq41: dict | None = None
     constraints: dict | None = None
+    joint_limits: dict | None = None
 
 
 class _Clock:
@@ -196,6 +204,10 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
 
     sigma_req = float(task.constraints.min_singular_value)
     cons: dict = {"min_singular_value": sigma_req}
+    lim = _limits_block(kin) if chain.joint_ranges is not None else None
+    if lim is not None and with_cross_check:
+        lim["membership"] = _limits_cross_check(grid, kin, an, task.start_base_attitude)
+        clock.lap("cross_check")
 
     def verdict(ok: bool, reason: str, **kw) -> Plan:
         traj_ = kw.get("trajectory")
@@ -203,8 +215,11 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
             i = int(np.argmin(traj_.sigma_min))
             cons.update(path_min_singular_value=float(traj_.sigma_min[i]), t_of_path_min_s=float(traj_.t[i]),
                         margin_kept=float(traj_.sigma_min[i] - sigma_req))
+            if lim is not None:
+                lim.update(_path_limit_margin(kin, traj_))
         return Plan(realizable=ok, reason=reason, spaces=sp, timings_s=dict(clock.times),
-                    cross_check=xc, constraints=dict(cons), **base, **kw)
+                    cross_check=xc, constraints=dict(cons), joint_limits=None if lim is None else dict(lim),
+                    **base, **kw)
 
     if not s_ranges:
         return verdict(False, REASON_START_MRS)
@@ -214,6 +229,18 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         return verdict(False, REASON_EMPTY_RANGE,
                        detail="start range, goal range and the allowed deflection share no interval "
                               "containing the start's base attitude")
+    if lim is not None:
+        from .limits import margin_to_limits, ranges_of
+
+        m0 = margin_to_limits(ranges_of(kin), task.start_joints)
+        lim["start_margin_deg"] = float(np.degrees(m0.min()))
+        if m0.min() < 0:
+            j = int(np.argmin(m0))
+            return verdict(False, REASON_START_LIMITS,
+                           detail=f"joint {j + 1} ('{chain.joint_names[j]}') starts at "
+                                  f"{np.degrees(task.start_joints[j]):.4f} deg, outside its range "
+                                  f"[{np.degrees(chain.joint_ranges[j, 0]):.4f}, "
+                                  f"{np.degrees(chain.joint_ranges[j, 1]):.4f}] deg")
     lo, hi = practical
     margins = pgrs_margin(an, np.array([start, goal]), lo, hi)
     if margins[0] < 0:
@@ -233,14 +260,23 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         if isinstance(found, tuple):
             return verdict(False, found[0], detail=found[1])
         free, cell_checked = found, cons["applied_to_grid"]
+    if lim is not None:
+        found = _limit_domain(kin, grid, free, task, stops, practical, sp, lim)
+        clock.lap("joint_limits")
+        if isinstance(found, tuple):
+            return verdict(False, found[0], detail=found[1])
+        free, cell_checked = found, cell_checked or lim["applied_to_grid"]
     waypoints, expanded = _paper_path(grid, free, an, stops, practical, clock, cell_checked=cell_checked)
     if waypoints is None:
         return verdict(False, REASON_NO_PATH, search_expanded=expanded)
-    singular = None
+    singular = limit_hit = None
     try:
         traj = _timed(kin, task, waypoints)
     except SingularityError as exc:
         singular = exc
+        traj = None
+    except JointLimitError as exc:
+        limit_hit = exc
         traj = None
     clock.lap("integration")
     eq41 = None
@@ -256,6 +292,9 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     if task.planner == "paper":
         if singular is not None:
             return verdict(False, REASON_SINGULAR, detail=str(singular), waypoints=waypoints,
+                           search_expanded=expanded)
+        if limit_hit is not None:
+            return verdict(False, REASON_JOINT_LIMIT, detail=str(limit_hit), waypoints=waypoints,
                            search_expanded=expanded)
         if not keeps:
             return verdict(False, REASON_SIGMA_PATH, detail=_margin_detail(traj, sigma_req),
@@ -276,6 +315,10 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         return verdict(False, REASON_BUDGET, search_expanded=expanded + exc.expanded,
                        detail=f"{exc}; no verdict on whether a path keeps the base inside "
                               f"[{np.degrees(lo):.4f}, {np.degrees(hi):.4f}] deg")
+    if found is None and limit_hit is not None:
+        return verdict(False, REASON_JOINT_LIMIT, search_expanded=expanded,
+                       detail=f"the shortest PGRS path: {limit_hit}; no attitude-aware path found that "
+                              "keeps the joints inside their ranges and the base inside its limits")
     if found is None:
         why = (f"the shortest PGRS path meets a {singular}; " if singular is not None else "")
         margin_only = singular is None and traj is not None and _inside(traj, practical) and not keeps
@@ -342,6 +385,63 @@ def _singular_margin(kin, grid, free, task, stops, practical, sp, sigma_req, con
     res = apply_singular_margin(kin, grid, free, attitudes, sigma_req, task.start_joints)
     cons["cells_removed"] = res.removed
     return res.free
+
+
+def _limits_block(kin) -> dict:
+    from .limits import LIMITS_GRID_RULE, LIMITS_PATH_RULE
+
+    r = kin.chain.joint_ranges
+    return {"ranges_deg": [None if not np.isfinite(lo) else [float(np.degrees(lo)), float(np.degrees(hi))]
+                           for lo, hi in r],
+            "applied_to_grid": False,
+            "rule": LIMITS_GRID_RULE if kin.n == 3 else LIMITS_PATH_RULE.format(n=kin.n)}
+
+
+def _limits_cross_check(grid, kin, an, psi0) -> dict:
+    """Membership with limits at the start's base attitude: for 3 joints the exact counts on the
+    whole grid; for more, the certified method's miss rate against denser sampling."""
+    from .limits import crs_within_limits, miss_rate
+    from .spaces import crs
+
+    out = miss_rate(grid, kin, an, psi0)
+    if kin.n == 3:
+        out["crs_cells"] = int(crs(grid, an, psi0).sum())
+        out["crs_cells_within_limits"] = int(crs_within_limits(grid, kin, an, psi0).sum())
+    return out
+
+
+def _limit_domain(kin, grid, free, task, stops, practical, sp, lim):
+    """The PGRS cells left by the joint limits (rsplan.limits; 3 joints: start's elbow branch at
+    every attitude sample of the practical range), with the goal and via poses checked the
+    same way. Returns the free space, or (reason, detail)."""
+    from .ik import elbow_of
+    from .limits import apply_joint_limits, pose_within_limits
+
+    attitudes = sp.practical_attitudes if sp is not None else grid.base_attitudes(*practical)
+    if kin.n == 3:
+        elbow = float(elbow_of(kin, task.start_joints))
+        lim["elbow"] = elbow
+        for what, reason, pose in [("goal", REASON_GOAL_LIMITS, stops[-1])] + [
+                (f"via pose {i + 1}", REASON_VIA_LIMITS, v) for i, v in enumerate(stops[1:-1])]:
+            if not pose_within_limits(kin, pose, attitudes, elbow):
+                return (reason, f"the {what}'s configuration on the start's elbow branch leaves the joint "
+                                "ranges at some base attitude of the practical range")
+    res = apply_joint_limits(kin, grid, free, attitudes, task.start_joints)
+    lim.update(applied_to_grid=res.applied_to_grid, cells_removed=res.removed)
+    return res.free
+
+
+def _path_limit_margin(kin, traj) -> dict:
+    """The margin the trajectory keeps to the ends of the joint ranges, deg."""
+    from .limits import margin_to_limits, ranges_of
+
+    m = margin_to_limits(ranges_of(kin), traj.theta)  # (k, n)
+    by_joint = m.min(axis=0)
+    j = int(np.argmin(by_joint))
+    i = int(np.argmin(m[:, j]))
+    return {"path_margin_deg": float(np.degrees(by_joint[j])),
+            "path_margin_by_joint_deg": [None if not np.isfinite(x) else float(np.degrees(x)) for x in by_joint],
+            "path_margin_joint": j + 1, "t_of_path_margin_s": float(traj.t[i])}
 
 
 def _refine_cut(grid, free, points, cut):
@@ -466,7 +566,7 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock, *, sigma_
         waypoints = np.array(corners)
         try:
             traj = _timed(kin, task, waypoints)
-        except SingularityError:
+        except (SingularityError, JointLimitError):
             clock.lap("integration")
             continue
         clock.lap("integration")

@@ -86,6 +86,7 @@ def plan_report(p: Plan) -> dict:
     else:
         out["predicted"] = None
     out["constraints"] = p.constraints
+    out["joint_limits"] = p.joint_limits
     out["cross_check"] = p.cross_check
     out["eq41"] = p.eq41
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}

@@ -31,6 +31,20 @@ class SingularityError(PlanningError):
         self.sigma = sigma
 
 
+class JointLimitError(PlanningError):
+    """A joint would leave its range (the MJCF ``range`` of a limited joint) on the path; the
+    integration stopped where it reached the end of the range."""
+
+    def __init__(self, t: float, joint: int, name: str, bound: float, side: str):
+        super().__init__(f"joint {joint + 1} ('{name}') would leave its range at its {side} end "
+                         f"{np.degrees(bound):.4f} deg at t = {t:.3f} s")
+        self.t = t
+        self.joint = joint
+        self.name = name
+        self.bound = bound
+        self.side = side
+
+
 @dataclass(frozen=True)
 class Segment:
     """A straight segment of the path with its timing (Eq. 35-38)."""
@@ -126,10 +140,16 @@ class Trajectory:
 
 def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: float,
               *, rtol: float = RTOL, atol: float = ATOL) -> Trajectory:
-    """Integrate theta and Psi0 along ``segments`` from (theta0, psi0_start)."""
+    """Integrate theta and Psi0 along ``segments`` from (theta0, psi0_start).
+
+    With joint limits (``kin.chain.joint_ranges``) an event stops the integration where a joint
+    reaches the end of its range, and :class:`JointLimitError` says which joint, which end and
+    when; the joint angles are the continuous ones from theta0 (no 2 pi shift).
+    """
     y = np.concatenate([np.asarray(theta0, dtype=float), [float(psi0_start)]])
     ts, ths, psis, sols = [], [], [], []
     n = kin.n
+    events = _limit_events(kin)
     for idx, seg in enumerate(segments):
         te = seg.profile.duration_s
 
@@ -141,7 +161,11 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
             return np.concatenate([td, [pd]])
 
         sol = solve_ivp(rhs, (seg.t0, seg.t0 + te), y, method="DOP853", rtol=rtol, atol=atol,
-                        dense_output=True)
+                        dense_output=True, events=[e for e, _ in events] or None)
+        if sol.status == 1:  # a joint reached the end of its range
+            k = next(i for i, te_ in enumerate(sol.t_events) if len(te_))
+            j, side, bound = events[k][1]
+            raise JointLimitError(float(sol.t_events[k][0]), j, kin.chain.joint_names[j], bound, side)
         if not sol.success:
             raise PlanningError(f"integration of segment {idx + 1} failed: {sol.message}")
         steps = int(round(te / interval_s))
@@ -166,6 +190,26 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
     theta_dot, _, sigma = _rates(kin, theta, psi0, xi_dot)
     return Trajectory(segments=tuple(segments), t=t, theta=theta, theta_dot=theta_dot, psi0=psi0,
                       sigma_min=sigma, solutions=tuple(sols), kin=kin)
+
+
+def _limit_events(kin: Kinematics):
+    """solve_ivp events, one per finite end of a joint range: (event, (joint, side, bound))."""
+    ranges = kin.chain.joint_ranges
+    out = []
+    if ranges is None:
+        return out
+    for j, (lo, hi) in enumerate(np.asarray(ranges, dtype=float)):
+        for side, bound, sign in (("lower", lo, 1.0), ("upper", hi, -1.0)):
+            if not np.isfinite(bound):
+                continue
+
+            def ev(t, y, j=j, bound=bound, sign=sign):
+                return sign * (y[j] - bound)
+
+            ev.terminal = True
+            ev.direction = -1.0
+            out.append((ev, (j, side, float(bound))))
+    return out
 
 
 def final_pose_error(traj: Trajectory) -> tuple[float, float]:

@@ -18,7 +18,10 @@ model (the planning model, or ``[sim] model`` when the task names another one):
 5. Measuring: MuJoCo's own sensors at every step (subtree centre of mass, linear velocity and
    angular momentum of the whole system, body and end-effector frames, actuator forces), kept at
    every ``record_every``-th step (10 ms of simulated time by default) as a
-   :class:`sim.result.SimResult`, with maxima of momentum, tilt and CoM drift over every step.
+   :class:`sim.result.SimResult`, with maxima of momentum, tilt and CoM drift over every step,
+   and, for limited joints (MJCF ``range``; MuJoCo enforces them as joint-limit constraints),
+   the deepest intrusion into a joint's range end over every step
+   (``step_max["joint_limit_intrusion_max"]``, rad: minus the margin the run kept).
 
 Divergence: a MuJoCo warning (NaN, Inf or huge accelerations, ...) or a non-finite state stops
 the run with a :class:`sim.errors.DivergenceError` that gives the time and the reason. MuJoCo's
@@ -214,6 +217,10 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     step_max = _StepMax()
     keep_pre, keep_sens, keep_k = [], [], []
+    limited = plant.chain.joint_ranges is not None
+    if limited:
+        jr = np.asarray(plant.chain.joint_ranges, dtype=float)
+        jq = iq + plant.joint_qpos
 
     def account(sens: np.ndarray, pre: np.ndarray, ks: np.ndarray):
         tt = ks * dt
@@ -221,6 +228,10 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
         step_max.update("angular_momentum_max", np.linalg.norm(sens[:, sl["angmom"]], axis=1), tt)
         step_max.update("com_drift_max", np.linalg.norm(sens[:, sl["com"]] - com0, axis=1), tt)
         step_max.update("tilt_max", np.abs(tilt_of(sens[:, sl["body_quat"][0]])), tt)
+        if limited:
+            th = pre[:, jq]
+            intrusion = np.max(np.maximum(jr[:, 0] - th, th - jr[:, 1]), axis=1)
+            step_max.update("joint_limit_intrusion_max", intrusion, tt)
         sel = (ks % every == 0) | (ks == nsteps)
         keep_pre.append(pre[sel])
         keep_sens.append(sens[sel])

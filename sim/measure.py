@@ -59,6 +59,9 @@ class Measured:
       ee_position_error_max: max end-effector position error in the CoM frame, m.
       ee_attitude_error_max: max end-effector attitude error, rad.
       t_of: time (s) at which each of the above (by attribute name) is reached.
+      joint_limit_margin_min: for limited joints, the smallest distance of any joint to the
+        nearer end of its range over every physics step, rad (negative: it went past); None
+        when no joint of the executed model is limited.
     """
 
     base_attitude_min: float
@@ -72,6 +75,7 @@ class Measured:
     ee_position_error_max: float
     ee_attitude_error_max: float
     t_of: dict
+    joint_limit_margin_min: float | None = None
 
     def report(self) -> dict:
         """The report's ``measured`` block (degrees under ``_deg`` keys)."""
@@ -86,6 +90,8 @@ class Measured:
             "joint_error_deg_max": float(d(self.joint_error_max)),
             "ee_position_error_m_max": float(self.ee_position_error_max),
             "ee_attitude_error_deg_max": float(d(self.ee_attitude_error_max)),
+            "joint_limit_margin_deg_min": (None if self.joint_limit_margin_min is None
+                                           else float(d(self.joint_limit_margin_min))),
             "units": {"linear_momentum_max": "kg m/s", "angular_momentum_max": "kg m^2/s"},
             "t_of_max_s": {k: float(v) for k, v in self.t_of.items()},
         }
@@ -125,4 +131,7 @@ def measure(result) -> Measured:
     for key, series in sampled.items():
         if key not in out:
             out[key], t_of[key] = _argmax(t, series)
+    if "joint_limit_intrusion_max" in sm:
+        out["joint_limit_margin_min"] = -float(sm["joint_limit_intrusion_max"][0])
+        t_of["joint_limit_margin_min"] = float(sm["joint_limit_intrusion_max"][1])
     return Measured(t_of=t_of, **out)

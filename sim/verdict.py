@@ -10,7 +10,9 @@ A run passes when all of these hold (each is one :class:`Check`):
   ``[sim] angular_momentum_tol`` (default 1e-6 kg m^2/s), over every physics step;
 - the end-effector follows the planned path in the centre-of-mass frame: position error <=
   ``[sim] ee_position_tol_m`` (default 1e-3 m) and attitude error <= ``[sim] ee_attitude_tol_deg``
-  (default 0.05 deg).
+  (default 0.05 deg);
+- for a model with limited joints, every joint stays inside its range at every physics step
+  (the measured margin to the range ends is >= 0).
 
 The defaults are those of :class:`rsplan.task.SimSpec`. They sit well above what RK4 at 1 ms
 achieves on the paper task (|P|, |L| ~ 4e-8, end-effector error ~ 4e-9 m) and far below what a
@@ -133,5 +135,11 @@ def judge(plan, measured: Measured, tol: Tolerances | None = None) -> Verdict:
         _ceiling("end-effector attitude error max", float(np.degrees(measured.ee_attitude_error_max)),
                  float(np.degrees(tol.ee_attitude)), "deg"),
     ]
+    if measured.joint_limit_margin_min is not None:
+        m = float(np.degrees(measured.joint_limit_margin_min))
+        ok = m >= 0.0
+        checks.append(Check("joint limit margin min", m, ">= 0 deg (inside every joint range)", ok,
+                            "" if ok else f"joint limit margin min {_fmt(m)} deg: a joint went "
+                                          f"{_fmt(-m)} deg past the end of its range"))
     failures = tuple(c.failure for c in checks if c.failure)
     return Verdict(FAIL if failures else PASS, failures, tuple(checks))
