@@ -38,8 +38,12 @@ PATH_RULE = ("{n} joints: theta at a pose depends on the path (self-motion), so 
 
 
 def sigma_min_of(kin: Kinematics, theta, psi0) -> np.ndarray:
-    """Smallest singular value of J_g at configurations (theta (..., n), psi0 (...))."""
-    return smallest_singular_value(generalized_jacobian(kin, theta, psi0)[0])
+    """Smallest singular value of J_g at configurations (theta (..., n), psi0 (...)); for a
+    2-joint chain (J_g is 3 x 2) the smaller of its two, by SVD."""
+    Jg = generalized_jacobian(kin, theta, psi0)[0]
+    if kin.n < 3:
+        return np.linalg.svd(Jg, compute_uv=False)[..., -1]
+    return smallest_singular_value(Jg)
 
 
 def pose_sigma_min(kin: Kinematics, poses, attitudes, elbow: float) -> np.ndarray:

@@ -47,7 +47,7 @@ def test_generalized_jacobian_is_that_of_jacobians(n):
 
 def test_sigma_min_against_mujocos_jacobian():
     rng = np.random.default_rng(5200)
-    for n in (3, 4, 6):
+    for n in (2, 3, 4, 6):
         rc = random_chain(rng, n=n)
         o = MjOracle.of(rc)
         kin = make_kinematics(chain_from_mjmodel(o.m))
