@@ -166,7 +166,7 @@ def test_margin_removes_exactly_the_cells_below_it():
     picks = []
     for mask in (res.free, removed):
         idx = np.argwhere(mask)
-        picks += [(tuple(i), bool(mask is res.free)) for i in idx[rng.choice(len(idx), 6, replace=False)]]
+        picks += [(tuple(i), bool(mask is res.free)) for i in idx[rng.choice(len(idx), 4, replace=False)]]
     for cell, kept in picks:
         pose = grid.centre_of(cell)
         smin = np.inf

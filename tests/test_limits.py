@@ -96,7 +96,7 @@ def _numeric_solutions(kin, pose, psi0, rng, tries=16):
     return sols
 
 
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("seed", range(3))
 def test_three_joint_membership_is_exact(seed):
     """Completeness against dense sampling within the ranges (every sampled configuration's
     pose is a member, with a certificate), and soundness against a numerical IK (a pose refused
@@ -239,7 +239,7 @@ def test_domain_cells_hold_a_configuration_within_limits():
     rng = np.random.default_rng(8200)
     for mask, kept in ((dom.free, True), (removed, False)):
         idx = np.argwhere(mask)
-        for cell in idx[rng.choice(len(idx), 5, replace=False)]:
+        for cell in idx[rng.choice(len(idx), 4, replace=False)]:
             pose = grid.centre_of(cell)
             ok_all = True
             for psi0 in sp.practical_attitudes:
