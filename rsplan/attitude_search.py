@@ -32,6 +32,7 @@ import numpy as np
 from .attitude import Annulus, segments_in_pgrs
 from .grid import GridSpec
 from .kinematics import Kinematics, forward, jacobians, wrap_angle
+from .redundancy import joint_rates
 from .search import _OFFSETS, _attach, octile, psi_scale
 
 
@@ -85,13 +86,10 @@ def _regular(kin: Kinematics, Jg, sigma_floor: float, det_sign: float) -> np.nda
 
 
 def _joint_rates(kin: Kinematics, theta, psi0, dxi):
-    """d theta and d Psi0 for pose steps dxi at configurations (theta, psi0), batched."""
-    J = jacobians(kin, theta, psi0)
-    if kin.n == 3:
-        dth = np.linalg.solve(J.Jg, dxi[..., None])[..., 0]
-    else:
-        dth = (np.linalg.pinv(J.Jg) @ dxi[..., None])[..., 0]
-    return dth, np.sum(J.Jbm_psi * dth, axis=-1)
+    """d theta and d Psi0 for pose steps dxi at configurations (theta, psi0), batched, resolved
+    like the trajectory's (rsplan.redundancy.joint_rates with ``kin.redundancy``)."""
+    dth, dpsi, _ = joint_rates(kin, theta, psi0, dxi, kin.redundancy, with_sigma=False)
+    return dth, dpsi
 
 
 def _pose_delta(target, pose):

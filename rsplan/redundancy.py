@@ -34,10 +34,11 @@ MODES = ("pinv", "min_base_rotation")
 NULL_DAMPING = 0.05  # mu / |J_bm_psi|
 
 
-def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str = "pinv"):
+def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str = "pinv", *, with_sigma: bool = True):
     """(theta_dot, Psi0_dot, sigma_min(J_g)) for task rates xi_dot at (theta, psi0), batched.
 
-    ``mode``: "pinv" or "min_base_rotation" (see the module docstring).
+    ``mode``: "pinv" or "min_base_rotation" (see the module docstring). With
+    ``with_sigma=False`` the singular value is skipped (None), for callers that do not need it.
     """
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
@@ -58,6 +59,6 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str = "pinv"):
             with np.errstate(invalid="ignore", divide="ignore"):
                 k = np.where(cPc + mu2 > 0, r / (cPc + mu2), 0.0)
             theta_dot = theta_dot - Pc * k[..., None]
-    sigma = np.linalg.svd(J.Jg, compute_uv=False)[..., -1]
+    sigma = np.linalg.svd(J.Jg, compute_uv=False)[..., -1] if with_sigma else None
     psi_dot = np.sum(J.Jbm_psi * theta_dot, axis=-1)
     return theta_dot, psi_dot, sigma

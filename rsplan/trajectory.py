@@ -181,8 +181,6 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
     t = np.concatenate(ts)
     theta = np.concatenate(ths)
     psi0 = np.concatenate(psis)
-    traj = Trajectory(segments=tuple(segments), t=t, theta=theta, theta_dot=np.zeros_like(theta),
-                      psi0=psi0, sigma_min=np.zeros_like(t), solutions=tuple(sols), kin=kin)
     xi_dot = np.empty((len(t), 3))
     for i, seg in enumerate(segments):
         sel = (t >= seg.t0 - 1e-12) & (t <= seg.t0 + seg.profile.duration_s + 1e-12)

@@ -31,8 +31,8 @@ evaluated on a coarse grid (:data:`FF_STEP_S`) and
 interpolated with cubic splines per segment (the trajectory's jerk jumps at segment joins); each
 step's control uses the reference at the step's midpoint, the average time of the RK4 stages.
 
-Gains: the task's kp (1/s^2) and kd (1/s) are scaled to torque gains by the diagonal of M~ at the
-start configuration, Kp = kp diag(M~(theta_0)), Kd = kd diag(M~(theta_0)).
+Gains: the task's kp (1/s^2) and kd (1/s) are scaled to torque gains by each joint's effective
+inertia at the start configuration, Kp = kp / diag(M~(theta_0)^-1), Kd = kd / diag(M~(theta_0)^-1).
 """
 from __future__ import annotations
 
@@ -141,9 +141,14 @@ def reduced_inertia(plant: Plant, theta) -> np.ndarray:
 
 
 def torque_gains(plant: Plant, theta0, kp: float, kd: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per-joint torque gains (N m/rad, N m s/rad) for the task's kp (1/s^2), kd (1/s)."""
-    diag = np.diag(reduced_inertia(plant, theta0))
-    return kp * diag, kd * diag
+    """Per-joint torque gains (N m/rad, N m s/rad) for the task's kp (1/s^2), kd (1/s).
+
+    Each joint's gain is scaled by the inertia it sees with the other joints free,
+    1 / (M~^-1)_ii, not by M~_ii: on long chains M~_ii overstates the outer joints' inertia and
+    a diagonal PD on it made the closed loop stiff (eigenvalue ratio 89 on the 6-DOF model, 723
+    on an 8-link chain, which diverged at any gain)."""
+    eff = 1.0 / np.diag(np.linalg.inv(reduced_inertia(plant, theta0)))
+    return kp * eff, kd * eff
 
 
 def set_gains(plant: Plant, Kp: np.ndarray, Kd: np.ndarray):
