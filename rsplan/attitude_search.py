@@ -247,7 +247,8 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         else:
             nth = nth + (np.linalg.pinv(J.J_theta) @ err[..., None])[..., 0]
         if sigma_floor > 0:
-            regular = _regular(kin, J.Jg, sigma_floor, det_sign)
+            # Judge the state that is stored: the configuration after the pull-back.
+            regular = _regular(kin, jacobians(kin, nth, nps).Jg, sigma_floor, det_sign)
             nb, costs, nth, nps = nb[regular], costs[regular], nth[regular], nps[regular]
         for c, t_, p_, cst in zip(nb, nth, nps, costs):
             pk = max(peak, abs(float(p_) - psi0_start))
@@ -267,13 +268,15 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
 
 
 def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, *, margin: float,
-                      step_m: float = 0.05, pgrs_range=None, sigma_floor: float = SIGMA_FLOOR) -> list[int] | None:
+                      step_m: float = 0.05, pgrs_range=None,
+                      sigma_floor: float = SIGMA_FLOOR) -> tuple[list[int], np.ndarray, float] | None:
     """Greedy straight cut of ``path``: from the current point, the farthest point it sees inside
     the continuous PGRS[pgrs_range] with the integrated Psi0 inside [lo + margin, hi - margin]
     of ``bounds`` (pgrs_range defaults to bounds), and the smallest singular value of J_g at
     least ``sigma_floor`` along the way. When no farther point qualifies the next point of the
     cell path is taken, provided the straight step to it lies in the continuous PGRS; when even
-    that step does not, the cut fails (None)."""
+    that step does not, the cut fails (None). Returns (cut indices, theta, Psi0) with the state
+    the straight segments end in, from which a following leg must start."""
     pgrs_range = bounds if pgrs_range is None else pgrs_range
     lo, hi = bounds[0] + margin, bounds[1] - margin
     det_sign = _det_sign(kin, path.theta[0], path.psi0[0])
@@ -306,4 +309,4 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
         th, ps = ths[j_idx, -1], float(pss[j_idx, -1])
         cut.append(j)
         i = j
-    return cut
+    return cut, th, ps

@@ -280,8 +280,9 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         traj = None
     clock.lap("integration")
     eq41 = None
-    if traj is not None and not _inside(traj, practical):
-        # Eq. 41: the paper's lever, a5; it cannot move the base (rsplan.drift), and says so.
+    if task.planner == "paper" and traj is not None and not _inside(traj, practical):
+        # Eq. 41: the paper's lever, a5, on the path this planner returns; it cannot move the
+        # base (rsplan.drift), and the report says so.
         from .drift import eq41_search
 
         eq41 = eq41_search(kin, waypoints, task.start_joints, task.start_base_attitude, practical,
@@ -559,8 +560,9 @@ def _attitude_path(kin, grid, free, an, task, stops, practical, clock, *, sigma_
             if cut is None:
                 failed = True
                 break
+            cut, theta, psi = cut
             corners.extend(path.points[cut[1:]])
-            theta, psi = path.theta[-1], float(path.psi0[-1])
+            psi = float(psi)
         if failed:
             continue
         waypoints = np.array(corners)

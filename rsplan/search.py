@@ -4,11 +4,12 @@ Metric. The search runs in the scaled space (x_e, y_e, rho * Psi_e) with
 rho = a_g,x / a_g,Psi (m per rad), which makes every grid cell a cube: for the paper grid
 rho = 0.2 m / 0.0875 rad = 2.286 m/rad. Edges join the 26 neighbours of a cell; an edge costs
 its Euclidean length in the scaled space (one cell: a_g,x; a face diagonal: sqrt(2) a_g,x; a
-body diagonal: sqrt(3) a_g,x). The heuristic is the straight-line distance in the same space,
-which is admissible and consistent, so A* returns a shortest cell path.
+body diagonal: sqrt(3) a_g,x). The heuristic is the 26-connected grid distance to each goal cell
+plus that cell's straight-line cost to the exact goal (exact without obstacles, admissible and
+consistent), so A* returns a shortest cell path; ties go to the deeper node.
 
 Start and goal are the exact poses, not cell centres: the search starts from every PGRS cell
-within one cell of the start whose centre the start sees in a straight line inside the
+of the 4 x 4 x 4 block around the start whose centre the start sees in a straight line inside the
 continuous PGRS, and likewise for the goal. The cell path is then cut into the fewest straight
 segments (breadth-first over the path's points) whose every point lies in the continuous PGRS,
 certified along each segment by :func:`rsplan.attitude.segment_in_pgrs`.

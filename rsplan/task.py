@@ -16,7 +16,11 @@ from .grid import GridSpec
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper planner
-OBJECTIVES = ("length", "peak")  # attitude-aware: shortest under the limit, or smallest peak
+OBJECTIVES = ("length", "peak")
+VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
+MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
+MAX_INTERVALS = 10_000_000  # timing samples of one segment
+MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow  # attitude-aware: shortest under the limit, or smallest peak
 
 
 @dataclass(frozen=True)
@@ -255,6 +259,9 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         cells = r.vector(gt, "grid", "cells", 3, integer=True) if "cells" in gt else [80, 80, 80]
         if any(c <= 0 for c in cells):
             r.fail("grid.cells", f"expected positive cell counts, got {cells}")
+        if math.prod(cells) > MAX_CELLS:
+            r.fail("grid.cells", f"{math.prod(cells)} cells is more than the {MAX_CELLS} this planner "
+                   "holds in memory")
         step = r.number(gt, "grid", "base_step_deg", positive=True, default=1.0)
         grid = GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells),
                         base_step=math.radians(step))
@@ -272,6 +279,11 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         redundancy=redundancy,
     )
     steps = timing.segment_duration_s / timing.interval_s
+    if timing.segment_duration_s > MAX_DURATION_S:
+        r.fail("timing.segment_duration_s", f"expected at most {MAX_DURATION_S:g} s, got {timing.segment_duration_s:g}")
+    if steps > MAX_INTERVALS:
+        r.fail("timing.interval_s", f"segment_duration_s / interval_s = {steps:.3g} intervals; at most "
+               f"{MAX_INTERVALS} are supported")
     if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 3:
         r.fail("timing.interval_s", f"segment_duration_s must be a whole number (>= 3) of intervals, "
                f"got {timing.segment_duration_s} / {timing.interval_s}")
@@ -319,6 +331,14 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     expect = data.get("expect", {})
     if not isinstance(expect, dict):
         r.fail("expect", "expected a table [expect]")
+    for key, val in expect.items():
+        if key.startswith("verdict") and val not in VERDICTS:
+            r.fail(f"expect.{key}", f"expected one of {', '.join(VERDICTS)}, got {val!r}")
+        if key.startswith("reason") and not isinstance(val, str):
+            r.fail(f"expect.{key}", f"expected a string, got {val!r}")
+        if key.startswith("failures") and not (isinstance(val, str) or (
+                isinstance(val, list) and all(isinstance(x, str) for x in val))):
+            r.fail(f"expect.{key}", f"expected a list of figure names, got {val!r}")
 
     return Task(name=name, model_path=model_path, source=origin, text=text, start_joints=joints,
                 start_base_attitude=psi0, goal_pose=goal_pose,

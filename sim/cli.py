@@ -93,6 +93,9 @@ def main(argv=None) -> int:
     except RsplanError as exc:
         print(f"rsplan: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as exc:  # an output path that cannot be written, a full disk, ...
+        print(f"rsplan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("rsplan: interrupted", file=sys.stderr)
         return 130

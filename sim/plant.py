@@ -105,6 +105,9 @@ def _check_no_external_forces(model, chain: Chain, path: Path, base_dofs: list[i
         if model.jnt_stiffness[j] != 0.0:
             raise SimError(f"{path}: the base joint has stiffness {float(model.jnt_stiffness[j])}; "
                            "it would pull the base from outside")
+        if model.jnt_limited[j]:
+            raise SimError(f"{path}: the base joint '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}'"
+                           " has a range; a limit would push the base from outside")
     contacts_on = not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT)
     if contacts_on:
         for gid in range(model.ngeom):

@@ -27,6 +27,8 @@ Conventions fixed here, once:
 """
 from __future__ import annotations
 
+from .errors import SimError
+
 import json
 import os
 import tempfile
@@ -474,23 +476,38 @@ def record_run(plan, result, report: dict, out_dir, *, rate_hz: float = DEFAULT_
     if mcap:
         jobs.append(("mcap", out_dir / f"{data.name}.mcap", mcap_log.write_mcap))
     temps: list[Path] = []
+    renamed: list[Path] = []
+    submitted = False
     try:
         done = []
         for key, final, writer in jobs:
             tmp = _temp_beside(final)
             temps.append(tmp)
             writer(data, tmp)
+            submitted |= key == "rrd" and worker is not None
             done.append((key, tmp, final))
-        if rrd and worker is not None:
+        if submitted:
+            submitted = False
             worker.wait()
         paths = {}
         for key, tmp, final in done:
             os.replace(tmp, final)
+            renamed.append(final)
             paths[key] = final
+        renamed = []
         return paths
+    except OSError as exc:
+        raise SimError(f"{out_dir}: cannot write the recordings: {exc}") from None
+    except RuntimeError as exc:
+        raise SimError(f"{out_dir}: {exc}") from None
     finally:
-        for tmp in temps:
+        if submitted:  # let the worker finish before its temporary is removed
             try:
-                tmp.unlink()
-            except FileNotFoundError:
+                worker.wait()
+            except RuntimeError:
+                pass
+        for path in temps + renamed:  # a failure after a rename takes that file back too
+            try:
+                path.unlink()
+            except (FileNotFoundError, IsADirectoryError, PermissionError):
                 pass

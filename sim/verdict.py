@@ -15,12 +15,13 @@ A run passes when all of these hold (each is one :class:`Check`):
   (the measured margin to the range ends is >= 0).
 
 The defaults are those of :class:`rsplan.task.SimSpec`. They sit well above what RK4 at 1 ms
-achieves on the paper task (|P|, |L| ~ 4e-8, end-effector error ~ 4e-9 m) and far below what a
+achieves on the paper task (|P|, |L| ~ 5e-9, end-effector error ~ 3e-9 m) and far below what a
 base that is not free, or a model that differs from the planning model, produces.
 
 :func:`precheck` runs before any simulation: an unrealizable plan gets the verdict
 "unrealizable"; a plan whose *predicted* base attitude (the planner's Psi0(t), Eq. 53) already
-leaves the limits gets "fail" without being simulated.
+leaves the limits gets "fail" from the prediction (``rsplan run`` then simulates it all the same,
+so that its report also holds the measurement).
 """
 from __future__ import annotations
 

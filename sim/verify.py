@@ -129,6 +129,21 @@ def markdown_table(rows) -> str:
     return "\n".join(out) + "\n"
 
 
+def _write_text_atomic(path: Path, text: str):
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
 def cmd_verify(args) -> int:
     print(HEADER)
     rows, ok = verify(args.dir, args.out)
@@ -137,7 +152,7 @@ def cmd_verify(args) -> int:
 
     write_json_atomic(out, {"suite": str(args.dir), "ok": ok, "rows": rows})
     if args.markdown:
-        Path(args.markdown).write_text(markdown_table(rows), encoding="utf-8")
+        _write_text_atomic(Path(args.markdown), markdown_table(rows))
     bad = [r for r in rows if r["problems"]]
     print(f"verify: {len(rows) - len(bad)} as expected, {len(bad)} differ")
     print(f"  summary: {out}")

@@ -123,8 +123,8 @@ def test_attitude_planner_keeps_the_base_inside_a_tight_limit():
     # It goes somewhere: the own integration ends at the goal pose.
     end = forward(p.kin, th_own[-1], ps_own[-1])
     assert np.hypot(*(end[:2] - p.goal_pose[:2])) < 1e-6
-    # The search ran because the shortest PGRS path leaves the range; Eq. 41 says a5 cannot help.
-    assert p.eq41 is not None and p.eq41["found"] is False
+    # Eq. 41's report belongs to the path a planner returns: this one stays inside, so none.
+    assert p.eq41 is None
 
 
 @pytest.mark.parametrize("case", [("tight_limit", "length"), ("paper_3dof_direct", "peak"),

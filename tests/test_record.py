@@ -348,7 +348,9 @@ def test_failed_rrd_write_leaves_no_file(run, tmp_path, monkeypatch):
         return real(*a, **k)
 
     monkeypatch.setattr(rl, "_series", boom)
-    with pytest.raises(RuntimeError, match="midway"):
+    from sim.errors import SimError
+
+    with pytest.raises(SimError, match="midway"):  # one line for the CLI, not a traceback
         record_run(run["plan"], run["result"], run["report"], tmp_path)
     assert calls["n"] == 5
     assert _only_finals(tmp_path) == []  # neither final file, nor a temporary

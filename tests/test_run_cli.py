@@ -102,10 +102,19 @@ def test_unrealizable_task_exits_3(tmp_path):
     ({"kp": 1e9}, "diverged at t = 0.0000 s"),
     ({"timestep_s": 2.0}, "diverged at t ="),
     ("renamed", "do not match the plan's"),
+    ("limited_base", "has a range"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_report(tmp_path, capsys, sim, text):
     if sim == "renamed":
         sim = {"model": model_variant(tmp_path, "renamed.xml", 'name="joint2"', 'name="elbow"')}
+    elif sim == "limited_base":
+        planar = ('<joint name="bx" type="slide" axis="1 0 0" limited="true" range="-0.1 0.1"/>'
+                  '<joint name="by" type="slide" axis="0 1 0"/><joint name="bz" type="hinge" axis="0 0 1"/>')
+        path = model_variant(tmp_path, "limited_base.xml", '<freejoint name="base_free"/>', planar)
+        xml = path.read_text(encoding="utf-8")
+        i = xml.index("<keyframe>")
+        path.write_text(xml[:i] + xml[xml.index("</keyframe>") + len("</keyframe>"):], encoding="utf-8")
+        sim = {"model": path}
     task = write_task(tmp_path, sim=sim)
     out_dir = tmp_path / "out"
     assert main(["run", str(task), "--out", str(out_dir), "--no-record"]) == 2
@@ -125,3 +134,14 @@ def test_recordings_are_written_before_the_report(tmp_path):
         assert Path(path).is_file() and Path(path).parent == tmp_path
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["paper-3dof.json", "paper-3dof.mcap", "paper-3dof.rrd"]
+
+
+def test_a_failed_recording_leaves_no_file_and_one_line(tmp_path, capsys):
+    """The MCAP's final name is taken by a folder: the rename fails after the RRD was renamed; the
+    RRD is taken back, no report is written, and the CLI prints one line (exit 2)."""
+    out_dir = tmp_path / "out"
+    (out_dir / "paper-3dof.mcap").mkdir(parents=True)
+    assert main(["run", "--out", str(out_dir)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(_error_lines(err)) == 1 and "recordings" in err
+    assert sorted(p.name for p in out_dir.iterdir()) == ["paper-3dof.mcap"]

@@ -103,6 +103,13 @@ BAD = [
     ("start_not_table", _edit(MINIMAL, "[start]\njoints_deg = [30.0, 90.0, -30.0]\nbase_attitude_deg = 0.0\n", "")
      .replace('name = "t"', 'name = "t"\nstart = 5'), "start", ["table"]),
     ("empty_joints", _edit(MINIMAL, "[30.0, 90.0, -30.0]", "[]"), "start.joints_deg", ["at least one"]),
+    ("grid_too_many_cells", MINIMAL + "[grid]\ncells = [1000000, 1000000, 80]\n", "grid.cells", ["more than"]),
+    ("timing_too_long", MINIMAL + "[timing]\nsegment_duration_s = 1e300\ninterval_s = 1e299\n",
+     "timing.segment_duration_s", ["at most"]),
+    ("timing_too_many_intervals", MINIMAL + "[timing]\nsegment_duration_s = 1e5\ninterval_s = 1e-5\n",
+     "timing.interval_s", ["at most"]),
+    ("expect_bad_verdict", MINIMAL + "[expect]\nverdict = 5\n", "expect.verdict", ["one of"]),
+    ("expect_bad_failures", MINIMAL + "[expect]\nfailures_paper = [1]\n", "expect.failures_paper", ["list"]),
 ]
 
 
