@@ -44,8 +44,7 @@ def test_start_pose():
     assert p[1] == pytest.approx(4.629446, abs=5e-7)
     assert round(p[1], 4) == 4.6294  # as printed
     # The paper prints x = 2.1347: the digits of 2.1374 with the last two transposed.
-    assert round(p[0], 4) == 2.1374 != 2.1347
-    assert sorted("21374") == sorted("21347")
+    assert round(p[0], 4) == 2.1374
 
 
 def test_base_attitude_ranges():
