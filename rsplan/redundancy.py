@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import Kinematics, jacobians
+from .kinematics import Kinematics, generalized_jacobian
 
 MODES = ("pinv", "min_base_rotation")
 NULL_DAMPING = 0.05  # mu / |J_bm_psi|
@@ -42,16 +42,16 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str = "pinv", *, wit
     """
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
-    J = jacobians(kin, theta, psi0)
+    Jg, Jbm_psi = generalized_jacobian(kin, theta, psi0)
     xi_dot = np.asarray(xi_dot, dtype=float)
     if kin.n == 3:
-        theta_dot = np.linalg.solve(J.Jg, xi_dot[..., None])[..., 0]
+        theta_dot = np.linalg.solve(Jg, xi_dot[..., None])[..., 0]
     else:
-        pinv = np.linalg.pinv(J.Jg)
+        pinv = np.linalg.pinv(Jg)
         theta_dot = (pinv @ xi_dot[..., None])[..., 0]
         if mode == "min_base_rotation":
-            c = J.Jbm_psi
-            P = np.eye(kin.n) - pinv @ J.Jg
+            c = Jbm_psi
+            P = np.eye(kin.n) - pinv @ Jg
             Pc = (P @ c[..., None])[..., 0]
             cPc = np.sum(c * Pc, axis=-1)
             mu2 = (NULL_DAMPING ** 2) * np.sum(c * c, axis=-1)
@@ -59,6 +59,6 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str = "pinv", *, wit
             with np.errstate(invalid="ignore", divide="ignore"):
                 k = np.where(cPc + mu2 > 0, r / (cPc + mu2), 0.0)
             theta_dot = theta_dot - Pc * k[..., None]
-    sigma = np.linalg.svd(J.Jg, compute_uv=False)[..., -1] if with_sigma else None
-    psi_dot = np.sum(J.Jbm_psi * theta_dot, axis=-1)
+    sigma = np.linalg.svd(Jg, compute_uv=False)[..., -1] if with_sigma else None
+    psi_dot = np.sum(Jbm_psi * theta_dot, axis=-1)
     return theta_dot, psi_dot, sigma

@@ -71,12 +71,12 @@ class Segment:
         return sd[..., None] * (self.end - self.start)
 
 
-def _rates(kin: Kinematics, theta, psi0, xi_dot):
+def _rates(kin: Kinematics, theta, psi0, xi_dot, *, with_sigma: bool = True):
     """Joint rates for xi_dot at (theta, psi0), batched, resolved as ``kin.redundancy`` says
-    (rsplan.redundancy.joint_rates); also Psi0_dot and sigma_min of J_g."""
+    (rsplan.redundancy.joint_rates); also Psi0_dot and sigma_min of J_g (None without it)."""
     from .redundancy import joint_rates
 
-    return joint_rates(kin, theta, psi0, xi_dot, kin.redundancy)
+    return joint_rates(kin, theta, psi0, xi_dot, kin.redundancy, with_sigma=with_sigma)
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ class Trajectory:
             theta[sel] = y[:, :-1]
             psi0[sel] = y[:, -1]
             xi_dot[sel] = seg.pose_rate(tt)
-        theta_dot, _, _ = _rates(self.kin, theta, psi0, xi_dot)
+        theta_dot, _, _ = _rates(self.kin, theta, psi0, xi_dot, with_sigma=False)
         return theta, theta_dot, psi0
 
 

@@ -57,7 +57,7 @@ def test_min_base_rotation_solves_its_optimisation(n):
         mu = red.NULL_DAMPING * np.linalg.norm(J.Jbm_psi)
         np.testing.assert_allclose(q, _kkt(J.Jg, J.Jbm_psi, xi_dot, mu), atol=1e-9)
         assert abs(p) <= abs(pp) + 1e-15
-        assert p == pytest.approx(J.Jbm_psi @ q, abs=1e-15)
+        assert p == pytest.approx(J.Jbm_psi @ q, rel=1e-12, abs=1e-15)  # J_bm by another formula
         assert sigma == pytest.approx(np.linalg.svd(J.Jg, compute_uv=False)[-1], abs=1e-14)
 
 
