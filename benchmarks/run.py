@@ -30,7 +30,7 @@ from rsplan.kinematics import make_kinematics  # noqa: E402
 from rsplan.model import chain_from_mjmodel, load_mjmodel  # noqa: E402
 from rsplan.planner import _timed, plan  # noqa: E402
 from rsplan.search import fewest_segments, psi_scale, search_leg  # noqa: E402
-from rsplan.spaces import _crs_candidates, cell_wrists, crs, crs_sampled, spaces, union_intersection  # noqa: E402
+from rsplan.spaces import cell_wrists, crs, crs_sampled, crs_stack_candidates, spaces, union_intersection  # noqa: E402
 
 GOALS = {  # stage -> goal in seconds (issue 5), or real-time factor for the sim
     "crs_stack": 0.2,
@@ -94,8 +94,7 @@ def stages(repeat):
     full = grid.base_attitudes()
     prac = grid.base_attitudes(*practical)
     def stack():
-        c = cell_wrists(grid, an)
-        return [_crs_candidates(c, an, float(q)) for q in full]
+        return crs_stack_candidates(cell_wrists(grid, an), an, full)
 
     out["crs_stack"], _ = timed(stack, repeat)
     out["crs_stack"].update(attitudes=int(len(full)), note="CRS(Psi0) on every candidate cell, every step")

@@ -79,10 +79,43 @@ def crs(grid: GridSpec, an: Annulus, psi0: float, cw: CellWrists | None = None) 
     return _scatter(grid, cw, _crs_candidates(cw, an, psi0))
 
 
+STACK_CHUNK = 16384  # candidate cells per block: four float64 arrays of it stay in L2 cache
+
+
+def crs_stack_candidates(cw: CellWrists, an: Annulus, psi0s, *, chunk: int = STACK_CHUNK) -> np.ndarray:
+    """(len(psi0s), m) CRS(Psi0) of every candidate cell for every attitude.
+
+    The test of :func:`crs`, bit for bit, computed block by block over the cells (each block
+    through every attitude while it is in cache): twice as fast as one attitude at a time over
+    all cells, which is memory-bound.
+    """
+    psi0s = np.asarray(psi0s, dtype=float)
+    g = psi0s + an.gamma0
+    cs, sn = np.cos(g), np.sin(g)
+    m = len(cw.wx)
+    out = np.empty((len(psi0s), m), dtype=bool)
+    for a in range(0, m, chunk):
+        wx, wy = cw.wx[a:a + chunk], cw.wy[a:a + chunk]
+        lo, hi = cw.lo_thr[a:a + chunk], cw.hi_thr[a:a + chunk]
+        dot = np.empty_like(wx)
+        below = np.empty(len(wx), dtype=bool)
+        for k in range(len(psi0s)):
+            np.multiply(wx, cs[k], out=dot)
+            dot += wy * sn[k]
+            row = out[k, a:a + chunk]
+            np.greater_equal(dot, lo, out=row)
+            np.less_equal(dot, hi, out=below)
+            row &= below
+    return out
+
+
 def crs_stack(grid: GridSpec, an: Annulus, psi0s, cw: CellWrists | None = None) -> np.ndarray:
     """(len(psi0s), nx, ny, npsi) boolean CRS for each base attitude."""
     cw = cw or cell_wrists(grid, an)
-    return np.stack([crs(grid, an, float(p), cw) for p in psi0s])
+    cand = crs_stack_candidates(cw, an, psi0s)
+    out = np.zeros((len(cand), grid.total), dtype=bool)
+    out[:, cw.flat] = cand
+    return out.reshape((len(cand),) + grid.shape)
 
 
 @dataclass(frozen=True)

@@ -142,6 +142,7 @@ def any_pose_witnesses(grid: GridSpec, an: Annulus, psi0: float, subsamples: int
     xs, ys, ps = (grid.axis_centres(i) for i in range(3))
     X, Y = np.meshgrid(xs, ys, indexing="ij")
     out = np.zeros(grid.shape, dtype=bool)
+    tie = np.zeros(grid.shape, dtype=bool)
     bx, by = an.L0 * math.cos(psi0 + an.gamma0), an.L0 * math.sin(psi0 + an.gamma0)
     for k, pc in enumerate(ps):
         if abs(pc) > np.pi:
@@ -156,6 +157,8 @@ def any_pose_witnesses(grid: GridSpec, an: Annulus, psi0: float, subsamples: int
             near = np.linalg.norm(N - C, axis=-1)
             far = np.linalg.norm(F - C, axis=-1)
             hit = (near <= an.r_out) & (far >= an.r_in)
+            # Rectangles that touch a circle exactly: the two computations may round either way.
+            tie[:, :, k] |= (np.abs(near - an.r_out) < 1e-9) | (np.abs(far - an.r_in) < 1e-9)
             lo, hi = np.zeros(X.shape), np.ones(X.shape)
             need = near < an.r_in
             for _ in range(32):
@@ -172,7 +175,7 @@ def any_pose_witnesses(grid: GridSpec, an: Annulus, psi0: float, subsamples: int
             inside = (np.abs(P[..., 0] - X) <= g[0] / 2 + 1e-12) & (np.abs(P[..., 1] - Y) <= g[1] / 2 + 1e-12)
             assert np.all(witnessed[hit] & inside[hit])
             out[:, :, k] |= hit
-    return out
+    return out, tie
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -182,7 +185,8 @@ def test_any_pose_rasterization(an, psi0):
     got = crs_any_pose(grid, an, psi0)
     # Every claimed cell holds an explicit reachable pose; the raster is the same as the
     # independent one above.
-    np.testing.assert_array_equal(got, any_pose_witnesses(grid, an, psi0))
+    want, tie = any_pose_witnesses(grid, an, psi0)
+    np.testing.assert_array_equal(got[~tie], want[~tie])
     # A cell whose centre is reachable contains a reachable pose.
     assert subset(crs(grid, an, psi0), got)
 
@@ -373,3 +377,19 @@ def test_frs_against_joint_sampling_and_ik(name, xml):
     cand = idx_out[near]
     for idx in cand[rng.choice(len(cand), 12, replace=False)]:
         assert fb.ik_residual(grid.centre_of(idx), starts) > 1e-6
+
+
+def test_blocked_crs_stack_equals_crs_attitude_by_attitude():
+    """crs_stack computes block by block over cells (cache-friendly); it must equal crs() per
+    attitude bit for bit, also with blocks that split the candidate cells unevenly."""
+    from rsplan.spaces import crs_stack_candidates
+
+    kin = paper_kin()
+    an = annulus(kin)
+    grid = GridSpec(cells=(24, 24, 20))
+    cw = cell_wrists(grid, an)
+    psis = np.radians([-180.0, -47.0, 0.0, 13.5, 90.0, 179.0])
+    stack = crs_stack(grid, an, psis)
+    for k, p in enumerate(psis):
+        assert np.array_equal(stack[k], crs(grid, an, float(p)))
+    assert np.array_equal(crs_stack_candidates(cw, an, psis, chunk=777), stack.reshape(len(psis), -1)[:, cw.flat])
