@@ -86,19 +86,12 @@ def apply_singular_margin(kin: Kinematics, grid: GridSpec, free: np.ndarray, att
     at the others."""
     if kin.n != 3:
         return SingularMargin(float(sigma_min), 0.0, False, 0, free)
+    from .spaces import prune_free
+
     elbow = float(elbow_of(kin, theta_start))
-    flat = np.flatnonzero(free)
-    centres = grid.centre_of(np.stack(np.unravel_index(flat, grid.shape), axis=-1))
-    alive = np.ones(len(flat), dtype=bool)
-    for psi0 in np.atleast_1d(attitudes):
-        idx = np.flatnonzero(alive)
-        if len(idx) == 0:
-            break
-        s = pose_sigma_min(kin, centres[idx], [psi0], elbow)
-        alive[idx[s < sigma_min]] = False
-    out = np.zeros(grid.total, dtype=bool)
-    out[flat[alive]] = True
-    return SingularMargin(float(sigma_min), elbow, True, int((~alive).sum()), out.reshape(grid.shape))
+    kept, removed = prune_free(grid, free, attitudes,
+                               lambda c, psi0: pose_sigma_min(kin, c, [psi0], elbow) >= sigma_min)
+    return SingularMargin(float(sigma_min), elbow, True, removed, kept)
 
 
 def segment_in_free(grid: GridSpec, free: np.ndarray, a, b) -> bool:

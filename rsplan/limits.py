@@ -213,20 +213,16 @@ def apply_joint_limits(kin: Kinematics, grid: GridSpec, free: np.ndarray, attitu
     if kin.n != 3 or kin.chain.joint_ranges is None:
         return LimitDomain(False, 0.0, 0, free)
     ranges = ranges_of(kin)
+    from .spaces import prune_free
+
     elbow = float(elbow_of(kin, theta_start))
-    flat = np.flatnonzero(free)
-    centres = grid.centre_of(np.stack(np.unravel_index(flat, grid.shape), axis=-1))
-    alive = np.ones(len(flat), dtype=bool)
-    for psi0 in np.atleast_1d(attitudes):
-        idx = np.flatnonzero(alive)
-        if len(idx) == 0:
-            break
-        th, ok = ik3(kin, centres[idx], np.full(len(idx), float(psi0)), elbow)
-        good, _ = within(ranges, th)
-        alive[idx[~(good & ok)]] = False
-    out = np.zeros(grid.total, dtype=bool)
-    out[flat[alive]] = True
-    return LimitDomain(True, elbow, int((~alive).sum()), out.reshape(grid.shape))
+
+    def keeps(centres, psi0):
+        th, ok = ik3(kin, centres, np.full(len(centres), psi0), elbow)
+        return within(ranges, th)[0] & ok
+
+    kept, removed = prune_free(grid, free, attitudes, keeps)
+    return LimitDomain(True, elbow, removed, kept)
 
 
 def pose_within_limits(kin: Kinematics, pose, attitudes, elbow: float) -> bool:

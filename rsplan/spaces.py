@@ -310,3 +310,20 @@ def crs_sampled(grid: GridSpec, kin: Kinematics, psi0: float, samples_per_joint:
         poses = forward(kin, theta, np.full(len(ids), psi0))
         out |= bin_poses(grid, poses)
     return out
+
+
+def prune_free(grid: GridSpec, free: np.ndarray, attitudes, keeps) -> tuple[np.ndarray, int]:
+    """The cells of ``free`` for which ``keeps(centres (k, 3), psi0) -> (k,) bool`` holds at every
+    attitude, and how many were removed. A cell dropped at one attitude is not tested at the
+    next (constraints on PGRS: Eq. 3's unreachable regions removed from Eq. 22's set)."""
+    flat = np.flatnonzero(free)
+    centres = grid.centre_of(np.stack(np.unravel_index(flat, grid.shape), axis=-1))
+    alive = np.ones(len(flat), dtype=bool)
+    for psi0 in np.atleast_1d(attitudes):
+        idx = np.flatnonzero(alive)
+        if len(idx) == 0:
+            break
+        alive[idx[~np.asarray(keeps(centres[idx], float(psi0)), dtype=bool)]] = False
+    out = np.zeros(grid.total, dtype=bool)
+    out[flat[alive]] = True
+    return out.reshape(grid.shape), int((~alive).sum())
