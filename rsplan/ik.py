@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import PlanningError
-from .kinematics import Kinematics
+from .kinematics import Kinematics, wrap_angle
 
 
 def _vm_angles(kin: Kinematics) -> np.ndarray:
@@ -71,5 +71,5 @@ def ik3(kin: Kinematics, poses, psi0, elbow) -> tuple[np.ndarray, np.ndarray]:
     u2 = a2 - g[2] - ch.beta[2]
     u3 = phi3 - ch.beta[3]
     th = np.stack([u1 - u0, u2 - u1, u3 - u2], axis=-1) * ch.signs
-    th = (th + np.pi) % (2.0 * np.pi) - np.pi
+    th = wrap_angle(th)
     return th, np.broadcast_to(ok, th.shape[:-1])

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .grid import GridSpec
-from .kinematics import Kinematics, forward
+from .kinematics import Kinematics, forward, wrap_angle
 
 TWO_PI = 2.0 * np.pi
 CHUNK = 8192
@@ -120,7 +120,7 @@ def ik_with_prefix(kin: Kinematics, poses, psi0, prefix, elbow) -> tuple[np.ndar
     u.append(phin - ch.beta[n])
     U = np.stack(u, axis=-1)
     th = np.diff(U, axis=-1) * ch.signs
-    return (th + np.pi) % TWO_PI - np.pi, ok
+    return wrap_angle(th), ok
 
 
 def prefix_samples(kin: Kinematics, samples: int) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import PlanningError
-from .kinematics import Kinematics, forward
+from .kinematics import Kinematics, forward, wrap_angle
 from .timing import Profile
 
 RTOL = 1e-10
@@ -214,5 +214,5 @@ def final_pose_error(traj: Trajectory) -> tuple[float, float]:
     """(position error m, attitude error rad) of the integrated end pose against the path end."""
     end = traj.segments[-1].end
     pose = forward(traj.kin, traj.theta[-1], traj.psi0[-1], wrap=False)
-    dpsi = (pose[2] - end[2] + np.pi) % (2 * np.pi) - np.pi
+    dpsi = wrap_angle(pose[2] - end[2])
     return float(np.hypot(*(pose[:2] - end[:2]))), float(abs(dpsi))

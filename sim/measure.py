@@ -13,6 +13,8 @@ Where each figure comes from:
 """
 from __future__ import annotations
 
+from rsplan.kinematics import wrap_angle
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,7 +44,8 @@ def unwrap_near(angles, start: float) -> np.ndarray:
 
 
 def wrap(a) -> np.ndarray:
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+    """Wrap to [-pi, pi) (rsplan.kinematics.wrap_angle)."""
+    return wrap_angle(a)
 
 
 @dataclass(frozen=True)
