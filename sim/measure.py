@@ -13,11 +13,11 @@ Where each figure comes from:
 """
 from __future__ import annotations
 
-from rsplan.kinematics import wrap_angle
-
 from dataclasses import dataclass
 
 import numpy as np
+
+from rsplan.kinematics import wrap_angle
 
 
 def yaw_of(q) -> np.ndarray:
