@@ -26,9 +26,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from rsplan.attitude import annulus  # noqa: E402
 from rsplan.examples import PAPER_MODEL, paper_task  # noqa: E402
-from rsplan.kinematics import make_kinematics  # noqa: E402
+from rsplan.chains import make_kinematics  # noqa: E402
 from rsplan.model import chain_from_mjmodel, load_mjmodel  # noqa: E402
-from rsplan.planner import _timed, plan  # noqa: E402
+from rsplan.planner import plan  # noqa: E402
+from rsplan.trajectory import timed_trajectory  # noqa: E402
 from rsplan.search import fewest_segments, psi_scale, search_leg  # noqa: E402
 from rsplan.spaces import cell_wrists, crs, crs_sampled, crs_stack_candidates, spaces, union_intersection  # noqa: E402
 
@@ -114,7 +115,7 @@ def stages(repeat):
     out["astar"]["expanded"] = int(sum(l.expanded for l in legs))
     rho = psi_scale(grid)
     out["segments"], _ = timed(lambda: [fewest_segments(an, l.points, practical, rho) for l in legs], repeat)
-    out["timing_integration"], traj = timed(lambda: _timed(kin, task, p.waypoints), repeat)
+    out["timing_integration"], traj = timed(lambda: timed_trajectory(kin, p.waypoints, task.timing, task.start_joints, task.start_base_attitude), repeat)
     out["plan_total"], _ = timed(lambda: plan(task), repeat)
     try:
         from sim.execute import simulate

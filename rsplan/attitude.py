@@ -46,25 +46,28 @@ class Annulus:
         return float(np.hypot(*self.last))
 
 
-def annulus(kin: Kinematics) -> Annulus:
-    vm = kin.vm
-    L = vm.lengths
-    mid = L[1:-1]
+def annulus_radii(lengths) -> tuple[float, float]:
+    """(r_in, r_out) of the annulus that links of ``lengths`` (the middle links) reach when they
+    turn freely: r_out = sum, r_in = max(0, 2 max - sum)."""
+    mid = np.asarray(lengths, dtype=float)
     r_out = float(mid.sum())
     r_in = float(max(0.0, 2.0 * mid.max() - r_out)) if len(mid) else 0.0
     if r_in <= 1e-12 * r_out:
         # Equal middle links (the paper's l^_1 = l^_2) leave a rounding residue of ~4e-16 m,
         # which would put the fully folded wrist a hair outside the annulus.
         r_in = 0.0
-    # Fixed frame rotations beta_k enter through phi_n = Psi_e - delta, and b^_0's frame is the base.
-    last = _rot2(vm.vectors[-1], 0.0)
+    return r_in, r_out
+
+
+def annulus(kin: Kinematics) -> Annulus:
+    """The membership constants of ``kin``'s Virtual Manipulator. Fixed frame rotations beta_k
+    enter through phi_n = Psi_e - delta, and b^_0's frame is the base's."""
+    vm = kin.vm
+    L = vm.lengths
+    r_in, r_out = annulus_radii(L[1:-1])
     return Annulus(L0=float(L[0]), gamma0=float(np.arctan2(vm.vectors[0, 1], vm.vectors[0, 0])),
-                   last=last, ee_offset=kin.chain.ee_offset, r_in=r_in, r_out=r_out)
-
-
-def _rot2(v, a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+                   last=np.array(vm.vectors[-1], dtype=float), ee_offset=kin.chain.ee_offset,
+                   r_in=r_in, r_out=r_out)
 
 
 def wrist(an: Annulus, poses) -> tuple[np.ndarray, np.ndarray]:

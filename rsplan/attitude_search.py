@@ -33,11 +33,14 @@ from .attitude import Annulus, segments_in_pgrs
 from .grid import GridSpec
 from .kinematics import Kinematics, forward, jacobians, wrap_angle
 from .redundancy import joint_rates
-from .search import _OFFSETS, _attach, octile, psi_scale
+from .search import OFFSETS, attach, octile, psi_scale
+from .trajectory import JointLimitError, SingularityError, Trajectory, timed_trajectory
 
 
 SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have
 MAX_EXPANSIONS = 30_000  # states a search may expand (about 20 s here) before it gives up
+MARGINS_DEG = (0.1, 0.3, 1.0)  # margins to the base limit tried in turn (attitude_route)
+BIN_DEG = 0.25  # Psi0 bin width of a search state
 
 
 class SearchBudgetExceeded(Exception):
@@ -67,28 +70,27 @@ class AttitudePath:
     peak: float
 
 
-def _det_sign(kin: Kinematics, theta, psi0) -> float:
-    """Sign of det J_g for a square J_g (n = 3), else 0 (no sign test)."""
-    if kin.n != 3:
-        return 0.0
-    return float(np.sign(np.linalg.det(jacobians(kin, theta, psi0).Jg)))
+def start_side(kin: Kinematics, theta, psi0) -> float:
+    """The sign of det J_g at the start configuration (0 where the kind defines none)."""
+    return float(kin.kind.det_sign(jacobians(kin, theta, psi0).Jg))
 
 
-def _regular(kin: Kinematics, Jg, sigma_floor: float, det_sign: float) -> np.ndarray:
-    """States away from dynamic singularities: sigma_min(J_g) >= floor and, for a square J_g,
-    det J_g of the start's sign. Sampled states on both sides of the singular surface can each
-    have a comfortable sigma_min while the straight motion between them crosses sigma = 0; the
-    sign test keeps the whole search on the start's side."""
+def regular(kin: Kinematics, Jg, sigma_floor: float, det_sign: float) -> np.ndarray:
+    """States away from dynamic singularities: sigma_min(J_g) >= floor and, where J_g has a
+    determinant, det J_g of the start's sign ``det_sign`` (0: no sign test). Sampled states on
+    both sides of the singular surface can each have a comfortable sigma_min while the straight
+    motion between them crosses sigma = 0; the sign test keeps the whole search on the start's
+    side."""
     ok = np.linalg.svd(Jg, compute_uv=False)[..., -1] >= sigma_floor
     if det_sign != 0.0:
-        ok &= np.sign(np.linalg.det(Jg)) == det_sign
+        ok &= kin.kind.det_sign(Jg) == det_sign
     return ok
 
 
 def _joint_rates(kin: Kinematics, theta, psi0, dxi):
     """d theta and d Psi0 for pose steps dxi at configurations (theta, psi0), batched, resolved
-    like the trajectory's (rsplan.redundancy.joint_rates with ``kin.redundancy``)."""
-    dth, dpsi, _ = joint_rates(kin, theta, psi0, dxi, kin.redundancy, with_sigma=False)
+    like the trajectory's (rsplan.redundancy.joint_rates)."""
+    dth, dpsi, _ = joint_rates(kin, theta, psi0, dxi, with_sigma=False)
     return dth, dpsi
 
 
@@ -121,6 +123,81 @@ def integrate_straight(kin: Kinematics, theta0, psi00, a, b, *, steps: int):
     return np.stack(ths, axis=1), np.stack(pss, axis=1)
 
 
+class _States:
+    """The search's states, kept in parallel lists, merged by (cell, Psi0 bin): a new arrival
+    replaces the stored one only when it is better under the objective ("length": (g, peak),
+    "peak": (peak, g), compared as tuples)."""
+
+    def __init__(self, lo: float, bin_width: float, objective: str, h):
+        self.lo, self.bin_width, self.objective, self.h = lo, bin_width, objective, h
+        self.cell, self.theta, self.psi, self.g, self.peak, self.parent = [], [], [], [], [], []
+        self.best: dict = {}
+        self.heap: list = []
+        self.counter = 0
+
+    def order(self, g: float, peak: float) -> tuple:
+        return (peak, g) if self.objective == "peak" else (g, peak)
+
+    def push(self, cell, th, ps, g, peak, parent):
+        key = (cell, int(np.floor((ps - self.lo) / self.bin_width)))
+        old = self.best.get(key)
+        if old is not None and self.order(self.g[old], self.peak[old]) <= self.order(g, peak):
+            return
+        nid = len(self.cell)
+        self.cell.append(cell)
+        self.theta.append(th)
+        self.psi.append(ps)
+        self.g.append(g)
+        self.peak.append(peak)
+        self.parent.append(parent)
+        self.best[key] = nid
+        hh = float(self.h(np.array(cell))[0])
+        f = (peak, g + hh) if self.objective == "peak" else (g + hh, peak)
+        heapq.heappush(self.heap, (f, self.counter, nid, key))
+        self.counter += 1
+
+    def chain_to(self, nid: int) -> list[int]:
+        """State ids from the first seed to ``nid``."""
+        out = [nid]
+        while self.parent[out[-1]] >= 0:
+            out.append(self.parent[out[-1]])
+        return out[::-1]
+
+
+def _edges(kin: Kinematics, grid: GridSpec, free: np.ndarray, cell, th, ps, lo, hi, step_cost,
+           sigma_floor: float, det_sign: float):
+    """The states reachable from (cell, theta, Psi0) in one step to a free neighbour: the edge
+    integrated with the midpoint rule, kept while Psi0 stays in [lo, hi] at its midpoint and
+    end, theta pulled back onto the neighbour's centre at fixed Psi0 (one Newton step), and
+    the stored configuration regular (:func:`regular`). Returns (cells, costs, theta, psi0)."""
+    shape = np.asarray(grid.shape)
+    nb = np.asarray(cell) + OFFSETS
+    ok = np.all((nb >= 0) & (nb < shape), axis=1)
+    nb, costs = nb[ok], step_cost[ok]
+    okf = free[nb[:, 0], nb[:, 1], nb[:, 2]]
+    nb, costs = nb[okf], costs[okf]
+    if len(nb) == 0:
+        return None
+    cen = grid.centre_of(cell)
+    targets = grid.centre_of(nb)
+    dxi = targets - cen
+    k1t, k1p = _joint_rates(kin, th, ps, dxi)
+    mt, mp = th + k1t / 2, ps + k1p / 2
+    k2t, k2p = _joint_rates(kin, mt, mp, dxi)
+    nth, nps = th + k2t, ps + k2p
+    good = (mp >= lo) & (mp <= hi) & (nps >= lo) & (nps <= hi)
+    if not np.any(good):
+        return None
+    nb, costs, nth, nps, targets = nb[good], costs[good], nth[good], nps[good], targets[good]
+    J = jacobians(kin, nth, nps)
+    nth = nth + kin.kind.correct(J.J_theta, _pose_delta(targets, forward(kin, nth, nps)))
+    if sigma_floor > 0:
+        # Judge the state that is stored: the configuration after the pull-back.
+        keep = regular(kin, jacobians(kin, nth, nps).Jg, sigma_floor, det_sign)
+        nb, costs, nth, nps = nb[keep], costs[keep], nth[keep], nps[keep]
+    return nb, costs, nth, nps
+
+
 def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, start, theta0,
                    psi0_start: float, goal, bounds: tuple[float, float], *, margin: float,
                    bin_width: float, objective: str = "length", sigma_floor: float = SIGMA_FLOOR,
@@ -133,23 +210,21 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
     lo, hi = bounds[0] + margin, bounds[1] - margin
     if not lo <= psi0_start <= hi:
         return None
-    det_sign = _det_sign(kin, theta0, psi0_start)
+    det_sign = start_side(kin, theta0, psi0_start)
     rho = psi_scale(grid)
     metric = np.array([grid.cell_size[0], grid.cell_size[1], grid.cell_size[2] * rho])
     cube = bool(np.allclose(metric, metric[0], rtol=1e-12))
     scale = np.array([1.0, 1.0, rho])
-    shape = np.asarray(grid.shape)
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
-    practical = bounds
 
-    s_cells, _ = _attach(grid, free, an, start, practical, rho)
-    g_cells, g_cost = _attach(grid, free, an, goal, practical, rho)
+    s_cells, _ = attach(grid, free, an, start, bounds, rho)
+    g_cells, g_cost = attach(grid, free, an, goal, bounds, rho)
     if len(s_cells) == 0 or len(g_cells) == 0:
         return None
     goal_cost = {tuple(c): float(x) for c, x in zip(g_cells, g_cost)}
     goal_pts = g_cells * metric
-    step_cost = np.linalg.norm(_OFFSETS * metric, axis=1)
+    step_cost = np.linalg.norm(OFFSETS * metric, axis=1)
 
     def h(cells):
         pts = np.atleast_2d(cells) * metric
@@ -158,47 +233,20 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
             return np.linalg.norm(pts - gp, axis=-1)
         return np.min(octile(pts[:, None, :] - goal_pts[None], metric[0]) + g_cost[None], axis=1)
 
-    # Node storage: parallel lists; key (cell tuple, bin) -> node id.
-    cells_l, theta_l, psi_l, g_l, peak_l, parent_l = [], [], [], [], [], []
-    best: dict = {}
-    heap: list = []
-    counter = 0
-
-    def push(cell, th, ps, g, peak, parent):
-        nonlocal counter
-        key = (cell, int(np.floor((ps - lo) / bin_width)))
-        old = best.get(key)
-        prio_g = (peak, g) if objective == "peak" else (g, peak)
-        if old is not None:
-            og = (peak_l[old], g_l[old]) if objective == "peak" else (g_l[old], peak_l[old])
-            if og <= prio_g:
-                return
-        nid = len(cells_l)
-        cells_l.append(cell)
-        theta_l.append(th)
-        psi_l.append(ps)
-        g_l.append(g)
-        peak_l.append(peak)
-        parent_l.append(parent)
-        best[key] = nid
-        hh = float(h(np.array(cell))[0])
-        f = (peak, g + hh) if objective == "peak" else (g + hh, peak)
-        heapq.heappush(heap, (f, counter, nid, key))
-        counter += 1
-
+    st = _States(lo, bin_width, objective, h)
     # Seed: straight from the exact start to nearby cells, integrated.
     centres = grid.centre_of(s_cells)
     ths, pss = integrate_straight(kin, theta0, psi0_start, start, centres, steps=4)
     for c, cen, th, ps in zip(s_cells, centres, ths, pss):
         if np.all((ps >= lo) & (ps <= hi)):
-            push(tuple(int(x) for x in c), th[-1], float(ps[-1]),
-                 float(np.linalg.norm((cen - start) * scale)), float(np.max(np.abs(ps - psi0_start))), -1)
+            st.push(tuple(int(x) for x in c), th[-1], float(ps[-1]),
+                    float(np.linalg.norm((cen - start) * scale)), float(np.max(np.abs(ps - psi0_start))), -1)
     closed = set()
     expanded = 0
-    best_goal, best_f = -1, None
-    while heap:
-        f, _, nid, key = heapq.heappop(heap)
-        if best.get(key) != nid or key in closed:
+    best_goal, best_f, best_goal_state = -1, None, None
+    while st.heap:
+        f, _, nid, key = heapq.heappop(st.heap)
+        if st.best.get(key) != nid or key in closed:
             continue
         if best_f is not None and f >= best_f:
             break
@@ -208,61 +256,28 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
             if best_goal < 0:
                 raise SearchBudgetExceeded(expanded - 1)
             break  # keep the best path found so far (optimal only when the heap ran dry)
-        cell = cells_l[nid]
-        th, ps, g, peak = theta_l[nid], psi_l[nid], g_l[nid], peak_l[nid]
+        cell = st.cell[nid]
+        th, ps, g, peak = st.theta[nid], st.psi[nid], st.g[nid], st.peak[nid]
         if cell in goal_cost:
             # Finish with the straight attach segment to the exact goal.
-            cen = grid.centre_of(cell)
-            ths_, pss_ = integrate_straight(kin, th, ps, cen, goal[None], steps=4)
+            ths_, pss_ = integrate_straight(kin, th, ps, grid.centre_of(cell), goal[None], steps=4)
             if np.all((pss_ >= lo) & (pss_ <= hi)):
-                pk = max(peak, float(np.max(np.abs(pss_ - psi0_start))))
-                gg = g + goal_cost[cell]
-                fg = (pk, gg) if objective == "peak" else (gg, pk)
+                fg = st.order(g + goal_cost[cell], max(peak, float(np.max(np.abs(pss_ - psi0_start)))))
                 if best_f is None or fg < best_f:
                     best_goal, best_f = nid, fg
                     best_goal_state = (ths_[0, -1], float(pss_[0, -1]))
-        nb = np.asarray(cell) + _OFFSETS
-        ok = np.all((nb >= 0) & (nb < shape), axis=1)
-        nb, costs = nb[ok], step_cost[ok]
-        okf = free[nb[:, 0], nb[:, 1], nb[:, 2]]
-        nb, costs = nb[okf], costs[okf]
-        if len(nb) == 0:
+        edges = _edges(kin, grid, free, cell, th, ps, lo, hi, step_cost, sigma_floor, det_sign)
+        if edges is None:
             continue
-        cen = grid.centre_of(cell)
-        targets = grid.centre_of(nb)
-        dxi = targets - cen
-        k1t, k1p = _joint_rates(kin, th, ps, dxi)
-        mt, mp = th + k1t / 2, ps + k1p / 2
-        k2t, k2p = _joint_rates(kin, mt, mp, dxi)
-        nth, nps = th + k2t, ps + k2p
-        good = (mp >= lo) & (mp <= hi) & (nps >= lo) & (nps <= hi)
-        if not np.any(good):
-            continue
-        nb, costs, nth, nps, targets = nb[good], costs[good], nth[good], nps[good], targets[good]
-        # Pull theta back onto the cell centre at fixed Psi0 (one Newton step on J_theta).
-        J = jacobians(kin, nth, nps)
-        err = _pose_delta(targets, forward(kin, nth, nps))
-        if kin.n == 3:
-            nth = nth + np.linalg.solve(J.J_theta, err[..., None])[..., 0]
-        else:
-            nth = nth + (np.linalg.pinv(J.J_theta) @ err[..., None])[..., 0]
-        if sigma_floor > 0:
-            # Judge the state that is stored: the configuration after the pull-back.
-            regular = _regular(kin, jacobians(kin, nth, nps).Jg, sigma_floor, det_sign)
-            nb, costs, nth, nps = nb[regular], costs[regular], nth[regular], nps[regular]
-        for c, t_, p_, cst in zip(nb, nth, nps, costs):
-            pk = max(peak, abs(float(p_) - psi0_start))
-            push(tuple(int(x) for x in c), t_, float(p_), g + float(cst), pk, nid)
+        for c, cst, t_, p_ in zip(*edges):
+            st.push(tuple(int(x) for x in c), t_, float(p_), g + float(cst), max(peak, abs(float(p_) - psi0_start)),
+                    nid)
     if best_goal < 0:
         return None
-    chain = [best_goal]
-    while parent_l[chain[-1]] >= 0:
-        chain.append(parent_l[chain[-1]])
-    chain.reverse()
-    pts = [start] + [grid.centre_of(cells_l[i]) for i in chain] + [goal]
-    thetas = [np.asarray(theta0, float)] + [theta_l[i] for i in chain] + [best_goal_state[0]]
-    psis = [psi0_start] + [psi_l[i] for i in chain] + [best_goal_state[1]]
-    psis = np.array(psis)
+    chain = st.chain_to(best_goal)
+    pts = [start] + [grid.centre_of(st.cell[i]) for i in chain] + [goal]
+    thetas = [np.asarray(theta0, float)] + [st.theta[i] for i in chain] + [best_goal_state[0]]
+    psis = np.array([psi0_start] + [st.psi[i] for i in chain] + [best_goal_state[1]])
     return AttitudePath(points=np.array(pts), theta=np.array(thetas), psi0=psis, expanded=expanded,
                         peak=float(np.max(np.abs(psis - psi0_start))))
 
@@ -279,7 +294,7 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
     the straight segments end in, from which a following leg must start."""
     pgrs_range = bounds if pgrs_range is None else pgrs_range
     lo, hi = bounds[0] + margin, bounds[1] - margin
-    det_sign = _det_sign(kin, path.theta[0], path.psi0[0])
+    det_sign = start_side(kin, path.theta[0], path.psi0[0])
     pts = path.points
     m = len(pts)
     rho = 1.0
@@ -300,7 +315,7 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
         # the rest of the path was found feasible from that attitude, and Psi0 is path-dependent.
         ok = np.all((pss >= lo) & (pss <= hi), axis=1) & (np.abs(pss[:, -1] - path.psi0[cand]) <= margin)
         if sigma_floor > 0 and ok.any():
-            reg = _regular(kin, jacobians(kin, ths[ok], pss[ok]).Jg, sigma_floor, det_sign)
+            reg = regular(kin, jacobians(kin, ths[ok], pss[ok]).Jg, sigma_floor, det_sign)
             ok[np.flatnonzero(ok)] = np.all(reg, axis=1)
         if not ok.any():
             ok[cand == i + 1] = True
@@ -310,3 +325,75 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
         cut.append(j)
         i = j
     return cut, th, ps
+
+
+@dataclass(frozen=True)
+class Rerouted:
+    """An attitude-aware path: its corners, the exact trajectory, the states expanded."""
+
+    waypoints: np.ndarray
+    trajectory: Trajectory
+    expanded: int
+
+
+def _legs(kin, grid, free, an, stops, practical, clock, margin, *, theta0, psi0, objective, floor):
+    """(corners, states expanded) of the searched and cut legs at one margin; corners None when
+    a cut fails; raises _NoPath when a search finds nothing (a larger margin has fewer states)."""
+    theta, psi = np.asarray(theta0, float), float(psi0)
+    corners = [stops[0]]
+    expanded = 0
+    for a, b in zip(stops[:-1], stops[1:]):
+        path = attitude_astar(kin, grid, free, an, a, theta, psi, b, practical, margin=margin,
+                              bin_width=np.radians(BIN_DEG), objective=objective, sigma_floor=floor)
+        clock.lap("attitude_search")
+        if path is None:
+            raise _NoPath
+        expanded += path.expanded
+        bounds = practical
+        if objective == "peak":
+            # Keep the straight cut within the peak the search achieved (plus the margin).
+            bounds = (max(practical[0], psi0 - path.peak - margin), min(practical[1], psi0 + path.peak + margin))
+        cut = cut_with_attitude(kin, an, path, bounds, margin=margin / 2, pgrs_range=practical, sigma_floor=floor)
+        clock.lap("segments")
+        if cut is None:
+            return None, expanded
+        cut, theta, psi = cut
+        corners.extend(path.points[cut[1:]])
+        psi = float(psi)
+    return corners, expanded
+
+
+class _NoPath(Exception):
+    pass
+
+
+def attitude_route(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, stops, practical, clock, *,
+                   theta0, psi0: float, timing, objective: str = "length",
+                   sigma_min: float = 0.0) -> Rerouted | None:
+    """Attitude-aware legs through ``stops`` (:func:`attitude_astar`, :func:`cut_with_attitude`),
+    re-integrated exactly with ``timing`` (a task's [timing]); the margin grows through
+    :data:`MARGINS_DEG` until the exact prediction stays inside the practical range. With a
+    singular-value margin (``sigma_min`` > 0) the search and the cut enter no configuration below
+    it, and the exact trajectory must keep it too. ``clock.lap`` times "attitude_search",
+    "segments" and "integration". Raises :class:`SearchBudgetExceeded`."""
+    floor = max(SIGMA_FLOOR, sigma_min)
+    expanded = 0
+    for margin_deg in MARGINS_DEG:
+        try:
+            corners, n = _legs(kin, grid, free, an, stops, practical, clock, np.radians(margin_deg),
+                               theta0=theta0, psi0=psi0, objective=objective, floor=floor)
+        except _NoPath:
+            return None
+        expanded += n
+        if corners is None:
+            continue
+        waypoints = np.array(corners)
+        try:
+            traj = timed_trajectory(kin, waypoints, timing, theta0, psi0)
+        except (SingularityError, JointLimitError):
+            clock.lap("integration")
+            continue
+        clock.lap("integration")
+        if traj.inside(practical) and traj.keeps_margin(sigma_min):
+            return Rerouted(waypoints, traj, expanded)
+    return None

@@ -3,7 +3,7 @@ margin, sigma_min(J_g) >= sigma_min.
 
 J_g (Eq. 54) depends on the configuration theta, not on the pose alone, so "the cells where the
 smallest singular value of J_g is below sigma_min" needs a rule that says which configuration a
-cell stands for. The rule used here:
+cell stands for. The rule is the chain kind's (rsplan.chains):
 
 - **3 joints.** A pose and a base attitude Psi0 fix theta up to the elbow branch
   (:mod:`rsplan.ik`), and a path inside PGRS keeps the branch it starts on. A PGRS cell is kept
@@ -22,28 +22,19 @@ along the path against the constraint.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .grid import GridSpec
-from .ik import elbow_of, ik3
+from .ik import ik3
 from .kinematics import Kinematics, generalized_jacobian, smallest_singular_value
+from .spaces import prune_free
 
 CHUNK = 16384  # configurations per batch (large temporaries are slow to allocate)
-GRID_RULE = ("3 joints: a PGRS cell is kept when sigma_min(J_g) >= the margin at its centre on the "
-             "start's elbow branch for every base-attitude sample of the practical range")
-PATH_RULE = ("{n} joints: theta at a pose depends on the path (self-motion), so no cell is removed; "
-             "the search and the trajectory are held to the margin")
-
 
 def sigma_min_of(kin: Kinematics, theta, psi0) -> np.ndarray:
     """Smallest singular value of J_g at configurations (theta (..., n), psi0 (...)); for a
-    2-joint chain (J_g is 3 x 2) the smaller of its two, by SVD."""
-    Jg = generalized_jacobian(kin, theta, psi0)[0]
-    if kin.n < 3:
-        return np.linalg.svd(Jg, compute_uv=False)[..., -1]
-    return smallest_singular_value(Jg)
+    2-joint chain (J_g is 3 x 2) the smaller of its two."""
+    return smallest_singular_value(generalized_jacobian(kin, theta, psi0)[0])
 
 
 def pose_sigma_min(kin: Kinematics, poses, attitudes, elbow: float) -> np.ndarray:
@@ -60,38 +51,13 @@ def pose_sigma_min(kin: Kinematics, poses, attitudes, elbow: float) -> np.ndarra
     return out
 
 
-@dataclass(frozen=True)
-class SingularMargin:
-    """Outcome of applying the margin to a grid.
-
-    Attributes:
-      sigma_min: the constraint.
-      elbow: the start's elbow branch (3 joints), or 0 when no cell was removed by rule.
-      applied_to_grid: whether cells were removed (3 joints only, see the module docstring).
-      removed: cells taken out of the free space.
-      free: the free space left (nx, ny, npsi).
-    """
-
-    sigma_min: float
-    elbow: float
-    applied_to_grid: bool
-    removed: int
-    free: np.ndarray
-
-
-def apply_singular_margin(kin: Kinematics, grid: GridSpec, free: np.ndarray, attitudes,
-                          sigma_min: float, theta_start) -> SingularMargin:
-    """Remove from ``free`` (PGRS) the cells that break sigma_min(J_g) >= sigma_min (the rule
-    of the module docstring). A cell found below the margin at one attitude is not evaluated
-    at the others."""
-    if kin.n != 3:
-        return SingularMargin(float(sigma_min), 0.0, False, 0, free)
-    from .spaces import prune_free
-
-    elbow = float(elbow_of(kin, theta_start))
-    kept, removed = prune_free(grid, free, attitudes,
-                               lambda c, psi0: pose_sigma_min(kin, c, [psi0], elbow) >= sigma_min)
-    return SingularMargin(float(sigma_min), elbow, True, removed, kept)
+def prune_to_branch(kin: Kinematics, grid: GridSpec, free: np.ndarray, attitudes, sigma_min: float,
+                    elbow: float) -> tuple[np.ndarray, int]:
+    """The cells of ``free`` (PGRS) that keep sigma_min(J_g) >= sigma_min on elbow branch
+    ``elbow`` at every attitude sample (3 joints: the rule of the module docstring), and how
+    many were removed. A cell found below the margin at one attitude is not evaluated at the
+    others."""
+    return prune_free(grid, free, attitudes, lambda c, psi0: pose_sigma_min(kin, c, [psi0], elbow) >= sigma_min)
 
 
 def segment_in_free(grid: GridSpec, free: np.ndarray, a, b) -> bool:

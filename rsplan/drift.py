@@ -9,13 +9,13 @@ v(t) >= 0, Eq. 37) and reports whether any keeps Psi0 in the range, and how litt
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from .kinematics import Kinematics
-from .timing import a5_nonnegative_range, quintic
-from .trajectory import Segment, integrate
+from .timing import a5_nonnegative_range
+from .trajectory import integrate, segment_distance, timed_segments
 
 
 @dataclass(frozen=True)
@@ -41,35 +41,21 @@ class A5Sweep:
     inside: np.ndarray
 
 
-def _segments(waypoints, duration_s, interval_s, a5s):
-    segs, t0 = [], 0.0
-    for (a, b), a5 in zip(zip(waypoints[:-1], waypoints[1:]), a5s):
-        d_lin = float(np.hypot(*(b[:2] - a[:2])))
-        dist = d_lin if d_lin > 0 else float(abs(b[2] - a[2]))
-        segs.append(Segment(start=a, end=b, profile=quintic(dist, duration_s, interval_s, a5), t0=t0))
-        t0 += duration_s
-    return segs
-
-
 def a5_sweep(kin: Kinematics, waypoints, theta0, psi0_start: float, *, duration_s: float,
              interval_s: float, fractions=(-1.0, -0.5, 0.0, 0.5, 1.0), bounds=None,
              points_per_segment: int = 201) -> A5Sweep:
     """Integrate the same path under several a5 and compare Psi0 at equal path parameter s."""
     waypoints = np.asarray(waypoints, dtype=float)
     nseg = len(waypoints) - 1
-    extremes = []
-    for a, b in zip(waypoints[:-1], waypoints[1:]):
-        d_lin = float(np.hypot(*(b[:2] - a[:2])))
-        dist = d_lin if d_lin > 0 else float(abs(b[2] - a[2]))
-        lo, hi = a5_nonnegative_range(dist, duration_s, interval_s)
-        extremes.append((lo, hi))
+    extremes = [a5_nonnegative_range(segment_distance(a, b), duration_s, interval_s)
+                for a, b in zip(waypoints[:-1], waypoints[1:])]
     fractions = np.asarray(fractions, dtype=float)
     a5 = np.array([[(-f * lo if f < 0 else f * hi) for lo, hi in extremes] for f in fractions])
     s = np.concatenate([i + np.linspace(0.0, 1.0, points_per_segment)[(1 if i else 0):]
                         for i in range(nseg)])
     psis = []
     for row in a5:
-        segs = _segments(waypoints, duration_s, interval_s, row)
+        segs = timed_segments(waypoints, duration_s, interval_s, row)
         traj = integrate(kin, segs, theta0, psi0_start, interval_s)
         # Invert each law's progress sigma(t) = s exactly (Newton from a fine-grid guess) and
         # evaluate the dense solution there, so that interpolation adds no error.
@@ -95,20 +81,45 @@ def a5_sweep(kin: Kinematics, waypoints, theta0, psi0_start: float, *, duration_
                    spread=float(np.max(psis.max(axis=0) - psis.min(axis=0))), peak=peak, inside=inside)
 
 
+@dataclass(frozen=True)
+class Eq41Search:
+    """The outcome of Eq. 41's search (the report's ``eq41`` block).
+
+    Attributes:
+      a5_tried: how many a5 per segment were tried (evenly over each admissible range).
+      a5_range_per_segment: the admissible a5 of each segment, [lo, hi].
+      found: whether some a5 keeps Psi0 inside the bounds; a5: the first that does, per segment.
+      psi0_spread_at_equal_arc_deg: how much a5 moves Psi0 at a given point of the path, deg.
+      peak_deg: the peak |Psi0 - Psi0_start| of each a5 tried, deg.
+      conclusion: the outcome, in words.
+    """
+
+    a5_tried: int
+    a5_range_per_segment: list
+    found: bool
+    a5: list | None
+    psi0_spread_at_equal_arc_deg: float
+    peak_deg: list
+    conclusion: str
+
+    def report(self) -> dict:
+        return asdict(self)
+
+
 def eq41_search(kin: Kinematics, waypoints, theta0, psi0_start: float, bounds, *, duration_s: float,
-                interval_s: float, samples: int = 9) -> dict:
+                interval_s: float, samples: int = 9) -> Eq41Search:
     """Eq. 41: look for an admissible a5 that keeps Psi0 in ``bounds``; report the outcome."""
     sw = a5_sweep(kin, waypoints, theta0, psi0_start, duration_s=duration_s, interval_s=interval_s,
                   fractions=np.linspace(-1.0, 1.0, samples), bounds=bounds)
     ok = np.flatnonzero(sw.inside)
-    return {
-        "a5_tried": int(samples),
-        "a5_range_per_segment": [[float(sw.a5[0, i]), float(sw.a5[-1, i])] for i in range(sw.a5.shape[1])],
-        "found": bool(len(ok)),
-        "a5": [float(x) for x in sw.a5[ok[0]]] if len(ok) else None,
-        "psi0_spread_at_equal_arc_deg": float(np.degrees(sw.spread)),
-        "peak_deg": [float(np.degrees(x)) for x in sw.peak],
-        "conclusion": ("a5 changes the base attitude at a given point of the path by at most "
-                       f"{np.degrees(sw.spread):.2e} deg: the timing law cannot steer the base; "
-                       "change the path instead"),
-    }
+    return Eq41Search(
+        a5_tried=int(samples),
+        a5_range_per_segment=[[float(sw.a5[0, i]), float(sw.a5[-1, i])] for i in range(sw.a5.shape[1])],
+        found=bool(len(ok)),
+        a5=[float(x) for x in sw.a5[ok[0]]] if len(ok) else None,
+        psi0_spread_at_equal_arc_deg=float(np.degrees(sw.spread)),
+        peak_deg=[float(np.degrees(x)) for x in sw.peak],
+        conclusion=("a5 changes the base attitude at a given point of the path by at most "
+                    f"{np.degrees(sw.spread):.2e} deg: the timing law cannot steer the base; "
+                    "change the path instead"),
+    )

@@ -17,10 +17,16 @@ xi_dot = A phi_dot with A's columns the rotated VM vectors gives J_g (Eq. 54).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .model import Chain, VirtualManipulator, virtual_manipulator
+
+if TYPE_CHECKING:  # the kinds sit above this module (rsplan.chains imports it)
+    from .chains import ChainKind
+
+MODES = ("pinv", "min_base_rotation")  # joint-rate resolutions of a redundant chain (rsplan.redundancy)
 
 
 @dataclass(frozen=True)
@@ -33,16 +39,20 @@ class Kinematics:
       w: (n+1, n+1, 2) centroid i = sum_k R(phi_k) w[i, k] in the centre-of-mass frame.
       T: (n+1, n) d phi / d theta.
       hA, hB: (n+1, n+1) constants of the angular-momentum weights (see generalized_jacobian).
-      redundancy: how joint rates are resolved for n > 3 joints, "pinv" or "min_base_rotation"
-        (rsplan.redundancy); every integration of this kinematics (rsplan.trajectory) uses it.
+      kind: what differs between chains of this kind (rsplan.chains.ChainKind): how J_g is
+        inverted, which planning rules apply. Chosen once per model by rsplan.chains.
+      redundancy: how joint rates are resolved when J_g has a null space, "pinv" or
+        "min_base_rotation" (rsplan.redundancy); every integration of this kinematics
+        (rsplan.trajectory, rsplan.attitude_search) uses it.
     """
 
     chain: Chain
     vm: VirtualManipulator
     w: np.ndarray
     T: np.ndarray
-    hA: np.ndarray | None = None
-    hB: np.ndarray | None = None
+    hA: np.ndarray
+    hB: np.ndarray
+    kind: "ChainKind"
     redundancy: str = "pinv"
 
     @property
@@ -50,7 +60,11 @@ class Kinematics:
         return self.chain.n
 
 
-def make_kinematics(chain: Chain, redundancy: str = "pinv") -> Kinematics:
+def kinematics_of(chain: Chain, kind: "ChainKind", redundancy: str = "pinv") -> Kinematics:
+    """The constants of ``chain`` for batched kinematics. Use :func:`rsplan.chains.make_kinematics`,
+    which chooses the kind; this is the part that does not depend on it."""
+    if redundancy not in MODES:
+        raise ValueError(f"unknown redundancy resolution {redundancy!r}; expected one of {', '.join(MODES)}")
     n = chain.n
     l = chain.link_vectors
     # u[i, k]: centroid i relative to the base centroid, as a sum of body-frame vectors.
@@ -71,11 +85,7 @@ def make_kinematics(chain: Chain, redundancy: str = "pinv") -> Kinematics:
     m = chain.masses
     hA = np.einsum("i,ikd,ild->kl", m, w, w)
     hB = -np.einsum("i,ik,il->kl", m, w[..., 0], w[..., 1]) + np.einsum("i,ik,il->kl", m, w[..., 1], w[..., 0])
-    from .redundancy import MODES
-
-    if redundancy not in MODES:
-        raise ValueError(f"unknown redundancy resolution {redundancy!r}; expected one of {', '.join(MODES)}")
-    return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T, hA=hA, hB=hB,
+    return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T, hA=hA, hB=hB, kind=kind,
                       redundancy=redundancy)
 
 
@@ -174,7 +184,7 @@ def generalized_jacobian(kin: Kinematics, theta, psi0) -> tuple[np.ndarray, np.n
     """(J_g (..., 3, n), J_bm_psi (..., n)) as in :func:`jacobians`, in fewer operations.
 
     The angular-momentum weights h_l = I_l + sum_i m_i r_i . V_il of :func:`jacobians` are
-    written with the constant matrices of :func:`make_kinematics`: since
+    written with the constant matrices of :func:`kinematics_of`: since
     (R(phi_k) u) . (R(phi_l) v) = cos(phi_l - phi_k) u . v - sin(phi_l - phi_k) u x v,
     h_l = I_l + sum_k (hA[k, l] cos(phi_l - phi_k) + hB[k, l] sin(phi_l - phi_k)), which depends on
     theta only (a turn of the whole system changes no h_l). For the grid-wide checks of
@@ -203,7 +213,8 @@ def generalized_jacobian(kin: Kinematics, theta, psi0) -> tuple[np.ndarray, np.n
 
 
 def smallest_singular_value(J) -> np.ndarray:
-    """Smallest singular value of (..., 3, n) matrices with n >= 3, in closed form.
+    """Smallest singular value of (..., 3, n) matrices, in closed form for n >= 3 (by SVD for
+    n < 3, where J J^T is singular and its smallest eigenvalue is not sigma_min).
 
     sigma_min^2 is the smallest eigenvalue of the symmetric 3x3 G = J J^T, from the
     trigonometric solution of its characteristic cubic (eigenvalues 2 sqrt(p/3) cos(...) +
@@ -211,6 +222,8 @@ def smallest_singular_value(J) -> np.ndarray:
     it is compared with. Batched; numpy's SVD is ~10x slower on 3x3 stacks.
     """
     J = np.asarray(J, dtype=float)
+    if J.shape[-1] < J.shape[-2]:
+        return np.linalg.svd(J, compute_uv=False)[..., -1]
     G = J @ np.swapaxes(J, -1, -2)
     q = np.trace(G, axis1=-2, axis2=-1) / 3.0
     a, b, c = G[..., 0, 0] - q, G[..., 1, 1] - q, G[..., 2, 2] - q

@@ -6,7 +6,8 @@ every joint inside its range. A hinge angle is an angle: theta_k stands for thet
 joint k is inside [lo_k, hi_k] when some such representative is (:func:`representative`).
 
 - **3 joints: exact.** The pose and Psi0 leave two configurations, the elbow branches of
-  :mod:`rsplan.ik`; the pose is a member when either branch is within limits.
+  :mod:`rsplan.ik`; the pose is a member when either branch is within limits. (The same
+  construction as below, with no joint sampled.)
 - **More joints: certified.** The first n - 3 joints are sampled on a grid over their ranges;
   for each sample the last two links of the inner chain are solved in closed form (both
   branches) and the last joint follows from Psi_e. A pose is marked only when one of these
@@ -15,7 +16,8 @@ joint k is inside [lo_k, hi_k] when some such representative is (:func:`represen
   in its feasible set. :func:`miss_rate` measures how often, against the same construction on a
   much denser sample grid.
 
-For planning (rsplan.planner) with 3 joints a PGRS cell is kept when, on the start's elbow
+Which rule the planner applies is the chain kind's choice (rsplan.chains). With 3 joints a PGRS
+cell is kept when, on the start's elbow
 branch (the branch a path inside PGRS keeps, see rsplan.ik), the configuration at its centre is
 within limits for every base-attitude sample of the practical range. With more joints the
 configuration along a path is the integrated one (self-motion), so a configuration within
@@ -29,16 +31,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .grid import GridSpec
-from .kinematics import Kinematics, forward, wrap_angle
+from .ik import ik3, ik_with_prefix
+from .kinematics import Kinematics, forward
+from .spaces import crs, prune_free
 
 TWO_PI = 2.0 * np.pi
 CHUNK = 8192
-LIMITS_GRID_RULE = ("3 joints: a PGRS cell is kept when its configuration on the start's elbow branch is "
-                    "within the joint ranges at every base-attitude sample of the practical range; the "
-                    "trajectory is checked too")
-LIMITS_PATH_RULE = ("{n} joints: theta along a path is the integrated one (self-motion), so no cell is "
-                    "removed; integration stops where a joint reaches the end of its range")
-
 
 def ranges_of(kin: Kinematics) -> np.ndarray:
     """(n, 2) joint ranges, rad; (-inf, inf) rows for joints without limits."""
@@ -73,63 +71,18 @@ def margin_to_limits(ranges: np.ndarray, theta) -> np.ndarray:
     return np.minimum(theta - ranges[:, 0], ranges[:, 1] - theta)
 
 
-def _vm_angles(kin):
-    v = kin.vm.vectors
-    return np.arctan2(v[:, 1], v[:, 0])
-
-
-def ik_with_prefix(kin: Kinematics, poses, psi0, prefix, elbow) -> tuple[np.ndarray, np.ndarray]:
-    """Configurations for poses (..., 3) at base attitudes psi0 (...) whose first n - 3 joints
-    are ``prefix`` (..., n - 3): joints n - 2 and n - 1 in closed form on elbow branch ``elbow``
-    (+1 / -1; the sign of the turn from VM link n - 2 to VM link n - 1), joint n from Psi_e.
-    Returns (theta (..., n) in [-pi, pi), reachable (...)). For n = 3 it is rsplan.ik.ik3."""
-    ch, vm = kin.chain, kin.vm
-    n = kin.n
-    poses = np.asarray(poses, dtype=float)
-    psi0 = np.asarray(psi0, dtype=float)
-    prefix = np.asarray(prefix, dtype=float)
-    shape = np.broadcast_shapes(poses.shape[:-1], psi0.shape, prefix.shape[:-1])
-    poses = np.broadcast_to(poses, shape + (3,))
-    psi0 = np.broadcast_to(psi0, shape)
-    prefix = np.broadcast_to(prefix, shape + (n - 3,))
-    g = _vm_angles(kin)
-    v = vm.vectors
-    phin = poses[..., 2] - ch.ee_offset
-    c, s = np.cos(phin), np.sin(phin)
-    dx = poses[..., 0] - (c * v[n, 0] - s * v[n, 1])
-    dy = poses[..., 1] - (s * v[n, 0] + c * v[n, 1])
-    c0, s0 = np.cos(psi0), np.sin(psi0)
-    dx = dx - (c0 * v[0, 0] - s0 * v[0, 1])
-    dy = dy - (s0 * v[0, 0] + c0 * v[0, 1])
-    u = [psi0]  # u_k = phi_k - beta_k = Psi0 + sum_{j <= k} s_j theta_j
-    for k in range(1, n - 2):
-        u.append(u[-1] + ch.signs[k - 1] * prefix[..., k - 1])
-        phi = u[-1] + ch.beta[k]
-        ck, sk = np.cos(phi), np.sin(phi)
-        dx = dx - (ck * v[k, 0] - sk * v[k, 1])
-        dy = dy - (sk * v[k, 0] + ck * v[k, 1])
-    i, j = n - 2, n - 1
-    L1, L2 = vm.lengths[i], vm.lengths[j]
-    cosq = (dx * dx + dy * dy - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
-    ok = np.abs(cosq) <= 1.0 + 1e-12
-    q = np.asarray(elbow, dtype=float) * np.arccos(np.clip(cosq, -1.0, 1.0))
-    a1 = np.arctan2(dy, dx) - np.arctan2(L2 * np.sin(q), L1 + L2 * np.cos(q))
-    a2 = a1 + q
-    u.append(a1 - g[i] - ch.beta[i])
-    u.append(a2 - g[j] - ch.beta[j])
-    u.append(phin - ch.beta[n])
-    U = np.stack(u, axis=-1)
-    th = np.diff(U, axis=-1) * ch.signs
-    return wrap_angle(th), ok
+def sampled_joints(kin: Kinematics) -> int:
+    """How many joints the certified membership samples: all but the last three (closed form)."""
+    return max(kin.n - 3, 0)
 
 
 def prefix_samples(kin: Kinematics, samples: int) -> np.ndarray:
     """(samples ** (n - 3), n - 3) grid of the first n - 3 joints, ``samples`` evenly spaced
-    values per joint across its range (the whole circle for a joint without limits)."""
-    n = kin.n
-    if n <= 3:
+    values per joint across its range (the whole circle for a joint without limits); one empty
+    row when no joint is sampled."""
+    r = ranges_of(kin)[: sampled_joints(kin)]
+    if len(r) == 0:
         return np.zeros((1, 0))
-    r = ranges_of(kin)[: n - 3]
     axes = []
     for lo, hi in r:
         if np.isfinite(lo):
@@ -147,9 +100,10 @@ MISS_RATE_BUDGET = 3_000_000  # closed-form solves of the miss-rate reference
 
 
 def default_samples(n: int, dense: bool = False) -> int:
-    """Samples per sampled joint of the certified membership (or of its dense reference)."""
+    """Samples per sampled joint of the certified membership (or of its dense reference), by the
+    number of joints n; 1 when there is no sampled joint."""
     table = DENSE_SAMPLES if dense else SAMPLES
-    return table.get(n, min(table.values())) if n > 3 else 1
+    return table.get(n, min(table.values())) if n - 3 > 0 else 1
 
 
 def reachable_within_limits(kin: Kinematics, poses, psi0, *, samples: int | None = None,
@@ -189,46 +143,21 @@ def reachable_within_limits(kin: Kinematics, poses, psi0, *, samples: int | None
     return member, theta
 
 
-@dataclass(frozen=True)
-class LimitDomain:
-    """The planning domain left by the joint limits (3 joints; see the module docstring).
-
-    Attributes:
-      applied_to_grid: whether cells were removed (3 joints only).
-      elbow: the start's elbow branch (3 joints) or 0.
-      removed: cells removed from the free space; free: what is left.
-    """
-
-    applied_to_grid: bool
-    elbow: float
-    removed: int
-    free: np.ndarray
-
-
-def apply_joint_limits(kin: Kinematics, grid: GridSpec, free: np.ndarray, attitudes, theta_start) -> LimitDomain:
-    """Remove from ``free`` (PGRS) the cells whose configuration on the start's elbow branch
-    leaves the joint limits at some base-attitude sample of the practical range (3 joints)."""
-    from .ik import elbow_of, ik3
-
-    if kin.n != 3 or kin.chain.joint_ranges is None:
-        return LimitDomain(False, 0.0, 0, free)
+def prune_to_branch(kin: Kinematics, grid: GridSpec, free: np.ndarray, attitudes, elbow: float) -> tuple[np.ndarray, int]:
+    """The cells of ``free`` (PGRS) whose configuration on elbow branch ``elbow`` is within the
+    joint limits at every base-attitude sample (3 joints: the rule of the module docstring),
+    and how many were removed."""
     ranges = ranges_of(kin)
-    from .spaces import prune_free
-
-    elbow = float(elbow_of(kin, theta_start))
 
     def keeps(centres, psi0):
         th, ok = ik3(kin, centres, np.full(len(centres), psi0), elbow)
         return within(ranges, th)[0] & ok
 
-    kept, removed = prune_free(grid, free, attitudes, keeps)
-    return LimitDomain(True, elbow, removed, kept)
+    return prune_free(grid, free, attitudes, keeps)
 
 
 def pose_within_limits(kin: Kinematics, pose, attitudes, elbow: float) -> bool:
     """3 joints: the pose's configuration on branch ``elbow`` is within limits at every attitude."""
-    from .ik import ik3
-
     att = np.atleast_1d(np.asarray(attitudes, dtype=float))
     th, ok = ik3(kin, np.broadcast_to(np.asarray(pose, float), (len(att), 3)), att, elbow)
     good, _ = within(ranges_of(kin), th)
@@ -239,8 +168,6 @@ def crs_within_limits(grid: GridSpec, kin: Kinematics, an, psi0: float, *, sampl
                       cells: np.ndarray | None = None) -> np.ndarray:
     """CRS(Psi0) with joint limits at cell centres (exact for 3 joints, certified for more), as
     a boolean grid; ``cells`` (flat indices) restricts the evaluation to those cells."""
-    from .spaces import crs
-
     base = crs(grid, an, psi0)
     flat = np.flatnonzero(base) if cells is None else np.intersect1d(np.flatnonzero(base), cells)
     centres = grid.centre_of(np.stack(np.unravel_index(flat, grid.shape), axis=-1))
@@ -256,19 +183,18 @@ def miss_rate(grid: GridSpec, kin: Kinematics, an, psi0: float, *, samples: int 
     (without limits), against the same construction with ``dense_samples`` per sampled joint
     (defaults: SAMPLES, DENSE_SAMPLES, and as many cells, up to 1500, as MISS_RATE_BUDGET
     allows). For 3 joints both are exact and the miss rate is 0 by construction."""
-    from .spaces import crs
-
     n = kin.n
+    sampled = sampled_joints(kin) > 0
     samples = default_samples(n) if samples is None else samples
     dense_samples = default_samples(n, dense=True) if dense_samples is None else dense_samples
     if cells is None:
-        cells = int(max(40, min(1500, MISS_RATE_BUDGET // (2 * dense_samples ** max(n - 3, 0)))))
+        cells = int(max(40, min(1500, MISS_RATE_BUDGET // (2 * dense_samples ** sampled_joints(kin)))))
     base = np.flatnonzero(crs(grid, an, psi0))
     rng = np.random.default_rng(seed)
     pick = base if len(base) <= cells else rng.choice(base, cells, replace=False)
     centres = grid.centre_of(np.stack(np.unravel_index(pick, grid.shape), axis=-1))
     got, th = reachable_within_limits(kin, centres, psi0, samples=samples)
-    ref, _ = reachable_within_limits(kin, centres, psi0, samples=dense_samples if kin.n > 3 else samples)
+    ref, _ = reachable_within_limits(kin, centres, psi0, samples=dense_samples if sampled else samples)
     ref |= got
     # Every marked pose's configuration reproduces it (certified, not estimated).
     if got.any():
@@ -278,8 +204,8 @@ def miss_rate(grid: GridSpec, kin: Kinematics, an, psi0: float, *, samples: int 
         err = 0.0
     missed = int((ref & ~got).sum())
     return {"base_attitude_deg": float(np.degrees(psi0)), "cells_tested": int(len(pick)),
-            "samples_per_joint": int(samples) if kin.n > 3 else 0,
-            "dense_samples_per_joint": int(dense_samples) if kin.n > 3 else 0,
+            "samples_per_joint": int(samples) if sampled else 0,
+            "dense_samples_per_joint": int(dense_samples) if sampled else 0,
             "members_found": int(got.sum()), "members_dense": int(ref.sum()), "missed": missed,
             "miss_rate": float(missed / ref.sum()) if ref.sum() else 0.0,
             "certificate_position_error_m_max": err}

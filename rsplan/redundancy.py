@@ -22,43 +22,56 @@ alike. Two resolutions (``[timing] redundancy`` in the task file):
   exactly either way, and theta_dot stays linear in xi_dot, so the system stays driftless
   (rsplan.drift: the timing law still cannot steer the base).
 
-For n = 3 both modes are Eq. 55 itself (there is no null space).
+For n = 3 both modes are Eq. 55 itself (there is no null space). Which formula a chain uses is
+its kind's choice (rsplan.chains): the functions here take arrays, not chains.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import Kinematics, generalized_jacobian
+from .kinematics import MODES, Kinematics, generalized_jacobian
 
-MODES = ("pinv", "min_base_rotation")
 NULL_DAMPING = 0.05  # mu / |J_bm_psi|
 
+__all__ = ["MODES", "NULL_DAMPING", "inverse_rates", "joint_rates", "pinv_rates"]
 
-def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str = "pinv", *, with_sigma: bool = True):
+
+def inverse_rates(Jg, xi_dot) -> np.ndarray:
+    """theta_dot = J_g^-1 xi_dot for square J_g (..., n, n) (Eq. 55)."""
+    return np.linalg.solve(Jg, np.asarray(xi_dot, dtype=float)[..., None])[..., 0]
+
+
+def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str) -> np.ndarray:
+    """theta_dot for a J_g (..., 3, n) with a null space: the pseudo-inverse, plus for
+    "min_base_rotation" the damped null-space term of the module docstring."""
+    xi_dot = np.asarray(xi_dot, dtype=float)
+    pinv = np.linalg.pinv(Jg)
+    theta_dot = (pinv @ xi_dot[..., None])[..., 0]
+    if mode == "min_base_rotation":
+        c = Jbm_psi
+        P = np.eye(Jg.shape[-1]) - pinv @ Jg
+        Pc = (P @ c[..., None])[..., 0]
+        cPc = np.sum(c * Pc, axis=-1)
+        mu2 = (NULL_DAMPING ** 2) * np.sum(c * c, axis=-1)
+        r = np.sum(c * theta_dot, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            k = np.where(cPc + mu2 > 0, r / (cPc + mu2), 0.0)
+        theta_dot = theta_dot - Pc * k[..., None]
+    return theta_dot
+
+
+def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *, with_sigma: bool = True):
     """(theta_dot, Psi0_dot, sigma_min(J_g)) for task rates xi_dot at (theta, psi0), batched.
 
-    ``mode``: "pinv" or "min_base_rotation" (see the module docstring). With
+    The chain's kind (``kin.kind``) says how J_g is inverted; ``mode`` ("pinv" or
+    "min_base_rotation", default ``kin.redundancy``) how a null space is used. With
     ``with_sigma=False`` the singular value is skipped (None), for callers that do not need it.
     """
+    mode = kin.redundancy if mode is None else mode
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
     Jg, Jbm_psi = generalized_jacobian(kin, theta, psi0)
-    xi_dot = np.asarray(xi_dot, dtype=float)
-    if kin.n == 3:
-        theta_dot = np.linalg.solve(Jg, xi_dot[..., None])[..., 0]
-    else:
-        pinv = np.linalg.pinv(Jg)
-        theta_dot = (pinv @ xi_dot[..., None])[..., 0]
-        if mode == "min_base_rotation":
-            c = Jbm_psi
-            P = np.eye(kin.n) - pinv @ Jg
-            Pc = (P @ c[..., None])[..., 0]
-            cPc = np.sum(c * Pc, axis=-1)
-            mu2 = (NULL_DAMPING ** 2) * np.sum(c * c, axis=-1)
-            r = np.sum(c * theta_dot, axis=-1)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                k = np.where(cPc + mu2 > 0, r / (cPc + mu2), 0.0)
-            theta_dot = theta_dot - Pc * k[..., None]
+    theta_dot = kin.kind.rates(Jg, Jbm_psi, xi_dot, mode)
     sigma = np.linalg.svd(Jg, compute_uv=False)[..., -1] if with_sigma else None
     psi_dot = np.sum(Jbm_psi * theta_dot, axis=-1)
     return theta_dot, psi_dot, sigma

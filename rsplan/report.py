@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .planner import Plan
+from .trajectory import final_pose_error
 
 
 def _deg(x):
@@ -36,7 +37,7 @@ def plan_report(p: Plan) -> dict:
         "reason": p.reason,
         "detail": p.detail,
         "planner": p.task.planner,
-        "redundancy": p.kin.redundancy if p.kin.n > 3 else None,
+        "redundancy": p.kin.redundancy if p.kin.kind.redundant else None,
         "model": str(p.task.model_path),
         "task_source": p.task.source,
         "vm": {"b0_m": float(L[0]), "links_m": [float(x) for x in L[1:]]},
@@ -71,8 +72,6 @@ def plan_report(p: Plan) -> dict:
         out["path"] = None
     if p.trajectory is not None:
         tr = p.trajectory
-        from .trajectory import final_pose_error
-
         pos_err, att_err = final_pose_error(tr)
         out["predicted"] = {
             "base_attitude_deg": {"min": _deg(tr.psi0.min()), "max": _deg(tr.psi0.max())},
@@ -85,10 +84,9 @@ def plan_report(p: Plan) -> dict:
         }
     else:
         out["predicted"] = None
-    out["constraints"] = p.constraints
-    out["joint_limits"] = p.joint_limits
-    out["cross_check"] = p.cross_check
-    out["eq41"] = p.eq41
+    for key in ("constraints", "joint_limits", "cross_check", "eq41"):
+        block = getattr(p, key)
+        out[key] = None if block is None else block.report()
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
     return out
 

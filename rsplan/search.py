@@ -24,7 +24,7 @@ import numpy as np
 from .attitude import Annulus, segment_in_pgrs, segments_in_pgrs
 from .grid import GridSpec
 
-_OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
+OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
                      if (i, j, k) != (0, 0, 0)])
 
 
@@ -71,8 +71,8 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
     padded[1:-1, 1:-1, 1:-1] = free
     flat_free = padded.ravel()
     strides = np.array([(ny + 2) * (nz + 2), nz + 2, 1])
-    offs = _OFFSETS @ strides
-    costs = np.linalg.norm(_OFFSETS * cell_size, axis=1)
+    offs = OFFSETS @ strides
+    costs = np.linalg.norm(OFFSETS * cell_size, axis=1)
 
     def to_flat(c):
         return int((np.asarray(c) + 1) @ strides)
@@ -197,7 +197,7 @@ def _neighbourhood(grid: GridSpec, pose) -> np.ndarray:
     return cand[ok]
 
 
-def _attach(grid: GridSpec, free, an: Annulus, pose, practical, rho) -> tuple[np.ndarray, np.ndarray]:
+def attach(grid: GridSpec, free, an: Annulus, pose, practical, rho) -> tuple[np.ndarray, np.ndarray]:
     """Free cells near ``pose`` that the pose sees inside the continuous PGRS, and their costs."""
     cells = _neighbourhood(grid, pose)
     cells = cells[free[cells[:, 0], cells[:, 1], cells[:, 2]]] if len(cells) else cells
@@ -229,8 +229,8 @@ def search_leg(grid: GridSpec, free: np.ndarray, an: Annulus, start, goal, pract
     if segment_in_pgrs(an, start, goal, *practical) and np.all(np.abs(goal - start) <= grid.cell_size):
         return Leg(np.array([start, goal]), 0)
     rho = psi_scale(grid)
-    s_cells, s_cost = _attach(grid, free, an, start, practical, rho)
-    g_cells, g_cost = _attach(grid, free, an, goal, practical, rho)
+    s_cells, s_cost = attach(grid, free, an, start, practical, rho)
+    g_cells, g_cost = attach(grid, free, an, goal, practical, rho)
     if len(s_cells) == 0 or len(g_cells) == 0:
         return Leg(None, 0)
     metric_cell = np.array([grid.cell_size[0], grid.cell_size[1], grid.cell_size[2] * rho])

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .attitude import Annulus, wrist
+from .attitude import Annulus, annulus_radii, wrist
 from .grid import GridSpec
 from .kinematics import Kinematics, forward
 
@@ -215,11 +215,7 @@ def frs(grid: GridSpec, kin: Kinematics, base_position, base_attitude: float) ->
     (the base centroid, m) and ``base_attitude`` (rad); exact at each cell centre."""
     chain = kin.chain
     L = chain.link_vectors
-    lens = np.hypot(L[:, 0], L[:, 1])
-    mid = lens[1:-1]
-    r_out = mid.sum()
-    r_in = max(0.0, 2 * mid.max() - r_out)
-    r_in = 0.0 if r_in <= 1e-12 * r_out else r_in  # equal links: no rounding residue
+    r_in, r_out = annulus_radii(np.hypot(L[1:-1, 0], L[1:-1, 1]))
     c = grid.centres()
     phi_n = c[..., 2] - chain.ee_offset
     cn, sn = np.cos(phi_n), np.sin(phi_n)

@@ -15,7 +15,8 @@ from scipy.integrate import solve_ivp
 
 from .errors import PlanningError
 from .kinematics import Kinematics, forward, wrap_angle
-from .timing import Profile
+from .redundancy import joint_rates
+from .timing import Profile, quintic
 
 RTOL = 1e-10
 ATOL = 1e-12
@@ -71,12 +72,29 @@ class Segment:
         return sd[..., None] * (self.end - self.start)
 
 
-def _rates(kin: Kinematics, theta, psi0, xi_dot, *, with_sigma: bool = True):
-    """Joint rates for xi_dot at (theta, psi0), batched, resolved as ``kin.redundancy`` says
-    (rsplan.redundancy.joint_rates); also Psi0_dot and sigma_min of J_g (None without it)."""
-    from .redundancy import joint_rates
+def segment_distance(a, b) -> float:
+    """What a segment's profile covers: d_linear, or d_angular for a pure turn (Eq. 38)."""
+    d_lin = float(np.hypot(*(np.asarray(b)[:2] - np.asarray(a)[:2])))
+    return d_lin if d_lin > 0 else float(abs(b[2] - a[2]))
 
-    return joint_rates(kin, theta, psi0, xi_dot, kin.redundancy, with_sigma=with_sigma)
+
+def timed_segments(waypoints, duration_s: float, interval_s: float, a5=0.0) -> list[Segment]:
+    """The straight segments between consecutive ``waypoints`` (k, 3), back to back, each timed
+    by the quintic of Eq. 37-40 over ``duration_s``; ``a5`` is one value or one per segment."""
+    waypoints = np.asarray(waypoints, dtype=float)
+    a5s = np.broadcast_to(np.asarray(a5, dtype=float), (len(waypoints) - 1,))
+    segs, t0 = [], 0.0
+    for a, b, a5_ in zip(waypoints[:-1], waypoints[1:], a5s):
+        prof = quintic(segment_distance(a, b), duration_s, interval_s, float(a5_))
+        segs.append(Segment(start=a, end=b, profile=prof, t0=t0))
+        t0 += duration_s
+    return segs
+
+
+def _rates(kin: Kinematics, theta, psi0, xi_dot, *, with_sigma: bool = True):
+    """Joint rates for xi_dot at (theta, psi0), batched, resolved as the kinematics says
+    (rsplan.redundancy.joint_rates); also Psi0_dot and sigma_min of J_g (None without it)."""
+    return joint_rates(kin, theta, psi0, xi_dot, with_sigma=with_sigma)
 
 
 @dataclass(frozen=True)
@@ -105,6 +123,14 @@ class Trajectory:
     def duration_s(self) -> float:
         last = self.segments[-1]
         return last.t0 + last.profile.duration_s
+
+    def inside(self, bounds) -> bool:
+        """The predicted base attitude stays inside ``bounds`` (lo, hi) rad at every sample."""
+        return bool(self.psi0.min() >= bounds[0] - 1e-12 and self.psi0.max() <= bounds[1] + 1e-12)
+
+    def keeps_margin(self, sigma_min: float) -> bool:
+        """sigma_min(J_g) >= ``sigma_min`` at every sample (always, when it is 0: off)."""
+        return sigma_min <= 0 or bool(self.sigma_min.min() >= sigma_min)
 
     def desired_pose(self, t) -> np.ndarray:
         """Planned end-effector pose at times t (..., 3)."""
@@ -216,3 +242,10 @@ def final_pose_error(traj: Trajectory) -> tuple[float, float]:
     pose = forward(traj.kin, traj.theta[-1], traj.psi0[-1], wrap=False)
     dpsi = wrap_angle(pose[2] - end[2])
     return float(np.hypot(*(pose[:2] - end[:2]))), float(abs(dpsi))
+
+
+def timed_trajectory(kin: Kinematics, waypoints, timing, theta0, psi0_start: float) -> Trajectory:
+    """The path through ``waypoints`` timed by ``timing`` (a task's [timing]: quintic per
+    segment, Eq. 37-40) and integrated from (theta0, psi0_start) (Eq. 53-55)."""
+    segs = timed_segments(waypoints, timing.segment_duration_s, timing.interval_s, timing.a5)
+    return integrate(kin, segs, theta0, psi0_start, timing.interval_s)

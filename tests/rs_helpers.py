@@ -222,7 +222,7 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
 
 @functools.lru_cache(maxsize=None)
 def paper_kin():
-    from rsplan.kinematics import make_kinematics
+    from rsplan.chains import make_kinematics
     from rsplan.model import load_chain
 
     return make_kinematics(load_chain(PAPER_MJCF))

@@ -13,7 +13,8 @@ from scipy.optimize import brentq
 from rs_helpers import compile_xml, paper_kin, random_chain
 from rsplan.attitude import (Annulus, annulus, base_attitude_ranges, in_crs, intersect_intervals,
                              normalize_intervals, pgrs_margin, practical_range, segment_in_pgrs)
-from rsplan.kinematics import forward, make_kinematics
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import forward
 from rsplan.model import chain_from_mjmodel
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from rsplan.attitude import annulus, pgrs_margin
-from rsplan.attitude_search import SIGMA_FLOOR, _regular, attitude_astar, integrate_straight
+from rsplan.attitude_search import SIGMA_FLOOR, regular, attitude_astar, integrate_straight
 from rsplan.kinematics import forward, jacobians
 from rsplan.planner import REASON_ATTITUDE, REASON_NO_PATH, REASON_OK, REASON_SINGULAR, plan
 from rsplan.report import plan_report
@@ -304,9 +304,9 @@ def test_regular_states_need_the_floor_and_the_start_side_of_the_singular_surfac
     # Own figures: regular with det > 0; regular with det < 0; close to singular; singular.
     assert sig[0] > 0.4 and det[0] > 0 and sig[1] > 0.3 and det[1] < 0
     assert 0.01 < sig[2] < 0.03 and sig[3] < 1e-12
-    np.testing.assert_array_equal(_regular(kin, Jg, SIGMA_FLOOR, 1.0), [True, False, True, False])
-    np.testing.assert_array_equal(_regular(kin, Jg, SIGMA_FLOOR, -1.0), [False, True, False, False])
-    np.testing.assert_array_equal(_regular(kin, Jg, 0.05, 1.0), [True, False, False, False])
+    np.testing.assert_array_equal(regular(kin, Jg, SIGMA_FLOOR, 1.0), [True, False, True, False])
+    np.testing.assert_array_equal(regular(kin, Jg, SIGMA_FLOOR, -1.0), [False, True, False, False])
+    np.testing.assert_array_equal(regular(kin, Jg, 0.05, 1.0), [True, False, False, False])
 
 
 def test_paper_planner_meets_the_dynamic_singularity():

@@ -16,11 +16,12 @@ import pytest
 from scipy.optimize import least_squares
 
 from rs_helpers import PAPER_MJCF, ROOT, MjOracle, compile_xml, paper_kin, random_chain, wrap
-from rsplan.constraints import apply_singular_margin, pose_sigma_min, segment_in_free, sigma_min_of
+from rsplan.constraints import pose_sigma_min, segment_in_free, sigma_min_of
 from rsplan.errors import TaskError
 from rsplan.grid import GridSpec
 from rsplan.ik import elbow_of, ik3
-from rsplan.kinematics import forward, generalized_jacobian, jacobians, make_kinematics, smallest_singular_value
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import forward, generalized_jacobian, jacobians, smallest_singular_value
 from rsplan.model import chain_from_mjmodel
 from rsplan.task import load_task, parse_task
 
@@ -137,6 +138,11 @@ def _own_elbow(kin, th, psi0):
 
 # --- the cells the margin removes ----------------------------------------------------------------
 
+def _margin_cut(kin, grid, free, attitudes, sigma, theta0):
+    """The chain kind's singular-value rule on ``free``, with no pose to check first."""
+    return kin.kind.singular_margin(kin, grid, free, attitudes, sigma, theta0, [])
+
+
 @functools.lru_cache(maxsize=None)
 def _coarse_margin(sigma):
     """The paper model on a coarse grid: PGRS over [-10, 10] deg and the margin applied."""
@@ -148,7 +154,7 @@ def _coarse_margin(sigma):
     lo, hi = math.radians(-10), math.radians(10)
     sp = spaces(grid, annulus(kin), (lo, hi))
     theta0 = np.radians([30.0, 90.0, -30.0])
-    res = apply_singular_margin(kin, grid, sp.pgrs, sp.practical_attitudes, sigma, theta0)
+    res = _margin_cut(kin, grid, sp.pgrs, sp.practical_attitudes, sigma, theta0)
     return kin, grid, sp, res
 
 
@@ -189,7 +195,7 @@ def test_margin_is_monotone_and_off_for_long_chains():
     rng, kin4 = _kin(4, 0)
     grid = GridSpec(cells=(8, 8, 8))
     free = np.ones(grid.shape, dtype=bool)
-    r = apply_singular_margin(kin4, grid, free, [0.0], 10.0, np.zeros(4))
+    r = _margin_cut(kin4, grid, free, [0.0], 10.0, np.zeros(4))
     assert not r.applied_to_grid and r.removed == 0 and r.free is free
 
 
@@ -230,7 +236,7 @@ def test_start_below_the_margin_is_refused(tmp_path):
     p = plan(parse_task(_text(f"[constraints]\nmin_singular_value = {s0 * 1.01!r}\n"), "<t>", tmp_path),
              with_cross_check=False)
     assert not p.realizable and p.reason == REASON_START_SIGMA
-    assert p.constraints["start_singular_value"] == pytest.approx(s0, abs=1e-15)
+    assert p.constraints.report()["start_singular_value"] == pytest.approx(s0, abs=1e-15)
 
 
 @functools.lru_cache(maxsize=None)
@@ -273,12 +279,11 @@ def test_paper_planner_keeps_the_margin_along_the_path():
         assert np.linalg.svd(o.generalized_jacobian()[0], compute_uv=False)[-1] == pytest.approx(sv[i], abs=1e-9)
     # Each straight segment stays in the cells the margin kept.
     from rsplan.attitude import annulus
-    from rsplan.constraints import apply_singular_margin
     from rsplan.spaces import spaces
 
     grid = p.task.grid
     sp = spaces(grid, annulus(p.kin), p.practical)
-    kept = apply_singular_margin(p.kin, grid, sp.pgrs, sp.practical_attitudes, 0.1, p.task.start_joints).free
+    kept = _margin_cut(p.kin, grid, sp.pgrs, sp.practical_attitudes, 0.1, p.task.start_joints).free
     for a, b in zip(p.waypoints[:-1], p.waypoints[1:]):
         assert segment_in_free(grid, kept, a, b)
 
@@ -288,4 +293,4 @@ def test_attitude_planner_keeps_the_margin_too():
     assert p.realizable and p.task.planner == "attitude"
     sv = np.linalg.svd(jacobians(p.kin, p.trajectory.theta, p.trajectory.psi0).Jg, compute_uv=False)[:, -1]
     assert sv.min() >= 0.1
-    assert p.constraints["margin_kept"] == pytest.approx(sv.min() - 0.1, abs=1e-9)
+    assert p.constraints.report()["margin_kept"] == pytest.approx(sv.min() - 0.1, abs=1e-9)

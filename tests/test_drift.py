@@ -314,7 +314,7 @@ def test_eq41_search_cannot_keep_the_direct_path_inside_a_tight_limit():
     bounds = (-4.0 * DEG, 20.0 * DEG)
     assert p.trajectory.psi0.min() < bounds[0]  # the direct path drifts to about -5.85 deg
     res = eq41_search(p.kin, p.waypoints, p.task.start_joints, p.task.start_base_attitude, bounds,
-                      duration_s=tm.segment_duration_s, interval_s=tm.interval_s)
+                      duration_s=tm.segment_duration_s, interval_s=tm.interval_s).report()
     assert res["found"] is False and res["a5"] is None
     assert res["a5_tried"] >= 2
     lo, hi = a5_nonnegative_range(seg_distances(p.waypoints)[0], tm.segment_duration_s, tm.interval_s)
@@ -333,7 +333,7 @@ def test_eq41_search_finds_an_a5_when_the_limit_is_loose():
     p = paper_plan("paper_3dof_direct")
     tm = p.task.timing
     res = eq41_search(p.kin, p.waypoints, p.task.start_joints, p.task.start_base_attitude,
-                      (-20.0 * DEG, 20.0 * DEG), duration_s=tm.segment_duration_s, interval_s=tm.interval_s)
+                      (-20.0 * DEG, 20.0 * DEG), duration_s=tm.segment_duration_s, interval_s=tm.interval_s).report()
     assert res["found"] is True
     lo, hi = res["a5_range_per_segment"][0]
     assert len(res["a5"]) == 1 and lo <= res["a5"][0] <= hi
@@ -342,6 +342,6 @@ def test_eq41_search_finds_an_a5_when_the_limit_is_loose():
 def test_planner_attaches_eq41_only_when_the_shortest_path_leaves_the_range():
     tight = plan(dataclasses.replace(load_task(TASKS / "tight_limit.toml"), planner="paper"),
                  with_cross_check=False)
-    assert tight.eq41 is not None and tight.eq41["found"] is False
-    assert "cannot steer the base" in tight.eq41["conclusion"]
+    assert tight.eq41 is not None and tight.eq41.found is False
+    assert "cannot steer the base" in tight.eq41.conclusion
     assert paper_plan("paper_3dof").eq41 is None

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rs_helpers import MjOracle, paper_kin, random_chain, wrap
-from rsplan.kinematics import (angular_momentum_inertia, centroids, forward, jacobians,
-                               make_kinematics)
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import angular_momentum_inertia, centroids, forward, jacobians
 from rsplan.model import chain_from_mjmodel
 
 SEEDS = range(24)  # alternately free and planar bases, n = 2..5

@@ -19,8 +19,9 @@ from scipy.optimize import least_squares
 
 from rs_helpers import ROOT, compile_xml, random_chain, wrap
 from rsplan.attitude import annulus, in_crs
-from rsplan.kinematics import forward, make_kinematics
-from rsplan.limits import (apply_joint_limits, margin_to_limits, ranges_of, reachable_within_limits,
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import forward
+from rsplan.limits import (margin_to_limits, ranges_of, reachable_within_limits,
                            representative, within)
 from rsplan.model import chain_from_mjmodel, load_chain
 from rsplan.task import load_task
@@ -206,7 +207,7 @@ def test_planner_keeps_the_trajectory_within_the_ranges():
     assert limited.realizable, limited.reason
     m = margin_to_limits(R, limited.trajectory.theta)
     assert m.min() > 0
-    jl = limited.joint_limits
+    jl = limited.joint_limits.report()
     assert jl["applied_to_grid"] and jl["cells_removed"] > 0
     assert jl["path_margin_deg"] == pytest.approx(np.degrees(m.min()), abs=1e-9)
     assert jl["path_margin_joint"] == int(np.argmin(m.min(axis=0))) + 1
@@ -225,7 +226,7 @@ def test_domain_cells_hold_a_configuration_within_limits():
     grid = GridSpec(size=(16.0, 16.0, 7.0), cells=(20, 20, 16), base_step=math.radians(10.0))
     sp = spaces(grid, annulus(kin), (-20 * DEG, 20 * DEG))
     th0 = np.radians([30.0, 90.0, -30.0])
-    dom = apply_joint_limits(kin, grid, sp.pgrs, sp.practical_attitudes, th0)
+    dom = kin.kind.joint_limits(kin, grid, sp.pgrs, sp.practical_attitudes, th0, [])
     removed = sp.pgrs & ~dom.free
     assert not (dom.free & ~sp.pgrs).any() and removed.sum() == dom.removed > 10
     R = ranges_of(kin)
@@ -252,7 +253,7 @@ def test_domain_cells_hold_a_configuration_within_limits():
 def test_integration_stops_where_a_joint_reaches_its_range_end():
     """The unlimited path integrated on the limited chain stops exactly where the unlimited
     trajectory crosses the range end, and says which joint, which end and when."""
-    from rsplan.planner import _timed
+    from rsplan.trajectory import timed_trajectory
     from rsplan.trajectory import JointLimitError
 
     limited, free = _plans()
@@ -262,7 +263,7 @@ def test_integration_stops_where_a_joint_reaches_its_range_end():
     j = int(np.argmin(m[k]))
     kin_lim = make_kinematics(load_chain(MJCF / "ffsm_3dof_limited.xml"))
     with pytest.raises(JointLimitError) as ei:
-        _timed(kin_lim, free.task, free.waypoints)
+        timed_trajectory(kin_lim, free.waypoints, free.task.timing, free.task.start_joints, free.task.start_base_attitude)
     e = ei.value
     assert e.joint == j and e.name == f"joint{j + 1}"
     assert e.bound == pytest.approx(R[j, 0] if free.trajectory.theta[k, j] < 0 else R[j, 1], abs=1e-15)
@@ -291,7 +292,7 @@ def test_mujoco_measures_the_margin_and_enforces_the_limits():
     limited, free = _plans()
     r = simulate(limited)
     m = measure(r)
-    assert m.joint_limit_margin_min == pytest.approx(math.radians(limited.joint_limits["path_margin_deg"]), abs=1e-8)
+    assert m.joint_limit_margin_min == pytest.approx(math.radians(limited.joint_limits.report()["path_margin_deg"]), abs=1e-8)
     assert judge(limited, m).passed
     r2 = simulate(free, model_path=MJCF / "ffsm_3dof_limited.xml")
     m2 = measure(r2)

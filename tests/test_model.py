@@ -6,7 +6,8 @@ import pytest
 
 from rs_helpers import PAPER_MJCF, MjOracle, compile_xml, random_chain, wrap, write
 from rsplan.errors import ModelError
-from rsplan.kinematics import forward, make_kinematics
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import forward
 from rsplan.model import chain_from_mjmodel, load_chain, virtual_manipulator
 
 

@@ -17,7 +17,8 @@ from scipy.optimize import least_squares
 
 from rs_helpers import ROOT, compile_xml, random_chain, wrap
 from rsplan.attitude import annulus, in_crs, pgrs_margin, wrist
-from rsplan.kinematics import forward, make_kinematics
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import forward
 from rsplan.model import chain_from_mjmodel, load_chain
 
 MJCF = ROOT / "mjcf"

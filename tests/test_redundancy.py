@@ -12,7 +12,8 @@ import pytest
 import rsplan.redundancy as red
 from rs_helpers import ROOT, compile_xml, random_chain
 from rsplan.errors import TaskError
-from rsplan.kinematics import forward, jacobians, make_kinematics
+from rsplan.chains import make_kinematics
+from rsplan.kinematics import forward, jacobians
 from rsplan.model import chain_from_mjmodel, load_chain
 from rsplan.redundancy import joint_rates
 from rsplan.task import load_task, parse_task

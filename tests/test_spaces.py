@@ -14,7 +14,7 @@ from scipy.optimize import least_squares
 from rs_helpers import MjOracle, compile_xml, paper_kin, random_chain
 from rsplan.attitude import Annulus, annulus, pgrs_margin
 from rsplan.grid import GridSpec
-from rsplan.kinematics import make_kinematics
+from rsplan.chains import make_kinematics
 from rsplan.model import chain_from_mjmodel
 from rsplan.spaces import (bin_poses, cell_wrists, crs, crs_any_pose, crs_sampled, crs_stack, frs,
                            spaces)

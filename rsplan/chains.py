@@ -1,0 +1,219 @@
+"""Chain kinds: what differs between chains, chosen once per model.
+
+The planning stages (rsplan.planner, rsplan.domain) and the integrators (rsplan.trajectory,
+rsplan.attitude_search) never ask how many joints a chain has; they ask its kind,
+``kin.kind``, which :func:`make_kinematics` chooses with :func:`kind_of`, the one place where the
+joint count decides anything. Each kind answers the same questions (the pattern of mink's
+limits: one interface, the caller never asks which kind it holds):
+
+- how J_g is inverted for joint rates (Eq. 55), how a pose error is corrected at a fixed base
+  attitude, and whether det J_g has a sign that a search must keep;
+- which rule turns the singular-value margin and the joint limits into PGRS cells removed, and
+  how membership with joint limits is checked.
+
+The kinds of planar chains:
+
+- :class:`ClosedForm3` (3 joints): J_g is square (Eq. 55's inverse, a det sign); a pose and a
+  base attitude leave two configurations (the elbow branches, rsplan.ik), so the margin and the
+  limits prune PGRS cells on the start's branch, and membership with limits is exact.
+- :class:`Redundant` (more than 3): J_g is 3 x n with a null space, resolved by the task's
+  ``redundancy`` (rsplan.redundancy); the configuration at a pose depends on the path
+  (self-motion), so the margin and the limits are held on the path, not on cells; membership
+  with limits is certified, with a measured miss rate.
+- :class:`Deficient` (2 joints): J_g is 3 x 2, rates by least squares; the reachable poses form a
+  surface, so PGRS holds no cell centre; rules as for :class:`Redundant`.
+
+A spatial chain is one more subclass of :class:`ChainKind`.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import constraints, limits
+from .ik import elbow_of
+from .kinematics import Kinematics, kinematics_of
+from .model import Chain
+from .redundancy import inverse_rates, pinv_rates
+from .spaces import crs
+
+MARGIN_GRID_RULE = ("3 joints: a PGRS cell is kept when sigma_min(J_g) >= the margin at its centre on the "
+                    "start's elbow branch for every base-attitude sample of the practical range")
+MARGIN_PATH_RULE = ("{n} joints: theta at a pose depends on the path (self-motion), so no cell is removed; "
+                    "the search and the trajectory are held to the margin")
+LIMITS_GRID_RULE = ("3 joints: a PGRS cell is kept when its configuration on the start's elbow branch is "
+                    "within the joint ranges at every base-attitude sample of the practical range; the "
+                    "trajectory is checked too")
+LIMITS_PATH_RULE = ("{n} joints: theta along a path is the integrated one (self-motion), so no cell is "
+                    "removed; integration stops where a joint reaches the end of its range")
+
+
+@dataclass(frozen=True)
+class DomainCut:
+    """What a kind's rule did to the free space (PGRS) for one constraint.
+
+    Attributes:
+      applied_to_grid: whether the rule removes cells at all.
+      free: (nx, ny, npsi) the free space left.
+      removed: cells removed; None when a checked pose broke the constraint first.
+      elbow: the start's elbow branch the rule holds to, or None for a path rule.
+      pose_values: (what, value) of each pose checked before the cells (goal, then via poses):
+        the smallest singular value there, or whether it is within the joint limits.
+      failed: the pose that breaks the constraint ("goal", "via pose 1", ...), or None.
+    """
+
+    applied_to_grid: bool
+    free: np.ndarray
+    removed: int | None
+    elbow: float | None = None
+    pose_values: tuple = ()
+    failed: str | None = None
+
+
+class ChainKind(ABC):
+    """The questions every kind answers (see the module docstring). Stateless: one instance each."""
+
+    name: str = ""
+    redundant: bool = False  # J_g has a null space; the report names its resolution
+
+    @abstractmethod
+    def rates(self, Jg, Jbm_psi, xi_dot, mode: str) -> np.ndarray:
+        """(..., n) joint rates for task rates xi_dot (..., 3), given J_g (..., 3, n) and J_bm_psi."""
+
+    @abstractmethod
+    def correct(self, J_theta, err) -> np.ndarray:
+        """(..., n) the joint step of one Newton correction of a pose error err (..., 3) at a
+        fixed base attitude, given d xi / d theta (..., 3, n)."""
+
+    def det_sign(self, Jg) -> np.ndarray:
+        """(...) the sign of det J_g where it has one, 0 where J_g is not square."""
+        return np.zeros(np.shape(Jg)[:-2])
+
+    @abstractmethod
+    def margin_rule(self, n: int) -> str:
+        """Which cells the singular-value margin removes, in words (the report's ``rule``)."""
+
+    @abstractmethod
+    def limits_rule(self, n: int) -> str:
+        """Which cells the joint limits remove, in words."""
+
+    @abstractmethod
+    def singular_margin(self, kin: Kinematics, grid, free, attitudes, sigma_min: float, theta_start,
+                        poses) -> DomainCut:
+        """Apply sigma_min(J_g) >= sigma_min to ``free``; ``poses`` is [(what, pose), ...] to check
+        first (goal, then via poses), ``attitudes`` the practical range's samples."""
+
+    @abstractmethod
+    def joint_limits(self, kin: Kinematics, grid, free, attitudes, theta_start, poses) -> DomainCut:
+        """Apply the joint ranges to ``free`` (as :meth:`singular_margin`)."""
+
+    @abstractmethod
+    def limits_membership(self, grid, kin: Kinematics, an, psi0: float) -> dict:
+        """The report's ``joint_limits.membership``: how membership with limits was checked, at
+        the start's base attitude."""
+
+
+class ClosedForm3(ChainKind):
+    """3 joints: square J_g, two elbow branches, cell rules on the start's branch."""
+
+    name = "planar, 3 joints: closed form"
+
+    def rates(self, Jg, Jbm_psi, xi_dot, mode):
+        return inverse_rates(Jg, xi_dot)
+
+    def correct(self, J_theta, err):
+        return np.linalg.solve(J_theta, np.asarray(err, dtype=float)[..., None])[..., 0]
+
+    def det_sign(self, Jg):
+        return np.sign(np.linalg.det(Jg))
+
+    def margin_rule(self, n):
+        return MARGIN_GRID_RULE
+
+    def limits_rule(self, n):
+        return LIMITS_GRID_RULE
+
+    def singular_margin(self, kin, grid, free, attitudes, sigma_min, theta_start, poses):
+        elbow = float(elbow_of(kin, theta_start))
+        values = []
+        for what, pose in poses:
+            sg = float(constraints.pose_sigma_min(kin, pose, attitudes, elbow)[0])
+            values.append((what, sg))
+            if sg < sigma_min:
+                return DomainCut(True, free, None, elbow, tuple(values), what)
+        kept, removed = constraints.prune_to_branch(kin, grid, free, attitudes, sigma_min, elbow)
+        return DomainCut(True, kept, removed, elbow, tuple(values))
+
+    def joint_limits(self, kin, grid, free, attitudes, theta_start, poses):
+        elbow = float(elbow_of(kin, theta_start))
+        values = []
+        for what, pose in poses:
+            ok = limits.pose_within_limits(kin, pose, attitudes, elbow)
+            values.append((what, ok))
+            if not ok:
+                return DomainCut(True, free, None, elbow, tuple(values), what)
+        kept, removed = limits.prune_to_branch(kin, grid, free, attitudes, elbow)
+        return DomainCut(True, kept, removed, elbow, tuple(values))
+
+    def limits_membership(self, grid, kin, an, psi0):
+        out = limits.miss_rate(grid, kin, an, psi0)
+        out["crs_cells"] = int(crs(grid, an, psi0).sum())
+        out["crs_cells_within_limits"] = int(limits.crs_within_limits(grid, kin, an, psi0).sum())
+        return out
+
+
+class Redundant(ChainKind):
+    """More than 3 joints: J_g with a null space, rules held on the path."""
+
+    name = "planar, redundant: certified"
+    redundant = True
+
+    def rates(self, Jg, Jbm_psi, xi_dot, mode):
+        return pinv_rates(Jg, Jbm_psi, xi_dot, mode)
+
+    def correct(self, J_theta, err):
+        return (np.linalg.pinv(J_theta) @ np.asarray(err, dtype=float)[..., None])[..., 0]
+
+    def margin_rule(self, n):
+        return MARGIN_PATH_RULE.format(n=n)
+
+    def limits_rule(self, n):
+        return LIMITS_PATH_RULE.format(n=n)
+
+    def singular_margin(self, kin, grid, free, attitudes, sigma_min, theta_start, poses):
+        return DomainCut(False, free, 0)
+
+    def joint_limits(self, kin, grid, free, attitudes, theta_start, poses):
+        return DomainCut(False, free, 0)
+
+    def limits_membership(self, grid, kin, an, psi0):
+        return limits.miss_rate(grid, kin, an, psi0)
+
+
+class Deficient(Redundant):
+    """2 joints: J_g is 3 x 2 (least-squares rates; no null space), no closed-form pair to
+    certify membership with limits."""
+
+    name = "planar, 2 joints"
+    redundant = False
+
+    def limits_membership(self, grid, kin, an, psi0):
+        return {"base_attitude_deg": float(np.degrees(psi0)), "cells_tested": 0,
+                "note": "not checked: with 2 joints the reachable poses form a surface and PGRS holds no cell"}
+
+
+CLOSED_FORM_3, REDUNDANT, DEFICIENT = ClosedForm3(), Redundant(), Deficient()
+
+
+def kind_of(n: int) -> ChainKind:
+    """The kind of a planar chain of ``n`` hinge joints: the one joint-count test."""
+    if n == 3:
+        return CLOSED_FORM_3
+    return REDUNDANT if n > 3 else DEFICIENT
+
+
+def make_kinematics(chain: Chain, redundancy: str = "pinv") -> Kinematics:
+    """The kinematics of ``chain`` with its kind, joint rates resolved by ``redundancy``."""
+    return kinematics_of(chain, kind_of(chain.n), redundancy)
