@@ -25,7 +25,7 @@ def closed_loop(p, kp=100.0, kd=20.0, dt=1e-3) -> dict:
     import mujoco
 
     from sim.control import reference, set_gains
-    from sim.measure import yaw_of
+    from rsplan.rotation import yaw_of
     from sim.plant import build_plant, initial_qpos
 
     wall0 = time.perf_counter()

@@ -37,7 +37,8 @@ def main() -> int:
     from rsplan.report import plan_report
     from sim import rerun_log
     from sim.execute import simulate
-    from sim.record import prepare, record_run
+    from sim.record import record_run
+    from sim.rundata import prepare
 
     p = plan(paper_task())
     result = simulate(p)

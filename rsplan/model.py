@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import rotation
 from .errors import ModelError
 
 _PLANAR_TOL = 1e-9
@@ -121,11 +122,11 @@ def virtual_manipulator(chain: Chain) -> VirtualManipulator:
 
 def _yaw_of_quat(q: np.ndarray, what: str) -> float:
     """Rotation about z of a wxyz quaternion; refuse anything that tilts the z axis."""
-    w, x, y, z = (float(v) for v in q)
-    if abs(x) > _PLANAR_TOL or abs(y) > _PLANAR_TOL:
+    q = np.asarray(q, dtype=float)
+    if abs(q[1]) > _PLANAR_TOL or abs(q[2]) > _PLANAR_TOL:
         raise ModelError(f"{what} is rotated out of the plane (quaternion {q.tolist()}); "
                          "only rotations about z are supported")
-    return 2.0 * np.arctan2(z, w)
+    return float(rotation.yaw_of(q))
 
 
 def _rot(angle: float) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Unit quaternions, the one place where rotations are composed, applied and read as angles.
 
 Storage order is MuJoCo's, (w, x, y, z), everywhere in rsplan and sim; Rerun and Foxglove take
-(x, y, z, w), and :func:`to_xyzw` is the only conversion. Every function broadcasts over leading
+(x, y, z, w), and :func:`to_xyzw` / :func:`from_xyzw` are the only conversions. Every function broadcasts over leading
 dimensions: ``q`` is (..., 4), ``v`` is (..., 3).
 
 The planar chains of the paper only rotate about z (:func:`from_yaw`, :func:`yaw_of`); the
@@ -91,3 +91,9 @@ def to_xyzw(q) -> np.ndarray:
     """(w, x, y, z) -> (x, y, z, w), the order Rerun and Foxglove use."""
     q = np.asarray(q, dtype=float)
     return np.concatenate([q[..., 1:4], q[..., :1]], axis=-1)
+
+
+def from_xyzw(q) -> np.ndarray:
+    """(x, y, z, w) -> (w, x, y, z)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 3:4], q[..., :3]], axis=-1)

@@ -41,9 +41,11 @@ from pathlib import Path
 
 import numpy as np
 
+from rsplan.rotation import tilt_of, yaw_of
+
 from .control import control_table, set_gains
 from .errors import DivergenceError, SimError
-from .measure import tilt_of, unwrap_near, yaw_of
+from .measure import unwrap_near
 from .plant import Plant, build_plant, initial_qpos
 from .result import SimResult
 

@@ -29,6 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
+from rsplan import rotation
+
+from .rundata import ordinal, report_json
+
 PROTO_PACKAGE = "rsplan"
 TOPICS = ("/tf", "/scene/robot", "/scene/path", "/pgrs", "/base_attitude", "/momentum", "/joints",
           "/tracking")
@@ -102,12 +106,6 @@ def _pose(msg, pos, quat_xyzw):
     msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = (float(v) for v in quat_xyzw)
 
 
-def _rotate_xyzw(q, v):
-    x, y, z, w = q
-    u = np.array([x, y, z])
-    return 2 * np.dot(u, v) * u + (w * w - np.dot(u, u)) * np.asarray(v) + 2 * w * np.cross(u, v)
-
-
 def rs_offset(data) -> np.ndarray:
     """Where the rs frame sits in the world frame: beside the robot, clear of the grid."""
     grid = data.report.get("grid") or {}
@@ -135,7 +133,7 @@ def _scene_robot(data, SceneUpdate):
             c.size.z = 2 * float(s[1])
             _color(c.color, g.rgba)
             if g.kind == "capsule":
-                axis = _rotate_xyzw(g.quat, [0.0, 0.0, float(s[1])])
+                axis = rotation.rotate(g.quat_wxyz, [0.0, 0.0, float(s[1])])
                 for sign in (-1.0, 1.0):
                     sp = ent.spheres.add()
                     _pose(sp.pose, g.pos + sign * axis, g.quat)
@@ -188,142 +186,155 @@ def _pgrs_cloud(data, PointCloud, PackedElementField):
     return msg
 
 
-def write_mcap(data, path: Path) -> None:
-    """Write the MCAP for ``data`` (a :class:`sim.record.RunData`) to ``path``."""
+def _foxglove():
+    """Foxglove's generated message classes, by name (imported when a file is written)."""
     from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
     from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
     from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
     from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
     from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
-    from mcap.writer import CompressionType, Writer
 
-    from .record import ordinal, report_json
+    return {"FrameTransforms": FrameTransforms, "LinePrimitive": LinePrimitive,
+            "PackedElementField": PackedElementField, "PointCloud": PointCloud, "SceneUpdate": SceneUpdate}
 
-    tel = _telemetry_classes()
-    t_ns = data.t_ns
-    m = len(t_ns)
-    s = data.series
-    with open(path, "wb") as fh:
-        w = Writer(fh, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
-        w.start(profile="", library="rsplan sim.mcap_log")
-        schemas: dict[str, int] = {}
 
-        def channel(topic, cls, meta=None):
-            name = cls.DESCRIPTOR.full_name
-            if name not in schemas:
-                schemas[name] = w.register_schema(name=name, encoding="protobuf", data=_file_descriptor_set(cls))
-            return w.register_channel(topic=topic, message_encoding="protobuf", schema_id=schemas[name],
-                                      metadata={k: str(v) for k, v in (meta or {}).items()})
+def _channels(w, data, fg, tel) -> dict:
+    """Register every topic (schema, channel metadata) with the writer; topic -> channel id."""
+    schemas: dict[str, int] = {}
 
-        rec = data.metadata()
-        off = rs_offset(data)
-        ch_tf = channel("/tf", FrameTransforms, {
+    def channel(topic, cls, meta=None):
+        name = cls.DESCRIPTOR.full_name
+        if name not in schemas:
+            schemas[name] = w.register_schema(name=name, encoding="protobuf", data=_file_descriptor_set(cls))
+        return w.register_channel(topic=topic, message_encoding="protobuf", schema_id=schemas[name],
+                                  metadata={k: str(v) for k, v in (meta or {}).items()})
+
+    rec = data.metadata()
+    off = rs_offset(data)
+    jn = ",".join(data.joint_names)
+    return {
+        "/tf": channel("/tf", fg["FrameTransforms"], {
             "frames": "world -> " + " -> ".join(data.bodies) + f" -> {data.ee_name}; world -> rs -> ee_rs",
             "world": "MuJoCo world frame; the system CoM starts at its origin",
             "rs": (f"representation space drawn at world + ({off[0]:g}, {off[1]:g}, {off[2]:g}) m: "
                    "x m, y m, z = Psi_e in rad"),
-            "rate_hz": rec["rate_hz"], "decimation": rec["decimation"]})
-        ch_robot = channel("/scene/robot", SceneUpdate, {
+            "rate_hz": rec["rate_hz"], "decimation": rec["decimation"]}),
+        "/scene/robot": channel("/scene/robot", fg["SceneUpdate"], {
             "source": "geoms of the compiled MjModel (type, size, pose in body, rgba)",
             "capsules": "drawn as a cylinder and two spheres",
-            "skipped_geoms": rec["skipped_geoms"]})
-        ch_path = channel("/scene/path", SceneUpdate, {
-            "content": "planned path corners, straight between: in the world plane (z = 0) and in rs"})
-        ch_pgrs = channel("/pgrs", PointCloud, {
+            "skipped_geoms": rec["skipped_geoms"]}),
+        "/scene/path": channel("/scene/path", fg["SceneUpdate"], {
+            "content": "planned path corners, straight between: in the world plane (z = 0) and in rs"}),
+        "/pgrs": channel("/pgrs", fg["PointCloud"], {
             "content": "PGRS cell centres (x m, y m, z = Psi_e rad) in the rs frame",
             "cells_total": data.pgrs_total, "cells_shown": len(data.pgrs_points),
             "subsampled": "true" if data.pgrs_every > 1 else "false",
             "subsample_rule": (f"every {ordinal(data.pgrs_every)} cell along x, y and Psi_e" if data.pgrs_every > 1
                                else "all cells"),
-            "cell_size": ", ".join(f"{c:g}" for c in data.pgrs_cell) + " (m, m, rad)"})
-        ch_att = channel("/base_attitude", tel["BaseAttitude"], {
+            "cell_size": ", ".join(f"{c:g}" for c in data.pgrs_cell) + " (m, m, rad)"}),
+        "/base_attitude": channel("/base_attitude", tel["BaseAttitude"], {
             "limits_deg": f"{data.limits_deg[0]:g}, {data.limits_deg[1]:g}",
             "practical_deg": ("none" if data.practical_deg is None else
-                              f"{data.practical_deg[0]:g}, {data.practical_deg[1]:g}")})
-        ch_mom = channel("/momentum", tel["Momentum"], {"frame": "world; angular momentum about the CoM"})
-        jn = ",".join(data.joint_names)
-        ch_j = channel("/joints", tel["Joints"], {"joint_names": jn})
-        ch_tr = channel("/tracking", tel["TrackingErrors"], {
-            "joint_names": jn, "frame": "end-effector errors in the CoM frame against the planned path"})
+                              f"{data.practical_deg[0]:g}, {data.practical_deg[1]:g}")}),
+        "/momentum": channel("/momentum", tel["Momentum"], {"frame": "world; angular momentum about the CoM"}),
+        "/joints": channel("/joints", tel["Joints"], {"joint_names": jn}),
+        "/tracking": channel("/tracking", tel["TrackingErrors"], {
+            "joint_names": jn, "frame": "end-effector errors in the CoM frame against the planned path"}),
+    }
 
-        w.add_message(ch_robot, 0, _scene_robot(data, SceneUpdate).SerializeToString(), 0)
-        w.add_message(ch_path, 0, _scene_path(data, SceneUpdate, LinePrimitive).SerializeToString(), 0)
-        w.add_message(ch_pgrs, 0, _pgrs_cloud(data, PointCloud, PackedElementField).SerializeToString(), 0)
 
-        # Transform template: fixed frames set once, moving ones overwritten per sample.
-        tf = FrameTransforms()
-        names = ["world"] + list(data.bodies)
-        moving = []
-        for i, par in enumerate(data.parents):
-            tr = tf.transforms.add(parent_frame_id=names[par + 1], child_frame_id=data.bodies[i])
-            moving.append(tr)
-        ee = tf.transforms.add(parent_frame_id=data.bodies[data.ee_body], child_frame_id=data.ee_name)
-        _pose_tf(ee, data.ee_pos, data.ee_quat)
-        rs = tf.transforms.add(parent_frame_id="world", child_frame_id="rs")
-        _pose_tf(rs, off, [0, 0, 0, 1])
-        ee_rs = tf.transforms.add(parent_frame_id="rs", child_frame_id="ee_rs")
-        ee_rs.rotation.w = 1.0
+def _transform_template(data, FrameTransforms):
+    """The /tf message with the fixed frames set once, and the transforms that move per sample
+    (one per body, then rs -> ee_rs)."""
+    tf = FrameTransforms()
+    names = ["world"] + list(data.bodies)
+    moving = [tf.transforms.add(parent_frame_id=names[par + 1], child_frame_id=data.bodies[i])
+              for i, par in enumerate(data.parents)]
+    ee = tf.transforms.add(parent_frame_id=data.bodies[data.ee_body], child_frame_id=data.ee_name)
+    _pose_tf(ee, data.ee_pos, data.ee_quat)
+    rs = tf.transforms.add(parent_frame_id="world", child_frame_id="rs")
+    _pose_tf(rs, rs_offset(data), [0, 0, 0, 1])
+    ee_rs = tf.transforms.add(parent_frame_id="rs", child_frame_id="ee_rs")
+    ee_rs.rotation.w = 1.0
+    return tf, moving, ee_rs
 
-        att = tel["BaseAttitude"]()
-        att.limit_lo_deg, att.limit_hi_deg = data.limits_deg
-        pr = data.practical_deg or (float("nan"), float("nan"))
-        att.practical_lo_deg, att.practical_hi_deg = pr
-        mom = tel["Momentum"]()
-        Joints, Tracking = tel["Joints"], tel["TrackingErrors"]
 
-        # Plain Python lists: per-sample access to numpy scalars costs more than the encoding.
-        pos, quat = data.rel_pos.tolist(), data.rel_quat.tolist()
-        ba, pred, diff, tilt = (s[k].tolist() for k in ("base_attitude_deg", "predicted_deg",
-                                                        "diff_from_predicted_deg", "tilt_deg"))
-        lin, ang = s["linear_momentum"].tolist(), s["angular_momentum"].tolist()
-        ln, an, cd = (s[k].tolist() for k in ("linear_momentum_norm", "angular_momentum_norm", "com_drift_m"))
-        th, thd, thr, thdr, tau, je = (s[k].tolist() for k in ("theta_deg", "theta_dot_deg_s", "theta_ref_deg",
-                                                             "theta_dot_ref_deg_s", "torque_nm",
-                                                             "joint_error_deg"))
-        pe, ae = s["ee_position_error_m"].tolist(), s["ee_attitude_error_deg"].tolist()
-        ers = data.ee_rs.tolist()
-        stamps = [x.timestamp for x in tf.transforms] + [att.timestamp, mom.timestamp]
-        nmov = range(len(moving))
-        for k in range(m):
-            ns = int(t_ns[k])
-            sec, nanos = divmod(ns, 1_000_000_000)
-            for st in stamps:
-                st.seconds, st.nanos = sec, nanos
-            pk, qk = pos[k], quat[k]
-            for i in nmov:
-                tr = moving[i]
-                tv, rv = tr.translation, tr.rotation
-                tv.x, tv.y, tv.z = pk[i]
-                rv.x, rv.y, rv.z, rv.w = qk[i]
-            tv = ee_rs.translation
-            tv.x, tv.y, tv.z = ers[k]
-            w.add_message(ch_tf, ns, tf.SerializeToString(), ns)
+def _write_samples(w, ch: dict, data, fg, tel):
+    """Every sample's transforms and telemetry (one message per topic and sample)."""
+    s = data.series
+    t_ns = data.t_ns
+    tf, moving, ee_rs = _transform_template(data, fg["FrameTransforms"])
+    att = tel["BaseAttitude"]()
+    att.limit_lo_deg, att.limit_hi_deg = data.limits_deg
+    att.practical_lo_deg, att.practical_hi_deg = data.practical_deg or (float("nan"), float("nan"))
+    mom = tel["Momentum"]()
+    Joints, Tracking = tel["Joints"], tel["TrackingErrors"]
 
-            att.measured_deg, att.predicted_deg = ba[k], pred[k]
-            att.diff_from_predicted_deg, att.tilt_deg = diff[k], tilt[k]
-            w.add_message(ch_att, ns, att.SerializeToString(), ns)
+    # Plain Python lists: per-sample access to numpy scalars costs more than the encoding.
+    pos, quat = data.rel_pos.tolist(), data.rel_quat.tolist()
+    ba, pred, diff, tilt = (s[k].tolist() for k in ("base_attitude_deg", "predicted_deg",
+                                                    "diff_from_predicted_deg", "tilt_deg"))
+    lin, ang = s["linear_momentum"].tolist(), s["angular_momentum"].tolist()
+    ln, an, cd = (s[k].tolist() for k in ("linear_momentum_norm", "angular_momentum_norm", "com_drift_m"))
+    th, thd, thr, thdr, tau, je = (s[k].tolist() for k in ("theta_deg", "theta_dot_deg_s", "theta_ref_deg",
+                                                         "theta_dot_ref_deg_s", "torque_nm", "joint_error_deg"))
+    pe, ae = s["ee_position_error_m"].tolist(), s["ee_attitude_error_deg"].tolist()
+    ers = data.ee_rs.tolist()
+    stamps = [x.timestamp for x in tf.transforms] + [att.timestamp, mom.timestamp]
+    for k in range(len(t_ns)):
+        ns = int(t_ns[k])
+        sec, nanos = divmod(ns, 1_000_000_000)
+        for st in stamps:
+            st.seconds, st.nanos = sec, nanos
+        for tr, p, q in zip(moving, pos[k], quat[k]):
+            tv, rv = tr.translation, tr.rotation
+            tv.x, tv.y, tv.z = p
+            rv.x, rv.y, rv.z, rv.w = q
+        tv = ee_rs.translation
+        tv.x, tv.y, tv.z = ers[k]
+        w.add_message(ch["/tf"], ns, tf.SerializeToString(), ns)
 
-            mom.linear_x_kg_m_s, mom.linear_y_kg_m_s, mom.linear_z_kg_m_s = lin[k]
-            mom.angular_x_kg_m2_s, mom.angular_y_kg_m2_s, mom.angular_z_kg_m2_s = ang[k]
-            mom.linear_norm_kg_m_s, mom.angular_norm_kg_m2_s, mom.com_drift_m = ln[k], an[k], cd[k]
-            w.add_message(ch_mom, ns, mom.SerializeToString(), ns)
+        att.measured_deg, att.predicted_deg = ba[k], pred[k]
+        att.diff_from_predicted_deg, att.tilt_deg = diff[k], tilt[k]
+        w.add_message(ch["/base_attitude"], ns, att.SerializeToString(), ns)
 
-            jm = Joints(angle_deg=th[k], rate_deg_s=thd[k], ref_angle_deg=thr[k], ref_rate_deg_s=thdr[k],
-                        torque_nm=tau[k])
-            jm.timestamp.seconds, jm.timestamp.nanos = sec, nanos
-            w.add_message(ch_j, ns, jm.SerializeToString(), ns)
+        mom.linear_x_kg_m_s, mom.linear_y_kg_m_s, mom.linear_z_kg_m_s = lin[k]
+        mom.angular_x_kg_m2_s, mom.angular_y_kg_m2_s, mom.angular_z_kg_m2_s = ang[k]
+        mom.linear_norm_kg_m_s, mom.angular_norm_kg_m2_s, mom.com_drift_m = ln[k], an[k], cd[k]
+        w.add_message(ch["/momentum"], ns, mom.SerializeToString(), ns)
 
-            te = Tracking(joint_error_deg=je[k], ee_position_error_m=pe[k], ee_attitude_error_deg=ae[k],
-                          base_attitude_diff_deg=diff[k])
-            te.timestamp.seconds, te.timestamp.nanos = sec, nanos
-            w.add_message(ch_tr, ns, te.SerializeToString(), ns)
+        jm = Joints(angle_deg=th[k], rate_deg_s=thd[k], ref_angle_deg=thr[k], ref_rate_deg_s=thdr[k],
+                    torque_nm=tau[k])
+        jm.timestamp.seconds, jm.timestamp.nanos = sec, nanos
+        w.add_message(ch["/joints"], ns, jm.SerializeToString(), ns)
 
-        end = int(t_ns[-1]) if m else 0
+        te = Tracking(joint_error_deg=je[k], ee_position_error_m=pe[k], ee_attitude_error_deg=ae[k],
+                      base_attitude_diff_deg=diff[k])
+        te.timestamp.seconds, te.timestamp.nanos = sec, nanos
+        w.add_message(ch["/tracking"], ns, te.SerializeToString(), ns)
+
+
+def write_mcap(data, path: Path) -> None:
+    """Write the MCAP for ``data`` (a :class:`sim.rundata.RunData`) to ``path``."""
+    from mcap.writer import CompressionType, Writer
+
+    fg, tel = _foxglove(), _telemetry_classes()
+    with open(path, "wb") as fh:
+        w = Writer(fh, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
+        w.start(profile="", library="rsplan sim.mcap_log")
+        ch = _channels(w, data, fg, tel)
+        w.add_message(ch["/scene/robot"], 0, _scene_robot(data, fg["SceneUpdate"]).SerializeToString(), 0)
+        w.add_message(ch["/scene/path"], 0,
+                      _scene_path(data, fg["SceneUpdate"], fg["LinePrimitive"]).SerializeToString(), 0)
+        w.add_message(ch["/pgrs"], 0,
+                      _pgrs_cloud(data, fg["PointCloud"], fg["PackedElementField"]).SerializeToString(), 0)
+        _write_samples(w, ch, data, fg, tel)
+        end = int(data.t_ns[-1]) if len(data.t_ns) else 0
         w.add_attachment(create_time=0, log_time=0, name=f"{data.name}.toml", media_type="application/toml",
                          data=data.task_text.encode("utf-8"))
         w.add_attachment(create_time=0, log_time=end, name=f"{data.name}.json", media_type="application/json",
                          data=report_json(data.report).encode("utf-8"))
-        w.add_metadata("rsplan.recording", rec)
+        w.add_metadata("rsplan.recording", data.metadata())
         w.add_metadata("rsplan.run", _run_summary(data.report))
         w.finish()
 

@@ -1,4 +1,5 @@
-"""Figures of a run: angles from MuJoCo's quaternions, and the summary that verdicts and reports use.
+"""Figures of a run: the summary that verdicts and reports use (angles from MuJoCo's quaternions
+come from rsplan.rotation).
 
 All inputs are a :class:`sim.result.SimResult` (SI units, radians); degrees appear only in
 :meth:`Measured.report`, under ``_deg`` keys.
@@ -20,32 +21,10 @@ import numpy as np
 from rsplan.kinematics import wrap_angle
 
 
-def yaw_of(q) -> np.ndarray:
-    """Rotation about the world z axis of wxyz quaternions (..., 4), rad in (-pi, pi]."""
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def tilt_of(q) -> np.ndarray:
-    """Angle between the frame's z axis and the world z axis, rad (atan2 form: exact near 0)."""
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    zx = 2.0 * (x * z + w * y)
-    zy = 2.0 * (y * z - w * x)
-    zz = 1.0 - 2.0 * (x * x + y * y)
-    return np.arctan2(np.hypot(zx, zy), zz)
-
-
 def unwrap_near(angles, start: float) -> np.ndarray:
     """Unwrap a series and shift it by whole turns so that it begins within pi of ``start``."""
     a = np.unwrap(np.asarray(angles, dtype=float))
     return a + 2.0 * np.pi * np.round((start - a[0]) / (2.0 * np.pi))
-
-
-def wrap(a) -> np.ndarray:
-    """Wrap to [-pi, pi) (rsplan.kinematics.wrap_angle)."""
-    return wrap_angle(a)
 
 
 @dataclass(frozen=True)
@@ -129,7 +108,7 @@ def measure(result) -> Measured:
         "diff_from_predicted_max": np.abs(result.base_attitude - result.psi0_pred),
         "joint_error_max": np.abs(result.theta - result.theta_ref).max(axis=1),
         "ee_position_error_max": np.hypot(*(result.ee_pose[:, :2] - result.ee_ref[:, :2]).T),
-        "ee_attitude_error_max": np.abs(wrap(result.ee_pose[:, 2] - result.ee_ref[:, 2])),
+        "ee_attitude_error_max": np.abs(wrap_angle(result.ee_pose[:, 2] - result.ee_ref[:, 2])),
     }
     for key, series in sampled.items():
         if key not in out:

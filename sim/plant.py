@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rsplan import rotation
 from rsplan.model import Chain, chain_from_mjmodel, load_mjmodel
 
 from .errors import SimError
@@ -216,11 +217,6 @@ def _ndof(model, j) -> int:
     return {0: 6, 1: 3, 2: 1, 3: 1}[int(model.jnt_type[j])]
 
 
-def yaw_quat(yaw: float) -> np.ndarray:
-    """wxyz quaternion of a rotation by ``yaw`` about z."""
-    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-
-
 def initial_qpos(plant: Plant, data, theta0, psi0: float) -> np.ndarray:
     """qpos of the start state: joints ``theta0``, base attitude ``psi0``, system CoM at the origin.
 
@@ -235,7 +231,7 @@ def initial_qpos(plant: Plant, data, theta0, psi0: float) -> np.ndarray:
     bq = plant.base_qpos
     if plant.chain.base_kind == "free":
         q[bq[0:3]] = 0.0
-        q[bq[3:7]] = yaw_quat(psi0)
+        q[bq[3:7]] = rotation.from_yaw(psi0)
     else:  # slide x, slide y, hinge z; Psi0 is the base frame's yaw
         q[bq[0:2]] = 0.0
         q[bq[2]] = psi0 - plant.chain.base_frame_offset

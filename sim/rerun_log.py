@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .rundata import report_json
+
 TIMELINE = "sim_time"
 
 _PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
@@ -116,21 +118,19 @@ def _series(rr, rec, path, times, values, name, color, width=2.0):
 
 
 def write_rrd(data, path: Path) -> None:
-    """Write the RRD for ``data`` (a :class:`sim.record.RunData`) to ``path``, with the blueprint."""
+    """Write the RRD for ``data`` (a :class:`sim.rundata.RunData`) to ``path``, with the blueprint."""
     import rerun as rr
-
-    from .record import report_json
 
     rec = rr.RecordingStream("rsplan", send_properties=True)  # a fresh recording id per run
     rec.save(str(path), default_blueprint=blueprint(data))
     try:
-        _log_all(rr, rec, data, report_json)
+        _log_all(rr, rec, data)
         rec.flush()
     finally:
         rec.disconnect()
 
 
-def _log_all(rr, rec, data, report_json):
+def _log_all(rr, rec, data):
     rec.send_recording_name(data.name)
     rec.send_property("rsplan", rr.AnyValues(**{k.replace(" ", "_"): v for k, v in data.metadata().items()}))
     t = np.asarray(data.t, dtype=float)

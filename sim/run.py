@@ -112,13 +112,8 @@ def run_summary(report: dict) -> str:
 
 
 def _record(p, result, report, out_dir, worker=None) -> dict:
-    try:
-        from sim.record import record_run
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("sim.record", "sim"):
-            raise
-        print("rsplan: note: recordings skipped: sim.record is not available", file=sys.stderr)
-        return {}
+    from .record import record_run
+
     paths = record_run(p, result, report, out_dir, worker=worker)
     return {k: str(v) for k, v in paths.items()}
 
@@ -144,9 +139,9 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
 
 
 def _start_rrd_worker():
-    """Start the Rerun writer early (see sim.record.RrdWorker); None when it cannot start."""
+    """Start the Rerun writer early (see sim.rrd_worker.RrdWorker); None when it cannot start."""
     try:
-        from sim.record import RrdWorker
+        from .rrd_worker import RrdWorker
 
         return RrdWorker()
     except Exception:  # recording still works in-process, only slower

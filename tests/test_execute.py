@@ -14,7 +14,8 @@ import pytest
 
 from sim.errors import DivergenceError, SimError
 from sim.execute import simulate
-from sim.measure import measure, yaw_of
+from rsplan.rotation import yaw_of
+from sim.measure import measure
 from sim_helpers import PAPER_MJCF, model_variant, paper_plan, paper_run
 
 DEG = math.pi / 180.0

@@ -19,7 +19,7 @@ from _record_fixture import report_for, simulate_plan  # noqa: E402
 
 import mcap.reader as mcap_reader  # noqa: E402
 
-from sim.record import DEFAULT_RATE_HZ  # noqa: E402
+from sim.rundata import DEFAULT_RATE_HZ  # noqa: E402
 
 NUMERIC = ("/base_attitude", "/momentum", "/joints", "/tracking")
 
@@ -376,7 +376,7 @@ def test_interrupted_mcap_write_leaves_no_file_and_keeps_an_old_one(run, tmp_pat
 
 
 def test_decimation_keeps_the_extremes(run):
-    from sim.record import sample_indices
+    from sim.rundata import sample_indices
 
     res = run["result"]
     idx, stride = sample_indices(res, 25.0)
@@ -426,7 +426,8 @@ def test_view_bad_input_exits_2(tmp_path, capsys):
 def test_rrd_written_by_the_worker_process_is_the_same_file(run, tmp_path):
     """`rsplan run` writes the .rrd in a helper process that imported Rerun while the task was
     planned and simulated: the result must verify and hold the same entities and samples."""
-    from sim.record import RrdWorker, record_run
+    from sim.record import record_run
+    from sim.rrd_worker import RrdWorker
 
     worker = RrdWorker()
     try:
@@ -446,7 +447,8 @@ def test_rrd_written_by_the_worker_process_is_the_same_file(run, tmp_path):
 
 
 def test_failed_worker_write_leaves_no_file(run, tmp_path):
-    from sim.record import RrdWorker, record_run
+    from sim.record import record_run
+    from sim.rrd_worker import RrdWorker
 
     worker = RrdWorker()
     try:

@@ -126,7 +126,6 @@ def test_bad_input_exits_2_with_one_line_and_no_report(tmp_path, capsys, sim, te
 
 
 def test_recordings_are_written_before_the_report(tmp_path):
-    pytest.importorskip("sim.record")
     assert main(["run", "--out", str(tmp_path)]) == 0
     rep = _report(tmp_path)
     assert set(rep["logs"]) >= {"mcap", "rrd"}

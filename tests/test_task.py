@@ -8,7 +8,7 @@ import pytest
 
 from rs_helpers import PAPER_MJCF, PAPER_TASK, write
 from rsplan.errors import TaskError
-from rsplan.examples import EMBEDDED, paper_task
+from rsplan.examples import EMBEDDED, PAPER_MODEL, paper_task
 from rsplan.grid import GridSpec
 from rsplan.task import load_task, parse_task
 
@@ -44,12 +44,12 @@ def test_paper_task_file():
     assert t.text == PAPER_TASK.read_text()
 
 
-def test_embedded_paper_task_is_the_file():
-    e, f = paper_task(), load_task(PAPER_TASK)
-    assert e.source == EMBEDDED
-    for k in ("name", "model_path", "start_base_attitude", "limits", "grid", "timing"):
-        assert getattr(e, k) == getattr(f, k)
-    np.testing.assert_array_equal(e.goal_pose, f.goal_pose)
+def test_embedded_paper_task_names_itself_and_the_repository_model():
+    """With no task file, plan and run use the embedded example: it says so in ``source`` and its
+    model resolves to the repository's MJCF, wherever the command runs from."""
+    e = paper_task()
+    assert e.source == EMBEDDED and e.text == PAPER_TASK.read_text()
+    assert e.model_path == PAPER_MODEL.resolve() and e.model_path.is_file()
 
 
 def test_minimal_task_gets_defaults(tmp_path):

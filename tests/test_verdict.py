@@ -33,7 +33,10 @@ def test_paper_run_passes_under_the_paper_limits():
     assert precheck(p) is None
     v = judge(p, measure(paper_run()))
     assert v.status == PASS and v.failures == ()
-    assert all(c.ok for c in v.checks) and len(v.checks) >= 6
+    assert all(c.ok for c in v.checks)
+    assert [c.figure for c in v.checks] == [
+        "measured base attitude min", "measured base attitude max", "linear momentum max", "angular momentum max",
+        "end-effector position error max", "end-effector attitude error max"]
 
 
 def test_default_tolerances_are_the_task_defaults():
