@@ -198,6 +198,17 @@ def _edges(kin: Kinematics, grid: GridSpec, free: np.ndarray, cell, th, ps, lo, 
     return nb, costs, nth, nps
 
 
+def _seed(kin, grid, st: _States, cells, start, theta0, psi0_start, lo, hi, scale):
+    """The first states: straight from the exact start to the attached cells, integrated, kept
+    where Psi0 stays in [lo, hi] all the way."""
+    centres = grid.centre_of(cells)
+    ths, pss = integrate_straight(kin, theta0, psi0_start, start, centres, steps=4)
+    for c, cen, th, ps in zip(cells, centres, ths, pss):
+        if np.all((ps >= lo) & (ps <= hi)):
+            st.push(tuple(int(x) for x in c), th[-1], float(ps[-1]),
+                    float(np.linalg.norm((cen - start) * scale)), float(np.max(np.abs(ps - psi0_start))), -1)
+
+
 def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, start, theta0,
                    psi0_start: float, goal, bounds: tuple[float, float], *, margin: float,
                    bin_width: float, objective: str = "length", sigma_floor: float = SIGMA_FLOOR,
@@ -214,7 +225,6 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
     rho = psi_scale(grid)
     metric = np.array([grid.cell_size[0], grid.cell_size[1], grid.cell_size[2] * rho])
     cube = bool(np.allclose(metric, metric[0], rtol=1e-12))
-    scale = np.array([1.0, 1.0, rho])
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
 
@@ -234,13 +244,7 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         return np.min(octile(pts[:, None, :] - goal_pts[None], metric[0]) + g_cost[None], axis=1)
 
     st = _States(lo, bin_width, objective, h)
-    # Seed: straight from the exact start to nearby cells, integrated.
-    centres = grid.centre_of(s_cells)
-    ths, pss = integrate_straight(kin, theta0, psi0_start, start, centres, steps=4)
-    for c, cen, th, ps in zip(s_cells, centres, ths, pss):
-        if np.all((ps >= lo) & (ps <= hi)):
-            st.push(tuple(int(x) for x in c), th[-1], float(ps[-1]),
-                    float(np.linalg.norm((cen - start) * scale)), float(np.max(np.abs(ps - psi0_start))), -1)
+    _seed(kin, grid, st, s_cells, start, theta0, psi0_start, lo, hi, np.array([1.0, 1.0, rho]))
     closed = set()
     expanded = 0
     best_goal, best_f, best_goal_state = -1, None, None

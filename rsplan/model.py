@@ -162,17 +162,11 @@ def load_mjmodel(path: str | Path):
         raise ModelError(f"{path}: MJCF does not compile: {line}") from None
 
 
-def chain_from_mjmodel(model) -> Chain:
-    """Read the planar chain from a compiled MjModel.
-
-    Expected shape: a body named ``base`` (child of the world) with a free joint, or with a slide
-    x, slide y and hinge z joint, carrying a serial chain of bodies with one hinge each, all
-    hinge axes parallel to z, the last body holding a site named ``end_effector``.
-    """
+def _base(model) -> tuple[int, int, str, float]:
+    """(base body, end-effector site, base kind, base frame yaw) of the model, or ModelError."""
     import mujoco
 
-    OBJ_BODY, OBJ_JOINT = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_JOINT
-    base = mujoco.mj_name2id(model, OBJ_BODY, "base")
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
     if base < 0:
         raise ModelError("model has no body named 'base'")
     if model.body_parentid[base] != 0:
@@ -180,27 +174,27 @@ def chain_from_mjmodel(model) -> Chain:
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
     if site < 0:
         raise ModelError("model has no site named 'end_effector'")
-
-    # Base joints.
     bj = list(range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base]))
     types = [int(model.jnt_type[j]) for j in bj]
-    base_offset = _yaw_of_quat(model.body_quat[base], "body 'base'")
+    offset = _yaw_of_quat(model.body_quat[base], "body 'base'")
     if types == [0]:
-        base_kind = "free"
-        base_offset = 0.0  # a free joint's quaternion is the body's attitude itself
-    elif types == [2, 2, 3]:
+        return base, site, "free", 0.0  # a free joint's quaternion is the body's attitude itself
+    if types == [2, 2, 3]:
         axes = [model.jnt_axis[j] for j in bj]
         ok = (np.allclose(axes[0], [1, 0, 0]) and np.allclose(axes[1], [0, 1, 0])
               and np.allclose(np.abs(axes[2]), [0, 0, 1]))
         if not ok or model.jnt_axis[bj[2]][2] < 0:
             raise ModelError("planar base joints must be slide x, slide y and hinge +z, in that order")
-        base_kind = "planar"
-    else:
-        desc = ", ".join(_JOINT_NAMES.get(t, str(t)) for t in types) or "none"
-        raise ModelError(f"body 'base' has joints [{desc}]; expected one free joint, "
-                         "or slide x, slide y and hinge z")
+        return base, site, "planar", offset
+    desc = ", ".join(_JOINT_NAMES.get(t, str(t)) for t in types) or "none"
+    raise ModelError(f"body 'base' has joints [{desc}]; expected one free joint, or slide x, slide y and hinge z")
 
-    # Walk the serial chain below the base.
+
+def _serial_bodies(model, base: int, site: int) -> list[int]:
+    """The bodies of the chain, base first; refuse branches, other roots, a misplaced site."""
+    import mujoco
+
+    OBJ_BODY = mujoco.mjtObj.mjOBJ_BODY
     children = {}
     for b in range(1, model.nbody):
         children.setdefault(int(model.body_parentid[b]), []).append(b)
@@ -222,7 +216,14 @@ def chain_from_mjmodel(model) -> Chain:
     if int(model.site_bodyid[site]) != bodies[-1]:
         raise ModelError(f"site 'end_effector' is on body '{_name(model, OBJ_BODY, model.site_bodyid[site])}'"
                          f"; it must be on the last body of the chain, '{_name(model, OBJ_BODY, bodies[-1])}'")
+    return bodies
 
+
+def _hinges(model, bodies: list[int]):
+    """(joint names, axis signs, joint positions in their bodies, ranges) of the links' hinges."""
+    import mujoco
+
+    OBJ_BODY, OBJ_JOINT = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_JOINT
     joint_names, signs, jpos, ranges = [], [], [], []
     for k, body in enumerate(bodies[1:], start=1):
         bname = _name(model, OBJ_BODY, body)
@@ -248,13 +249,19 @@ def chain_from_mjmodel(model) -> Chain:
         else:
             ranges.append((-np.inf, np.inf))
         jpos.append(_planar(model.jnt_pos[j], f"joint {k} ('{jname}') position"))
+    return joint_names, signs, jpos, ranges
 
+
+def _inertials(model, bodies: list[int]):
+    """(masses, inertias about z, centroids in the body frames, body yaws) of the chain's bodies."""
+    import mujoco
+
+    OBJ_BODY = mujoco.mjtObj.mjOBJ_BODY
     masses = np.array([float(model.body_mass[b]) for b in bodies])
     if np.any(masses <= 0):
         bad = bodies[int(np.argmax(masses <= 0))]
         raise ModelError(f"body '{_name(model, OBJ_BODY, bad)}' has mass {model.body_mass[bad]}; "
                          "every body needs a positive mass")
-
     inertias, centroids, alphas = [], [], []
     for k, body in enumerate(bodies):
         bname = _name(model, OBJ_BODY, body)
@@ -271,7 +278,23 @@ def chain_from_mjmodel(model) -> Chain:
         alphas.append(0.0 if k == 0 else _yaw_of_quat(model.body_quat[body], f"body '{bname}'"))
         if k > 0:
             _planar(model.body_pos[body], f"body '{bname}' position")
+    return masses, np.array(inertias), centroids, alphas
 
+
+def chain_from_mjmodel(model) -> Chain:
+    """Read the planar chain from a compiled MjModel.
+
+    Expected shape: a body named ``base`` (child of the world) with a free joint, or with a slide
+    x, slide y and hinge z joint, carrying a serial chain of bodies with one hinge each, all
+    hinge axes parallel to z, the last body holding a site named ``end_effector``.
+    """
+    import mujoco
+
+    base, site, base_kind, base_offset = _base(model)
+    bodies = _serial_bodies(model, base, site)
+    n = len(bodies) - 1
+    joint_names, signs, jpos, ranges = _hinges(model, bodies)
+    masses, inertias, centroids, alphas = _inertials(model, bodies)
     a = np.zeros((n + 1, 2))
     b = np.zeros((n + 1, 2))
     for k in range(n + 1):
@@ -283,21 +306,13 @@ def chain_from_mjmodel(model) -> Chain:
             b[k] = joint_in_parent - centroids[k]
         else:
             b[k] = _planar(model.site_pos[site], "site 'end_effector' position") - centroids[k]
-    ee_offset = _yaw_of_quat(model.site_quat[site], "site 'end_effector'")
-
+    ranges = np.array(ranges)
     return Chain(
-        masses=masses,
-        inertias=np.array(inertias),
-        a=a,
-        b=b,
-        beta=np.cumsum(np.array(alphas)),
-        signs=np.array(signs),
-        ee_offset=float(ee_offset),
-        body_names=tuple(_name(model, OBJ_BODY, bb) for bb in bodies),
-        joint_names=tuple(joint_names),
-        base_kind=base_kind,
-        base_frame_offset=float(base_offset),
-        joint_ranges=np.array(ranges) if np.isfinite(np.array(ranges)).any() else None,
+        masses=masses, inertias=inertias, a=a, b=b, beta=np.cumsum(np.array(alphas)), signs=np.array(signs),
+        ee_offset=float(_yaw_of_quat(model.site_quat[site], "site 'end_effector'")),
+        body_names=tuple(_name(model, mujoco.mjtObj.mjOBJ_BODY, bb) for bb in bodies),
+        joint_names=tuple(joint_names), base_kind=base_kind, base_frame_offset=float(base_offset),
+        joint_ranges=ranges if np.isfinite(ranges).any() else None,
     )
 
 

@@ -52,6 +52,31 @@ def scaled(grid: GridSpec, poses) -> np.ndarray:
     return poses * np.array([1.0, 1.0, psi_scale(grid)])
 
 
+def _heuristic(strides, cell_size, goals, goal_costs, goal_point):
+    """h(flat cell ids) of :func:`astar` (cells padded by one, flattened with ``strides``)."""
+    cube = bool(np.allclose(cell_size, cell_size[0], rtol=1e-12, atol=0.0))
+    goal_pts = goals * cell_size
+    target = None if goal_point is None else np.asarray(goal_point, float)
+
+    def h_of(flat_ids):
+        i, r = np.divmod(flat_ids, strides[0])
+        j, k = np.divmod(r, strides[1])
+        pts = np.stack([i - 1, j - 1, k - 1], axis=-1) * cell_size
+        if not cube:
+            if target is not None:
+                return np.linalg.norm(pts - target, axis=-1)
+            # Straight-line distance to each goal cell plus its cost: admissible with several
+            # goal cells (the distance to the first one alone is not).
+            return np.min(np.linalg.norm(pts[:, None, :] - goal_pts[None, :, :], axis=-1)
+                          + goal_costs[None, :], axis=1)
+        # The 26-connected grid distance to each goal cell plus that cell's cost to the goal:
+        # exact without obstacles, so admissible, and consistent as a min of consistent terms.
+        return np.min(octile(pts[:, None, :] - goal_pts[None, :, :], cell_size[0])
+                      + goal_costs[None, :], axis=1)
+
+    return h_of
+
+
 def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=None,
           start_costs=None, goal_costs=None) -> SearchResult:
     """A* over a boolean grid, 26-connected.
@@ -71,56 +96,25 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
     padded[1:-1, 1:-1, 1:-1] = free
     flat_free = padded.ravel()
     strides = np.array([(ny + 2) * (nz + 2), nz + 2, 1])
-    offs = OFFSETS @ strides
-    costs = np.linalg.norm(OFFSETS * cell_size, axis=1)
-
-    def to_flat(c):
-        return int((np.asarray(c) + 1) @ strides)
-
-    def to_idx(f):
-        i, r = divmod(f, strides[0])
-        j, k = divmod(r, strides[1])
-        return (i - 1, j - 1, k - 1)
-
     starts = np.atleast_2d(np.asarray(starts, dtype=int))
     goals = np.atleast_2d(np.asarray(goals, dtype=int))
     if len(starts) == 0 or len(goals) == 0:
         return SearchResult(None, 0)
     start_costs = np.zeros(len(starts)) if start_costs is None else np.asarray(start_costs, float)
     goal_costs = np.zeros(len(goals)) if goal_costs is None else np.asarray(goal_costs, float)
-    goal_extra = {to_flat(g): float(c) for g, c in zip(goals, goal_costs)}
-    target = (goals[0] * cell_size) if goal_point is None else np.asarray(goal_point, float)
+    goal_extra = {int((g + 1) @ strides): float(c) for g, c in zip(goals, goal_costs)}
+    h_of = _heuristic(strides, cell_size, goals, goal_costs, goal_point)
+    offs = OFFSETS @ strides
+    costs = np.linalg.norm(OFFSETS * cell_size, axis=1)
 
-    size = flat_free.size
     # Sparse bookkeeping: A* touches a few thousand cells of a grid of ~10^5-10^6.
     gscore: dict[int, float] = {}
     parent: dict[int, int] = {}
-    closed = np.zeros(size, dtype=bool)  # calloc'd: free until touched
+    closed = np.zeros(flat_free.size, dtype=bool)  # calloc'd: free until touched
     heap: list = []
     counter = 0
-
-    cube = bool(np.allclose(cell_size, cell_size[0], rtol=1e-12, atol=0.0))
-    goal_pts = goals * cell_size
-
-    def h_of(flat_ids):
-        i, r = np.divmod(flat_ids, strides[0])
-        j, k = np.divmod(r, strides[1])
-        pts = np.stack([i - 1, j - 1, k - 1], axis=-1) * cell_size
-        if not cube:
-            if goal_point is not None:
-                return np.linalg.norm(pts - target, axis=-1)
-            # Straight-line distance to each goal cell plus its cost: admissible with several
-            # goal cells (the distance to the first one alone is not).
-            return np.min(np.linalg.norm(pts[:, None, :] - goal_pts[None, :, :], axis=-1)
-                          + goal_costs[None, :], axis=1)
-        # The 26-connected grid distance to each goal cell plus that cell's cost to the goal:
-        # exact without obstacles, so admissible, and consistent as a min of consistent terms.
-        return np.min(octile(pts[:, None, :] - goal_pts[None, :, :], cell_size[0])
-                      + goal_costs[None, :], axis=1)
-
-    seeds = np.array([to_flat(st) for st in starts], dtype=np.int64)
-    seed_h = h_of(seeds)
-    for f, c, hh in zip(seeds.tolist(), start_costs.tolist(), seed_h.tolist()):
+    seeds = (starts + 1) @ strides
+    for f, c, hh in zip(seeds.tolist(), start_costs.tolist(), h_of(seeds).tolist()):
         if flat_free[f] and c < gscore.get(f, np.inf):
             gscore[f] = c
             heapq.heappush(heap, (c + hh, -c, counter, f))
@@ -137,14 +131,10 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
         closed[cur] = True
         expanded += 1
         gcur = gscore[cur]
-        if cur in goal_extra:
-            total = gcur + goal_extra[cur]
-            if total < best_total:
-                best_goal, best_total = cur, total
+        if cur in goal_extra and gcur + goal_extra[cur] < best_total:
+            best_goal, best_total = cur, gcur + goal_extra[cur]
         nb = cur + offs
         ok = flat_free[nb] & ~closed[nb]
-        if not ok.any():
-            continue
         cand, tent = [], []
         for node, t in zip(nb[ok].tolist(), (gcur + costs[ok]).tolist()):
             if t < gscore.get(node, inf):
@@ -161,11 +151,17 @@ def astar(free: np.ndarray, starts, goals, cell_size: np.ndarray, goal_point=Non
             counter += 1
     if best_goal < 0:
         return SearchResult(None, expanded)
-    path = [best_goal]
+    return SearchResult(_cells_back(best_goal, parent, strides), expanded)
+
+
+def _cells_back(goal: int, parent: dict, strides) -> np.ndarray:
+    """(m, 3) cell indices from the seed to ``goal`` along ``parent`` (padded flat ids)."""
+    path = [goal]
     while path[-1] in parent:
         path.append(parent[path[-1]])
-    path.reverse()
-    return SearchResult(np.array([to_idx(f) for f in path], dtype=int), expanded)
+    i, r = np.divmod(np.array(path[::-1], dtype=np.int64), strides[0])
+    j, k = np.divmod(r, strides[1])
+    return np.stack([i - 1, j - 1, k - 1], axis=-1).astype(int)
 
 
 def octile(delta: np.ndarray, cell: float) -> np.ndarray:

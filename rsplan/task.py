@@ -13,6 +13,7 @@ import numpy as np
 
 from .errors import TaskError
 from .grid import GridSpec
+from .kinematics import MODES
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper planner
@@ -20,7 +21,7 @@ OBJECTIVES = ("length", "peak")
 VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
 MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
 MAX_INTERVALS = 10_000_000  # timing samples of one segment
-MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow  # attitude-aware: shortest under the limit, or smallest peak
+MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
 
 
 @dataclass(frozen=True)
@@ -195,14 +196,34 @@ class _Reader:
         return t
 
 
-def parse_task(text: str, origin: str, base_dir: Path) -> Task:
-    """Parse and validate task TOML ``text``; relative paths resolve against ``base_dir``."""
-    r = _Reader(origin)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise TaskError(f"{origin}: not valid TOML: {exc}") from None
-    r.check_keys(data, "")
+def sim_setting_problems(**settings) -> list[tuple[str, str]]:
+    """(key, what is wrong) for each bad simulation setting among ``settings`` (integrator,
+    timestep_s, kp, kd, sample_interval_s): the one rule for the task file's [sim] table and for
+    the simulator's own arguments (sim.execute, sim.plant)."""
+    kinds = {"timestep_s": "positive", "sample_interval_s": "positive", "kp": "non-negative",
+             "kd": "non-negative"}
+    out = []
+    for key, v in settings.items():
+        if key == "integrator":
+            if v not in INTEGRATORS:
+                out.append((key, f"expected one of {', '.join(INTEGRATORS)}, got {v!r}"))
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            out.append((key, f"expected a finite number, got {v!r}"))
+        elif kinds[key] == "positive" and not v > 0:
+            out.append((key, f"expected a positive number, got {v}"))
+        elif kinds[key] == "non-negative" and v < 0:
+            out.append((key, f"expected a number >= 0, got {v}"))
+    return out
+
+
+def _pose_deg(r: _Reader, key: str, p: list, what: str = "") -> np.ndarray:
+    """[x_m, y_m, psi_e_deg] -> (3,) with Psi_e in rad, Psi_e inside [-180, 180] deg."""
+    if not -180.0 <= p[2] <= 180.0:
+        r.fail(key, f"{what}psi_e must lie in [-180, 180] deg, got {p[2]}")
+    return np.array([p[0], p[1], math.radians(p[2])])
+
+
+def _top(r: _Reader, data: dict, base_dir: Path) -> dict:
     name = data["name"]
     if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
         r.fail("name", f"expected a non-empty file-name-safe string, got {name!r}")
@@ -218,7 +239,11 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     objective = data.get("objective", "length")
     if objective not in OBJECTIVES:
         r.fail("objective", f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    return dict(name=name, model_path=model_path, planner=planner, objective=objective)
 
+
+def _ends(r: _Reader, data: dict) -> dict:
+    """[start], [goal], [limits] and [path]."""
     start = r.table(data, "start", required=True)
     joints = np.radians(r.vector(start, "start", "joints_deg"))
     if len(joints) < 1:
@@ -226,18 +251,12 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     psi0 = math.radians(r.number(start, "start", "base_attitude_deg"))
     if not -math.pi <= psi0 <= math.pi:
         r.fail("start.base_attitude_deg", "expected a value in [-180, 180]")
-
     goal = r.table(data, "goal", required=True)
-    g = r.vector(goal, "goal", "pose", 3)
-    goal_pose = np.array([g[0], g[1], math.radians(g[2])])
-    if not -180.0 <= g[2] <= 180.0:
-        r.fail("goal.pose", f"psi_e must lie in [-180, 180] deg, got {g[2]}")
-
+    goal_pose = _pose_deg(r, "goal.pose", r.vector(goal, "goal", "pose", 3))
     limits = r.table(data, "limits", required=True)
     lim = r.vector(limits, "limits", "base_attitude_deg", 2)
     if not (-180.0 <= lim[0] < lim[1] <= 180.0):
         r.fail("limits.base_attitude_deg", f"expected [lo, hi] with -180 <= lo < hi <= 180, got {lim}")
-
     path = r.table(data, "path")
     via: list[np.ndarray] = []
     if "via" in path:
@@ -245,30 +264,29 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         if not isinstance(raw, list):
             r.fail("path.via", "expected a list of [x_m, y_m, psi_e_deg] poses")
         for i, p in enumerate(raw):
-            v = r.vector({"via": p} if isinstance(p, list) else {"via": p}, "path", "via", 3)
-            if not -180.0 <= v[2] <= 180.0:
-                r.fail("path.via", f"pose {i}: psi_e must lie in [-180, 180] deg, got {v[2]}")
-            via.append(np.array([v[0], v[1], math.radians(v[2])]))
+            via.append(_pose_deg(r, "path.via", r.vector({"via": p}, "path", "via", 3), f"pose {i}: "))
+    return dict(start_joints=joints, start_base_attitude=psi0, goal_pose=goal_pose,
+                limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via))
 
+
+def _grid(r: _Reader, data: dict) -> GridSpec:
     gt = r.table(data, "grid")
-    grid = GridSpec()
-    if gt:
-        size = r.vector(gt, "grid", "size", 3) if "size" in gt else [16.0, 16.0, math.degrees(7.0)]
-        if any(s <= 0 for s in size):
-            r.fail("grid.size", f"expected positive sizes, got {size}")
-        cells = r.vector(gt, "grid", "cells", 3, integer=True) if "cells" in gt else [80, 80, 80]
-        if any(c <= 0 for c in cells):
-            r.fail("grid.cells", f"expected positive cell counts, got {cells}")
-        if math.prod(cells) > MAX_CELLS:
-            r.fail("grid.cells", f"{math.prod(cells)} cells is more than the {MAX_CELLS} this planner "
-                   "holds in memory")
-        step = r.number(gt, "grid", "base_step_deg", positive=True, default=1.0)
-        grid = GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells),
-                        base_step=math.radians(step))
+    if not gt:
+        return GridSpec()
+    size = r.vector(gt, "grid", "size", 3) if "size" in gt else [16.0, 16.0, math.degrees(7.0)]
+    if any(s <= 0 for s in size):
+        r.fail("grid.size", f"expected positive sizes, got {size}")
+    cells = r.vector(gt, "grid", "cells", 3, integer=True) if "cells" in gt else [80, 80, 80]
+    if any(c <= 0 for c in cells):
+        r.fail("grid.cells", f"expected positive cell counts, got {cells}")
+    if math.prod(cells) > MAX_CELLS:
+        r.fail("grid.cells", f"{math.prod(cells)} cells is more than the {MAX_CELLS} this planner holds in memory")
+    step = r.number(gt, "grid", "base_step_deg", positive=True, default=1.0)
+    return GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells), base_step=math.radians(step))
 
+
+def _timing(r: _Reader, data: dict) -> TimingSpec:
     tt = r.table(data, "timing")
-    from .redundancy import MODES
-
     redundancy = tt.get("redundancy", "pinv")
     if redundancy not in MODES:
         r.fail("timing.redundancy", f"expected one of {', '.join(MODES)}, got {redundancy!r}")
@@ -287,47 +305,41 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 3:
         r.fail("timing.interval_s", f"segment_duration_s must be a whole number (>= 3) of intervals, "
                f"got {timing.segment_duration_s} / {timing.interval_s}")
+    return timing
 
+
+def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
     st = r.table(data, "sim")
-    sim = SimSpec()
-    if st:
-        integ = st.get("integrator", "RK4")
-        if integ not in INTEGRATORS:
-            r.fail("sim.integrator", f"expected one of {', '.join(INTEGRATORS)}, got {integ!r}")
-        sim_model = None
-        if "model" in st:
-            if not isinstance(st["model"], str) or not st["model"]:
-                r.fail("sim.model", f"expected a path string, got {st['model']!r}")
-            sim_model = (base_dir / st["model"]).resolve()
-            if not sim_model.is_file():
-                r.fail("sim.model", f"model file {sim_model} does not exist")
-        d = SimSpec()
-        sim = SimSpec(
-            integrator=integ,
-            timestep_s=r.number(st, "sim", "timestep_s", positive=True, default=d.timestep_s),
-            model=sim_model,
-            kp=r.number(st, "sim", "kp", default=d.kp),
-            kd=r.number(st, "sim", "kd", default=d.kd),
-            linear_momentum_tol=r.number(st, "sim", "linear_momentum_tol", positive=True,
-                                         default=d.linear_momentum_tol),
-            angular_momentum_tol=r.number(st, "sim", "angular_momentum_tol", positive=True,
-                                          default=d.angular_momentum_tol),
-            ee_position_tol_m=r.number(st, "sim", "ee_position_tol_m", positive=True,
-                                       default=d.ee_position_tol_m),
-            ee_attitude_tol_deg=r.number(st, "sim", "ee_attitude_tol_deg", positive=True,
-                                         default=d.ee_attitude_tol_deg),
-        )
-        if sim.kp < 0 or sim.kd < 0:
-            r.fail("sim.kp", "gains must be non-negative")
+    if not st:
+        return SimSpec()
+    d = SimSpec()
+    integ = st.get("integrator", d.integrator)
+    for key, msg in sim_setting_problems(integrator=integ):
+        r.fail(f"sim.{key}", msg)
+    sim_model = None
+    if "model" in st:
+        if not isinstance(st["model"], str) or not st["model"]:
+            r.fail("sim.model", f"expected a path string, got {st['model']!r}")
+        sim_model = (base_dir / st["model"]).resolve()
+        if not sim_model.is_file():
+            r.fail("sim.model", f"model file {sim_model} does not exist")
+    positive = ("timestep_s", "linear_momentum_tol", "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg")
+    values = {k: r.number(st, "sim", k, positive=k in positive, default=getattr(d, k))
+              for k in ("timestep_s", "kp", "kd") + positive[1:]}
+    for key, msg in sim_setting_problems(kp=values["kp"], kd=values["kd"]):
+        r.fail(f"sim.{key}", msg)
+    return SimSpec(integrator=integ, model=sim_model, **values)
 
+
+def _constraints(r: _Reader, data: dict) -> ConstraintSpec:
     ct = r.table(data, "constraints")
-    constraints = ConstraintSpec(
-        min_singular_value=r.number(ct, "constraints", "min_singular_value", default=0.0),
-    )
-    if constraints.min_singular_value < 0:
-        r.fail("constraints.min_singular_value", f"expected a number >= 0 (0 = off), got "
-               f"{constraints.min_singular_value}")
+    spec = ConstraintSpec(min_singular_value=r.number(ct, "constraints", "min_singular_value", default=0.0))
+    if spec.min_singular_value < 0:
+        r.fail("constraints.min_singular_value", f"expected a number >= 0 (0 = off), got {spec.min_singular_value}")
+    return spec
 
+
+def _expect(r: _Reader, data: dict) -> dict:
     expect = data.get("expect", {})
     if not isinstance(expect, dict):
         r.fail("expect", "expected a table [expect]")
@@ -339,12 +351,21 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         if key.startswith("failures") and not (isinstance(val, str) or (
                 isinstance(val, list) and all(isinstance(x, str) for x in val))):
             r.fail(f"expect.{key}", f"expected a list of figure names, got {val!r}")
+    return dict(expect)
 
-    return Task(name=name, model_path=model_path, source=origin, text=text, start_joints=joints,
-                start_base_attitude=psi0, goal_pose=goal_pose,
-                limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via), grid=grid,
-                timing=timing, sim=sim, expect=dict(expect), planner=planner,
-                objective=objective, constraints=constraints)
+
+def parse_task(text: str, origin: str, base_dir: Path) -> Task:
+    """Parse and validate task TOML ``text``; relative paths resolve against ``base_dir``."""
+    r = _Reader(origin)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise TaskError(f"{origin}: not valid TOML: {exc}") from None
+    r.check_keys(data, "")
+    top = _top(r, data, base_dir)
+    ends = _ends(r, data)
+    return Task(source=origin, text=text, **top, **ends, grid=_grid(r, data), timing=_timing(r, data),
+                sim=_sim(r, data, base_dir), constraints=_constraints(r, data), expect=_expect(r, data))
 
 
 def load_task(path: str | Path) -> Task:

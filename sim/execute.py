@@ -34,14 +34,17 @@ that is not free; the task file cannot set it.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import re
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from rsplan.rotation import tilt_of, yaw_of
+from rsplan.task import sim_setting_problems
 
 from .control import control_table, set_gains
 from .errors import DivergenceError, SimError
@@ -129,19 +132,149 @@ class _StepMax:
             self.best[key] = (v, float(times[i]))
 
 
-def _check_settings(integrator, timestep_s, kp, kd, sample_interval_s):
-    from rsplan.task import INTEGRATORS
+@dataclass(frozen=True)
+class _Settings:
+    """The run's settings: the task's [sim] table with the caller's overrides, validated."""
 
-    if integrator not in INTEGRATORS:
-        raise SimError(f"unknown integrator {integrator!r}; expected one of {', '.join(INTEGRATORS)}")
-    for name, v, positive in (("timestep_s", timestep_s, True), ("kp", kp, False), ("kd", kd, False),
-                              ("sample_interval_s", sample_interval_s, True)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise SimError(f"{name} must be a finite number, got {v!r}")
-        if positive and not v > 0:
-            raise SimError(f"{name} must be positive, got {v}")
-        if not positive and v < 0:
-            raise SimError(f"{name} must be non-negative, got {v}")
+    path: Path
+    integrator: str
+    dt: float
+    kp: float
+    kd: float
+    every: int  # physics steps between recorded samples
+    nsteps: int
+
+
+def _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_s) -> _Settings:
+    spec = plan.task.sim
+    given = dict(integrator=spec.integrator if integrator is None else integrator,
+                 timestep_s=spec.timestep_s if timestep_s is None else timestep_s,
+                 kp=spec.kp if kp is None else kp, kd=spec.kd if kd is None else kd,
+                 sample_interval_s=sample_interval_s)
+    for key, msg in sim_setting_problems(**given):
+        raise SimError(f"{key}: {msg}")
+    dt = float(given["timestep_s"])
+    return _Settings(path=Path(model_path) if model_path is not None else (spec.model or plan.task.model_path),
+                     integrator=given["integrator"], dt=dt, kp=given["kp"], kd=given["kd"],
+                     every=max(1, int(round(sample_interval_s / dt))),
+                     nsteps=max(1, int(math.ceil(float(plan.trajectory.duration_s) / dt - 1e-9))))
+
+
+class _Samples:
+    """What a run keeps: maxima over every physics step (momentum, CoM drift, tilt, joint-limit
+    intrusion) and the full state and sensors of every ``every``-th step and the last."""
+
+    def __init__(self, plant: Plant, com0, every: int, nsteps: int, dt: float):
+        self.plant, self.com0, self.every, self.nsteps, self.dt = plant, com0, every, nsteps, dt
+        self.step_max = _StepMax()
+        self.pre, self.sens, self.k = [], [], []
+        self.ranges = None if plant.chain.joint_ranges is None else np.asarray(plant.chain.joint_ranges, float)
+
+    def add(self, sens: np.ndarray, pre: np.ndarray, ks: np.ndarray):
+        """Sensor rows ``sens`` of the states ``pre`` (full physics state, before steps ``ks``)."""
+        sl, tt = self.plant.sensors, ks * self.dt
+        sm = self.step_max
+        sm.update("linear_momentum_max", np.linalg.norm(sens[:, sl["linvel"]], axis=1) * self.plant.total_mass, tt)
+        sm.update("angular_momentum_max", np.linalg.norm(sens[:, sl["angmom"]], axis=1), tt)
+        sm.update("com_drift_max", np.linalg.norm(sens[:, sl["com"]] - self.com0, axis=1), tt)
+        sm.update("tilt_max", np.abs(tilt_of(sens[:, sl["body_quat"][0]])), tt)
+        if self.ranges is not None:
+            th = pre[:, 1 + self.plant.joint_qpos]  # full physics state: time, qpos, ...
+            sm.update("joint_limit_intrusion_max",
+                      np.max(np.maximum(self.ranges[:, 0] - th, th - self.ranges[:, 1]), axis=1), tt)
+        sel = (ks % self.every == 0) | (ks == self.nsteps)
+        self.pre.append(pre[sel])
+        self.sens.append(sens[sel])
+        self.k.append(ks[sel])
+
+
+def _start(plant: Plant, d, task):
+    """The start state (full physics state) and the system CoM there."""
+    import mujoco
+
+    m = plant.model
+    d.qpos[:] = initial_qpos(plant, d, task.start_joints, task.start_base_attitude)
+    d.qvel[:] = 0.0
+    d.time = 0.0
+    mujoco.mj_forward(m, d)
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, full))
+    mujoco.mj_getState(m, d, state, full)
+    return state, np.array(d.sensordata[plant.sensors["com"]])
+
+
+def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _Samples, chunk: int, progress,
+          messages: list[str]):
+    """Step the whole run with mujoco.rollout in chunks (each from the exact state the last one
+    ended in); return the final state. A MuJoCo warning (collected in ``messages``) or a
+    non-finite state raises DivergenceError with the step where it happened."""
+    import mujoco.rollout
+
+    m, s, nsteps = plant.model, 0, st.nsteps
+    while s < nsteps:
+        e = min(nsteps, s + chunk)
+        ctrl_c = controls[s:e]
+        _clear_warnings(d)
+        messages.clear()
+        out, sens = mujoco.rollout.rollout(m, d, state, ctrl_c[None], control_spec=int(bits), nstep=e - s)
+        out, sens = out[0], sens[0]
+        if _warning_count(d) or messages or not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
+            k, why = _locate(plant, d, state, ctrl_c, int(bits), s, st.dt, messages)
+            raise DivergenceError(
+                f"{st.path}: the simulation diverged at t = {k * st.dt:.4f} s (step {k + 1} of {nsteps}): "
+                f"{why}; check [sim] timestep_s ({st.dt:g} s), integrator ({st.integrator}), kp ({st.kp:g}) "
+                f"and kd ({st.kd:g})", k * st.dt, why)
+        # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
+        # sensors in mj_forward, before integrating).
+        samples.add(sens, np.vstack([state[None, :], out[:-1]]), np.arange(s, e))
+        state = out[-1].copy()
+        s = e
+        if progress is not None:
+            progress(s / nsteps, s * st.dt)
+    return state
+
+
+def _final(plant: Plant, d, state, last_ctrl, disturbance: float, st: _Settings, samples: _Samples, messages):
+    """The final state with its sensors (the sample after the last step)."""
+    import mujoco
+
+    mujoco.mj_setState(plant.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    d.ctrl[:] = last_ctrl
+    if disturbance:
+        d.xfrc_applied[plant.base_body, 5] = float(disturbance)
+    mujoco.mj_forward(plant.model, d)
+    if _warning_count(d) or not np.all(np.isfinite(d.sensordata)):
+        raise DivergenceError(f"{st.path}: the simulation diverged at t = {st.nsteps * st.dt:.4f} s: "
+                              f"{_explain(plant, messages, d)}", st.nsteps * st.dt, "final state")
+    samples.add(np.array(d.sensordata)[None, :], state[None, :], np.array([st.nsteps]))
+
+
+def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings) -> SimResult:
+    """The SimResult of the kept samples, with the plan's reference at the same times."""
+    m, task, traj, sl = plant.model, plan.task, plan.trajectory, plant.sensors
+    pre, sens = np.concatenate(samples.pre), np.concatenate(samples.sens)
+    t = np.concatenate(samples.k) * st.dt
+    qpos, qvel = pre[:, 1:1 + m.nq], pre[:, 1 + m.nq:1 + m.nq + m.nv]
+    tref = np.minimum(t, float(traj.duration_s))
+    theta_ref, theta_dot_ref, psi0_pred = traj.evaluate(tref)
+    ee_ref = traj.desired_pose(tref)
+    com, base_q, site = sens[:, sl["com"]], sens[:, sl["body_quat"][0]], sens[:, sl["ee_pos"]]
+    ee = np.column_stack([site[:, :2] - com[:, :2], unwrap_near(yaw_of(sens[:, sl["ee_quat"]]), float(ee_ref[0, 2]))])
+    return SimResult(
+        t=t, base_attitude=unwrap_near(yaw_of(base_q), float(task.start_base_attitude)), base_tilt=tilt_of(base_q),
+        linear_momentum=sens[:, sl["linvel"]] * plant.total_mass, angular_momentum=sens[:, sl["angmom"]].copy(),
+        com=com.copy(), theta=qpos[:, plant.joint_qpos].copy(), theta_dot=qvel[:, plant.joint_dof].copy(),
+        theta_ref=theta_ref, theta_dot_ref=theta_dot_ref, torque=sens[:, sl["torque"]].copy(), ee_pose=ee,
+        ee_ref=ee_ref, psi0_pred=psi0_pred,
+        body_pos=np.stack([sens[:, s_] for s_ in sl["body_pos"]], axis=1),
+        body_quat=np.stack([sens[:, s_] for s_ in sl["body_quat"]], axis=1),
+        site_pos=site.copy(), integrator=st.integrator, timestep_s=st.dt, steps=st.nsteps, wall_s=0.0,
+        model_path=str(st.path), body_names=plant.chain.body_names, record_every=st.every,
+        step_max=dict(samples.step_max.best), timings_s=timings,
+        controller={"kind": CONTROLLER, "kp_per_s2": float(st.kp), "kd_per_s": float(st.kd),
+                    "Kp_nm_per_rad": [float(x) for x in table.Kp], "Kd_nms_per_rad": [float(x) for x in table.Kd],
+                    "feedforward_grid_s": float(np.diff(table.grid).max())},
+    )
 
 
 def simulate(plan, *, model_path: str | Path | None = None, integrator: str | None = None,
@@ -163,168 +296,39 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
       ModelError: a model that is missing, broken or not a planar free-floating chain.
     """
     import mujoco
-    import mujoco.rollout
 
     wall0 = time.perf_counter()
-    task = plan.task
     if plan.trajectory is None:
-        raise SimError(f"{task.name}: the plan has no trajectory ({plan.reason}); nothing to simulate")
-    spec = task.sim
-    integrator = spec.integrator if integrator is None else integrator
-    dt = spec.timestep_s if timestep_s is None else timestep_s
-    kp = spec.kp if kp is None else kp
-    kd = spec.kd if kd is None else kd
-    _check_settings(integrator, dt, kp, kd, sample_interval_s)
-    dt = float(dt)
-    path = Path(model_path) if model_path is not None else (spec.model or task.model_path)
-    traj = plan.trajectory
-
-    plant = build_plant(path, plan.kin.chain, integrator=integrator, timestep_s=dt)
-    m = plant.model
-    d = mujoco.MjData(m)
+        raise SimError(f"{plan.task.name}: the plan has no trajectory ({plan.reason}); nothing to simulate")
+    st = _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_s)
+    plant = build_plant(st.path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt)
+    d = mujoco.MjData(plant.model)
     timings = {"build": time.perf_counter() - wall0}
 
-    T = float(traj.duration_s)
-    nsteps = max(1, int(math.ceil(T / dt - 1e-9)))
-    every = max(1, int(round(sample_interval_s / dt)))
     t1 = time.perf_counter()
-    table = control_table(plant, traj, dt, nsteps, kp, kd)
+    table = control_table(plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
     set_gains(plant, table.Kp, table.Kd)
-    controls = table.ctrl
-    bits = mujoco.mjtState.mjSTATE_CTRL
+    controls, bits = table.ctrl, mujoco.mjtState.mjSTATE_CTRL
     if base_disturbance_nm:
         bits |= mujoco.mjtState.mjSTATE_XFRC_APPLIED
-        xfrc = np.zeros((nsteps, m.nbody * 6))
+        xfrc = np.zeros((st.nsteps, plant.model.nbody * 6))
         xfrc[:, plant.base_body * 6 + 5] = float(base_disturbance_nm)
         controls = np.hstack([controls, xfrc])
     timings["control"] = time.perf_counter() - t1
 
-    # Start state.
     t2 = time.perf_counter()
-    d.qpos[:] = initial_qpos(plant, d, task.start_joints, task.start_base_attitude)
-    d.qvel[:] = 0.0
-    d.time = 0.0
-    mujoco.mj_forward(m, d)
-    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    nstate = mujoco.mj_stateSize(m, full)
-    state = np.empty(nstate)
-    mujoco.mj_getState(m, d, state, full)
-    iq = 1  # full physics state: time, qpos, qvel, act, ...
-    iv = 1 + m.nq
-    sl = plant.sensors
-    com0 = np.array(d.sensordata[sl["com"]])
-
-    chunk = int(chunk_steps) if chunk_steps else every * max(1, math.ceil(nsteps / (PROGRESS_CHUNKS * every)))
+    state, com0 = _start(plant, d, plan.task)
+    chunk = (int(chunk_steps) if chunk_steps else
+             st.every * max(1, math.ceil(st.nsteps / (PROGRESS_CHUNKS * st.every))))
     if chunk < 1:
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
-    step_max = _StepMax()
-    keep_pre, keep_sens, keep_k = [], [], []
-    limited = plant.chain.joint_ranges is not None
-    if limited:
-        jr = np.asarray(plant.chain.joint_ranges, dtype=float)
-        jq = iq + plant.joint_qpos
-
-    def account(sens: np.ndarray, pre: np.ndarray, ks: np.ndarray):
-        tt = ks * dt
-        step_max.update("linear_momentum_max", np.linalg.norm(sens[:, sl["linvel"]], axis=1) * plant.total_mass, tt)
-        step_max.update("angular_momentum_max", np.linalg.norm(sens[:, sl["angmom"]], axis=1), tt)
-        step_max.update("com_drift_max", np.linalg.norm(sens[:, sl["com"]] - com0, axis=1), tt)
-        step_max.update("tilt_max", np.abs(tilt_of(sens[:, sl["body_quat"][0]])), tt)
-        if limited:
-            th = pre[:, jq]
-            intrusion = np.max(np.maximum(jr[:, 0] - th, th - jr[:, 1]), axis=1)
-            step_max.update("joint_limit_intrusion_max", intrusion, tt)
-        sel = (ks % every == 0) | (ks == nsteps)
-        keep_pre.append(pre[sel])
-        keep_sens.append(sens[sel])
-        keep_k.append(ks[sel])
-
+    samples = _Samples(plant, com0, st.every, st.nsteps, st.dt)
     with _captured_warnings() as messages:
-        s = 0
-        while s < nsteps:
-            e = min(nsteps, s + chunk)
-            ctrl_c = controls[s:e]
-            _clear_warnings(d)
-            messages.clear()
-            st, se = mujoco.rollout.rollout(m, d, state, ctrl_c[None], control_spec=int(bits), nstep=e - s)
-            st, se = st[0], se[0]
-            if _warning_count(d) or messages or not (np.all(np.isfinite(st)) and np.all(np.isfinite(se))):
-                k, why = _locate(plant, d, state, ctrl_c, int(bits), s, dt, messages)
-                t_bad = k * dt
-                raise DivergenceError(
-                    f"{path}: the simulation diverged at t = {t_bad:.4f} s (step {k + 1} of {nsteps}): "
-                    f"{why}; check [sim] timestep_s ({dt:g} s), integrator ({integrator}), kp ({kp:g}) "
-                    f"and kd ({kd:g})", t_bad, why)
-            # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
-            # sensors in mj_forward, before integrating).
-            pre = np.vstack([state[None, :], st[:-1]])
-            account(se, pre, np.arange(s, e))
-            state = st[-1].copy()
-            s = e
-            if progress is not None:
-                progress(s / nsteps, s * dt)
-        # The final state, with its sensors.
-        mujoco.mj_setState(m, d, state, full)
-        d.ctrl[:] = table.ctrl[-1]
-        if base_disturbance_nm:
-            d.xfrc_applied[plant.base_body, 5] = float(base_disturbance_nm)
-        mujoco.mj_forward(m, d)
-        if _warning_count(d) or not np.all(np.isfinite(d.sensordata)):
-            raise DivergenceError(f"{path}: the simulation diverged at t = {nsteps * dt:.4f} s: "
-                                  f"{_explain(plant, messages, d)}", nsteps * dt, "final state")
-        account(np.array(d.sensordata)[None, :], state[None, :], np.array([nsteps]))
+        state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
+        _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
     timings["step"] = time.perf_counter() - t2
 
     t3 = time.perf_counter()
-    pre = np.concatenate(keep_pre)
-    sens = np.concatenate(keep_sens)
-    ks = np.concatenate(keep_k)
-    t = ks * dt
-    qpos = pre[:, iq:iq + m.nq]
-    qvel = pre[:, iv:iv + m.nv]
-    tref = np.minimum(t, T)
-    theta_ref, theta_dot_ref, psi0_pred = traj.evaluate(tref)
-    ee_ref = traj.desired_pose(tref)
-    com = sens[:, sl["com"]]
-    base_q = sens[:, sl["body_quat"][0]]
-    ee_quat = sens[:, sl["ee_quat"]]
-    site = sens[:, sl["ee_pos"]]
-    ee = np.column_stack([site[:, :2] - com[:, :2], unwrap_near(yaw_of(ee_quat), float(ee_ref[0, 2]))])
-    body_pos = np.stack([sens[:, s_] for s_ in sl["body_pos"]], axis=1)
-    body_quat = np.stack([sens[:, s_] for s_ in sl["body_quat"]], axis=1)
-    result = SimResult(
-        t=t,
-        base_attitude=unwrap_near(yaw_of(base_q), float(task.start_base_attitude)),
-        base_tilt=tilt_of(base_q),
-        linear_momentum=sens[:, sl["linvel"]] * plant.total_mass,
-        angular_momentum=sens[:, sl["angmom"]].copy(),
-        com=com.copy(),
-        theta=qpos[:, plant.joint_qpos].copy(),
-        theta_dot=qvel[:, plant.joint_dof].copy(),
-        theta_ref=theta_ref,
-        theta_dot_ref=theta_dot_ref,
-        torque=sens[:, sl["torque"]].copy(),
-        ee_pose=ee,
-        ee_ref=ee_ref,
-        psi0_pred=psi0_pred,
-        body_pos=body_pos,
-        body_quat=body_quat,
-        site_pos=site.copy(),
-        integrator=integrator,
-        timestep_s=dt,
-        steps=nsteps,
-        wall_s=0.0,
-        model_path=str(path),
-        body_names=plant.chain.body_names,
-        record_every=every,
-        step_max=dict(step_max.best),
-        timings_s=timings,
-        controller={"kind": CONTROLLER, "kp_per_s2": float(kp), "kd_per_s": float(kd),
-                    "Kp_nm_per_rad": [float(x) for x in table.Kp],
-                    "Kd_nms_per_rad": [float(x) for x in table.Kd],
-                    "feedforward_grid_s": float(np.diff(table.grid).max())},
-    )
+    result = _result(plan, plant, st, samples, table, timings)
     timings["measure"] = time.perf_counter() - t3
-    import dataclasses
-
     return dataclasses.replace(result, wall_s=time.perf_counter() - wall0, timings_s=dict(timings))

@@ -31,12 +31,14 @@ import numpy as np
 
 from rsplan import rotation
 from rsplan.model import Chain, chain_from_mjmodel, load_mjmodel
+from rsplan.task import INTEGRATORS, sim_setting_problems
 
 from .errors import SimError
 
-# Integrator names of the task file -> mjtIntegrator member names.
+# Integrator names of the task file (rsplan.task.INTEGRATORS) -> mjtIntegrator member names.
 INTEGRATOR_CODES = {"RK4": "mjINT_RK4", "implicitfast": "mjINT_IMPLICITFAST",
                     "implicit": "mjINT_IMPLICIT", "Euler": "mjINT_EULER"}
+assert tuple(INTEGRATOR_CODES) == INTEGRATORS
 
 PREFIX = "rsplan_"  # names of everything the sim adds to the spec
 
@@ -109,6 +111,7 @@ def _check_no_external_forces(model, chain: Chain, path: Path, base_dofs: list[i
         if model.jnt_limited[j]:
             raise SimError(f"{path}: the base joint '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}'"
                            " has a range; a limit would push the base from outside")
+    _check_tendons(model, path, base_dofs)
     contacts_on = not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT)
     if contacts_on:
         for gid in range(model.ngeom):
@@ -118,45 +121,48 @@ def _check_no_external_forces(model, chain: Chain, path: Path, base_dofs: list[i
                                "enabled; contacts with the world are external forces")
 
 
+def _check_tendons(model, path: Path, base_dofs: list[int]):
+    """Refuse tendons that reach outside the system: a spatial tendon through a site or a
+    wrapping geom on the world body, or a fixed tendon over a base joint. Either can pull the
+    base from outside (a spring, damping, a limit or an actuator on it); tendons between the
+    robot's own bodies are internal and allowed."""
+    import mujoco
+
+    W = mujoco.mjtWrap
+    base_joints = {int(model.dof_jntid[d]) for d in base_dofs}
+    for t in range(model.ntendon):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_TENDON, t) or f"#{t}"
+        for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+            kind, obj = int(model.wrap_type[w]), int(model.wrap_objid[w])
+            if kind == W.mjWRAP_SITE and model.site_bodyid[obj] == 0 or (
+                    kind in (W.mjWRAP_SPHERE, W.mjWRAP_CYLINDER) and model.geom_bodyid[obj] == 0):
+                raise SimError(f"{path}: tendon '{name}' is attached to the world; it would pull the base "
+                               "from outside")
+            if kind == W.mjWRAP_JOINT and obj in base_joints:
+                raise SimError(f"{path}: tendon '{name}' runs over the base joint; it would act on the base "
+                               "from outside")
+
+
 def chain_base(model) -> int:
     import mujoco
 
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
 
 
-def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timestep_s: float) -> Plant:
-    """Compile ``path`` for execution of a plan made on ``plan_chain``.
+def _base_dofs(model, base: int) -> tuple[list[int], list[int]]:
+    """(qpos addresses, dof addresses) of the base body's joints."""
+    joints = range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base])
+    qpos = [q for j in joints for q in range(model.jnt_qposadr[j], model.jnt_qposadr[j] + _nq(model, j))]
+    dofs = [d for j in joints for d in range(model.jnt_dofadr[j], model.jnt_dofadr[j] + _ndof(model, j))]
+    return qpos, dofs
 
-    Raises:
-      ModelError: the file is missing, does not compile or is not a planar free-floating chain.
-      SimError: its joints are not the plan's, something external acts on the base, or the
-        settings are invalid.
-    """
+
+def _add_actuators_and_sensors(spec, chain: Chain):
+    """The sim's joint actuators (force = ctrl - Kp q - Kd q_dot, gains set later) and sensors."""
     import mujoco
 
-    path = Path(path)
-    if integrator not in INTEGRATOR_CODES:
-        raise SimError(f"unknown integrator {integrator!r}; expected one of {', '.join(INTEGRATOR_CODES)}")
-    if not (np.isfinite(timestep_s) and timestep_s > 0):
-        raise SimError(f"timestep_s must be a positive number, got {timestep_s}")
-
-    raw = load_mjmodel(path)  # ModelError with one line when broken
-    chain = chain_from_mjmodel(raw)  # ModelError when not a planar chain
-    if chain.joint_names != plan_chain.joint_names:
-        raise SimError(f"{path}: its joints [{', '.join(chain.joint_names)}] do not match the plan's "
-                       f"[{', '.join(plan_chain.joint_names)}]")
-    base = chain_base(raw)
-    base_j = range(raw.body_jntadr[base], raw.body_jntadr[base] + raw.body_jntnum[base])
-    base_dofs = [d for j in base_j for d in range(raw.jnt_dofadr[j], raw.jnt_dofadr[j] + _ndof(raw, j))]
-    _check_no_external_forces(raw, chain, path, base_dofs)
-
-    spec = mujoco.MjSpec.from_file(str(path))
     for act in list(spec.actuators):
         spec.delete(act)
-    spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
-    spec.option.timestep = float(timestep_s)
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-
     for jname in chain.joint_names:
         a = spec.add_actuator(name=f"{PREFIX}{jname}", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
@@ -176,12 +182,9 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
         sensors.append((f"tau_{jname}", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, f"{PREFIX}{jname}"))
     for name, stype, otype, obj in sensors:
         spec.add_sensor(name=f"{PREFIX}{name}", type=stype, objtype=otype, objname=obj)
-    try:
-        model = spec.compile()
-    except Exception as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise SimError(f"{path}: cannot add the sim's actuators and sensors: {first}") from None
 
+
+def _sensor_slices(model, chain: Chain) -> dict:
     def one(name) -> slice:
         sen = model.sensor(f"{PREFIX}{name}")
         return slice(int(sen.adr[0]), int(sen.adr[0] + sen.dim[0]))
@@ -191,12 +194,44 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
     sl["body_quat"] = [one(f"quat_{b}") for b in chain.body_names]
     taus = [one(f"tau_{j}") for j in chain.joint_names]
     sl["torque"] = slice(taus[0].start, taus[-1].stop)  # added one after another, so contiguous
+    return sl
+
+
+def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timestep_s: float) -> Plant:
+    """Compile ``path`` for execution of a plan made on ``plan_chain``.
+
+    Raises:
+      ModelError: the file is missing, does not compile or is not a planar free-floating chain.
+      SimError: its joints are not the plan's, something external acts on the base, or the
+        settings are invalid.
+    """
+    import mujoco
+
+    path = Path(path)
+    for key, msg in sim_setting_problems(integrator=integrator, timestep_s=timestep_s):
+        raise SimError(f"{key}: {msg}")
+
+    raw = load_mjmodel(path)  # ModelError with one line when broken
+    chain = chain_from_mjmodel(raw)  # ModelError when not a planar chain
+    if chain.joint_names != plan_chain.joint_names:
+        raise SimError(f"{path}: its joints [{', '.join(chain.joint_names)}] do not match the plan's "
+                       f"[{', '.join(plan_chain.joint_names)}]")
+    _check_no_external_forces(raw, chain, path, _base_dofs(raw, chain_base(raw))[1])
+
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
+    spec.option.timestep = float(timestep_s)
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    _add_actuators_and_sensors(spec, chain)
+    try:
+        model = spec.compile()
+    except Exception as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise SimError(f"{path}: cannot add the sim's actuators and sensors: {first}") from None
 
     jids = [model.joint(j).id for j in chain.joint_names]
     base = chain_base(model)
-    base_j = range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base])
-    base_qpos = [q for j in base_j for q in range(model.jnt_qposadr[j], model.jnt_qposadr[j] + _nq(model, j))]
-    base_dof = [d for j in base_j for d in range(model.jnt_dofadr[j], model.jnt_dofadr[j] + _ndof(model, j))]
+    base_qpos, base_dof = _base_dofs(model, base)
     return Plant(
         model=model, path=path, chain=chain, base_body=base,
         bodies=np.array([model.body(b).id for b in chain.body_names]),
@@ -205,7 +240,7 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
         joint_dof=np.array([model.jnt_dofadr[j] for j in jids]),
         base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),
         actuators=np.array([model.actuator(f"{PREFIX}{j}").id for j in chain.joint_names]),
-        sensors=sl, total_mass=float(model.body_subtreemass[base]),
+        sensors=_sensor_slices(model, chain), total_mass=float(model.body_subtreemass[base]),
     )
 
 

@@ -191,6 +191,46 @@ def test_models_with_external_forces_are_refused(tmp_path, old, new, text):
         simulate(paper_plan(), model_path=path)
 
 
+BASE_HOOK = ('      <geom name="base_box"', '      <site name="base_hook" pos="0 1.2 0"/>\n      <geom name="base_box"')
+WORLD_ANCHOR = ('    <body name="base" pos="0 0 0">', '    <site name="anchor" pos="0 8 0"/>\n    <body name="base" pos="0 0 0">')
+TIP_HOOK = ('<site name="end_effector"', '<site name="tip_hook" pos="1.0 0 0"/>\n            <site name="end_effector"')
+
+
+def _with_tendon(tmp_path, tendon: str, *edits) -> Path:
+    """The paper MJCF with ``edits`` (old, new) applied and ``tendon`` (MJCF) added."""
+    text = PAPER_MJCF.read_text(encoding="utf-8")
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    path = tmp_path / "tendon.xml"
+    path.write_text(text.replace("  <keyframe>", f"  <tendon>\n    {tendon}\n  </tendon>\n  <keyframe>"),
+                    encoding="utf-8")
+    assert mujoco.MjModel.from_xml_path(str(path)).ntendon == 1  # the model itself is valid
+    return path
+
+
+def test_a_tendon_from_the_world_to_the_base_is_refused(tmp_path):
+    """A stiff spatial tendon from a world site to the base is an external spring on the base."""
+    path = _with_tendon(tmp_path, '<spatial name="leash" stiffness="1000" springlength="0.5">'
+                        '<site site="anchor"/><site site="base_hook"/></spatial>', WORLD_ANCHOR, BASE_HOOK)
+    with pytest.raises(SimError, match="tendon 'leash' is attached to the world"):
+        simulate(paper_plan(), model_path=path)
+
+
+@pytest.mark.parametrize("tendon, edits", [
+    ('<spatial name="strap" stiffness="1000" springlength="0.5"><site site="base_hook"/><site site="tip_hook"/>'
+     '</spatial>', (BASE_HOOK, TIP_HOOK)),
+    ('<fixed name="coupling" stiffness="10"><joint joint="joint1" coef="1"/><joint joint="joint2" coef="1"/></fixed>',
+     ()),
+])
+def test_tendons_between_the_robots_own_parts_are_internal(tmp_path, tendon, edits):
+    from sim.plant import build_plant
+
+    plant = build_plant(_with_tendon(tmp_path, tendon, *edits), paper_plan().kin.chain, integrator="RK4",
+                        timestep_s=1e-3)
+    assert plant.model.ntendon == 1
+
+
 def test_the_mjcf_file_is_left_as_it_is():
     """The sim adds its actuators and sensors to a copy in memory (MjSpec), not to the file."""
     paper_run()
