@@ -406,3 +406,36 @@ def test_segment_that_dips_out_between_samples_is_refused():
     a2, b2 = a.copy(), b.copy()
     a2[1] = b2[1] = 1.01
     assert segment_in_pgrs(an, a2, b2, -0.1, 0.1)
+
+
+# A V-shaped hole in PGRS, 1 cm wide, whose margin falls at exactly the Lipschitz rate: the
+# bound certifies nothing between samples that straddle it, so the bisection must go down until
+# a sample lands in the hole. A bound smaller than the true one (half of it, say) would certify
+# the first pair of samples around the hole: the margins there sum to K h - 2 eps >= K h / 2.
+V_HOLE = Annulus(L0=0.0, gamma0=0.0, last=np.array([0.0, 0.0]), ee_offset=0.0, r_in=0.005, r_out=3.0)
+V_HOLE_PSI = Annulus(L0=0.0, gamma0=0.0, last=np.array([1.0, 0.0]), ee_offset=0.0, r_in=0.005, r_out=3.0)
+
+
+@pytest.mark.parametrize("an, a, b, where, side", [
+    # Through the centre of the hole along x: |W| = |x|, slope |dp| = K.
+    (V_HOLE, [-2.0, 0.0, 0.0], [2.3, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.02, 0.0]),
+    # Turning Psi_e at p = (1, 0): W = p - R(Psi_e) l_n, |W| = 2 |sin(Psi_e / 2)|, slope |l_n| |dPsi_e| = K.
+    (V_HOLE_PSI, [1.0, 0.0, -1.3], [1.0, 0.0, 1.5], [1.0, 0.0, 0.0], [0.02, 0.0, 0.0]),
+])
+def test_segment_through_a_sharp_narrow_hole_is_refused(an, a, b, where, side):
+    a, b = np.array(a), np.array(b)
+    s = np.linspace(0, 1, 33)
+    m = pgrs_margin(an, a + s[:, None] * (b - a), -0.1, 0.1)
+    assert np.all(m > 0)  # every first sample is outside the hole
+    assert pgrs_margin(an, np.array(where), -0.1, 0.1) == pytest.approx(-0.005)
+    d = b - a
+    K = math.hypot(d[0], d[1]) + an.lipschitz_psi * abs(d[2])
+    # The samples that straddle the hole: the true bound does not certify them, half of it would.
+    i = int(np.argmax(s > np.dot(np.array(where) - a, d) / np.dot(d, d))) - 1
+    half_step = K * (s[i + 1] - s[i]) / 2
+    assert (m[i] + m[i + 1]) / 2 < half_step and (m[i] + m[i + 1]) / 2 >= half_step / 2
+    assert not segment_in_pgrs(an, a, b, -0.1, 0.1)
+    assert not segment_in_pgrs(an, b, a, -0.1, 0.1)
+    # The same segment beside the hole (shifted by 2 cm across it) is certified.
+    side = np.array(side)
+    assert segment_in_pgrs(an, a + side, b + side, -0.1, 0.1)
