@@ -101,9 +101,9 @@ MISS_RATE_BUDGET = 3_000_000  # closed-form solves of the miss-rate reference
 
 def default_samples(n: int, dense: bool = False) -> int:
     """Samples per sampled joint of the certified membership (or of its dense reference), by the
-    number of joints n; 1 when there is no sampled joint."""
+    number of joints n: the table's, its smallest beyond it, 1 below it (no joint is sampled)."""
     table = DENSE_SAMPLES if dense else SAMPLES
-    return table.get(n, min(table.values())) if n - 3 > 0 else 1
+    return table.get(n, min(table.values()) if n > max(table) else 1)
 
 
 def reachable_within_limits(kin: Kinematics, poses, psi0, *, samples: int | None = None,

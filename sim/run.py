@@ -20,6 +20,8 @@ import sys
 import time
 from pathlib import Path
 
+from .summary import load_task_arg, plan_summary, run_summary
+
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
 
 
@@ -83,34 +85,6 @@ def sim_block(result) -> dict:
     }
 
 
-def run_summary(report: dict) -> str:
-    """Readable lines for the measured part of a run report."""
-    lines = []
-    m = report.get("measured")
-    if m:
-        ba = m["base_attitude_deg"]
-        pred = (report.get("predicted") or {}).get("base_attitude_deg")
-        ptxt = f" (predicted [{pred['min']:.4f}, {pred['max']:.4f}])" if pred else ""
-        lines += [
-            f"  measured base attitude: [{ba['min']:.4f}, {ba['max']:.4f}] deg{ptxt}, "
-            f"max diff from prediction {m['diff_from_predicted_deg_max']:.3g} deg, tilt max {m['tilt_deg_max']:.3g} deg",
-            f"  momentum max: |P| {m['linear_momentum_max']:.3g} kg m/s, |L| {m['angular_momentum_max']:.3g} kg m^2/s; "
-            f"CoM drift max {m['com_drift_m_max']:.3g} m",
-            f"  tracking max: joints {m['joint_error_deg_max']:.3g} deg, end-effector {m['ee_position_error_m_max']:.3g} m"
-            f" / {m['ee_attitude_error_deg_max']:.3g} deg",
-        ]
-    s = report.get("sim")
-    if s:
-        lines.append(f"  sim: {s['integrator']} at {s['timestep_s']:g} s, {s['steps']} steps, {s['wall_s']:.2f} s wall, "
-                     f"{s['real_time_factor']:.1f}x real time")
-    lines.append(f"  verdict: {report['verdict'].upper()}")
-    for f in report["failures"]:
-        lines.append(f"    - {f}")
-    for key, path in (report.get("logs") or {}).items():
-        lines.append(f"  {key}: {path}")
-    return "\n".join(lines)
-
-
 def _record(p, result, report, out_dir, worker=None) -> dict:
     from .record import record_run
 
@@ -152,7 +126,6 @@ def _run_task(task, out_dir, final, *, record, progress, echo, worker):
     from rsplan.planner import plan
     from rsplan.report import plan_report, write_json_atomic
 
-    from .cli import plan_summary
     from .execute import simulate
     from .measure import measure
     from .verdict import FAIL, judge, precheck
@@ -191,10 +164,9 @@ def _run_task(task, out_dir, final, *, record, progress, echo, worker):
 
 
 def cmd_run(args) -> int:
-    from .cli import _load
     from .verdict import FAIL, UNREALIZABLE
 
-    task = _load(args.task)
+    task = load_task_arg(args.task)
     if getattr(args, "planner", None):
         import dataclasses
 

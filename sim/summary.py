@@ -1,0 +1,68 @@
+"""What the console prints: the plan and run summaries, and the task a command line names."""
+from __future__ import annotations
+
+from rsplan.examples import paper_task
+from rsplan.task import load_task
+
+
+def load_task_arg(task_path):
+    """The task named on the command line, or the embedded paper example when none is."""
+    return paper_task() if task_path is None else load_task(task_path)
+
+
+def _fmt_ranges(rs) -> str:
+    return ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in rs) or "none"
+
+
+def plan_summary(report: dict) -> str:
+    lines = [f"task {report['name']}: {'REALIZABLE' if report['realizable'] else 'NOT REALIZABLE'}"
+             f" ({report['reason']}{': ' + report['detail'] if report.get('detail') else ''})"]
+    vm = report["vm"]
+    lines.append(f"  VM: b0 = {vm['b0_m']:.6f} m, links = " + ", ".join(f"{x:.6f}" for x in vm["links_m"]) + " m")
+    for key in ("start", "goal"):
+        p = report[key]["pose"]
+        lines.append(f"  {key}: ({p[0]:.6f} m, {p[1]:.6f} m, {p[2]:.4f} deg), base attitude range "
+                     f"{_fmt_ranges(report[key]['base_attitude_ranges_deg'])} deg")
+    pr = report["practical_range_deg"]
+    lines.append(f"  practical range: {'none' if pr is None else f'[{pr[0]:.4f}, {pr[1]:.4f}] deg'}")
+    c = report["cells"]
+    if "mrs" in c:
+        lines.append(f"  cells: total {c['total']}, MRS {c['mrs']}, GRS {c['grs']}, PGRS {c['pgrs']}")
+    if report.get("path"):
+        segs = report["path"]["segments"]
+        lines.append(f"  path: {len(report['path']['waypoints'])} waypoints, {len(segs)} segments, "
+                     f"{sum(s['d_linear_m'] for s in segs):.4f} m")
+    if report.get("predicted"):
+        pb = report["predicted"]["base_attitude_deg"]
+        lines.append(f"  predicted base attitude: [{pb['min']:.4f}, {pb['max']:.4f}] deg, "
+                     f"min singular value {report['predicted']['min_singular_value']:.4f}")
+    lines.append("  timings: " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in report["timings_s"].items()))
+    return "\n".join(lines)
+
+
+def run_summary(report: dict) -> str:
+    """Readable lines for the measured part of a run report."""
+    lines = []
+    m = report.get("measured")
+    if m:
+        ba = m["base_attitude_deg"]
+        pred = (report.get("predicted") or {}).get("base_attitude_deg")
+        ptxt = f" (predicted [{pred['min']:.4f}, {pred['max']:.4f}])" if pred else ""
+        lines += [
+            f"  measured base attitude: [{ba['min']:.4f}, {ba['max']:.4f}] deg{ptxt}, "
+            f"max diff from prediction {m['diff_from_predicted_deg_max']:.3g} deg, tilt max {m['tilt_deg_max']:.3g} deg",
+            f"  momentum max: |P| {m['linear_momentum_max']:.3g} kg m/s, |L| {m['angular_momentum_max']:.3g} kg m^2/s; "
+            f"CoM drift max {m['com_drift_m_max']:.3g} m",
+            f"  tracking max: joints {m['joint_error_deg_max']:.3g} deg, end-effector {m['ee_position_error_m_max']:.3g} m"
+            f" / {m['ee_attitude_error_deg_max']:.3g} deg",
+        ]
+    s = report.get("sim")
+    if s:
+        lines.append(f"  sim: {s['integrator']} at {s['timestep_s']:g} s, {s['steps']} steps, {s['wall_s']:.2f} s wall, "
+                     f"{s['real_time_factor']:.1f}x real time")
+    lines.append(f"  verdict: {report['verdict'].upper()}")
+    for f in report["failures"]:
+        lines.append(f"    - {f}")
+    for key, path in (report.get("logs") or {}).items():
+        lines.append(f"  {key}: {path}")
+    return "\n".join(lines)

@@ -1,0 +1,144 @@
+"""The house rules of rsplan/ and sim/, checked on their source (the AST), so a change that
+breaks one fails here instead of in a review:
+
+- imports run one way: no circle between project modules (function-local imports included, so a
+  circle cannot hide behind one), rsplan never imports sim, and no module imports a private
+  (underscored) name of another;
+- the joint count is compared with 3 in one place only, the chain kinds (rsplan/chains.py);
+- no function is longer than 80 lines unless its docstring says why ("Long because").
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("rsplan", "sim")
+MAX_LINES = 80
+
+
+def _modules() -> dict[str, Path]:
+    return {f"{pkg}.{p.stem}" if p.stem != "__init__" else pkg: p
+            for pkg in PACKAGES for p in sorted((ROOT / pkg).glob("*.py"))}
+
+
+MODULES = _modules()
+
+
+def _runtime_nodes(tree):
+    """Every node of the module but those under ``if TYPE_CHECKING:`` (imports for annotations
+    only, which never run)."""
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING":
+            skip |= {id(n) for b in node.body for n in ast.walk(b)}
+    return [n for n in ast.walk(tree) if id(n) not in skip]
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, list[str], int]]:
+    """(imported project module, names taken from it, line) for every import that runs."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    pkg = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
+    out = []
+    for node in _runtime_nodes(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = pkg + ("." + base if base else "")
+            names = [a.name for a in node.names]
+            if base in MODULES:
+                # "from . import x" or "from rsplan import x" may name submodules.
+                subs = [f"{base}.{n}" for n in names if f"{base}.{n}" in MODULES]
+                out += [(s, [], node.lineno) for s in subs]
+                rest = [n for n in names if f"{base}.{n}" not in MODULES]
+                if rest:
+                    out.append((base, rest, node.lineno))
+        elif isinstance(node, ast.Import):
+            out += [(a.name, [], node.lineno) for a in node.names if a.name in MODULES]
+    return out
+
+
+GRAPH = {m: sorted({t for t, _, _ in _imports(m, p) if t != m}) for m, p in MODULES.items()}
+
+
+def _cycle() -> list[str] | None:
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(m):
+        state[m] = 1
+        stack.append(m)
+        for t in GRAPH[m]:
+            if state.get(t) == 1:
+                return stack[stack.index(t):] + [t]
+            if t not in state:
+                found = visit(t)
+                if found:
+                    return found
+        stack.pop()
+        state[m] = 2
+        return None
+
+    for m in GRAPH:
+        if m not in state:
+            found = visit(m)
+            if found:
+                return found
+    return None
+
+
+def test_the_checker_sees_the_packages():
+    assert {"rsplan.planner", "rsplan.chains", "sim.execute", "sim.record"} <= set(MODULES)
+    assert "rsplan.kinematics" in GRAPH["rsplan.chains"] and "rsplan.chains" in GRAPH["rsplan.planner"]
+
+
+def test_no_import_circle():
+    assert _cycle() is None, " -> ".join(_cycle())
+
+
+def test_rsplan_never_imports_sim():
+    bad = [(m, t) for m, ts in GRAPH.items() if m.startswith("rsplan") for t in ts if t.startswith("sim")]
+    assert bad == []
+
+
+def test_no_module_imports_a_private_name_of_another():
+    bad = [(m, t, n, line) for m, p in MODULES.items() for t, names, line in _imports(m, p)
+           for n in names if n.startswith("_") and t != m]
+    assert bad == []
+
+
+def _compares_joint_count_with_3(node: ast.Compare) -> bool:
+    parts = [node.left, *node.comparators]
+
+    def count(e):  # n, kin.n, chain.n, self.n, or n - 3
+        if isinstance(e, ast.Name) and e.id == "n" or isinstance(e, ast.Attribute) and e.attr == "n":
+            return True
+        return isinstance(e, ast.BinOp) and (count(e.left) or count(e.right))
+
+    three = any(isinstance(e, ast.Constant) and e.value == 3 for e in parts) or any(
+        isinstance(e, ast.BinOp) and isinstance(e.right, ast.Constant) and e.right.value == 3 for e in parts)
+    return three and any(count(e) for e in parts)
+
+
+def test_the_joint_count_is_tested_in_the_chain_kinds_only():
+    found = {}
+    for m, p in MODULES.items():
+        tree = ast.parse(p.read_text(encoding="utf-8"))
+        hits = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Compare) and _compares_joint_count_with_3(n)]
+        if hits:
+            found[m] = hits
+    assert set(found) == {"rsplan.chains"}, found
+    tree = ast.parse(MODULES["rsplan.chains"].read_text(encoding="utf-8"))
+    kind_of = next(f for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name == "kind_of")
+    assert all(kind_of.lineno <= line <= kind_of.end_lineno for line in found["rsplan.chains"])
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_functions_are_short_or_say_why(module):
+    tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
+    long = [(f.name, f.end_lineno - f.lineno + 1) for f in ast.walk(tree)
+            if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)) and f.end_lineno - f.lineno + 1 > MAX_LINES
+            and "Long because" not in (ast.get_docstring(f) or "")]
+    assert long == []
