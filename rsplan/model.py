@@ -16,12 +16,14 @@ Conventions (all 2-D, in the plane normal to the joint axes, SI units and radian
 """
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import rotation
+from .budget import MAX_JOINTS
 from .errors import ModelError
 
 _PLANAR_TOL = 1e-9
@@ -123,6 +125,8 @@ def virtual_manipulator(chain: Chain) -> VirtualManipulator:
 def _yaw_of_quat(q: np.ndarray, what: str) -> float:
     """Rotation about z of a wxyz quaternion; refuse anything that tilts the z axis."""
     q = np.asarray(q, dtype=float)
+    if not np.all(np.isfinite(q)):
+        raise ModelError(f"{what} has a non-finite orientation (quaternion {q.tolist()})")
     if abs(q[1]) > _PLANAR_TOL or abs(q[2]) > _PLANAR_TOL:
         raise ModelError(f"{what} is rotated out of the plane (quaternion {q.tolist()}); "
                          "only rotations about z are supported")
@@ -135,6 +139,8 @@ def _rot(angle: float) -> np.ndarray:
 
 
 def _planar(vec: np.ndarray, what: str) -> np.ndarray:
+    if not np.all(np.isfinite(vec)):
+        raise ModelError(f"{what} is not a finite vector ({np.asarray(vec).tolist()})")
     if abs(float(vec[2])) > _PLANAR_TOL:
         raise ModelError(f"{what} is off the plane (z = {float(vec[2]):.6g} m); "
                          "the chain must lie in one plane normal to the joint axes")
@@ -147,15 +153,33 @@ def _name(model, objtype, idx: int) -> str:
     return mujoco.mj_id2name(model, objtype, idx) or f"#{idx}"
 
 
+@contextlib.contextmanager
+def captured_warnings():
+    """Collect MuJoCo's warning texts instead of letting MuJoCo print them and append them to
+    MUJOCO_LOG.TXT in the working folder (restores the old handler)."""
+    import mujoco
+
+    messages: list[str] = []
+    old = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(old)
+
+
 def load_mjmodel(path: str | Path):
-    """Compile an MJCF file; raise ModelError with one line when it is missing or broken."""
+    """Compile an MJCF file; raise ModelError with one line when it is missing or broken.
+    MuJoCo's warnings while compiling are captured (a non-finite value is refused afterwards,
+    by :func:`chain_from_mjmodel`)."""
     import mujoco
 
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: model file does not exist")
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        with captured_warnings():
+            return mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:  # mujoco raises ValueError with a multi-line message
         # Its first line alone ("XML parse error 15:") loses the element and line number.
         line = " ".join(x.strip() for x in str(exc).strip().splitlines() if x.strip()) or type(exc).__name__
@@ -213,6 +237,9 @@ def _serial_bodies(model, base: int, site: int) -> list[int]:
     n = len(bodies) - 1
     if n < 2:
         raise ModelError(f"the chain has {n} link(s); at least 2 hinge joints are needed")
+    if n > MAX_JOINTS:
+        raise ModelError(f"the chain has {n} links; at most {MAX_JOINTS} are supported (the membership with joint "
+                         "limits and the Step 3 cross-check sample the joints)")
     if int(model.site_bodyid[site]) != bodies[-1]:
         raise ModelError(f"site 'end_effector' is on body '{_name(model, OBJ_BODY, model.site_bodyid[site])}'"
                          f"; it must be on the last body of the chain, '{_name(model, OBJ_BODY, bodies[-1])}'")
@@ -258,6 +285,9 @@ def _inertials(model, bodies: list[int]):
 
     OBJ_BODY = mujoco.mjtObj.mjOBJ_BODY
     masses = np.array([float(model.body_mass[b]) for b in bodies])
+    if not np.all(np.isfinite(masses)) or not np.all(np.isfinite(model.body_inertia[bodies])):
+        bad = bodies[int(np.argmax(~np.isfinite(masses) | ~np.all(np.isfinite(model.body_inertia[bodies]), axis=1)))]
+        raise ModelError(f"body '{_name(model, OBJ_BODY, bad)}' has a non-finite mass or inertia")
     if np.any(masses <= 0):
         bad = bodies[int(np.argmax(masses <= 0))]
         raise ModelError(f"body '{_name(model, OBJ_BODY, bad)}' has mass {model.body_mass[bad]}; "

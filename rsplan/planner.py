@@ -29,7 +29,9 @@ from .chains import make_kinematics
 from .crosscheck import CrossCheck, cross_check
 from .domain import Domain, LimitsReport, MarginReport, domain_stage
 from .drift import Eq41Search, eq41_search
+from . import budget
 from .errors import ModelError, TaskError
+from .external import check_free_floating
 from .grid import GridSpec
 from .kinematics import Kinematics, forward
 from .limits import ranges_of
@@ -107,7 +109,9 @@ def load_task_model(task: Task) -> Chain:
     """The task's chain; a model that does not compile or has the wrong shape is a bad task
     input, reported as one line that names the task file, its ``model`` key and the model file."""
     try:
-        chain = chain_from_mjmodel(load_mjmodel(task.model_path))
+        model = load_mjmodel(task.model_path)
+        chain = chain_from_mjmodel(model)
+        check_free_floating(model, task.model_path)
     except ModelError as exc:
         msg = str(exc)
         if not msg.startswith(str(task.model_path)):
@@ -147,14 +151,26 @@ def _check_in_grid(task: Task, grid: GridSpec, pose, what: str):
                         f"(+-{half[0]:g} m, +-{half[1]:g} m, +-{np.degrees(half[2]):.4f} deg); enlarge [grid] size")
 
 
+def _distinct(poses) -> tuple:
+    """The poses without consecutive repeats: a repeat would be a leg of zero length."""
+    out = [poses[0]]
+    for p in poses[1:]:
+        if not np.allclose(p, out[-1], rtol=0.0, atol=1e-12):
+            out.append(p)
+    return tuple(out) if len(out) > 1 else (poses[0], poses[-1])
+
+
 def ranges_stage(task: Task, kin: Kinematics, an: Annulus) -> Ends:
     start = forward(kin, task.start_joints, task.start_base_attitude)
     goal = np.asarray(task.goal_pose, dtype=float)
-    stops = (start, *task.via, goal)
-    for what, pose in [("start", start), ("goal", goal)] + [(f"via {i + 1}", v) for i, v in enumerate(task.via)]:
-        _check_in_grid(task, task.grid, pose, what)
+    stops = _distinct((start, *task.via, goal))
     s_ranges = base_attitude_ranges(an, start)
     g_ranges = base_attitude_ranges(an, goal)
+    # A goal that no base attitude reaches is outside MRS wherever the grid is (Eq. 31, exactly):
+    # that is the answer, not "enlarge the grid".
+    checks = [("start", start)] + ([("goal", goal)] if g_ranges else [])
+    for what, pose in checks + [(f"via {i + 1}", v) for i, v in enumerate(task.via)]:
+        _check_in_grid(task, task.grid, pose, what)
     practical = None
     if s_ranges and g_ranges:
         practical = practical_range(s_ranges, g_ranges, task.limits, task.start_base_attitude)
@@ -247,6 +263,14 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
 # --- the pipeline ----------------------------------------------------------------------------------
 
 
+def _check_samples(task: Task, segments: int):
+    """The whole path's trajectory samples against their budget, before they are integrated."""
+    n = segments * budget.samples_per_segment(task.timing.segment_duration_s, task.timing.interval_s)
+    if n > budget.MAX_SAMPLES:
+        raise TaskError(f"{task.source}: timing.interval_s: "
+                        + budget.over(f"trajectory samples of the path ({segments} segments)", n, budget.MAX_SAMPLES))
+
+
 def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> LimitsReport | None:
     if kin.chain.joint_ranges is None:
         return None
@@ -266,6 +290,7 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
     route = paper_route(task.grid, dom.free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
     if route.waypoints is None:
         return refused(REASON_NO_PATH, expanded=route.expanded), dom, None
+    _check_samples(task, len(route.waypoints) - 1)
     timed = timing_stage(task, kin, route.waypoints)
     clock.lap("integration")
     if task.planner == "attitude":

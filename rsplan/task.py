@@ -5,12 +5,16 @@ Every problem is reported as one TaskError line naming the file, the key and wha
 from __future__ import annotations
 
 import math
+import os
+import stat
 import tomllib
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from . import budget
 from .errors import TaskError
 from .grid import GridSpec
 from .kinematics import MODES
@@ -20,8 +24,9 @@ PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper 
 OBJECTIVES = ("length", "peak")
 VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
 MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
-MAX_INTERVALS = 10_000_000  # timing samples of one segment
 MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
+MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
+MAX_A5_DISPLACEMENT_M = 1e6  # |a5| t_e^6: what the a5 term alone would move a segment
 
 
 @dataclass(frozen=True)
@@ -223,16 +228,62 @@ def _pose_deg(r: _Reader, key: str, p: list, what: str = "") -> np.ndarray:
     return np.array([p[0], p[1], math.radians(p[2])])
 
 
-def _top(r: _Reader, data: dict, base_dir: Path) -> dict:
-    name = data["name"]
+def _unprintable(text: str) -> str | None:
+    """The first character of ``text`` that would act on a terminal or a file name instead of
+    showing (control, format such as a right-to-left override, line and paragraph separators)."""
+    for c in text:
+        if unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            return c
+    return None
+
+
+def _name(r: _Reader, name) -> str:
     if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
         r.fail("name", f"expected a non-empty file-name-safe string, got {name!r}")
-    model = data["model"]
-    if not isinstance(model, str) or not model:
-        r.fail("model", f"expected a path string, got {model!r}")
-    model_path = (base_dir / model).resolve()
-    if not model_path.is_file():
-        r.fail("model", f"model file {model_path} does not exist")
+    bad = _unprintable(name)
+    if bad is not None:
+        r.fail("name", f"contains the unprintable character U+{ord(bad):04X}; names become file names")
+    if len(name) > MAX_NAME or len(name.encode("utf-8")) > 2 * MAX_NAME:
+        r.fail("name", f"{len(name)} characters; at most {MAX_NAME} (it names the run's files)")
+    return name
+
+
+def file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a file, in words, or None when it can."""
+    try:
+        st = path.stat()
+    except OSError as exc:
+        if path.is_symlink():
+            return "is a symbolic link to nowhere (broken, or a loop)"
+        return "does not exist" if isinstance(exc, FileNotFoundError) else f"cannot be read ({exc.strerror})"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a folder, not a file"
+    if not stat.S_ISREG(st.st_mode):
+        return "is not a regular file (a FIFO, socket or device)"
+    if not os.access(path, os.R_OK):
+        return "cannot be read (permission denied)"
+    return None
+
+
+def _model_file(r: _Reader, key: str, value, base_dir: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        r.fail(key, f"expected a path string, got {value!r}")
+    if "\0" in value:
+        r.fail(key, "the path contains a NUL character")
+    path = base_dir / value
+    try:
+        path = path.resolve()
+    except (OSError, RuntimeError):
+        r.fail(key, f"model file {path} is a symbolic link loop")
+    why = file_problem(path)
+    if why is not None:
+        r.fail(key, f"model file {path} {why}")
+    return path
+
+
+def _top(r: _Reader, data: dict, base_dir: Path) -> dict:
+    name = _name(r, data["name"])
+    model_path = _model_file(r, "model", data["model"], base_dir)
     planner = data.get("planner", "attitude")
     if planner not in PLANNERS:
         r.fail("planner", f"expected one of {', '.join(PLANNERS)}, got {planner!r}")
@@ -264,7 +315,11 @@ def _ends(r: _Reader, data: dict) -> dict:
         if not isinstance(raw, list):
             r.fail("path.via", "expected a list of [x_m, y_m, psi_e_deg] poses")
         for i, p in enumerate(raw):
-            via.append(_pose_deg(r, "path.via", r.vector({"via": p}, "path", "via", 3), f"pose {i}: "))
+            v = _pose_deg(r, "path.via", r.vector({"via": p}, "path", "via", 3), f"pose {i}: ")
+            if not via or not np.array_equal(v, via[-1]):  # a repeat would be a zero-length leg
+                via.append(v)
+        if len(via) > budget.MAX_VIA:
+            r.fail("path.via", budget.over("via poses", len(via), budget.MAX_VIA))
     return dict(start_joints=joints, start_base_attitude=psi0, goal_pose=goal_pose,
                 limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via))
 
@@ -282,6 +337,11 @@ def _grid(r: _Reader, data: dict) -> GridSpec:
     if math.prod(cells) > MAX_CELLS:
         r.fail("grid.cells", f"{math.prod(cells)} cells is more than the {MAX_CELLS} this planner holds in memory")
     step = r.number(gt, "grid", "base_step_deg", positive=True, default=1.0)
+    tests = budget.crs_tests(math.prod(cells), math.radians(step))
+    if tests > budget.MAX_CRS_TESTS:
+        key = "grid.base_step_deg" if budget.attitude_samples(math.radians(step)) > 1e5 else "grid.cells"
+        r.fail(key, budget.over(f"cells x base attitudes = {math.prod(cells)} x "
+                                f"{budget.attitude_samples(math.radians(step))} =", tests, budget.MAX_CRS_TESTS))
     return GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells), base_step=math.radians(step))
 
 
@@ -299,9 +359,13 @@ def _timing(r: _Reader, data: dict) -> TimingSpec:
     steps = timing.segment_duration_s / timing.interval_s
     if timing.segment_duration_s > MAX_DURATION_S:
         r.fail("timing.segment_duration_s", f"expected at most {MAX_DURATION_S:g} s, got {timing.segment_duration_s:g}")
-    if steps > MAX_INTERVALS:
-        r.fail("timing.interval_s", f"segment_duration_s / interval_s = {steps:.3g} intervals; at most "
-               f"{MAX_INTERVALS} are supported")
+    samples = budget.samples_per_segment(timing.segment_duration_s, timing.interval_s)
+    if samples > budget.MAX_SAMPLES:
+        r.fail("timing.interval_s", budget.over("trajectory samples of one segment (segment_duration_s / interval_s)",
+                                                samples, budget.MAX_SAMPLES))
+    if abs(timing.a5) * timing.segment_duration_s ** 6 > MAX_A5_DISPLACEMENT_M:
+        r.fail("timing.a5", f"|a5| t_e^6 = {abs(timing.a5) * timing.segment_duration_s ** 6:.3g} m: the a5 term "
+               f"alone would move a segment by more than {MAX_A5_DISPLACEMENT_M:g} m")
     if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 3:
         r.fail("timing.interval_s", f"segment_duration_s must be a whole number (>= 3) of intervals, "
                f"got {timing.segment_duration_s} / {timing.interval_s}")
@@ -316,13 +380,7 @@ def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
     integ = st.get("integrator", d.integrator)
     for key, msg in sim_setting_problems(integrator=integ):
         r.fail(f"sim.{key}", msg)
-    sim_model = None
-    if "model" in st:
-        if not isinstance(st["model"], str) or not st["model"]:
-            r.fail("sim.model", f"expected a path string, got {st['model']!r}")
-        sim_model = (base_dir / st["model"]).resolve()
-        if not sim_model.is_file():
-            r.fail("sim.model", f"model file {sim_model} does not exist")
+    sim_model = _model_file(r, "sim.model", st["model"], base_dir) if "model" in st else None
     positive = ("timestep_s", "linear_momentum_tol", "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg")
     values = {k: r.number(st, "sim", k, positive=k in positive, default=getattr(d, k))
               for k in ("timestep_s", "kp", "kd") + positive[1:]}
@@ -361,20 +419,31 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise TaskError(f"{origin}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise TaskError(f"{origin}: not valid TOML here: arrays or tables nested too deeply") from None
     r.check_keys(data, "")
     top = _top(r, data, base_dir)
     ends = _ends(r, data)
-    return Task(source=origin, text=text, **top, **ends, grid=_grid(r, data), timing=_timing(r, data),
-                sim=_sim(r, data, base_dir), constraints=_constraints(r, data), expect=_expect(r, data))
+    grid = _grid(r, data)
+    timing, sim = _timing(r, data), _sim(r, data, base_dir)
+    steps = budget.physics_steps(timing.segment_duration_s, sim.timestep_s)
+    if steps > budget.MAX_PHYSICS_STEPS:
+        r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
+                                             steps, budget.MAX_PHYSICS_STEPS))
+    return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
+                constraints=_constraints(r, data), expect=_expect(r, data))
 
 
 def load_task(path: str | Path) -> Task:
     """Read and validate a task file."""
     path = Path(path)
-    if not path.is_file():
-        raise TaskError(f"{path}: task file does not exist")
+    if "\0" in str(path):
+        raise TaskError(f"{path!r}: the task path contains a NUL character")
+    why = file_problem(path)
+    if why is not None:
+        raise TaskError(f"{path}: task file {why}")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8").removeprefix("\ufeff")  # a byte-order mark is no statement
     except (OSError, UnicodeDecodeError) as exc:
         raise TaskError(f"{path}: cannot read: {exc}") from None
     return parse_task(text, str(path), path.resolve().parent)

@@ -6,26 +6,41 @@ Errors of rsplan's own types become one line on stderr; no traceback.
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
-
 from rsplan.errors import RsplanError
+from rsplan.model import captured_warnings
 
 from . import run, verify, view
+from .files import check_folder
 from .summary import load_task_arg, plan_summary
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
 
 
-def cmd_plan(args) -> int:
-    from rsplan.planner import plan
-    from rsplan.report import plan_report, write_json_atomic
+def check_report_path(path: Path, what: str) -> None:
+    """Before any work: the report's folder takes a file there, and its name is not a folder."""
+    if path.is_dir():
+        raise RsplanError(f"{what}: {path} is a folder; name a file")
+    check_folder(path.parent if str(path.parent) else Path("."), path.name, what)
 
+
+def cmd_plan(args) -> int:
+    from rsplan.jsonio import write_json_atomic
+    from rsplan.planner import plan
+    from rsplan.report import plan_report
+
+    if args.json is not None and not args.json.strip():
+        raise RsplanError("--json: an empty path; name a file, or leave --json out for logs/<name>.plan.json")
     task = load_task_arg(args.task)
+    out = Path(args.json) if args.json else Path("logs") / f"{task.name}.plan.json"
+    check_report_path(out, "--json" if args.json else "logs/")
     p = plan(task)
     report = plan_report(p)
-    out = Path(args.json) if args.json else Path("logs") / f"{task.name}.plan.json"
     write_json_atomic(out, report)
     print(plan_summary(report))
     print(f"  report: {out}")
@@ -45,20 +60,48 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is so that every cleanup on the way out runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def main(argv=None) -> int:
+    """Run one command. Every error is one line on stderr and exit 2 (unrealizable is 3), with no
+    traceback: rsplan's own errors as they are, anything else as an internal error (set
+    RSPLAN_TRACEBACK=1 to see where it came from). MuJoCo's warnings are captured, so MuJoCo
+    neither prints them nor writes MUJOCO_LOG.TXT into the working folder."""
     ap = build_parser()
     args = ap.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return args.func(args)
+        with captured_warnings():
+            return args.func(args)
     except RsplanError as exc:
-        print(f"rsplan: error: {exc}", file=sys.stderr)
+        print(f"rsplan: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as exc:  # an output path that cannot be written, a full disk, ...
-        print(f"rsplan: error: {exc}", file=sys.stderr)
+        print(f"rsplan: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("rsplan: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("rsplan: terminated", file=sys.stderr)
+        return 143
+    except (Exception, RecursionError) as exc:  # a bug, or an input nothing above foresaw
+        if os.environ.get("RSPLAN_TRACEBACK"):
+            raise
+        print(f"rsplan: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(set RSPLAN_TRACEBACK=1 for the traceback; please report it)", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

@@ -33,7 +33,6 @@ that is not free; the task file cannot set it.
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
 import re
@@ -43,6 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rsplan import budget
+from rsplan.model import captured_warnings
 from rsplan.rotation import tilt_of, yaw_of
 from rsplan.task import sim_setting_problems
 
@@ -55,20 +56,6 @@ from .result import SimResult
 DEFAULT_SAMPLE_INTERVAL_S = 0.01  # recorded samples, s of simulated time
 PROGRESS_CHUNKS = 40  # rollout chunks of a run (progress is reported after each)
 CONTROLLER = "feedforward free-base inverse dynamics (MuJoCo M, qfrc_bias) + joint PD in the actuators"
-
-
-@contextlib.contextmanager
-def _captured_warnings():
-    """Collect MuJoCo's warning texts instead of printing them (restores the old handler)."""
-    import mujoco
-
-    messages: list[str] = []
-    old = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(messages.append)
-    try:
-        yield messages
-    finally:
-        mujoco.set_mju_user_warning(old)
 
 
 def _warning_count(data) -> int:
@@ -154,6 +141,10 @@ def _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_
     for key, msg in sim_setting_problems(**given):
         raise SimError(f"{key}: {msg}")
     dt = float(given["timestep_s"])
+    steps = budget.physics_steps(float(plan.trajectory.duration_s), dt)
+    if steps > budget.MAX_PHYSICS_STEPS:
+        raise SimError(f"{plan.task.source}: sim.timestep_s: "
+                       + budget.over("physics steps of the path (duration / timestep_s)", steps, budget.MAX_PHYSICS_STEPS))
     return _Settings(path=Path(model_path) if model_path is not None else (spec.model or plan.task.model_path),
                      integrator=given["integrator"], dt=dt, kp=given["kp"], kd=given["kd"],
                      every=max(1, int(round(sample_interval_s / dt))),
@@ -323,7 +314,7 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
     if chunk < 1:
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt)
-    with _captured_warnings() as messages:
+    with captured_warnings() as messages:
         state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
         _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
     timings["step"] = time.perf_counter() - t2

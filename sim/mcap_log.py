@@ -31,7 +31,9 @@ import numpy as np
 
 from rsplan import rotation
 
-from .rundata import ordinal, report_json
+from rsplan.jsonio import json_text as report_json
+
+from .rundata import ordinal
 
 PROTO_PACKAGE = "rsplan"
 TOPICS = ("/tf", "/scene/robot", "/scene/path", "/pgrs", "/base_attitude", "/momentum", "/joints",

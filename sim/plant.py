@@ -16,11 +16,9 @@ accelerations is switched off, so that a divergence stays visible instead of bei
 silent reset to the initial state.
 
 Refused, with a :class:`~sim.errors.SimError` that says why: a model whose chain's joints are not
-the plan's, and anything that can push the base from outside, which would make the check of
-momentum conservation meaningless: gravity, fluid forces (density, viscosity, wind), equality
-constraints, damping, stiffness, friction loss or armature on the base joints, and collidable
-world geoms with contacts enabled. Any actuators the file defines are removed: the joints are
-driven by the sim's own actuators only.
+the plan's; and (rsplan.external, with a ModelError, as the planner does) anything that can push
+the base from outside, which would make the check of momentum conservation meaningless. Any
+actuators the file defines are removed: the joints are driven by the sim's own actuators only.
 """
 from __future__ import annotations
 
@@ -30,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from rsplan import rotation
-from rsplan.model import Chain, chain_from_mjmodel, load_mjmodel
+from rsplan.external import check_free_floating
+from rsplan.model import Chain, captured_warnings, chain_from_mjmodel, load_mjmodel
 from rsplan.task import INTEGRATORS, sim_setting_problems
 
 from .errors import SimError
@@ -80,67 +79,6 @@ class Plant:
     @property
     def n(self) -> int:
         return len(self.joint_qpos)
-
-
-def _check_no_external_forces(model, chain: Chain, path: Path, base_dofs: list[int]):
-    """Refuse models in which something outside the system can act on it."""
-    import mujoco
-
-    g = np.asarray(model.opt.gravity, dtype=float)
-    if np.any(g != 0.0):
-        raise SimError(f"{path}: gravity is {g.tolist()} m/s^2; a free-floating manipulator needs zero "
-                       "gravity (<option gravity=\"0 0 0\"/>)")
-    if model.opt.density != 0.0 or model.opt.viscosity != 0.0 or np.any(np.asarray(model.opt.wind) != 0.0):
-        raise SimError(f"{path}: fluid forces are on (density {model.opt.density}, viscosity "
-                       f"{model.opt.viscosity}, wind {np.asarray(model.opt.wind).tolist()}); they would act on "
-                       "the base from outside")
-    if model.neq > 0:
-        raise SimError(f"{path}: the model has {model.neq} equality constraint(s); none may act on a "
-                       "free-floating system")
-    for what, arr in (("damping", model.dof_damping), ("armature", model.dof_armature),
-                      ("friction loss", model.dof_frictionloss)):
-        bad = [d for d in base_dofs if arr[d] != 0.0]
-        if bad:
-            raise SimError(f"{path}: the base joint has {what} {float(arr[bad[0]])}; it would act on the "
-                           "base from outside")
-    base = chain_base(model)
-    for j in range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base]):
-        if model.jnt_stiffness[j] != 0.0:
-            raise SimError(f"{path}: the base joint has stiffness {float(model.jnt_stiffness[j])}; "
-                           "it would pull the base from outside")
-        if model.jnt_limited[j]:
-            raise SimError(f"{path}: the base joint '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}'"
-                           " has a range; a limit would push the base from outside")
-    _check_tendons(model, path, base_dofs)
-    contacts_on = not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    if contacts_on:
-        for gid in range(model.ngeom):
-            if model.geom_bodyid[gid] == 0 and (model.geom_contype[gid] or model.geom_conaffinity[gid]):
-                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, gid) or f"#{gid}"
-                raise SimError(f"{path}: world geom '{name}' can collide with the robot while contacts are "
-                               "enabled; contacts with the world are external forces")
-
-
-def _check_tendons(model, path: Path, base_dofs: list[int]):
-    """Refuse tendons that reach outside the system: a spatial tendon through a site or a
-    wrapping geom on the world body, or a fixed tendon over a base joint. Either can pull the
-    base from outside (a spring, damping, a limit or an actuator on it); tendons between the
-    robot's own bodies are internal and allowed."""
-    import mujoco
-
-    W = mujoco.mjtWrap
-    base_joints = {int(model.dof_jntid[d]) for d in base_dofs}
-    for t in range(model.ntendon):
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_TENDON, t) or f"#{t}"
-        for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
-            kind, obj = int(model.wrap_type[w]), int(model.wrap_objid[w])
-            if kind == W.mjWRAP_SITE and model.site_bodyid[obj] == 0 or (
-                    kind in (W.mjWRAP_SPHERE, W.mjWRAP_CYLINDER) and model.geom_bodyid[obj] == 0):
-                raise SimError(f"{path}: tendon '{name}' is attached to the world; it would pull the base "
-                               "from outside")
-            if kind == W.mjWRAP_JOINT and obj in base_joints:
-                raise SimError(f"{path}: tendon '{name}' runs over the base joint; it would act on the base "
-                               "from outside")
 
 
 def chain_base(model) -> int:
@@ -216,15 +154,16 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
     if chain.joint_names != plan_chain.joint_names:
         raise SimError(f"{path}: its joints [{', '.join(chain.joint_names)}] do not match the plan's "
                        f"[{', '.join(plan_chain.joint_names)}]")
-    _check_no_external_forces(raw, chain, path, _base_dofs(raw, chain_base(raw))[1])
+    check_free_floating(raw, path)
 
-    spec = mujoco.MjSpec.from_file(str(path))
-    spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
-    spec.option.timestep = float(timestep_s)
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    _add_actuators_and_sensors(spec, chain)
     try:
-        model = spec.compile()
+        with captured_warnings():
+            spec = mujoco.MjSpec.from_file(str(path))
+            spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
+            spec.option.timestep = float(timestep_s)
+            spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+            _add_actuators_and_sensors(spec, chain)
+            model = spec.compile()
     except Exception as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise SimError(f"{path}: cannot add the sim's actuators and sensors: {first}") from None

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .rundata import report_json
+from rsplan.jsonio import json_text as report_json
 
 TIMELINE = "sim_time"
 

@@ -44,24 +44,55 @@ class RrdWorker:
             raise RuntimeError(f"writing the .rrd failed: {message}")
 
     def close(self):
+        """End the worker when it is idle (it has answered every submission)."""
         try:
             self._conn.close()
         finally:
             self._proc.join(timeout=5)
             if self._proc.is_alive():
-                self._proc.terminate()
+                self.stop()
+
+    def stop(self):
+        """End the worker now, whatever it is doing (a run that stops: its file is abandoned)."""
+        self._conn.close()
+        if self._proc.is_alive():
+            self._proc.kill()
+        self._proc.join(timeout=5)
+
+
+def _die_with_parent():
+    """Linux: have the kernel end this process when its parent dies, however it dies (an
+    orphaned writer would finish a file nobody wants and write to a closed pipe)."""
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
 
 
 def _rrd_worker_main(conn):
-    import rerun  # noqa: F401  (the slow import this process exists for)
+    import os
+    import signal
 
-    while True:
-        try:
+    # The parent owns the run: Ctrl-C and SIGTERM go to it, and it stops this process.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent()
+    if os.getppid() == 1:  # the parent is already gone
+        return
+    try:
+        import rerun  # noqa: F401  (the slow import this process exists for)
+
+        while True:
             data, path = conn.recv()
-        except (EOFError, KeyboardInterrupt):
-            return
-        try:
-            rerun_log.write_rrd(data, Path(path))
-            conn.send(("ok", ""))
-        except BaseException as exc:  # report, do not die: the parent decides
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            try:
+                rerun_log.write_rrd(data, Path(path))
+                conn.send(("ok", ""))
+            except Exception as exc:  # report, do not die: the parent decides
+                conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    except (EOFError, BrokenPipeError, ConnectionError, OSError):
+        return  # the parent closed the pipe or is gone: nothing to report to

@@ -20,7 +20,12 @@ import sys
 import time
 from pathlib import Path
 
+from rsplan.jsonio import json_text
+
+from .files import RunFiles
+from .rrd_worker import RrdWorker
 from .summary import load_task_arg, plan_summary, run_summary
+from .verdict import FAIL, UNREALIZABLE, judge, precheck
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
 
@@ -85,28 +90,40 @@ def sim_block(result) -> dict:
     }
 
 
-def _record(p, result, report, out_dir, worker=None) -> dict:
-    from .record import record_run
-
-    paths = record_run(p, result, report, out_dir, worker=worker)
-    return {k: str(v) for k, v in paths.items()}
-
-
 def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) -> dict:
     """Plan, simulate, judge and (optionally) record ``task``; write and return its report.
 
     ``echo`` receives the plan summary before the simulation starts (e.g. ``print``).
     A plan whose predicted base attitude already leaves the limits is reported as such first
     (its failures lead the list) and then simulated all the same, so that the report also
-    holds what physics measured. When recording, the Rerun writer process starts first so that
-    its imports overlap planning and simulation.
+    holds what physics measured. The output folder is checked before any work; the report and
+    the recordings are committed as one set (sim.files.RunFiles), and a run that stops for any
+    reason leaves the previous set as it was. When recording, the Rerun writer process starts
+    first so that its imports overlap planning and simulation.
     """
-    out_dir = Path(out_dir)
-    final = out_dir / f"{task.name}.json"
+    files = RunFiles(out_dir, task.name)
+    files.check()
     worker = _start_rrd_worker() if record else None
     try:
-        return _run_task(task, out_dir, final, record=record, progress=progress, echo=echo,
-                         worker=worker)
+        report, p, result = _plan_and_simulate(task, progress=progress, echo=echo)
+        if result is not None and record:
+            from .record import write_recordings
+
+            t0 = time.perf_counter()
+            write_recordings(p, result, report, files, worker=worker)
+            report["sim"]["timings_s"]["record"] = time.perf_counter() - t0
+        report["logs"] = {key: str(files.finals[key]) for key in files.temps}
+        text = json_text(report)  # before any rename: a report that cannot be written changes nothing
+        with open(files.temp("json"), "w", encoding="utf-8") as fh:
+            fh.write(text)
+        files.commit()
+        return report
+    except BaseException:
+        if worker is not None:
+            worker.stop()
+            worker = None
+        files.discard()
+        raise
     finally:
         if worker is not None:
             worker.close()
@@ -115,27 +132,26 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
 def _start_rrd_worker():
     """Start the Rerun writer early (see sim.rrd_worker.RrdWorker); None when it cannot start."""
     try:
-        from .rrd_worker import RrdWorker
-
         return RrdWorker()
     except Exception:  # recording still works in-process, only slower
         return None
 
 
-def _run_task(task, out_dir, final, *, record, progress, echo, worker):
+def _plan_and_simulate(task, *, progress, echo):
+    """(report, plan, SimResult or None): the plan report with the measured blocks."""
+    # Imported here, after the Rerun writer has started: these imports (scipy, mujoco) then run
+    # while the writer imports Rerun on the other core.
     from rsplan.planner import plan
-    from rsplan.report import plan_report, write_json_atomic
+    from rsplan.report import plan_report
 
     from .execute import simulate
     from .measure import measure
-    from .verdict import FAIL, judge, precheck
 
     p = plan(task)
     report = plan_report(p)
     report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
     if echo is not None:
         echo(plan_summary(report))
-
     pre = precheck(p)
     result = None
     if pre is not None:
@@ -155,17 +171,10 @@ def _run_task(task, out_dir, final, *, record, progress, echo, worker):
         report["sim"] = sim_block(result)
         report["checks"] = [{"figure": c.figure, "value": c.value, "limit": c.limit, "ok": c.ok}
                             for c in v.checks]
-    if result is not None and record:
-        t0 = time.perf_counter()
-        report["logs"] = _record(p, result, report, out_dir, worker)
-        report["sim"]["timings_s"]["record"] = time.perf_counter() - t0
-    write_json_atomic(final, report)
-    return report
+    return report, p, result
 
 
 def cmd_run(args) -> int:
-    from .verdict import FAIL, UNREALIZABLE
-
     task = load_task_arg(args.task)
     if getattr(args, "planner", None):
         import dataclasses

@@ -20,7 +20,6 @@ MjModel, PGRS points and the numeric series, so that the MCAP (sim.mcap_log) and
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -333,17 +332,3 @@ def prepare(plan, result, report: dict, *, rate_hz: float = DEFAULT_RATE_HZ,
         ee_rs=np.asarray(result.ee_pose, dtype=float)[idx], waypoints=waypoints, pgrs_points=pts,
         pgrs_total=total, pgrs_every=every, pgrs_cell=cell, joint_names=_joint_names(plan, n),
         limits_deg=limits_deg, practical_deg=practical, series=series)
-
-
-def report_json(report: dict) -> str:
-    return json.dumps(report, indent=2, allow_nan=False, default=_json_default) + "\n"
-
-
-def _json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"{type(o).__name__} is not JSON serializable")

@@ -148,7 +148,7 @@ def cmd_verify(args) -> int:
     print(HEADER)
     rows, ok = verify(args.dir, args.out)
     out = Path(args.out) / "verify.json"
-    from rsplan.report import write_json_atomic
+    from rsplan.jsonio import write_json_atomic
 
     write_json_atomic(out, {"suite": str(args.dir), "ok": ok, "rows": rows})
     if args.markdown:

@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from rsplan.errors import ModelError
 from sim.errors import DivergenceError, SimError
 from sim.execute import simulate
 from rsplan.rotation import yaw_of
@@ -187,7 +188,7 @@ def test_model_with_more_joints_is_refused(tmp_path):
 ])
 def test_models_with_external_forces_are_refused(tmp_path, old, new, text):
     path = model_variant(tmp_path, "external.xml", old, new)
-    with pytest.raises(SimError, match=text):
+    with pytest.raises(ModelError, match=text):
         simulate(paper_plan(), model_path=path)
 
 
@@ -213,7 +214,7 @@ def test_a_tendon_from_the_world_to_the_base_is_refused(tmp_path):
     """A stiff spatial tendon from a world site to the base is an external spring on the base."""
     path = _with_tendon(tmp_path, '<spatial name="leash" stiffness="1000" springlength="0.5">'
                         '<site site="anchor"/><site site="base_hook"/></spatial>', WORLD_ANCHOR, BASE_HOOK)
-    with pytest.raises(SimError, match="tendon 'leash' is attached to the world"):
+    with pytest.raises(ModelError, match="tendon 'leash' is attached to the world"):
         simulate(paper_plan(), model_path=path)
 
 

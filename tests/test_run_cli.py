@@ -135,12 +135,13 @@ def test_recordings_are_written_before_the_report(tmp_path):
     assert names == ["paper-3dof.json", "paper-3dof.mcap", "paper-3dof.rrd"]
 
 
-def test_a_failed_recording_leaves_no_file_and_one_line(tmp_path, capsys):
-    """The MCAP's final name is taken by a folder: the rename fails after the RRD was renamed; the
-    RRD is taken back, no report is written, and the CLI prints one line (exit 2)."""
+def test_a_final_name_taken_by_a_folder_is_refused_before_any_work(tmp_path, capsys):
+    """The MCAP's final name is taken by a folder: the run says so before planning (one line,
+    exit 2) and writes nothing."""
     out_dir = tmp_path / "out"
     (out_dir / "paper-3dof.mcap").mkdir(parents=True)
     assert main(["run", "--out", str(out_dir)]) == 2
-    err = capsys.readouterr().err
-    assert "Traceback" not in err and len(_error_lines(err)) == 1 and "recordings" in err
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and len(_error_lines(err)) == 1 and "is not a file" in err
+    assert out == ""  # nothing planned
     assert sorted(p.name for p in out_dir.iterdir()) == ["paper-3dof.mcap"]

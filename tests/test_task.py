@@ -107,7 +107,7 @@ BAD = [
     ("timing_too_long", MINIMAL + "[timing]\nsegment_duration_s = 1e300\ninterval_s = 1e299\n",
      "timing.segment_duration_s", ["at most"]),
     ("timing_too_many_intervals", MINIMAL + "[timing]\nsegment_duration_s = 1e5\ninterval_s = 1e-5\n",
-     "timing.interval_s", ["at most"]),
+     "timing.interval_s", ["over the budget"]),
     ("expect_bad_verdict", MINIMAL + "[expect]\nverdict = 5\n", "expect.verdict", ["one of"]),
     ("expect_bad_failures", MINIMAL + "[expect]\nfailures_paper = [1]\n", "expect.failures_paper", ["list"]),
 ]
