@@ -13,7 +13,6 @@ import threading
 from pathlib import Path
 
 from rsplan.errors import RsplanError
-from rsplan.model import captured_warnings
 
 from . import run, verify, view
 from .files import check_folder
@@ -75,15 +74,15 @@ def _one_line(exc: BaseException) -> str:
 def main(argv=None) -> int:
     """Run one command. Every error is one line on stderr and exit 2 (unrealizable is 3), with no
     traceback: rsplan's own errors as they are, anything else as an internal error (set
-    RSPLAN_TRACEBACK=1 to see where it came from). MuJoCo's warnings are captured, so MuJoCo
-    neither prints them nor writes MUJOCO_LOG.TXT into the working folder."""
+    RSPLAN_TRACEBACK=1 to see where it came from). MuJoCo's warnings are captured where MuJoCo
+    runs (rsplan.model.captured_warnings), so MuJoCo neither prints them nor writes
+    MUJOCO_LOG.TXT into the working folder."""
     ap = build_parser()
     args = ap.parse_args(argv)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        with captured_warnings():
-            return args.func(args)
+        return args.func(args)
     except RsplanError as exc:
         print(f"rsplan: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -286,12 +286,18 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
       SimError: invalid settings or model, or (DivergenceError) a diverging simulation.
       ModelError: a model that is missing, broken or not a planar free-floating chain.
     """
-    import mujoco
-
     wall0 = time.perf_counter()
     if plan.trajectory is None:
         raise SimError(f"{plan.task.name}: the plan has no trajectory ({plan.reason}); nothing to simulate")
     st = _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_s)
+    with captured_warnings() as messages:
+        return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0)
+
+
+def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, messages, wall0) -> SimResult:
+    """:func:`simulate` once its settings are checked, with MuJoCo's warnings in ``messages``."""
+    import mujoco
+
     plant = build_plant(st.path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt)
     d = mujoco.MjData(plant.model)
     timings = {"build": time.perf_counter() - wall0}
@@ -314,9 +320,9 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
     if chunk < 1:
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt)
-    with captured_warnings() as messages:
-        state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
-        _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
+    messages.clear()
+    state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
+    _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
     timings["step"] = time.perf_counter() - t2
 
     t3 = time.perf_counter()

@@ -43,37 +43,33 @@ def temp_beside(final: Path, suffix: str = TEMP_SUFFIX) -> Path:
 
 
 def check_folder(folder: Path, longest_name: str, what: str = "--out") -> None:
-    """Before any work, without creating anything that stays: ``folder`` is a folder (or can be
-    made in its nearest existing ancestor) that takes a file named like ``longest_name`` (the
+    """Before any work: ``folder`` is a folder that takes a file named like ``longest_name`` (the
     longest final name a run writes there) with its temporary's prefix and suffix; SimError
-    with one line otherwise. An existing folder is probed by writing a temporary (which finds
-    read-only mounts and immutable folders alike); a missing one by its ancestor's permissions
-    and the name limits."""
+    with one line otherwise. Probed by doing it: the missing folders are made, a temporary is
+    written and removed, and the folders made are removed again (which finds read-only mounts,
+    immutable folders and over-long names alike, and leaves nothing)."""
     folder = Path(folder)
-    probe_name = f".{longest_name}.XXXXXXXX{TEMP_SUFFIX}"
-    existing = folder
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
+    made: list[Path] = []
     try:
-        if not existing.is_dir():
-            raise SimError(f"{what}: {existing} is not a folder")
-        if existing == folder:
-            temp_beside(folder / longest_name).unlink()
-            return
-        if not os.access(existing, os.W_OK | os.X_OK):
-            raise SimError(f"{what}: cannot make {folder}: {existing} is not writable")
-        name_max = os.pathconf(existing, "PC_NAME_MAX")
-        path_max = os.pathconf(existing, "PC_PATH_MAX")
-        parts = list(folder.relative_to(existing).parts) + [probe_name]
-        too_long = [p for p in parts if len(p.encode()) > name_max]
-        if too_long:
-            raise SimError(f"{what}: the name {too_long[0][:40]!r}... is longer than the {name_max} bytes a name may have")
-        if len(str((folder / probe_name).resolve()).encode()) >= path_max:
-            raise SimError(f"{what}: {folder} is too long a path (a file in it would pass {path_max} bytes)")
+        missing = folder
+        while not missing.exists() and missing != missing.parent:
+            made.append(missing)
+            missing = missing.parent
+        if not missing.is_dir():
+            raise SimError(f"{what}: {missing} is not a folder")
+        for p in reversed(made):
+            p.mkdir()
+        temp_beside(folder / longest_name).unlink()
     except SimError:
         raise
     except OSError as exc:
         raise SimError(f"{what}: cannot write in {folder}: {exc.strerror or exc}") from None
+    finally:
+        for p in made:
+            try:
+                p.rmdir()
+            except OSError:
+                pass
 
 
 class RunFiles:

@@ -74,6 +74,32 @@ def _die_with_parent():
             pass
 
 
+class _StderrLog:
+    """This process's stderr (fd 2) sent to a file: the Rerun SDK reports a failed file sink
+    ("Failed to write log stream ...") only as an ERROR line there, not as an exception, and
+    the parent's terminal must not get it either."""
+
+    def __init__(self):
+        import os
+        import tempfile
+
+        self._f = tempfile.TemporaryFile(mode="w+b")
+        os.dup2(self._f.fileno(), 2)
+
+    def errors_since(self, pos: int) -> tuple[list[str], int]:
+        import re
+
+        self._f.seek(pos)
+        text = self._f.read().decode("utf-8", "replace")
+        end = self._f.tell()
+        lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln) for ln in text.splitlines()]
+        return [ln for ln in lines if " ERROR " in f" {ln} "], end
+
+    def tell(self) -> int:
+        self._f.seek(0, 2)
+        return self._f.tell()
+
+
 def _rrd_worker_main(conn):
     import os
     import signal
@@ -84,13 +110,18 @@ def _rrd_worker_main(conn):
     _die_with_parent()
     if os.getppid() == 1:  # the parent is already gone
         return
+    log = _StderrLog()
     try:
         import rerun  # noqa: F401  (the slow import this process exists for)
 
         while True:
             data, path = conn.recv()
+            pos = log.tell()
             try:
                 rerun_log.write_rrd(data, Path(path))
+                errors, _ = log.errors_since(pos)
+                if errors:
+                    raise OSError(errors[0].split(":", 1)[-1].strip())
                 conn.send(("ok", ""))
             except Exception as exc:  # report, do not die: the parent decides
                 conn.send(("error", f"{type(exc).__name__}: {exc}"))

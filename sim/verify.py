@@ -28,6 +28,8 @@ def build(subparsers):
     p.add_argument("dir", nargs="?", default="tasks", help="folder of task files (default tasks/)")
     p.add_argument("--out", default="logs/verify", help="where the reports go (default logs/verify)")
     p.add_argument("--markdown", help="also write the table as Markdown to this file")
+    p.add_argument("--allow-no-expect", action="store_true",
+                   help="run tasks without [expect] too, instead of counting them as failures")
     p.set_defaults(func=cmd_verify)
 
 
@@ -64,39 +66,85 @@ def check_one(report: dict, expect: dict, suffix: str) -> list[str]:
     return problems
 
 
-def verify(folder, out_dir, *, echo=print) -> tuple[list[dict], bool]:
+def _load_suite(files) -> tuple[dict, list[dict]]:
+    """(path -> Task for the files that load, error rows for those that do not); refuses two
+    tasks with one name (their reports would overwrite each other) before anything runs."""
     from rsplan.errors import RsplanError
     from rsplan.task import load_task
 
+    tasks, errors, names = {}, [], {}
+    for path in files:
+        try:
+            task = load_task(path)
+        except RsplanError as exc:
+            errors.append(_error_row(path.name, "-", " ".join(str(exc).split())))
+            continue
+        if task.name in names:
+            raise RsplanError(f"{path}: name: {task.name!r} is also the name of {names[task.name]}; "
+                              "each task of a suite needs its own (it names the reports)")
+        names[task.name] = path.name
+        tasks[path] = task
+    return tasks, errors
+
+
+def _error_row(task: str, planner: str, message: str) -> dict:
+    return {"task": task, "planner": planner, "expected": "-", "verdict": "error", "reason": message,
+            "predicted_peak_deg": None, "measured_peak_deg": None, "path_length_m": None, "segments": 0,
+            "planning_s": 0.0, "problems": [message]}
+
+
+def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
+    """Run one task with one planner; its row (an error row when the run cannot be made)."""
+    from rsplan.errors import RsplanError
+
     from .run import run_task
+
+    t = dataclasses.replace(task, planner=planner, name=f"{task.name}.{planner}")
+    try:
+        report = run_task(t, out_dir, record=False)
+    except RsplanError as exc:
+        return _error_row(path.name, planner, " ".join(str(exc).split()))
+    segs = (report.get("path") or {}).get("segments") or []
+    return {
+        "task": path.name, "planner": planner, "expected": task.expect.get("verdict" + suffix, "-"),
+        "verdict": report["verdict"], "reason": report["reason"],
+        "predicted_peak_deg": _peak(report.get("predicted")), "measured_peak_deg": _peak(report.get("measured")),
+        "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None,
+        "segments": len(segs), "planning_s": sum(v for k, v in report["timings_s"].items()),
+        "problems": check_one(report, task.expect, suffix),
+    }
+
+
+def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False) -> tuple[list[dict], bool]:
+    """Run every task of ``folder`` with each planner it has expectations for; the rows and
+    whether all are as expected. A task that cannot be run is a row with its error; a task
+    with no expectation at all is a failure unless ``allow_no_expect`` (then it runs with its
+    own planner and only has to run)."""
+    from rsplan.errors import RsplanError
 
     folder = Path(folder)
     files = sorted(folder.glob("*.toml"))
     if not files:
         raise RsplanError(f"{folder}: no task files (*.toml)")
-    rows, ok = [], True
-    for path in files:
-        task = load_task(path)
-        for planner, suffix in PLANNERS:
-            if ("verdict" + suffix) not in task.expect:
+    tasks, rows = _load_suite(files)
+    echo(HEADER)
+    for row in rows:
+        echo(format_row(row))
+    for path, task in tasks.items():
+        planners = [(pl, sx) for pl, sx in PLANNERS if ("verdict" + sx) in task.expect]
+        if not planners:
+            if not allow_no_expect:
+                row = _error_row(path.name, task.planner, "no [expect] verdict: the task checks nothing "
+                                 "(add one, or run verify with --allow-no-expect)")
+                rows.append(row)
+                echo(format_row(row))
                 continue
-            t = dataclasses.replace(task, planner=planner, name=f"{task.name}.{planner}")
-            report = run_task(t, out_dir, record=False)
-            problems = check_one(report, task.expect, suffix)
-            segs = (report.get("path") or {}).get("segments") or []
-            plan_s = sum(v for k, v in report["timings_s"].items())
-            row = {
-                "task": path.name, "planner": planner, "expected": task.expect["verdict" + suffix],
-                "verdict": report["verdict"], "reason": report["reason"],
-                "predicted_peak_deg": _peak(report.get("predicted")),
-                "measured_peak_deg": _peak(report.get("measured")),
-                "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None,
-                "segments": len(segs), "planning_s": plan_s, "problems": problems,
-            }
+            planners = [(task.planner, "" if task.planner == "attitude" else "_paper")]
+        for planner, suffix in planners:
+            row = _row(path, task, planner, suffix, out_dir)
             rows.append(row)
-            ok &= not problems
             echo(format_row(row))
-    return rows, ok
+    return rows, not any(r["problems"] for r in rows)
 
 
 def _f(x, fmt):
@@ -145,8 +193,12 @@ def _write_text_atomic(path: Path, text: str):
 
 
 def cmd_verify(args) -> int:
-    print(HEADER)
-    rows, ok = verify(args.dir, args.out)
+    from .files import check_folder
+
+    check_folder(Path(args.out), "verify.json")
+    if args.markdown:
+        check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
+    rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect)
     out = Path(args.out) / "verify.json"
     from rsplan.jsonio import write_json_atomic
 
