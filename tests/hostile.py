@@ -96,12 +96,12 @@ def _plan_case(name, kind, text_fn, exits=(2,)):
 def _links(d: Path, n: int) -> Path:
     body, close = "", ""
     for k in range(1, n + 1):
-        body += (f'<body name="link{k}" pos="{1.5 if k == 1 else 0.3} 0 0"><joint name="joint{k}" type="hinge" '
-                 f'axis="0 0 1"/><inertial pos="0.15 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>')
+        body += (f'<body name="link{k}" pos="{1.5 if k == 1 else 0.05} 0 0"><joint name="joint{k}" type="hinge" '
+                 f'axis="0 0 1"/><inertial pos="0.025 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>')
         close += "</body>"
     xml = (f'<mujoco><option gravity="0 0 0"/><worldbody><body name="base"><freejoint/>'
            f'<inertial pos="0 0 0" mass="100" diaginertia="10 10 10"/>{body}'
-           f'<site name="end_effector" pos="0.3 0 0"/>{close}</body></worldbody></mujoco>')
+           f'<site name="end_effector" pos="0.05 0 0"/>{close}</body></worldbody></mujoco>')
     return _write(d, "links.xml", xml)
 
 
