@@ -24,11 +24,19 @@ class RrdWorker:
     def __init__(self):
         import multiprocessing
 
+        import signal
+
         ctx = multiprocessing.get_context("spawn")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_rrd_worker_main, args=(child,), daemon=True,
                                  name="rsplan-rrd-writer")
-        self._proc.start()
+        # The child inherits a blocked SIGINT through fork and exec, so a Ctrl-C while its
+        # interpreter starts waits until it has chosen to ignore it (_rrd_worker_main).
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            self._proc.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         child.close()
 
     def submit(self, data, path: Path):
@@ -107,6 +115,7 @@ def _rrd_worker_main(conn):
     # The parent owns the run: Ctrl-C and SIGTERM go to it, and it stops this process.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the parent at the start
     _die_with_parent()
     if os.getppid() == 1:  # the parent is already gone
         return

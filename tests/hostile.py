@@ -237,7 +237,9 @@ SIGNALS = [
     Case("sigterm_during_recording", "signals", lambda d: _run(_write(d, "task.toml", task_text()), d),
          exits=(143,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGTERM, "out/.*.tmp"), slow=True),
     Case("sigint_at_startup", "signals", lambda d: _run(_write(d, "task.toml", task_text()), d),
-         exits=(130,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGINT, 0.4)),
+         exits=(130,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGINT, 0.15)),
+    Case("sigint_while_planning", "signals", lambda d: _run(_write(d, "task.toml", task_text()), d),
+         exits=(130,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGINT, 1.0)),
 ]
 
 
@@ -354,7 +356,10 @@ def _env(repo: Path) -> dict:
     return env
 
 
-def _cli() -> list[str]:
+def _cli(repo: Path = ROOT) -> list[str]:
+    """The rsplan command of ``repo`` (its entry point, or the CLI module of a tree without one)."""
+    if (Path(repo) / "sim" / "__main__.py").is_file():
+        return [sys.executable, "-m", "sim"]
     return [sys.executable, "-c", "import sys; from sim.cli import main; sys.exit(main())"]
 
 
@@ -403,7 +408,7 @@ def run_case(case: Case, folder: Path, *, repo: Path = ROOT, timeout: float = 60
         os.setsid()
 
     t0 = time.perf_counter()
-    proc = subprocess.Popen(_cli() + argv, cwd=folder, env=_env(repo), stdout=subprocess.PIPE,
+    proc = subprocess.Popen(_cli(repo) + argv, cwd=folder, env=_env(repo), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, preexec_fn=limits)
     code = None
     try:

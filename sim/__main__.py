@@ -1,0 +1,28 @@
+"""``python -m sim`` and the ``rsplan`` command: the CLI, interruptible from the first moment.
+
+The imports behind the CLI (numpy, scipy) take a noticeable fraction of a second; a Ctrl-C or a
+SIGTERM while they run would otherwise end the process with a traceback from whatever module was
+being imported. Until :func:`sim.cli.main` takes over (and turns both into one line and its own
+clean-up), they end the process at once with one line: nothing has been written yet.
+"""
+import os
+import signal
+import sys
+
+
+def _quit(signum, frame):  # pragma: no cover - timing-dependent
+    os.write(2, b"rsplan: interrupted\n" if signum == signal.SIGINT else b"rsplan: terminated\n")
+    os._exit(130 if signum == signal.SIGINT else 143)
+
+
+def main():
+    old = {s: signal.signal(s, _quit) for s in (signal.SIGINT, signal.SIGTERM)}
+    from sim.cli import main as cli_main
+
+    for s, handler in old.items():
+        signal.signal(s, handler)
+    sys.exit(cli_main())
+
+
+if __name__ == "__main__":
+    main()
