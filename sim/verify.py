@@ -16,8 +16,11 @@ was expected, 0 otherwise.
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 from pathlib import Path
+
+from rsplan.errors import RsplanError
 
 EXIT_OK, EXIT_FAIL = 0, 1
 PLANNERS = (("attitude", ""), ("paper", "_paper"))
@@ -30,6 +33,8 @@ def build(subparsers):
     p.add_argument("--markdown", help="also write the table as Markdown to this file")
     p.add_argument("--allow-no-expect", action="store_true",
                    help="run tasks without [expect] too, instead of counting them as failures")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                   help="processes that run the tasks (default: one per core)")
     p.set_defaults(func=cmd_verify)
 
 
@@ -115,11 +120,63 @@ def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
     }
 
 
-def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False) -> tuple[list[dict], bool]:
-    """Run every task of ``folder`` with each planner it has expectations for; the rows and
-    whether all are as expected. A task that cannot be run is a row with its error; a task
-    with no expectation at all is a failure unless ``allow_no_expect`` (then it runs with its
-    own planner and only has to run)."""
+def _jobs(tasks: dict, allow_no_expect: bool) -> list:
+    """(path, task, planner, suffix) to run, or (path, task, planner, error row) for a task that
+    checks nothing, in the suite's order."""
+    jobs = []
+    for path, task in tasks.items():
+        planners = [(pl, sx) for pl, sx in PLANNERS if ("verdict" + sx) in task.expect]
+        if not planners and not allow_no_expect:
+            jobs.append((path, task, task.planner, _error_row(
+                path.name, task.planner, "no [expect] verdict: the task checks nothing "
+                "(add one, or run verify with --allow-no-expect)")))
+            continue
+        for planner, suffix in planners or [(task.planner, "" if task.planner == "attitude" else "_paper")]:
+            jobs.append((path, task, planner, suffix))
+    return jobs
+
+
+def _worker_start():
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent owns Ctrl-C and stops the pool
+
+
+def _rows(jobs, out_dir, workers: int):
+    """Each job's row, in the jobs' order, as soon as it and those before it are done: run here
+    with one worker, in a pool of processes with more (each run is independent: its own files,
+    its own MuJoCo model)."""
+    if workers <= 1:
+        for path, task, planner, suffix in jobs:
+            yield suffix if isinstance(suffix, dict) else _row(path, task, planner, suffix, out_dir)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_worker_start) as pool:
+        futures = [None if isinstance(sx, dict) else pool.submit(_row, p, t, pl, sx, out_dir)
+                   for p, t, pl, sx in jobs]
+        try:
+            for (path, _, planner, suffix), fut in zip(jobs, futures):
+                if fut is None:
+                    yield suffix
+                    continue
+                try:
+                    yield fut.result()
+                except Exception as exc:  # a worker that died: its row says so
+                    yield _error_row(path.name, planner, f"the run's process failed: {type(exc).__name__}: {exc}")
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
+           workers: int = 1) -> tuple[list[dict], bool]:
+    """Run every task of ``folder`` with each planner it has expectations for, on ``workers``
+    processes; the rows, in the suite's order, and whether all are as expected. A task that
+    cannot be run is a row with its error; a task with no expectation at all is a failure
+    unless ``allow_no_expect`` (then it runs with its own planner and only has to run)."""
     from rsplan.errors import RsplanError
 
     folder = Path(folder)
@@ -130,20 +187,9 @@ def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False) -> tup
     echo(HEADER)
     for row in rows:
         echo(format_row(row))
-    for path, task in tasks.items():
-        planners = [(pl, sx) for pl, sx in PLANNERS if ("verdict" + sx) in task.expect]
-        if not planners:
-            if not allow_no_expect:
-                row = _error_row(path.name, task.planner, "no [expect] verdict: the task checks nothing "
-                                 "(add one, or run verify with --allow-no-expect)")
-                rows.append(row)
-                echo(format_row(row))
-                continue
-            planners = [(task.planner, "" if task.planner == "attitude" else "_paper")]
-        for planner, suffix in planners:
-            row = _row(path, task, planner, suffix, out_dir)
-            rows.append(row)
-            echo(format_row(row))
+    for row in _rows(_jobs(tasks, allow_no_expect), out_dir, workers):
+        rows.append(row)
+        echo(format_row(row))
     return rows, not any(r["problems"] for r in rows)
 
 
@@ -198,7 +244,9 @@ def cmd_verify(args) -> int:
     check_folder(Path(args.out), "verify.json")
     if args.markdown:
         check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
-    rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect)
+    if args.workers < 1:
+        raise RsplanError(f"--workers: expected at least 1, got {args.workers}")
+    rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect, workers=args.workers)
     out = Path(args.out) / "verify.json"
     from rsplan.jsonio import write_json_atomic
 

@@ -437,10 +437,56 @@ def run_case(case: Case, folder: Path, *, repo: Path = ROOT, timeout: float = 60
             break
         time.sleep(0.05)
     if alive:
-        os.killpg(proc.pid, signal.SIGKILL)
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            alive = False
     new = sorted(_snapshot(folder) - before)
     problems = _judge(case, folder, code, err, new, alive)
     return Outcome(case, code, err, new, problems, seconds)
+
+
+class _Alarm(Exception):
+    pass
+
+
+def run_case_here(case: Case, folder: Path, *, timeout: float = 60.0) -> Outcome:
+    """:func:`run_case` in this process (no memory limit; SIGALRM bounds the time): for the test
+    suite, where a child process per case would cost its start-up each time. Signal cases need
+    a child process."""
+    import contextlib
+    import io
+
+    from sim.cli import main
+
+    assert case.signal_after is None, case.name
+    folder.mkdir(parents=True, exist_ok=True)
+    argv = case.setup(folder)
+    before = _snapshot(folder)
+    err = io.StringIO()
+
+    def alarm(signum, frame):
+        raise _Alarm()
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, timeout)
+    cwd = os.getcwd()
+    t0 = time.perf_counter()
+    try:
+        os.chdir(folder)
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+    except _Alarm:
+        code = None
+    except SystemExit as exc:  # argparse
+        code = exc.code if isinstance(exc.code, int) else 2
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+        os.chdir(cwd)
+    new = sorted(_snapshot(folder) - before)
+    return Outcome(case, code, err.getvalue(), new, _judge(case, folder, code, err.getvalue(), new),
+                   time.perf_counter() - t0)
 
 
 def _judge(case, folder, code, err, new, group_alive=False) -> list[str]:

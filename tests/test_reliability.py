@@ -18,19 +18,26 @@ from hypothesis import strategies as st
 import hostile
 from sim.cli import main
 
-FAST = [c for c in hostile.CASES if not c.slow]
-SLOW = [c for c in hostile.CASES if c.slow]
+@pytest.fixture(scope="session")
+def older_runs(tmp_path_factory):
+    """One recorded paper run, copied into every case that needs an older run in its folder."""
+    return tmp_path_factory.mktemp("older-runs")
 
 
-@pytest.mark.parametrize("case", FAST, ids=[c.name for c in FAST])
-def test_hostile_input_is_answered_cleanly(case, tmp_path):
-    o = hostile.run_case(case, tmp_path / "case", timeout=60)
+HERE = [c for c in hostile.CASES if c.signal_after is None and not c.name.startswith("file_size_limit")]
+CHILD = [c for c in hostile.CASES if c not in HERE]  # signals and a file-size limit need a process
+
+
+@pytest.mark.parametrize("case", HERE, ids=[c.name for c in HERE])
+def test_hostile_input_is_answered_cleanly(case, tmp_path, monkeypatch, older_runs):
+    monkeypatch.setenv("RSPLAN_HOSTILE_CACHE", str(older_runs))
+    o = hostile.run_case_here(case, tmp_path / "case", timeout=120)
     assert o.clean, (o.problems, o.stderr[-600:])
 
 
-@pytest.mark.parametrize("case", SLOW, ids=[c.name for c in SLOW])
-def test_hostile_run_leaves_the_right_files(case, tmp_path, monkeypatch):
-    monkeypatch.setenv("RSPLAN_HOSTILE_CACHE", str(tmp_path / "cache"))
+@pytest.mark.parametrize("case", CHILD, ids=[c.name for c in CHILD])
+def test_hostile_run_in_a_child_process(case, tmp_path, monkeypatch, older_runs):
+    monkeypatch.setenv("RSPLAN_HOSTILE_CACHE", str(older_runs))
     o = hostile.run_case(case, tmp_path / "case", timeout=120)
     assert o.clean, (o.problems, o.stderr[-600:])
 
