@@ -6,6 +6,8 @@ Errors of rsplan's own types become one line on stderr; no traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
 import os
 import signal
 import sys
@@ -53,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan a task and write its JSON report")
     p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
     p.add_argument("--json", help="report path (default logs/<name>.plan.json)")
-    p.set_defaults(func=cmd_plan)
+    p.set_defaults(func=cmd_plan, imports=("rsplan.planner", "rsplan.report"))
     for command in (run, view, verify):  # subcommands that live in their own modules
         command.build(sub)
     return ap
@@ -71,6 +73,32 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
+@contextlib.contextmanager
+def deferred_interrupts():
+    """SIGINT and SIGTERM wait until the block is done, then act (as KeyboardInterrupt and
+    Terminated). For imports: a C extension interrupted while it initializes cannot be imported
+    again in that process ("initialization failed")."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    old = {s: signal.signal(s, lambda signum, frame: got.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+    if got:
+        raise KeyboardInterrupt() if got[0] == signal.SIGINT else Terminated()
+
+
+def _import(modules) -> None:
+    """The command's heavy modules (numpy, scipy, MuJoCo behind them), imported in one piece."""
+    with deferred_interrupts():
+        for name in modules:
+            importlib.import_module(name)
+
+
 def main(argv=None) -> int:
     """Run one command. Every error is one line on stderr and exit 2 (unrealizable is 3), with no
     traceback: rsplan's own errors as they are, anything else as an internal error (set
@@ -82,6 +110,7 @@ def main(argv=None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        _import(getattr(args, "imports", ()))
         return args.func(args)
     except RsplanError as exc:
         print(f"rsplan: error: {_one_line(exc)}", file=sys.stderr)

@@ -38,7 +38,8 @@ def build(subparsers):
     p.add_argument("--no-record", action="store_true", help="do not write the MCAP and Rerun recordings")
     p.add_argument("--planner", choices=("attitude", "paper"),
                    help="override the task's planner: attitude-aware (default) or the plain paper planner")
-    p.set_defaults(func=cmd_run)
+    p.set_defaults(func=cmd_run, imports=("rsplan.planner", "rsplan.report", "sim.execute", "sim.measure",
+                                          "sim.record"))
 
 
 class _Progress:
@@ -139,8 +140,8 @@ def _start_rrd_worker():
 
 def _plan_and_simulate(task, *, progress, echo):
     """(report, plan, SimResult or None): the plan report with the measured blocks."""
-    # Imported here, after the Rerun writer has started: these imports (scipy, mujoco) then run
-    # while the writer imports Rerun on the other core.
+    # The CLI has imported these already (sim.cli: in one piece, so that a Ctrl-C cannot cut
+    # one in the middle); for a library caller they load here.
     from rsplan.planner import plan
     from rsplan.report import plan_report
 

@@ -35,7 +35,7 @@ def build(subparsers):
                    help="run tasks without [expect] too, instead of counting them as failures")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                    help="processes that run the tasks (default: one per core)")
-    p.set_defaults(func=cmd_verify)
+    p.set_defaults(func=cmd_verify, imports=("rsplan.planner", "rsplan.report", "sim.execute", "sim.measure"))
 
 
 def _peak(block):
