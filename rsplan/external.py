@@ -15,12 +15,12 @@ import numpy as np
 from .errors import ModelError
 
 
-def check_free_floating(model, path) -> None:
+def check_free_floating(model, path, base_name: str = "base") -> None:
     """Raise ModelError (one line naming ``path``) when something outside the system can act on
-    the compiled ``model`` (see the module docstring)."""
+    the compiled ``model`` (see the module docstring); ``base_name`` is the base body."""
     import mujoco
 
-    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_name)
     base_joints = range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base])
     base_dofs = [d for d in range(model.nv) if int(model.dof_jntid[d]) in base_joints]
 

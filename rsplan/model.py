@@ -50,6 +50,8 @@ class Chain:
       base_kind: "free" (free joint) or "planar" (slide x, slide y, hinge z).
       joint_ranges: (n, 2) [lo, hi] of each hinge in rad, from the MJCF ``range`` of a limited
         joint; (-inf, inf) for a joint without limits. None means no joint is limited.
+      site_name: the end-effector site (``end_effector`` unless the task's [robot] says; the
+        base is ``body_names[0]``).
     """
 
     masses: np.ndarray
@@ -64,6 +66,7 @@ class Chain:
     base_kind: str
     base_frame_offset: float = 0.0
     joint_ranges: np.ndarray | None = None
+    site_name: str = "end_effector"
 
     @property
     def n(self) -> int:
@@ -186,21 +189,21 @@ def load_mjmodel(path: str | Path):
         raise ModelError(f"{path}: MJCF does not compile: {line}") from None
 
 
-def _base(model) -> tuple[int, int, str, float]:
+def _base(model, base_name: str, site_name: str) -> tuple[int, int, str, float]:
     """(base body, end-effector site, base kind, base frame yaw) of the model, or ModelError."""
     import mujoco
 
-    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_name)
     if base < 0:
-        raise ModelError("model has no body named 'base'")
+        raise ModelError(f"model has no body named {base_name!r}")
     if model.body_parentid[base] != 0:
-        raise ModelError("body 'base' must be a child of the world body")
-    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
+        raise ModelError(f"body {base_name!r} must be a child of the world body")
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site_name)
     if site < 0:
-        raise ModelError("model has no site named 'end_effector'")
+        raise ModelError(f"model has no site named {site_name!r}")
     bj = list(range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base]))
     types = [int(model.jnt_type[j]) for j in bj]
-    offset = _yaw_of_quat(model.body_quat[base], "body 'base'")
+    offset = _yaw_of_quat(model.body_quat[base], f"body {base_name!r}")
     if types == [0]:
         return base, site, "free", 0.0  # a free joint's quaternion is the body's attitude itself
     if types == [2, 2, 3]:
@@ -211,10 +214,10 @@ def _base(model) -> tuple[int, int, str, float]:
             raise ModelError("planar base joints must be slide x, slide y and hinge +z, in that order")
         return base, site, "planar", offset
     desc = ", ".join(_JOINT_NAMES.get(t, str(t)) for t in types) or "none"
-    raise ModelError(f"body 'base' has joints [{desc}]; expected one free joint, or slide x, slide y and hinge z")
+    raise ModelError(f"body {base_name!r} has joints [{desc}]; expected one free joint, or slide x, slide y and hinge z")
 
 
-def _serial_bodies(model, base: int, site: int) -> list[int]:
+def _serial_bodies(model, base: int, site: int, site_name: str) -> list[int]:
     """The bodies of the chain, base first; refuse branches, other roots, a misplaced site."""
     import mujoco
 
@@ -241,7 +244,7 @@ def _serial_bodies(model, base: int, site: int) -> list[int]:
         raise ModelError(f"the chain has {n} links; at most {MAX_JOINTS} are supported (the membership with joint "
                          "limits and the Step 3 cross-check sample the joints)")
     if int(model.site_bodyid[site]) != bodies[-1]:
-        raise ModelError(f"site 'end_effector' is on body '{_name(model, OBJ_BODY, model.site_bodyid[site])}'"
+        raise ModelError(f"site {site_name!r} is on body '{_name(model, OBJ_BODY, model.site_bodyid[site])}'"
                          f"; it must be on the last body of the chain, '{_name(model, OBJ_BODY, bodies[-1])}'")
     return bodies
 
@@ -311,17 +314,18 @@ def _inertials(model, bodies: list[int]):
     return masses, np.array(inertias), centroids, alphas
 
 
-def chain_from_mjmodel(model) -> Chain:
+def chain_from_mjmodel(model, base: str = "base", site: str = "end_effector") -> Chain:
     """Read the planar chain from a compiled MjModel.
 
     Expected shape: a body named ``base`` (child of the world) with a free joint, or with a slide
     x, slide y and hinge z joint, carrying a serial chain of bodies with one hinge each, all
-    hinge axes parallel to z, the last body holding a site named ``end_effector``.
+    hinge axes parallel to z, the last body holding the end-effector site ``site``.
     """
     import mujoco
 
-    base, site, base_kind, base_offset = _base(model)
-    bodies = _serial_bodies(model, base, site)
+    site_name = site
+    base, site, base_kind, base_offset = _base(model, base, site_name)
+    bodies = _serial_bodies(model, base, site, site_name)
     n = len(bodies) - 1
     joint_names, signs, jpos, ranges = _hinges(model, bodies)
     masses, inertias, centroids, alphas = _inertials(model, bodies)
@@ -335,17 +339,20 @@ def chain_from_mjmodel(model) -> Chain:
             joint_in_parent = _planar(model.body_pos[child], "body position") + _rot(alphas[k + 1]) @ jpos[k]
             b[k] = joint_in_parent - centroids[k]
         else:
-            b[k] = _planar(model.site_pos[site], "site 'end_effector' position") - centroids[k]
+            b[k] = _planar(model.site_pos[site], f"site {site_name!r} position") - centroids[k]
     ranges = np.array(ranges)
     return Chain(
         masses=masses, inertias=inertias, a=a, b=b, beta=np.cumsum(np.array(alphas)), signs=np.array(signs),
-        ee_offset=float(_yaw_of_quat(model.site_quat[site], "site 'end_effector'")),
+        ee_offset=float(_yaw_of_quat(model.site_quat[site], f"site {site_name!r}")),
         body_names=tuple(_name(model, mujoco.mjtObj.mjOBJ_BODY, bb) for bb in bodies),
         joint_names=tuple(joint_names), base_kind=base_kind, base_frame_offset=float(base_offset),
-        joint_ranges=ranges if np.isfinite(ranges).any() else None,
+        joint_ranges=ranges if np.isfinite(ranges).any() else None, site_name=site_name,
     )
 
 
-def load_chain(path: str | Path) -> Chain:
-    """Compile ``path`` and read its chain (see :func:`chain_from_mjmodel`)."""
-    return chain_from_mjmodel(load_mjmodel(path))
+def load_chain(path: str | Path, robot=None) -> Chain:
+    """Read ``path`` (MJCF or URDF, rsplan.robot) and its chain (see :func:`chain_from_mjmodel`)."""
+    from .robot import load_robot
+
+    r = load_robot(path, robot)
+    return chain_from_mjmodel(r.model, r.base, r.site)

@@ -35,7 +35,8 @@ from .external import check_free_floating
 from .grid import GridSpec
 from .kinematics import Kinematics, forward
 from .limits import ranges_of
-from .model import Chain, chain_from_mjmodel, load_mjmodel
+from .model import Chain, chain_from_mjmodel
+from .robot import Robot, load_robot
 from .outcome import (REASON_ATTITUDE, REASON_BUDGET, REASON_EMPTY_RANGE, REASON_GOAL_MRS,  # noqa: F401
                       REASON_GOAL_LIMITS, REASON_GOAL_PGRS, REASON_GOAL_SIGMA, REASON_JOINT_LIMIT,
                       REASON_NO_PATH, REASON_OK, REASON_SIGMA_PATH, REASON_SINGULAR, REASON_START_LIMITS,
@@ -68,6 +69,7 @@ class Plan:
       constraints: what ``[constraints]`` did (rsplan.domain.MarginReport).
       joint_limits: what the joint ranges did (rsplan.domain.LimitsReport); None when no joint
         is limited.
+      robot: the compiled model and its names (rsplan.robot), as the sim and recordings read it.
     """
 
     task: Task
@@ -89,6 +91,7 @@ class Plan:
     eq41: Eq41Search | None = None
     constraints: MarginReport | None = None
     joint_limits: LimitsReport | None = None
+    robot: Robot | None = None
 
 
 class _Clock:
@@ -105,13 +108,14 @@ class _Clock:
 # --- stage 1: model ------------------------------------------------------------------------------
 
 
-def load_task_model(task: Task) -> Chain:
-    """The task's chain; a model that does not compile or has the wrong shape is a bad task
-    input, reported as one line that names the task file, its ``model`` key and the model file."""
+def load_task_model(task: Task) -> tuple[Chain, Robot]:
+    """The task's chain and robot (rsplan.robot: MJCF or URDF, with the [robot] names); a model
+    that cannot be read or made a free-floating planar chain is a bad task input, reported as
+    one line that names the task file, its ``model`` key and the model file."""
     try:
-        model = load_mjmodel(task.model_path)
-        chain = chain_from_mjmodel(model)
-        check_free_floating(model, task.model_path)
+        robot = load_robot(task.model_path, task.robot)
+        chain = chain_from_mjmodel(robot.model, robot.base, robot.site)
+        check_free_floating(robot.model, task.model_path, robot.base)
     except ModelError as exc:
         msg = str(exc)
         if not msg.startswith(str(task.model_path)):
@@ -120,7 +124,7 @@ def load_task_model(task: Task) -> Chain:
     if len(task.start_joints) != chain.n:
         raise TaskError(f"{task.source}: start.joints_deg: expected {chain.n} values for model "
                         f"{task.model_path.name} ({', '.join(chain.joint_names)}), got {len(task.start_joints)}")
-    return chain
+    return chain, robot
 
 
 # --- stage 2: ranges -----------------------------------------------------------------------------
@@ -308,7 +312,8 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
 def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True) -> Plan:
     """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55): the stages of the module docstring."""
     clock = _Clock()
-    kin = make_kinematics(load_task_model(task), redundancy=task.timing.redundancy)
+    chain, robot = load_task_model(task)
+    kin = make_kinematics(chain, redundancy=task.timing.redundancy)
     an = annulus(kin)
     clock.lap("model")
     ends = ranges_stage(task, kin, an)
@@ -330,4 +335,4 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                 start_pose=ends.stops[0], goal_pose=ends.stops[-1], start_ranges=ends.start_ranges,
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
                 trajectory=outcome.trajectory, timings_s=dict(clock.times), search_expanded=outcome.expanded,
-                cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits)
+                cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot)

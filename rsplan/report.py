@@ -34,6 +34,8 @@ def plan_report(p: Plan) -> dict:
         "planner": p.task.planner,
         "redundancy": p.kin.redundancy if p.kin.kind.redundant else None,
         "model": str(p.task.model_path),
+        "model_conversions": [] if p.robot is None else list(p.robot.conversions),
+        "robot": None if p.robot is None else {"base_body": p.robot.base, "end_effector_site": p.robot.site},
         "task_source": p.task.source,
         "vm": {"b0_m": float(L[0]), "links_m": [float(x) for x in L[1:]]},
         "start": {"pose": _pose(p.start_pose), "base_attitude_ranges_deg": _ranges(p.start_ranges),

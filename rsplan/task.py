@@ -18,6 +18,7 @@ from . import budget
 from .errors import TaskError
 from .grid import GridSpec
 from .kinematics import MODES
+from .robot import RobotSpec
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper planner
@@ -97,6 +98,7 @@ class Task:
       planner: "attitude" (keeps the predicted base attitude inside the practical range along
         the whole path) or "paper" (the plain PGRS planner of §III).
       objective: for the attitude-aware planner, "length" or "peak".
+      robot: the [robot] table: which body is the base, where the end-effector is (rsplan.robot).
     """
 
     name: str
@@ -115,11 +117,13 @@ class Task:
     planner: str = "attitude"
     objective: str = "length"
     constraints: ConstraintSpec = field(default_factory=ConstraintSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
 
 
 _SCHEMA = {
     "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect",
-         "constraints"},
+         "constraints", "robot"},
+    "robot": {"base_body", "end_effector", "end_effector_offset_m"},
     "start": {"joints_deg", "base_attitude_deg"},
     "goal": {"pose"},
     "limits": {"base_attitude_deg"},
@@ -397,6 +401,24 @@ def _constraints(r: _Reader, data: dict) -> ConstraintSpec:
     return spec
 
 
+def _robot(r: _Reader, data: dict) -> RobotSpec:
+    rt = r.table(data, "robot")
+    names = {}
+    for key in ("base_body", "end_effector"):
+        if key in rt:
+            v = rt[key]
+            if not isinstance(v, str) or not v or _unprintable(v) is not None:
+                r.fail(f"robot.{key}", f"expected the name of a body{' or a site' if key == 'end_effector' else ''}, "
+                       f"got {v!r}")
+            names[key] = v
+    offset = None
+    if "end_effector_offset_m" in rt:
+        if "end_effector" not in rt:
+            r.fail("robot.end_effector_offset_m", "an offset needs [robot] end_effector, the body it is in")
+        offset = tuple(r.vector(rt, "robot", "end_effector_offset_m", 3))
+    return RobotSpec(end_effector_offset_m=offset, **names)
+
+
 def _expect(r: _Reader, data: dict) -> dict:
     expect = data.get("expect", {})
     if not isinstance(expect, dict):
@@ -431,7 +453,7 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
                                              steps, budget.MAX_PHYSICS_STEPS))
     return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
-                constraints=_constraints(r, data), expect=_expect(r, data))
+                constraints=_constraints(r, data), expect=_expect(r, data), robot=_robot(r, data))
 
 
 def load_task(path: str | Path) -> Task:

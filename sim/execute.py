@@ -298,7 +298,7 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     """:func:`simulate` once its settings are checked, with MuJoCo's warnings in ``messages``."""
     import mujoco
 
-    plant = build_plant(st.path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt)
+    plant = build_plant(st.path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt, robot=plan.task.robot)
     d = mujoco.MjData(plant.model)
     timings = {"build": time.perf_counter() - wall0}
 

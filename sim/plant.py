@@ -29,7 +29,8 @@ import numpy as np
 
 from rsplan import rotation
 from rsplan.external import check_free_floating
-from rsplan.model import Chain, captured_warnings, chain_from_mjmodel, load_mjmodel
+from rsplan.model import Chain, captured_warnings, chain_from_mjmodel
+from rsplan.robot import RobotSpec, load_robot, robot_spec
 from rsplan.task import INTEGRATORS, sim_setting_problems
 
 from .errors import SimError
@@ -81,12 +82,6 @@ class Plant:
         return len(self.joint_qpos)
 
 
-def chain_base(model) -> int:
-    import mujoco
-
-    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
-
-
 def _base_dofs(model, base: int) -> tuple[list[int], list[int]]:
     """(qpos addresses, dof addresses) of the base body's joints."""
     joints = range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base])
@@ -108,11 +103,12 @@ def _add_actuators_and_sensors(spec, chain: Chain):
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
         a.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
     S, O = mujoco.mjtSensor, mujoco.mjtObj
-    sensors = [("com", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, "base"),
-               ("linvel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, "base"),
-               ("angmom", S.mjSENS_SUBTREEANGMOM, O.mjOBJ_BODY, "base"),
-               ("ee_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, "end_effector"),
-               ("ee_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_SITE, "end_effector")]
+    base, site = chain.body_names[0], chain.site_name
+    sensors = [("com", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, base),
+               ("linvel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, base),
+               ("angmom", S.mjSENS_SUBTREEANGMOM, O.mjOBJ_BODY, base),
+               ("ee_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_SITE, site),
+               ("ee_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_SITE, site)]
     for bname in chain.body_names:
         sensors.append((f"pos_{bname}", S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, bname))
         sensors.append((f"quat_{bname}", S.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, bname))
@@ -135,7 +131,8 @@ def _sensor_slices(model, chain: Chain) -> dict:
     return sl
 
 
-def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timestep_s: float) -> Plant:
+def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timestep_s: float,
+                robot: RobotSpec | None = None) -> Plant:
     """Compile ``path`` for execution of a plan made on ``plan_chain``.
 
     Raises:
@@ -149,16 +146,16 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
     for key, msg in sim_setting_problems(integrator=integrator, timestep_s=timestep_s):
         raise SimError(f"{key}: {msg}")
 
-    raw = load_mjmodel(path)  # ModelError with one line when broken
-    chain = chain_from_mjmodel(raw)  # ModelError when not a planar chain
+    raw = load_robot(path, robot)  # MJCF or URDF with the task's names: ModelError with one line
+    chain = chain_from_mjmodel(raw.model, raw.base, raw.site)  # ModelError when not a planar chain
     if chain.joint_names != plan_chain.joint_names:
         raise SimError(f"{path}: its joints [{', '.join(chain.joint_names)}] do not match the plan's "
                        f"[{', '.join(plan_chain.joint_names)}]")
-    check_free_floating(raw, path)
+    check_free_floating(raw.model, path, raw.base)
 
     try:
         with captured_warnings():
-            spec = mujoco.MjSpec.from_file(str(path))
+            spec = robot_spec(path, robot)[0]  # the same conversions, before the sim's additions
             spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
             spec.option.timestep = float(timestep_s)
             spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
@@ -169,12 +166,12 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
         raise SimError(f"{path}: cannot add the sim's actuators and sensors: {first}") from None
 
     jids = [model.joint(j).id for j in chain.joint_names]
-    base = chain_base(model)
+    base = model.body(chain.body_names[0]).id
     base_qpos, base_dof = _base_dofs(model, base)
     return Plant(
         model=model, path=path, chain=chain, base_body=base,
         bodies=np.array([model.body(b).id for b in chain.body_names]),
-        site=model.site("end_effector").id,
+        site=model.site(chain.site_name).id,
         joint_qpos=np.array([model.jnt_qposadr[j] for j in jids]),
         joint_dof=np.array([model.jnt_dofadr[j] for j in jids]),
         base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),

@@ -205,7 +205,7 @@ def _pgrs_points(plan, max_points: int):
     return centres.astype(np.float32), total, every, cell
 
 
-def _scene_from_model(model, body_names):
+def _scene_from_model(model, body_names, site_name: str = "end_effector"):
     """Bodies, their parents, drawable geoms and the end-effector site, from the MjModel."""
     import mujoco
 
@@ -233,25 +233,13 @@ def _scene_from_model(model, body_names):
         geoms.append(Geom(name=name, body=pos_of[b], kind=kind, size=np.array(model.geom_size[g], dtype=float),
                           pos=np.array(model.geom_pos[g], dtype=float),
                           quat=rotation.to_xyzw(model.geom_quat[g]), rgba=rgba))
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site_name)
     if sid >= 0 and int(model.site_bodyid[sid]) in pos_of:
         ee = ("end_effector", pos_of[int(model.site_bodyid[sid])], np.array(model.site_pos[sid], float),
               rotation.to_xyzw(model.site_quat[sid]))
     else:
         ee = ("end_effector", len(ids) - 1, np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
     return parents, tuple(geoms), tuple(skipped), ee
-
-
-def _body_names(model, result) -> tuple[str, ...]:
-    names = tuple(result.body_names or ())
-    nb = int(np.asarray(result.body_pos).shape[1])
-    if names:
-        return names
-    import mujoco
-
-    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
-    start = base if base >= 0 else 1
-    return tuple(model.body(i).name for i in range(start, start + nb))
 
 
 def _joint_names(plan, n: int) -> tuple[str, ...]:
@@ -267,16 +255,17 @@ def _joint_names(plan, n: int) -> tuple[str, ...]:
 def prepare(plan, result, report: dict, *, rate_hz: float = DEFAULT_RATE_HZ,
             max_pgrs_points: int = DEFAULT_MAX_PGRS_POINTS) -> RunData:
     """Build the bundle both recorders write (see the module doc for the conventions)."""
-    from rsplan.model import load_mjmodel
+    from rsplan.robot import load_robot
 
-    model = load_mjmodel(result.model_path or plan.task.model_path)
+    robot = load_robot(result.model_path or plan.task.model_path, plan.task.robot)
+    model = robot.model
     idx, stride = sample_indices(result, rate_hz)
     t = np.asarray(result.t, dtype=float)[idx]
     src_dt = _source_dt(np.asarray(result.t, dtype=float))
     source_rate = 1.0 / src_dt if src_dt > 0 else 0.0
 
-    bodies = _body_names(model, result)
-    parents, geoms, skipped, (ee_name, ee_body, ee_pos, ee_quat) = _scene_from_model(model, bodies)
+    bodies = tuple(result.body_names)
+    parents, geoms, skipped, (ee_name, ee_body, ee_pos, ee_quat) = _scene_from_model(model, bodies, robot.site)
     bp = np.asarray(result.body_pos, dtype=float)[idx]
     bq = np.asarray(result.body_quat, dtype=float)[idx]
     bq = bq / np.linalg.norm(bq, axis=-1, keepdims=True)

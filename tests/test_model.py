@@ -98,7 +98,8 @@ REFUSALS = {
     "no_site": (chain_xml(site=""), ["no site named 'end_effector'"]),
     "site_on_wrong_body": (chain_xml(site="", extra_in_link1='<site name="end_effector"/>'),
                            ["end_effector", "l1", "last body", "l2"]),
-    "no_base": (chain_xml(base_name="hub"), ["no body named 'base'"]),
+    "no_base_two_roots": (chain_xml(base_name="hub", extra_world=f'<body name="rock">{INERT}</body>'),
+                          ["no body named 'base'", "2 bodies at the top", "[robot] base_body"]),
     "second_root": (chain_xml(extra_world=f'<body name="rock">{INERT}</body>'), ["rock", "one free-floating chain"]),
     "fixed_base": (chain_xml(base_joints=""), ["base", "none", "free joint"]),
     "hinge_base": (chain_xml(base_joints='<joint type="hinge" axis="0 0 1"/>'), ["base", "hinge", "free joint"]),
@@ -113,6 +114,12 @@ REFUSALS = {
                  '<site name="end_effector"/></body></body>' + TAIL, ["1 link", "at least 2"]),
     "link_offplane": (chain_xml(j2='type="hinge" axis="0 0 1" pos="0 0 0.2"'), ["joint 2", "off the plane"]),
 }
+
+
+def test_a_base_with_another_name_is_the_one_body_at_the_top(tmp_path):
+    """Without a body named 'base', the base is the tree's one top-level body (rsplan.robot)."""
+    ch = load_chain(write(tmp_path, "hub.xml", chain_xml(base_name="hub")))
+    assert ch.body_names[0] == "hub" and ch.n == 2
 
 
 @pytest.mark.parametrize("case", sorted(REFUSALS))
