@@ -16,7 +16,6 @@ Conventions (all 2-D, in the plane normal to the joint axes, SI units and radian
 """
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +24,7 @@ import numpy as np
 from . import rotation
 from .budget import MAX_JOINTS
 from .errors import ModelError
+from .mjwarnings import captured_warnings
 
 _PLANAR_TOL = 1e-9
 
@@ -154,21 +154,6 @@ def _name(model, objtype, idx: int) -> str:
     import mujoco
 
     return mujoco.mj_id2name(model, objtype, idx) or f"#{idx}"
-
-
-@contextlib.contextmanager
-def captured_warnings():
-    """Collect MuJoCo's warning texts instead of letting MuJoCo print them and append them to
-    MUJOCO_LOG.TXT in the working folder (restores the old handler)."""
-    import mujoco
-
-    messages: list[str] = []
-    old = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(messages.append)
-    try:
-        yield messages
-    finally:
-        mujoco.set_mju_user_warning(old)
 
 
 def load_mjmodel(path: str | Path):

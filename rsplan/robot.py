@@ -94,7 +94,7 @@ def _one_line(exc: Exception) -> str:
 def _read(path: Path):
     import mujoco
 
-    from .model import captured_warnings
+    from .mjwarnings import captured_warnings
 
     if not path.is_file():
         raise ModelError(f"{path}: model file does not exist")
@@ -172,7 +172,7 @@ def robot_spec(path, robot: RobotSpec | None = None) -> tuple[object, str, str, 
 
 def load_robot(path, robot: RobotSpec | None = None) -> Robot:
     """Read, convert and compile ``path`` (see the module docstring); ModelError with one line."""
-    from .model import captured_warnings
+    from .mjwarnings import captured_warnings
 
     path = Path(path)
     spec, base, site, conversions = robot_spec(path, robot)

@@ -103,7 +103,7 @@ def main(argv=None) -> int:
     """Run one command. Every error is one line on stderr and exit 2 (unrealizable is 3), with no
     traceback: rsplan's own errors as they are, anything else as an internal error (set
     RSPLAN_TRACEBACK=1 to see where it came from). MuJoCo's warnings are captured where MuJoCo
-    runs (rsplan.model.captured_warnings), so MuJoCo neither prints them nor writes
+    runs (rsplan.mjwarnings.captured_warnings), so MuJoCo neither prints them nor writes
     MUJOCO_LOG.TXT into the working folder."""
     ap = build_parser()
     args = ap.parse_args(argv)

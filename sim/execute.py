@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from rsplan import budget
-from rsplan.model import captured_warnings
+from rsplan.mjwarnings import captured_warnings
 from rsplan.rotation import tilt_of, yaw_of
 from rsplan.task import sim_setting_problems
 

@@ -29,7 +29,8 @@ import numpy as np
 
 from rsplan import rotation
 from rsplan.external import check_free_floating
-from rsplan.model import Chain, captured_warnings, chain_from_mjmodel
+from rsplan.mjwarnings import captured_warnings
+from rsplan.model import Chain, chain_from_mjmodel
 from rsplan.robot import RobotSpec, load_robot, robot_spec
 from rsplan.task import INTEGRATORS, sim_setting_problems
 
