@@ -31,8 +31,10 @@ import numpy as np
 
 from .attitude import Annulus, segments_in_pgrs
 from .grid import GridSpec
-from .kinematics import Kinematics, forward, jacobians, wrap_angle
-from .redundancy import joint_rates
+from .kinematics import (Kinematics, forward, generalized_jacobian, jacobians, smallest_singular_value,
+                         theta_jacobian, wrap_angle)
+from . import edge_kernel
+from .redundancy import LIMIT_GAIN, LIMIT_ZONE, NULL_DAMPING, joint_rates
 from .search import OFFSETS, attach, octile, psi_scale
 from .trajectory import JointLimitError, SingularityError, Trajectory, timed_trajectory
 
@@ -40,7 +42,10 @@ from .trajectory import JointLimitError, SingularityError, Trajectory, timed_tra
 SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have
 MAX_EXPANSIONS = 30_000  # states a search may expand (about 20 s here) before it gives up
 MARGINS_DEG = (0.1, 0.3, 1.0)  # margins to the base limit tried in turn (attitude_route)
-BIN_DEG = 0.25  # Psi0 bin width of a search state
+BIN_DEG = (0.25, 1.0)  # Psi0 bin width of a search state: BIN_SHARE of the practical range, within these
+BIN_SHARE = 1 / 50
+LIMIT_MARGIN_DEG = 0.5  # how far inside its range the search, the cut and the merge keep a joint
+MERGE_THETA_DEG = 2.0  # how close to the cut's configuration a merged segment must arrive, per joint
 
 
 class SearchBudgetExceeded(Exception):
@@ -81,7 +86,7 @@ def regular(kin: Kinematics, Jg, sigma_floor: float, det_sign: float) -> np.ndar
     both sides of the singular surface can each have a comfortable sigma_min while the straight
     motion between them crosses sigma = 0; the sign test keeps the whole search on the start's
     side."""
-    ok = np.linalg.svd(Jg, compute_uv=False)[..., -1] >= sigma_floor
+    ok = smallest_singular_value(Jg) >= sigma_floor
     if det_sign != 0.0:
         ok &= kin.kind.det_sign(Jg) == det_sign
     return ok
@@ -101,13 +106,20 @@ def _pose_delta(target, pose):
 
 
 def integrate_straight(kin: Kinematics, theta0, psi00, a, b, *, steps: int):
-    """RK4 of (theta, Psi0) along straight segments a -> b[j] (batched over j), in ``steps``.
+    """RK4 of (theta, Psi0) along straight segments a -> b[j] (batched over j), in ``steps``
+    (compiled, rsplan.edge_kernel.straight, where the chain's kind has a kernel).
 
     Returns theta (k, steps+1, n), psi0 (k, steps+1).
     """
     b = np.atleast_2d(b)
     k = len(b)
     dxi = (b - a[None, :]) / steps
+    if kin.kind.edge_kernel is not None and edge_kernel.available():
+        return edge_kernel.straight(np.ascontiguousarray(theta0, dtype=float), float(psi00),
+                                    np.ascontiguousarray(dxi, dtype=float), int(steps),
+                                    edge_kernel.MODE_CODES[kin.redundancy],
+                                    *edge_kernel.constants(kin, kin.kind.edge_kernel, NULL_DAMPING, LIMIT_ZONE,
+                                                           LIMIT_GAIN))
     th = np.broadcast_to(theta0, (k, kin.n)).copy()
     ps = np.full(k, float(psi00))
     ths, pss = [th.copy()], [ps.copy()]
@@ -138,7 +150,9 @@ class _States:
     def order(self, g: float, peak: float) -> tuple:
         return (peak, g) if self.objective == "peak" else (g, peak)
 
-    def push(self, cell, th, ps, g, peak, parent):
+    def push(self, cell, th, ps, g, peak, parent, hh: float | None = None):
+        """Store the state unless its (cell, bin) holds a better one; ``hh`` its heuristic (computed
+        here when not given)."""
         key = (cell, int(np.floor((ps - self.lo) / self.bin_width)))
         old = self.best.get(key)
         if old is not None and self.order(self.g[old], self.peak[old]) <= self.order(g, peak):
@@ -151,7 +165,8 @@ class _States:
         self.peak.append(peak)
         self.parent.append(parent)
         self.best[key] = nid
-        hh = float(self.h(np.array(cell))[0])
+        if hh is None:
+            hh = float(self.h(np.array(cell))[0])
         f = (peak, g + hh) if self.objective == "peak" else (g + hh, peak)
         heapq.heappush(self.heap, (f, self.counter, nid, key))
         self.counter += 1
@@ -164,38 +179,76 @@ class _States:
         return out[::-1]
 
 
-def _edges(kin: Kinematics, grid: GridSpec, free: np.ndarray, cell, th, ps, lo, hi, step_cost,
+def within_ranges(kin: Kinematics, theta, margin: float = None) -> np.ndarray:
+    """(...) the configurations (continuous angles, as integrated) inside every joint range by
+    ``margin`` rad (default LIMIT_MARGIN_DEG: the search and the cut integrate coarsely, and the
+    exact trajectory must not then touch an end the coarse steps missed)."""
+    ranges = kin.chain.joint_ranges
+    if ranges is None:
+        return np.ones(np.shape(theta)[:-1], dtype=bool)
+    m = np.radians(LIMIT_MARGIN_DEG) if margin is None else margin
+    return np.all((theta >= ranges[:, 0] + m) & (theta <= ranges[:, 1] - m), axis=-1)
+
+
+def _edges(kin: Kinematics, grid: GridSpec, free: np.ndarray, cells, th, ps, lo, hi, step_cost,
            sigma_floor: float, det_sign: float):
-    """The states reachable from (cell, theta, Psi0) in one step to a free neighbour: the edge
-    integrated with the midpoint rule, kept while Psi0 stays in [lo, hi] at its midpoint and
-    end, theta pulled back onto the neighbour's centre at fixed Psi0 (one Newton step), and
-    the stored configuration regular (:func:`regular`). Returns (cells, costs, theta, psi0)."""
+    """The states reachable in one step to a free neighbour from states (cells (K, 3), theta
+    (K, n), Psi0 (K,)), all edges at once: each integrated with the midpoint rule, kept while
+    Psi0 stays in [lo, hi] and the joints inside their ranges at its midpoint and end, theta
+    pulled back onto the neighbour's centre at fixed Psi0 (one Newton step), and the stored
+    configuration regular (:func:`regular`) and inside the ranges. Returns (parent index (m,),
+    cells (m, 3), costs (m,), theta (m, n), psi0 (m,))."""
     shape = np.asarray(grid.shape)
-    nb = np.asarray(cell) + OFFSETS
+    k = len(cells)
+    nb = (cells[:, None, :] + OFFSETS[None]).reshape(-1, 3)
+    parent = np.repeat(np.arange(k), len(OFFSETS))
+    costs = np.tile(step_cost, k)
     ok = np.all((nb >= 0) & (nb < shape), axis=1)
-    nb, costs = nb[ok], step_cost[ok]
-    okf = free[nb[:, 0], nb[:, 1], nb[:, 2]]
-    nb, costs = nb[okf], costs[okf]
+    ok[ok] = free[nb[ok, 0], nb[ok, 1], nb[ok, 2]]
+    nb, parent, costs = nb[ok], parent[ok], costs[ok]
     if len(nb) == 0:
-        return None
-    cen = grid.centre_of(cell)
+        return parent, nb, costs, np.zeros((0, kin.n)), np.zeros(0)
     targets = grid.centre_of(nb)
-    dxi = targets - cen
-    k1t, k1p = _joint_rates(kin, th, ps, dxi)
-    mt, mp = th + k1t / 2, ps + k1p / 2
+    dxi = targets - grid.centre_of(cells)[parent]
+    th0, ps0 = th[parent], ps[parent]
+    k1t, k1p = _joint_rates(kin, th0, ps0, dxi)
+    mt, mp = th0 + k1t / 2, ps0 + k1p / 2
     k2t, k2p = _joint_rates(kin, mt, mp, dxi)
-    nth, nps = th + k2t, ps + k2p
-    good = (mp >= lo) & (mp <= hi) & (nps >= lo) & (nps <= hi)
-    if not np.any(good):
-        return None
-    nb, costs, nth, nps, targets = nb[good], costs[good], nth[good], nps[good], targets[good]
-    J = jacobians(kin, nth, nps)
-    nth = nth + kin.kind.correct(J.J_theta, _pose_delta(targets, forward(kin, nth, nps)))
+    nth, nps = th0 + k2t, ps0 + k2p
+    good = (mp >= lo) & (mp <= hi) & (nps >= lo) & (nps <= hi) & within_ranges(kin, mt) & within_ranges(kin, nth)
+    nb, parent, costs, nth, nps, targets = nb[good], parent[good], costs[good], nth[good], nps[good], targets[good]
+    if len(nb) == 0:
+        return parent, nb, costs, nth, nps
+    nth = nth + kin.kind.correct(theta_jacobian(kin, nth, nps), _pose_delta(targets, forward(kin, nth, nps)))
+    # Judge the state that is stored: the configuration after the pull-back.
+    keep = within_ranges(kin, nth)
     if sigma_floor > 0:
-        # Judge the state that is stored: the configuration after the pull-back.
-        keep = regular(kin, jacobians(kin, nth, nps).Jg, sigma_floor, det_sign)
-        nb, costs, nth, nps = nb[keep], costs[keep], nth[keep], nps[keep]
-    return nb, costs, nth, nps
+        keep &= regular(kin, generalized_jacobian(kin, nth, nps)[0], sigma_floor, det_sign)
+    return parent[keep], nb[keep], costs[keep], nth[keep], nps[keep]
+
+
+def compiled_edges(kin: Kinematics, grid: GridSpec, free: np.ndarray, step_cost, lo: float, hi: float,
+                   sigma_floor: float, det_sign: float):
+    """One state's edges by the compiled kernel (rsplan.edge_kernel), as a function of (cell,
+    theta, psi0) returning what :func:`_edges` returns; None where the chain's kind has no kernel
+    or numba is missing (the search then uses :func:`_edges`)."""
+    if kin.kind.edge_kernel is None or not edge_kernel.available():
+        return None
+    fn = edge_kernel.edges_fn()
+    k = edge_kernel.constants(kin, kin.kind.edge_kernel, NULL_DAMPING, LIMIT_ZONE, LIMIT_GAIN)
+    beta, T, signs, inertias, hA, hB, vm, kernel, avoid, ranges, reach, damping, zone, gain = k
+    const = (np.ascontiguousarray(free, dtype=np.bool_), np.asarray(grid.shape, np.int64),
+             np.asarray(grid.size, float), np.asarray(grid.cell_size, float),
+             np.ascontiguousarray(OFFSETS, dtype=np.int64), float(lo), float(hi), float(sigma_floor), float(det_sign),
+             float(np.radians(LIMIT_MARGIN_DEG)), beta, T, signs, inertias, hA, hB, vm, float(kin.chain.ee_offset),
+             kernel, edge_kernel.MODE_CODES[kin.redundancy], avoid, ranges, reach, damping, zone, gain)
+    step_cost = np.asarray(step_cost, float)
+
+    def edges(cell, theta, psi0):
+        idx, nth, nps = fn(np.asarray(cell, np.int64), np.ascontiguousarray(theta, dtype=float), float(psi0), *const)
+        return np.asarray(cell)[None, :] + OFFSETS[idx], step_cost[idx], nth, nps
+
+    return edges
 
 
 def _seed(kin, grid, st: _States, cells, start, theta0, psi0_start, lo, hi, scale):
@@ -209,14 +262,43 @@ def _seed(kin, grid, st: _States, cells, start, theta0, psi0_start, lo, hi, scal
                     float(np.linalg.norm((cen - start) * scale)), float(np.max(np.abs(ps - psi0_start))), -1)
 
 
+def _heuristic(grid: GridSpec, metric, goal, g_cells, g_cost):
+    """The search's heuristic: the octile distance to the nearest goal attach cell plus its
+    attach cost on a cube metric (else the straight distance to the goal), per cell (k, 3),
+    each cell's computed once."""
+    cube = bool(np.allclose(metric, metric[0], rtol=1e-12))
+    goal_pts = g_cells * metric
+    gp = ((goal + np.asarray(grid.size) / 2) / grid.cell_size - 0.5) * metric
+
+    def h_of(cells):
+        pts = np.atleast_2d(cells) * metric
+        if not cube:
+            return np.linalg.norm(pts - gp, axis=-1)
+        return np.min(octile(pts[:, None, :] - goal_pts[None], metric[0]) + g_cost[None], axis=1)
+
+    known = np.full(grid.shape, np.nan)
+
+    def h(cells):
+        cells = np.atleast_2d(cells)
+        out = known[cells[:, 0], cells[:, 1], cells[:, 2]]
+        new = np.isnan(out)
+        if new.any():
+            out[new] = h_of(cells[new])
+            known[cells[new, 0], cells[new, 1], cells[new, 2]] = out[new]
+        return out
+
+    return h
+
+
 def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, start, theta0,
                    psi0_start: float, goal, bounds: tuple[float, float], *, margin: float,
                    bin_width: float, objective: str = "length", sigma_floor: float = SIGMA_FLOOR,
-                   max_expansions: int = MAX_EXPANSIONS) -> AttitudePath | None:
+                   max_expansions: int = MAX_EXPANSIONS, compiled: bool = True) -> AttitudePath | None:
     """A* over (cell, Psi0 bin) from the exact start state to the exact goal pose.
 
     States whose configuration has a smallest singular value of J_g below ``sigma_floor`` are
-    not entered: the search routes around dynamic singularities.
+    not entered: the search routes around dynamic singularities. Each state's edges come from
+    the compiled kernel (rsplan.edge_kernel) where there is one, unless ``compiled`` is False.
     """
     lo, hi = bounds[0] + margin, bounds[1] - margin
     if not lo <= psi0_start <= hi:
@@ -224,7 +306,6 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
     det_sign = start_side(kin, theta0, psi0_start)
     rho = psi_scale(grid)
     metric = np.array([grid.cell_size[0], grid.cell_size[1], grid.cell_size[2] * rho])
-    cube = bool(np.allclose(metric, metric[0], rtol=1e-12))
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
 
@@ -233,21 +314,14 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
     if len(s_cells) == 0 or len(g_cells) == 0:
         return None
     goal_cost = {tuple(c): float(x) for c, x in zip(g_cells, g_cost)}
-    goal_pts = g_cells * metric
     step_cost = np.linalg.norm(OFFSETS * metric, axis=1)
-
-    def h(cells):
-        pts = np.atleast_2d(cells) * metric
-        if not cube:
-            gp = ((goal + np.asarray(grid.size) / 2) / grid.cell_size - 0.5) * metric
-            return np.linalg.norm(pts - gp, axis=-1)
-        return np.min(octile(pts[:, None, :] - goal_pts[None], metric[0]) + g_cost[None], axis=1)
-
+    h = _heuristic(grid, metric, goal, g_cells, g_cost)
     st = _States(lo, bin_width, objective, h)
     _seed(kin, grid, st, s_cells, start, theta0, psi0_start, lo, hi, np.array([1.0, 1.0, rho]))
     closed = set()
     expanded = 0
     best_goal, best_f, best_goal_state = -1, None, None
+    fast = compiled_edges(kin, grid, free, step_cost, lo, hi, sigma_floor, det_sign) if compiled else None
     while st.heap:
         f, _, nid, key = heapq.heappop(st.heap)
         if st.best.get(key) != nid or key in closed:
@@ -260,22 +334,22 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
             if best_goal < 0:
                 raise SearchBudgetExceeded(expanded - 1)
             break  # keep the best path found so far (optimal only when the heap ran dry)
-        cell = st.cell[nid]
-        th, ps, g, peak = st.theta[nid], st.psi[nid], st.g[nid], st.peak[nid]
+        cell, th, ps, g, peak = st.cell[nid], st.theta[nid], st.psi[nid], st.g[nid], st.peak[nid]
         if cell in goal_cost:
             # Finish with the straight attach segment to the exact goal.
             ths_, pss_ = integrate_straight(kin, th, ps, grid.centre_of(cell), goal[None], steps=4)
-            if np.all((pss_ >= lo) & (pss_ <= hi)):
+            if np.all((pss_ >= lo) & (pss_ <= hi)) and np.all(within_ranges(kin, ths_)):
                 fg = st.order(g + goal_cost[cell], max(peak, float(np.max(np.abs(pss_ - psi0_start)))))
                 if best_f is None or fg < best_f:
                     best_goal, best_f = nid, fg
                     best_goal_state = (ths_[0, -1], float(pss_[0, -1]))
-        edges = _edges(kin, grid, free, cell, th, ps, lo, hi, step_cost, sigma_floor, det_sign)
-        if edges is None:
-            continue
-        for c, cst, t_, p_ in zip(*edges):
-            st.push(tuple(int(x) for x in c), t_, float(p_), g + float(cst), max(peak, abs(float(p_) - psi0_start)),
-                    nid)
+        if fast is not None:
+            cells, costs, nth, nps = fast(cell, th, ps)
+        else:
+            _, cells, costs, nth, nps = _edges(kin, grid, free, np.array([cell]), th[None], np.array([ps]), lo, hi,
+                                               step_cost, sigma_floor, det_sign)
+        for c, cst, t_, p_, hh in zip(cells.tolist(), costs.tolist(), nth, nps.tolist(), h(cells).tolist()):
+            st.push(tuple(c), t_, p_, g + cst, max(peak, abs(p_ - psi0_start)), nid, hh)
     if best_goal < 0:
         return None
     chain = st.chain_to(best_goal)
@@ -317,9 +391,10 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
         ths, pss = integrate_straight(kin, th, ps, pts[i], pts[cand], steps=steps)
         # Keep the cut's base attitude close to the searched path's at the point it jumps to:
         # the rest of the path was found feasible from that attitude, and Psi0 is path-dependent.
-        ok = np.all((pss >= lo) & (pss <= hi), axis=1) & (np.abs(pss[:, -1] - path.psi0[cand]) <= margin)
+        ok = (np.all((pss >= lo) & (pss <= hi), axis=1) & (np.abs(pss[:, -1] - path.psi0[cand]) <= margin)
+              & np.all(within_ranges(kin, ths), axis=1))
         if sigma_floor > 0 and ok.any():
-            reg = regular(kin, jacobians(kin, ths[ok], pss[ok]).Jg, sigma_floor, det_sign)
+            reg = regular(kin, generalized_jacobian(kin, ths[ok], pss[ok])[0], sigma_floor, det_sign)
             ok[np.flatnonzero(ok)] = np.all(reg, axis=1)
         if not ok.any():
             ok[cand == i + 1] = True
@@ -331,6 +406,49 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
     return cut, th, ps
 
 
+def merge_segments(kin: Kinematics, an: Annulus, corners, keep, theta0, psi0: float, bounds, *, margin: float,
+                   pgrs_range, sigma_floor: float = SIGMA_FLOOR, step_m: float = 0.01) -> np.ndarray:
+    """Fewer straight segments through ``corners`` (k, 3) (a cut path; ``keep`` (k,) marks the
+    corners that must stay, the via poses and the goal): from each corner, the farthest later
+    one, up to the next kept corner, that a straight segment reaches inside the continuous
+    PGRS[pgrs_range] with Psi0 inside [lo + margin, hi - margin] of ``bounds``, the joints inside
+    their ranges and J_g regular all along, integrated from the state reached so far, and that
+    it arrives at in nearly the state the cut path arrives in (Psi0 within ``margin``, each joint
+    within MERGE_THETA_DEG: the configuration at a pose depends on the path behind it, and the
+    rest of the cut path was found feasible from the cut's). The corners are returned as they
+    were when a step of the cut itself no longer qualifies from the merged state."""
+    pts = np.asarray(corners, dtype=float)
+    ref_th, ref_ps = [np.asarray(theta0, float)], [float(psi0)]
+    for p0, p1 in zip(pts[:-1], pts[1:]):  # the cut's own states at its corners
+        L = float(np.hypot(*(p1[:2] - p0[:2])) + abs(p1[2] - p0[2]))
+        ths, pss = integrate_straight(kin, ref_th[-1], ref_ps[-1], p0, p1[None], steps=int(max(4, np.ceil(L / step_m))))
+        ref_th.append(ths[0, -1])
+        ref_ps.append(float(pss[0, -1]))
+    ref_th, ref_ps = np.array(ref_th), np.array(ref_ps)
+    lo, hi = bounds[0] + margin, bounds[1] - margin
+    det_sign = start_side(kin, theta0, psi0)
+    out, i, th, ps = [0], 0, ref_th[0], ref_ps[0]
+    while i < len(pts) - 1:
+        stop = next(k for k in range(i + 1, len(pts)) if keep[k])
+        cand = np.arange(i + 1, stop + 1)
+        vis = segments_in_pgrs(an, np.broadcast_to(pts[i], (len(cand), 3)), pts[cand], *pgrs_range)
+        length = np.max(np.hypot(*(pts[cand, :2] - pts[i, :2]).T) + np.abs(pts[cand, 2] - pts[i, 2]))
+        ths, pss = integrate_straight(kin, th, ps, pts[i], pts[cand], steps=int(max(4, np.ceil(length / step_m))))
+        ok = (vis & np.all((pss >= lo) & (pss <= hi), axis=1) & np.all(within_ranges(kin, ths), axis=1)
+              & (np.abs(pss[:, -1] - ref_ps[cand]) <= margin)
+              & np.all(np.abs(ths[:, -1] - ref_th[cand]) <= np.radians(MERGE_THETA_DEG), axis=1))
+        if sigma_floor > 0 and ok.any():
+            reg = regular(kin, generalized_jacobian(kin, ths[ok], pss[ok])[0], sigma_floor, det_sign)
+            ok[np.flatnonzero(ok)] = np.all(reg, axis=1)
+        if not ok.any():
+            return pts  # the merged state has drifted from the cut's: keep the cut
+        j_idx = int(np.max(np.flatnonzero(ok)))
+        th, ps = ths[j_idx, -1], float(pss[j_idx, -1])
+        i = int(cand[j_idx])
+        out.append(i)
+    return pts[out]
+
+
 @dataclass(frozen=True)
 class Rerouted:
     """An attitude-aware path: its corners, the exact trajectory, the states expanded."""
@@ -338,6 +456,14 @@ class Rerouted:
     waypoints: np.ndarray
     trajectory: Trajectory
     expanded: int
+
+
+def bin_width(practical) -> float:
+    """The Psi0 bin of a search state, rad: a fiftieth of the practical range, within BIN_DEG
+    (0.25 deg for a narrow range; 1 deg over 50 deg, where finer bins multiplied the states a
+    light-base reach expanded by 6 and found no better path)."""
+    lo, hi = np.radians(BIN_DEG)
+    return float(np.clip((practical[1] - practical[0]) * BIN_SHARE, lo, hi))
 
 
 def _legs(kin, grid, free, an, stops, practical, clock, margin, *, theta0, psi0, objective, floor):
@@ -348,7 +474,7 @@ def _legs(kin, grid, free, an, stops, practical, clock, margin, *, theta0, psi0,
     expanded = 0
     for a, b in zip(stops[:-1], stops[1:]):
         path = attitude_astar(kin, grid, free, an, a, theta, psi, b, practical, margin=margin,
-                              bin_width=np.radians(BIN_DEG), objective=objective, sigma_floor=floor)
+                              bin_width=bin_width(practical), objective=objective, sigma_floor=floor)
         clock.lap("attitude_search")
         if path is None:
             raise _NoPath
@@ -375,7 +501,8 @@ def attitude_route(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
                    theta0, psi0: float, timing, objective: str = "length",
                    sigma_min: float = 0.0) -> Rerouted | None:
     """Attitude-aware legs through ``stops`` (:func:`attitude_astar`, :func:`cut_with_attitude`),
-    re-integrated exactly with ``timing`` (a task's [timing]); the margin grows through
+    re-integrated exactly with ``timing`` (a task's [timing], by the quintic: the base attitude
+    along a path does not depend on the timing law); the margin grows through
     :data:`MARGINS_DEG` until the exact prediction stays inside the practical range. With a
     singular-value margin (``sigma_min`` > 0) the search and the cut enter no configuration below
     it, and the exact trajectory must keep it too. ``clock.lap`` times "attitude_search",
@@ -391,13 +518,18 @@ def attitude_route(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         expanded += n
         if corners is None:
             continue
-        waypoints = np.array(corners)
-        try:
-            traj = timed_trajectory(kin, waypoints, timing, theta0, psi0)
-        except (SingularityError, JointLimitError):
+        corners = np.array(corners)
+        keep = np.array([any(np.array_equal(c, s) for s in stops[1:]) for c in corners])
+        merged = merge_segments(kin, an, corners, keep, theta0, psi0, practical, margin=np.radians(margin_deg) / 2,
+                                pgrs_range=practical, sigma_floor=floor)
+        clock.lap("segments")
+        for waypoints in ([merged, corners] if len(merged) < len(corners) else [corners]):
+            try:
+                traj = timed_trajectory(kin, waypoints, timing, theta0, psi0)
+            except (SingularityError, JointLimitError):
+                clock.lap("integration")
+                continue
             clock.lap("integration")
-            continue
-        clock.lap("integration")
-        if traj.inside(practical) and traj.keeps_margin(sigma_min):
-            return Rerouted(waypoints, traj, expanded)
+            if traj.inside(practical) and traj.keeps_margin(sigma_min):
+                return Rerouted(waypoints, traj, expanded)
     return None

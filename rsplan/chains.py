@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import constraints, limits
+from . import edge_kernel as kernels
 from .ik import elbow_of
 from .kinematics import Kinematics, kinematics_of
 from .model import Chain
@@ -77,10 +78,12 @@ class ChainKind(ABC):
 
     name: str = ""
     redundant: bool = False  # J_g has a null space; the report names its resolution
+    edge_kernel: int | None = None  # how rsplan.edge_kernel inverts J_g for this kind (None: no kernel)
 
     @abstractmethod
-    def rates(self, Jg, Jbm_psi, xi_dot, mode: str) -> np.ndarray:
-        """(..., n) joint rates for task rates xi_dot (..., 3), given J_g (..., 3, n) and J_bm_psi."""
+    def rates(self, Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:
+        """(..., n) joint rates for task rates xi_dot (..., 3), given J_g (..., 3, n) and J_bm_psi;
+        ``push`` the joint-limit term of a null space (rsplan.redundancy.pinv_rates)."""
 
     @abstractmethod
     def correct(self, J_theta, err) -> np.ndarray:
@@ -119,8 +122,9 @@ class ClosedForm3(ChainKind):
     """3 joints: square J_g, two elbow branches, cell rules on the start's branch."""
 
     name = "planar, 3 joints: closed form"
+    edge_kernel = kernels.SQUARE
 
-    def rates(self, Jg, Jbm_psi, xi_dot, mode):
+    def rates(self, Jg, Jbm_psi, xi_dot, mode, push=None):
         return inverse_rates(Jg, xi_dot)
 
     def correct(self, J_theta, err):
@@ -169,9 +173,10 @@ class Redundant(ChainKind):
 
     name = "planar, redundant: certified"
     redundant = True
+    edge_kernel = kernels.RIGHT_INVERSE
 
-    def rates(self, Jg, Jbm_psi, xi_dot, mode):
-        return pinv_rates(Jg, Jbm_psi, xi_dot, mode)
+    def rates(self, Jg, Jbm_psi, xi_dot, mode, push=None):
+        return pinv_rates(Jg, Jbm_psi, xi_dot, mode, push)
 
     def correct(self, J_theta, err):
         return (np.linalg.pinv(J_theta) @ np.asarray(err, dtype=float)[..., None])[..., 0]
@@ -198,6 +203,7 @@ class Deficient(Redundant):
 
     name = "planar, 2 joints"
     redundant = False
+    edge_kernel = None
 
     def limits_membership(self, grid, kin, an, psi0):
         return {"base_attitude_deg": float(np.degrees(psi0)), "cells_tested": 0,
@@ -214,6 +220,12 @@ def kind_of(n: int) -> ChainKind:
     return REDUNDANT if n > 3 else DEFICIENT
 
 
-def make_kinematics(chain: Chain, redundancy: str = "pinv") -> Kinematics:
-    """The kinematics of ``chain`` with its kind, joint rates resolved by ``redundancy``."""
-    return kinematics_of(chain, kind_of(chain.n), redundancy)
+def make_kinematics(chain: Chain, redundancy: str = "pinv", avoid_limits: bool = False) -> Kinematics:
+    """The kinematics of ``chain`` with its kind, joint rates resolved by ``redundancy`` ("auto":
+    the base held steadiest where there is a null space) and, where there is a null space and
+    a limited joint, ``avoid_limits`` (rsplan.redundancy)."""
+    kind = kind_of(chain.n)
+    if redundancy == "auto":
+        redundancy = "min_base_rotation" if kind.redundant else "pinv"
+    avoid = bool(avoid_limits and kind.redundant and chain.joint_ranges is not None)
+    return kinematics_of(chain, kind, redundancy, avoid)

@@ -26,7 +26,7 @@ from .model import Chain, VirtualManipulator, virtual_manipulator
 if TYPE_CHECKING:  # the kinds sit above this module (rsplan.chains imports it)
     from .chains import ChainKind
 
-MODES = ("pinv", "min_base_rotation")  # joint-rate resolutions of a redundant chain (rsplan.redundancy)
+MODES = ("pinv", "min_base_rotation", "auto")  # joint-rate resolutions of a redundant chain (rsplan.redundancy)
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,8 @@ class Kinematics:
       redundancy: how joint rates are resolved when J_g has a null space, "pinv" or
         "min_base_rotation" (rsplan.redundancy); every integration of this kinematics
         (rsplan.trajectory, rsplan.attitude_search) uses it.
+      avoid_limits: the null space also pushes joints away from their range ends
+        (rsplan.redundancy.limit_push).
     """
 
     chain: Chain
@@ -54,13 +56,14 @@ class Kinematics:
     hB: np.ndarray
     kind: "ChainKind"
     redundancy: str = "pinv"
+    avoid_limits: bool = False
 
     @property
     def n(self) -> int:
         return self.chain.n
 
 
-def kinematics_of(chain: Chain, kind: "ChainKind", redundancy: str = "pinv") -> Kinematics:
+def kinematics_of(chain: Chain, kind: "ChainKind", redundancy: str = "pinv", avoid_limits: bool = False) -> Kinematics:
     """The constants of ``chain`` for batched kinematics. Use :func:`rsplan.chains.make_kinematics`,
     which chooses the kind; this is the part that does not depend on it."""
     if redundancy not in MODES:
@@ -86,7 +89,7 @@ def kinematics_of(chain: Chain, kind: "ChainKind", redundancy: str = "pinv") -> 
     hA = np.einsum("i,ikd,ild->kl", m, w, w)
     hB = -np.einsum("i,ik,il->kl", m, w[..., 0], w[..., 1]) + np.einsum("i,ik,il->kl", m, w[..., 1], w[..., 0])
     return Kinematics(chain=chain, vm=virtual_manipulator(chain), w=w, T=T, hA=hA, hB=hB, kind=kind,
-                      redundancy=redundancy)
+                      redundancy=redundancy, avoid_limits=avoid_limits)
 
 
 def link_angles(kin: Kinematics, theta, psi0) -> np.ndarray:
@@ -210,6 +213,22 @@ def generalized_jacobian(kin: Kinematics, theta, psi0) -> tuple[np.ndarray, np.n
     Jg[..., 1, :] = tx[..., 1:] * chain.signs + tx[..., :1] * Jbm_psi
     Jg[..., 2, :] = chain.signs + Jbm_psi
     return Jg, Jbm_psi
+
+
+def theta_jacobian(kin: Kinematics, theta, psi0) -> np.ndarray:
+    """(..., 3, n) d xi / d theta at fixed Psi0 (the J_theta of :func:`jacobians`), in fewer
+    operations: d p_e / d theta_j = s_j sum_{k >= j} S R(phi_k) vm_k, d Psi_e / d theta_j = s_j."""
+    chain = kin.chain
+    phi = link_angles(kin, theta, psi0)
+    c, s = np.cos(phi), np.sin(phi)
+    v = kin.vm.vectors
+    tx = np.cumsum((c * v[:, 0] - s * v[:, 1])[..., ::-1], axis=-1)[..., ::-1]
+    ty = np.cumsum((s * v[:, 0] + c * v[:, 1])[..., ::-1], axis=-1)[..., ::-1]
+    J = np.empty(phi.shape[:-1] + (3, chain.n))
+    J[..., 0, :] = -ty[..., 1:] * chain.signs
+    J[..., 1, :] = tx[..., 1:] * chain.signs
+    J[..., 2, :] = chain.signs
+    return J
 
 
 def smallest_singular_value(J) -> np.ndarray:

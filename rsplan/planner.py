@@ -18,6 +18,7 @@ a normal value. Errors (a bad model, a bad task) raise.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -45,7 +46,9 @@ from .outcome import (REASON_ATTITUDE, REASON_BUDGET, REASON_EMPTY_RANGE, REASON
 from .route import paper_route
 from .spaces import Spaces, spaces
 from .task import Task
-from .trajectory import JointLimitError, SingularityError, Trajectory, timed_trajectory
+from .toppra_timing import JointLimits, joint_limits
+from .timing_law import timed_trajectory
+from .trajectory import JointLimitError, SingularityError, Trajectory
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,9 @@ class Plan:
       joint_limits: what the joint ranges did (rsplan.domain.LimitsReport); None when no joint
         is limited.
       robot: the compiled model and its names (rsplan.robot), as the sim and recordings read it.
+      timing_limits: the joints' speed, acceleration and torque limits (rsplan.toppra_timing),
+        from the model and the task; the ``limits`` law times the path by them, and a run is
+        judged against them whatever the law.
     """
 
     task: Task
@@ -92,6 +98,7 @@ class Plan:
     constraints: MarginReport | None = None
     joint_limits: LimitsReport | None = None
     robot: Robot | None = None
+    timing_limits: JointLimits | None = None
 
 
 class _Clock:
@@ -201,9 +208,12 @@ class Timed:
     limit_hit: JointLimitError | None = None
 
 
-def timing_stage(task: Task, kin: Kinematics, waypoints) -> Timed:
+def timing_stage(task: Task, kin: Kinematics, waypoints, limits: JointLimits | None = None) -> Timed:
+    """The route timed (the quintic, unless ``limits`` are given for the ``limits`` law, whose
+    segments then last whole physics steps of the task's [sim])."""
     try:
-        return Timed(timed_trajectory(kin, waypoints, task.timing, task.start_joints, task.start_base_attitude))
+        return Timed(timed_trajectory(kin, waypoints, task.timing, task.start_joints, task.start_base_attitude,
+                                      limits, task.sim.timestep_s))
     except SingularityError as exc:
         return Timed(None, singular=exc)
     except JointLimitError as exc:
@@ -245,6 +255,7 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
                              psi0=task.start_base_attitude, timing=task.timing, objective=task.objective,
                              sigma_min=sigma)
     except SearchBudgetExceeded as exc:
+        clock.lap("attitude_search")
         return refused(REASON_BUDGET, f"{exc}; no verdict on whether a path keeps the base inside {box}",
                        expanded=expanded + exc.expanded)
     if alt is not None:
@@ -267,8 +278,30 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
 # --- the pipeline ----------------------------------------------------------------------------------
 
 
+def law_stage(task: Task, kin: Kinematics, outcome: Outcome, tlimits: JointLimits) -> Outcome:
+    """The path found, re-timed by the ``limits`` law (rsplan.toppra_timing): the same joint
+    path, so the same base attitude, in the least time the joint limits allow. A path the
+    re-integration finds singular or past a joint end (it lay on the edge) is refused for that."""
+    if task.timing.law != "limits" or outcome.trajectory is None:
+        return outcome
+    try:
+        timed = timing_stage(task, kin, outcome.waypoints, tlimits)
+    except TaskError as exc:  # raised where the task's file name is not known
+        raise TaskError(f"{task.source}: {exc}") from None
+    if timed.singular is not None:
+        return refused(REASON_SINGULAR, f"timed by the joint limits: {timed.singular}", waypoints=outcome.waypoints,
+                       expanded=outcome.expanded)
+    if timed.limit_hit is not None:
+        return refused(REASON_JOINT_LIMIT, f"timed by the joint limits: {timed.limit_hit}",
+                       waypoints=outcome.waypoints, expanded=outcome.expanded)
+    return dataclasses.replace(outcome, trajectory=timed.trajectory)
+
+
 def _check_samples(task: Task, segments: int):
-    """The whole path's trajectory samples against their budget, before they are integrated."""
+    """The whole path's trajectory samples against their budget, before they are integrated (the
+    ``limits`` law checks its own, once the durations are known: rsplan.trajectory)."""
+    if task.timing.law == "limits":
+        return
     n = segments * budget.samples_per_segment(task.timing.segment_duration_s, task.timing.interval_s)
     if n > budget.MAX_SAMPLES:
         raise TaskError(f"{task.source}: timing.interval_s: "
@@ -283,7 +316,8 @@ def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> L
 
 
 def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | None, Eq41Search | None]:
-    """Stages 4-7, from the ranges to the outcome."""
+    """Stages 4-7, from the ranges to the outcome, every candidate path timed by the quintic (the
+    base attitude along a path, Eq. 53, does not depend on its timing: :func:`law_stage`)."""
     if ends.refusal is not None:
         return ends.refusal, None, None
     attitudes = sp.practical_attitudes if sp is not None else task.grid.base_attitudes(*ends.practical)
@@ -313,8 +347,9 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55): the stages of the module docstring."""
     clock = _Clock()
     chain, robot = load_task_model(task)
-    kin = make_kinematics(chain, redundancy=task.timing.redundancy)
+    kin = make_kinematics(chain, redundancy=task.timing.redundancy, avoid_limits=task.timing.avoid_joint_limits)
     an = annulus(kin)
+    tlimits = joint_limits(robot, chain, task.timing, task.source, required=task.timing.law == "limits")
     clock.lap("model")
     ends = ranges_stage(task, kin, an)
     clock.lap("ranges")
@@ -326,6 +361,8 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     if limits is not None and with_cross_check:
         clock.lap("cross_check")
     outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock)
+    outcome = law_stage(task, kin, outcome, tlimits)
+    clock.lap("timing_law")
     margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))
     limits = dom.limits if dom is not None else limits
     if outcome.trajectory is not None:
@@ -335,4 +372,5 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                 start_pose=ends.stops[0], goal_pose=ends.stops[-1], start_ranges=ends.start_ranges,
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
                 trajectory=outcome.trajectory, timings_s=dict(clock.times), search_expanded=outcome.expanded,
-                cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot)
+                cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
+                timing_limits=tlimits)

@@ -22,18 +22,39 @@ alike. Two resolutions (``[timing] redundancy`` in the task file):
   exactly either way, and theta_dot stays linear in xi_dot, so the system stays driftless
   (rsplan.drift: the timing law still cannot steer the base).
 
-For n = 3 both modes are Eq. 55 itself (there is no null space). Which formula a chain uses is
+- ``"auto"`` (the default): ``"min_base_rotation"`` for a chain with a null space (the base held
+  steadiest), Eq. 55 without one.
+
+**Joint limits** (``[timing] avoid_joint_limits``, on by default; it acts only on a redundant
+chain with limited joints): a second null-space term pushes each joint away from the end of its
+range it is near. A joint is pushed once it is in the outer quarter of its half-range, with the
+activation a_k = (|theta_k - mid_k| / half_k - 3/4) / (1/4) clipped to [0, 1], along
+g_k = -sign(theta_k - mid_k) a_k^2; the null-space rate asked for is
+y_H = LIMIT_GAIN / L |xi_dot|_L P g (L the Virtual Manipulator's reach, |xi_dot|_L the task rate
+with Psi_e scaled by L), and with w = max_k a_k the base-rotation term yields to it as the
+joints near their ends:
+
+    theta_dot = theta_dot_p + y_H - (1 - w) P c (c . (theta_dot_p + y_H)) / (c^T P c + mu^2).
+
+Both terms are homogeneous of degree one in xi_dot (the joint path does not depend on how fast
+it is travelled), so the system stays driftless. With a one-dimensional null space (4 joints) the
+two terms share one direction: near a limit the limit wins, elsewhere the base.
+
+For n = 3 every mode is Eq. 55 itself (there is no null space). Which formula a chain uses is
 its kind's choice (rsplan.chains): the functions here take arrays, not chains.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from . import edge_kernel
 from .kinematics import MODES, Kinematics, generalized_jacobian
 
 NULL_DAMPING = 0.05  # mu / |J_bm_psi|
+LIMIT_ZONE = 0.75  # a joint is pushed beyond this fraction of its half-range from the middle
+LIMIT_GAIN = 2.0  # null-space joint rate per unit of task rate at full activation, rad per reach
 
-__all__ = ["MODES", "NULL_DAMPING", "inverse_rates", "joint_rates", "pinv_rates"]
+__all__ = ["MODES", "NULL_DAMPING", "inverse_rates", "joint_rates", "limit_push", "pinv_rates"]
 
 
 def inverse_rates(Jg, xi_dot) -> np.ndarray:
@@ -41,23 +62,76 @@ def inverse_rates(Jg, xi_dot) -> np.ndarray:
     return np.linalg.solve(Jg, np.asarray(xi_dot, dtype=float)[..., None])[..., 0]
 
 
-def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str) -> np.ndarray:
+def right_inverse(J) -> np.ndarray:
+    """The Moore-Penrose pseudo-inverse of (..., 3, n) matrices, n >= 3: J^T (J J^T)^-1 where J
+    has full row rank (a 3 x 3 inverse, several times faster than an SVD of each), the SVD
+    pseudo-inverse where J J^T is numerically singular."""
+    J = np.asarray(J, dtype=float)
+    G = J @ np.swapaxes(J, -1, -2)
+    scale = np.trace(G, axis1=-2, axis2=-1)
+    det = np.linalg.det(G)
+    good = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300) ** 3
+    if np.all(good):
+        return np.swapaxes(J, -1, -2) @ np.linalg.inv(G)
+    out = np.linalg.pinv(J)
+    if np.any(good):
+        out[good] = np.swapaxes(J[good], -1, -2) @ np.linalg.inv(G[good])
+    return out
+
+
+def limit_push(theta, ranges) -> tuple[np.ndarray, np.ndarray]:
+    """(g (..., n), w (...)): the push away from the joint-range ends and its activation
+    (module docstring); zero for joints without limits and inside the quarter zone."""
+    theta = np.asarray(theta, dtype=float)
+    lo, hi = ranges[:, 0], ranges[:, 1]
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    mid = np.where(finite, (lo + hi) / 2, 0.0)
+    half = np.where(finite, (hi - lo) / 2, 1.0)
+    d = (theta - mid) / half
+    a = np.where(finite, np.clip((np.abs(d) - LIMIT_ZONE) / (1.0 - LIMIT_ZONE), 0.0, 1.0), 0.0)
+    return -np.sign(d) * a * a, a.max(axis=-1)
+
+
+def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:
     """theta_dot for a J_g (..., 3, n) with a null space: the pseudo-inverse, plus for
-    "min_base_rotation" the damped null-space term of the module docstring."""
+    "min_base_rotation" the damped null-space term of the module docstring, and with ``push``
+    = (g, w, L) the joint-limit term (g, w from :func:`limit_push`; L the reach, m)."""
     xi_dot = np.asarray(xi_dot, dtype=float)
-    pinv = np.linalg.pinv(Jg)
+    pinv = right_inverse(Jg)
     theta_dot = (pinv @ xi_dot[..., None])[..., 0]
+    if mode != "min_base_rotation" and push is None:
+        return theta_dot
+    P = np.eye(Jg.shape[-1]) - pinv @ Jg
+    w = 0.0
+    if push is not None:
+        g, w, reach = push
+        speed = np.sqrt(xi_dot[..., 0] ** 2 + xi_dot[..., 1] ** 2 + (reach * xi_dot[..., 2]) ** 2)
+        theta_dot = theta_dot + (P @ g[..., None])[..., 0] * (LIMIT_GAIN / reach * speed)[..., None]
     if mode == "min_base_rotation":
         c = Jbm_psi
-        P = np.eye(Jg.shape[-1]) - pinv @ Jg
         Pc = (P @ c[..., None])[..., 0]
         cPc = np.sum(c * Pc, axis=-1)
         mu2 = (NULL_DAMPING ** 2) * np.sum(c * c, axis=-1)
         r = np.sum(c * theta_dot, axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):
-            k = np.where(cPc + mu2 > 0, r / (cPc + mu2), 0.0)
+            k = np.where(cPc + mu2 > 0, r / (cPc + mu2), 0.0) * (1.0 - w)
         theta_dot = theta_dot - Pc * k[..., None]
     return theta_dot
+
+
+_CONSTANTS: dict = {}
+
+
+def _constants(kin: Kinematics) -> tuple:
+    """The kernel's constants of ``kin`` (rsplan.edge_kernel.constants), computed once per chain."""
+    key = id(kin)
+    hit = _CONSTANTS.get(key)
+    if hit is None or hit[0] is not kin:
+        if len(_CONSTANTS) > 64:
+            _CONSTANTS.clear()
+        hit = (kin, edge_kernel.constants(kin, kin.kind.edge_kernel, NULL_DAMPING, LIMIT_ZONE, LIMIT_GAIN))
+        _CONSTANTS[key] = hit
+    return hit[1]
 
 
 def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *, with_sigma: bool = True):
@@ -70,8 +144,18 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *
     mode = kin.redundancy if mode is None else mode
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
+    if kin.kind.redundant and np.ndim(theta) == 1 and edge_kernel.available() and mode in edge_kernel.MODE_CODES:
+        # One state (the exact integrators' right-hand side): the compiled kernel, ~1 ms -> ~10 us.
+        td, pd, sigma = edge_kernel.joint_rates_one(
+            np.ascontiguousarray(theta, dtype=float), float(psi0), np.ascontiguousarray(xi_dot, dtype=float),
+            edge_kernel.MODE_CODES[mode], *_constants(kin))
+        return td, float(pd), (float(sigma) if with_sigma else None)
     Jg, Jbm_psi = generalized_jacobian(kin, theta, psi0)
-    theta_dot = kin.kind.rates(Jg, Jbm_psi, xi_dot, mode)
+    push = None
+    if kin.avoid_limits:
+        g, w = limit_push(theta, kin.chain.joint_ranges)
+        push = (g, w, float(kin.vm.lengths.sum()))
+    theta_dot = kin.kind.rates(Jg, Jbm_psi, xi_dot, mode, push)
     sigma = np.linalg.svd(Jg, compute_uv=False)[..., -1] if with_sigma else None
     psi_dot = np.sum(Jbm_psi * theta_dot, axis=-1)
     return theta_dot, psi_dot, sigma

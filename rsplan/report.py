@@ -22,6 +22,37 @@ def _ranges(rs):
     return [[_deg(lo), _deg(hi)] for lo, hi in rs]
 
 
+def _segment(s) -> dict:
+    """One segment: its extent and duration; the quintic's coefficients (Eq. 37), or for the
+    ``limits`` law the limit that binds it (rsplan.toppra_timing)."""
+    out = {"d_linear_m": s.d_linear, "d_angular_deg": _deg(s.d_angular), "duration_s": float(s.profile.duration_s)}
+    coef = s.profile.coefficients
+    out["coefficients"] = None if coef is None else [float(c) for c in coef]
+    binding = getattr(s.profile, "binding", None)
+    if binding is not None:
+        out["binding"] = dict(binding)
+    return out
+
+
+def joint_travel(tr) -> dict:
+    """Each joint's travel along the path (the integral of |theta_dot|, deg) and its extremes."""
+    travel = np.sum(np.abs(np.diff(tr.theta, axis=0)), axis=0)
+    return {"joint_travel_deg": [_deg(x) for x in travel],
+            "joint_range_used_deg": [[_deg(lo), _deg(hi)] for lo, hi in zip(tr.theta.min(axis=0), tr.theta.max(axis=0))]}
+
+
+def timing_block(p: Plan) -> dict:
+    """The timing law, the joint limits known (model and task) and, for ``limits``, which binds."""
+    t = p.task.timing
+    out = {"law": t.law, "segment_duration_s": None if t.law == "limits" else float(t.segment_duration_s),
+           "interval_s": float(t.interval_s),
+           "joint_limits": None if p.timing_limits is None else p.timing_limits.report()}
+    if p.trajectory is not None and t.law == "limits":
+        kinds = [s.profile.binding["limit"] for s in p.trajectory.segments]
+        out["binding"] = {k: kinds.count(k) for k in sorted(set(kinds))}
+    return out
+
+
 def plan_report(p: Plan) -> dict:
     """The ``plan`` report as a JSON-ready dict."""
     vm = p.kin.vm
@@ -57,14 +88,11 @@ def plan_report(p: Plan) -> dict:
                    "cells": [int(c) for c in g.cells], "base_step_deg": _deg(g.base_step),
                    "cell_size": [float(g.cell_size[0]), float(g.cell_size[1]), _deg(g.cell_size[2])]}
     if p.waypoints is not None:
-        segs = []
-        if p.trajectory is not None:
-            for s in p.trajectory.segments:
-                segs.append({"d_linear_m": s.d_linear, "d_angular_deg": _deg(s.d_angular),
-                             "duration_s": s.profile.duration_s,
-                             "coefficients": [float(c) for c in s.profile.coefficients]})
+        segs = [] if p.trajectory is None else [_segment(s) for s in p.trajectory.segments]
         out["path"] = {"waypoints": [_pose(w) for w in p.waypoints], "segments": segs,
                        "search_expanded": int(p.search_expanded)}
+        if p.trajectory is not None:
+            out["path"].update(duration_s=float(p.trajectory.duration_s), **joint_travel(p.trajectory))
     else:
         out["path"] = None
     if p.trajectory is not None:
@@ -78,11 +106,13 @@ def plan_report(p: Plan) -> dict:
             "samples": int(len(tr.t)),
             "final_position_error_m": pos_err,
             "final_attitude_error_deg": _deg(att_err),
+            "joint_rate_deg_s_max": [_deg(x) for x in np.max(np.abs(tr.theta_dot), axis=0)],
         }
     else:
         out["predicted"] = None
     for key in ("constraints", "joint_limits", "cross_check", "eq41"):
         block = getattr(p, key)
         out[key] = None if block is None else block.report()
+    out["timing"] = timing_block(p)
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
     return out

@@ -23,6 +23,7 @@ from .robot import RobotSpec
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper planner
 OBJECTIVES = ("length", "peak")
+LAWS = ("quintic", "limits")  # [timing] law
 VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
 MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
 MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
@@ -35,15 +36,25 @@ class TimingSpec:
     """[timing]: quintic profile per segment (Eq. 37-39), and how joint rates follow the path.
 
     Attributes:
-      redundancy: for chains with more than 3 joints, "pinv" (J_g's pseudo-inverse, Eq. 55;
-        the default) or "min_base_rotation" (plus a null-space term that cancels the base
-        rotation, rsplan.redundancy). No effect with 3 joints.
+      redundancy: for chains with more than 3 joints, "pinv" (J_g's pseudo-inverse, Eq. 55),
+        "min_base_rotation" (plus a null-space term that cancels the base rotation,
+        rsplan.redundancy) or "auto" (the default: min_base_rotation). No effect with 3 joints.
+      avoid_joint_limits: for chains with more than 3 joints and limited joints, a null-space
+        term that pushes joints away from the ends of their ranges (default on).
+      law: "quintic" (the paper's, Eq. 35-40, per segment of segment_duration_s) or "limits"
+        (each segment as fast as the joints' speed, acceleration and torque limits allow,
+        rsplan.toppra_timing); joint_speed_deg_s, joint_accel_deg_s2: those limits (one value,
+        or one per joint), where the model gives none or to override it.
     """
 
     segment_duration_s: float = 20.0
     interval_s: float = 0.05
     a5: float = 0.0
-    redundancy: str = "pinv"
+    redundancy: str = "auto"
+    avoid_joint_limits: bool = True
+    law: str = "quintic"
+    joint_speed_deg_s: tuple | float | None = None
+    joint_accel_deg_s2: tuple | float | None = None
 
 
 @dataclass(frozen=True)
@@ -129,7 +140,8 @@ _SCHEMA = {
     "limits": {"base_attitude_deg"},
     "path": {"via"},
     "grid": {"size", "cells", "base_step_deg"},
-    "timing": {"segment_duration_s", "interval_s", "a5", "redundancy"},
+    "timing": {"segment_duration_s", "interval_s", "a5", "redundancy", "avoid_joint_limits", "law",
+               "joint_speed_deg_s", "joint_accel_deg_s2"},
     "constraints": {"min_singular_value"},
     "sim": {"integrator", "timestep_s", "model", "kp", "kd", "linear_momentum_tol",
             "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg"},
@@ -328,6 +340,24 @@ def _ends(r: _Reader, data: dict) -> dict:
                 limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via))
 
 
+def _limit(r: _Reader, tt: dict, key: str):
+    """A joint limit of [timing]: one positive number for every joint, or a list of them."""
+    if key not in tt:
+        return None
+    v = tt[key]
+    vals = r.vector(tt, "timing", key) if isinstance(v, list) else [r.number(tt, "timing", key)]
+    if not vals or any(not x > 0 for x in vals):
+        r.fail(f"timing.{key}", f"expected positive values, got {v!r}")
+    return tuple(vals) if isinstance(v, list) else vals[0]
+
+
+def _flag(r: _Reader, table: dict, section: str, key: str, default: bool) -> bool:
+    v = table.get(key, default)
+    if not isinstance(v, bool):
+        r.fail(f"{section}.{key}", f"expected true or false, got {v!r}")
+    return v
+
+
 def _grid(r: _Reader, data: dict) -> GridSpec:
     gt = r.table(data, "grid")
     if not gt:
@@ -351,7 +381,7 @@ def _grid(r: _Reader, data: dict) -> GridSpec:
 
 def _timing(r: _Reader, data: dict) -> TimingSpec:
     tt = r.table(data, "timing")
-    redundancy = tt.get("redundancy", "pinv")
+    redundancy = tt.get("redundancy", "auto")
     if redundancy not in MODES:
         r.fail("timing.redundancy", f"expected one of {', '.join(MODES)}, got {redundancy!r}")
     timing = TimingSpec(
@@ -359,7 +389,13 @@ def _timing(r: _Reader, data: dict) -> TimingSpec:
         interval_s=r.number(tt, "timing", "interval_s", positive=True, default=0.05),
         a5=r.number(tt, "timing", "a5", default=0.0) if "a5" in tt else 0.0,
         redundancy=redundancy,
+        avoid_joint_limits=_flag(r, tt, "timing", "avoid_joint_limits", True),
+        law=tt.get("law", "quintic"),
+        joint_speed_deg_s=_limit(r, tt, "joint_speed_deg_s"),
+        joint_accel_deg_s2=_limit(r, tt, "joint_accel_deg_s2"),
     )
+    if timing.law not in LAWS:
+        r.fail("timing.law", f"expected one of {', '.join(LAWS)}, got {timing.law!r}")
     steps = timing.segment_duration_s / timing.interval_s
     if timing.segment_duration_s > MAX_DURATION_S:
         r.fail("timing.segment_duration_s", f"expected at most {MAX_DURATION_S:g} s, got {timing.segment_duration_s:g}")

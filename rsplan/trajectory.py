@@ -175,7 +175,7 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
     y = np.concatenate([np.asarray(theta0, dtype=float), [float(psi0_start)]])
     ts, ths, psis, sols = [], [], [], []
     n = kin.n
-    events = _limit_events(kin)
+    events = limit_events(kin)
     for idx, seg in enumerate(segments):
         te = seg.profile.duration_s
 
@@ -216,7 +216,7 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
                       sigma_min=sigma, solutions=tuple(sols), kin=kin)
 
 
-def _limit_events(kin: Kinematics):
+def limit_events(kin: Kinematics):
     """solve_ivp events, one per finite end of a joint range: (event, (joint, side, bound))."""
     ranges = kin.chain.joint_ranges
     out = []
@@ -245,7 +245,8 @@ def final_pose_error(traj: Trajectory) -> tuple[float, float]:
 
 
 def timed_trajectory(kin: Kinematics, waypoints, timing, theta0, psi0_start: float) -> Trajectory:
-    """The path through ``waypoints`` timed by ``timing`` (a task's [timing]: quintic per
-    segment, Eq. 37-40) and integrated from (theta0, psi0_start) (Eq. 53-55)."""
+    """The path through ``waypoints`` timed by the quintic of Eq. 37-40 per segment (a task's
+    [timing]) and integrated from (theta0, psi0_start) (Eq. 53-55). rsplan.timing_law chooses
+    between this and the ``limits`` law."""
     segs = timed_segments(waypoints, timing.segment_duration_s, timing.interval_s, timing.a5)
     return integrate(kin, segs, theta0, psi0_start, timing.interval_s)

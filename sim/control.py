@@ -180,12 +180,23 @@ class ControlTable:
     tau_ff: np.ndarray
 
 
+def _step(seg) -> float:
+    """The feedforward grid step of a segment: FF_STEP_S, or for the ``limits`` law (whose path
+    acceleration has a kink at each of TOPP-RA's grid times, rsplan.toppra_timing) an eighth of
+    its smallest grid interval when that is finer (at 10 ms the spline of the feedforward smoothed the
+    kinks, and the light-base arm's joints fell 0.014 deg behind; at an eighth, 1.2e-4 deg)."""
+    knots = getattr(seg.profile, "knots", None)
+    if knots is None:
+        return FF_STEP_S
+    return min(FF_STEP_S, float(np.min(np.diff(knots)[np.diff(knots) > 0])) * seg.profile.stretch / 8)
+
+
 def _grid(traj: Trajectory) -> tuple[np.ndarray, list[np.ndarray]]:
     """A time grid about FF_STEP_S apart that contains every segment boundary."""
     pieces = []
     for seg in traj.segments:
         a, b = seg.t0, seg.t0 + seg.profile.duration_s
-        k = max(4, int(np.ceil((b - a) / FF_STEP_S - 1e-9)))
+        k = max(4, int(np.ceil((b - a) / _step(seg) - 1e-9)))
         pieces.append(np.linspace(a, b, k + 1))
     grid = np.unique(np.concatenate(pieces))
     return grid, pieces

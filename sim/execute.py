@@ -118,6 +118,16 @@ class _StepMax:
         if key not in self.best or v > self.best[key][0]:
             self.best[key] = (v, float(times[i]))
 
+    def update_each(self, key: str, values: np.ndarray, times: np.ndarray):
+        """Per-column maxima of ``values`` (k, n): stored as ((n,) values, (n,) times)."""
+        i = np.argmax(values, axis=0)
+        v, t = values[i, np.arange(values.shape[1])], times[i]
+        if key in self.best:
+            old_v, old_t = self.best[key]
+            better = v > old_v
+            v, t = np.where(better, v, old_v), np.where(better, t, old_t)
+        self.best[key] = (np.asarray(v, float), np.asarray(t, float))
+
 
 @dataclass(frozen=True)
 class _Settings:
@@ -153,7 +163,7 @@ def _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_
 
 class _Samples:
     """What a run keeps: maxima over every physics step (momentum, CoM drift, tilt, joint-limit
-    intrusion) and the full state and sensors of every ``every``-th step and the last."""
+    intrusion, each joint's |rate| and |torque|) and the full state and sensors of every ``every``-th step and the last."""
 
     def __init__(self, plant: Plant, com0, every: int, nsteps: int, dt: float):
         self.plant, self.com0, self.every, self.nsteps, self.dt = plant, com0, every, nsteps, dt
@@ -173,6 +183,9 @@ class _Samples:
             th = pre[:, 1 + self.plant.joint_qpos]  # full physics state: time, qpos, ...
             sm.update("joint_limit_intrusion_max",
                       np.max(np.maximum(self.ranges[:, 0] - th, th - self.ranges[:, 1]), axis=1), tt)
+        nq = self.plant.model.nq
+        sm.update_each("joint_rate_max", np.abs(pre[:, 1 + nq + self.plant.joint_dof]), tt)
+        sm.update_each("joint_torque_max", np.abs(sens[:, sl["torque"]]), tt)
         sel = (ks % self.every == 0) | (ks == self.nsteps)
         self.pre.append(pre[sel])
         self.sens.append(sens[sel])

@@ -41,6 +41,8 @@ class Measured:
       ee_position_error_max: max end-effector position error in the CoM frame, m.
       ee_attitude_error_max: max end-effector attitude error, rad.
       t_of: time (s) at which each of the above (by attribute name) is reached.
+      joint_rate_max, joint_torque_max: (n,) each joint's largest |theta_dot| (rad/s) and
+        actuator |torque| (N m) over every physics step; None from a SimResult without them.
       joint_limit_margin_min: for limited joints, the smallest distance of any joint to the
         nearer end of its range over every physics step, rad (negative: it went past); None
         when no joint of the executed model is limited.
@@ -58,6 +60,8 @@ class Measured:
     ee_attitude_error_max: float
     t_of: dict
     joint_limit_margin_min: float | None = None
+    joint_rate_max: np.ndarray | None = None
+    joint_torque_max: np.ndarray | None = None
 
     def report(self) -> dict:
         """The report's ``measured`` block (degrees under ``_deg`` keys)."""
@@ -74,6 +78,10 @@ class Measured:
             "ee_attitude_error_deg_max": float(d(self.ee_attitude_error_max)),
             "joint_limit_margin_deg_min": (None if self.joint_limit_margin_min is None
                                            else float(d(self.joint_limit_margin_min))),
+            "joint_rate_deg_s_max": (None if self.joint_rate_max is None
+                                     else [float(x) for x in d(self.joint_rate_max)]),
+            "joint_torque_nm_max": (None if self.joint_torque_max is None
+                                    else [float(x) for x in self.joint_torque_max]),
             "units": {"linear_momentum_max": "kg m/s", "angular_momentum_max": "kg m^2/s"},
             "t_of_max_s": {k: float(v) for k, v in self.t_of.items()},
         }
@@ -116,4 +124,7 @@ def measure(result) -> Measured:
     if "joint_limit_intrusion_max" in sm:
         out["joint_limit_margin_min"] = -float(sm["joint_limit_intrusion_max"][0])
         t_of["joint_limit_margin_min"] = float(sm["joint_limit_intrusion_max"][1])
+    for key in ("joint_rate_max", "joint_torque_max"):
+        if key in sm:
+            out[key] = np.asarray(sm[key][0], float)
     return Measured(t_of=t_of, **out)

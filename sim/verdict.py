@@ -12,7 +12,12 @@ A run passes when all of these hold (each is one :class:`Check`):
   ``[sim] ee_position_tol_m`` (default 1e-3 m) and attitude error <= ``[sim] ee_attitude_tol_deg``
   (default 0.05 deg);
 - for a model with limited joints, every joint stays inside its range at every physics step
-  (the measured margin to the range ends is >= 0).
+  (the measured margin to the range ends is >= 0);
+- where the model or the task gives joint speed or torque limits (rsplan.toppra_timing: URDF
+  ``<limit velocity>`` / ``effort``, MJCF ``actuatorfrcrange``, a motor's ``ctrlrange``,
+  ``[timing] joint_speed_deg_s``), each joint's measured |rate| and |torque| over every physics
+  step stay within them, whatever the timing law, to LIMIT_TOL (the ``limits`` law drives a
+  joint to its limit exactly, and tracking adds a little).
 
 The defaults are those of :class:`rsplan.task.SimSpec`. They sit well above what RK4 at 1 ms
 achieves on the paper task (|P|, |L| ~ 5e-9, end-effector error ~ 3e-9 m) and far below what a
@@ -33,6 +38,7 @@ import numpy as np
 from .measure import Measured
 
 PASS, FAIL, UNREALIZABLE = "pass", "fail", "unrealizable"
+LIMIT_TOL = 0.01  # relative allowance of a measured joint rate or torque over its limit
 
 
 @dataclass(frozen=True)
@@ -142,5 +148,28 @@ def judge(plan, measured: Measured, tol: Tolerances | None = None) -> Verdict:
         checks.append(Check("joint limit margin min", m, ">= 0 deg (inside every joint range)", ok,
                             "" if ok else f"joint limit margin min {_fmt(m)} deg: a joint went "
                                           f"{_fmt(-m)} deg past the end of its range"))
+    checks += _joint_limit_checks(plan, measured)
     failures = tuple(c.failure for c in checks if c.failure)
     return Verdict(FAIL if failures else PASS, failures, tuple(checks))
+
+
+def _joint_limit_checks(plan, measured: Measured) -> list[Check]:
+    """Each joint's measured peak rate and torque against the known limits (see the module docstring)."""
+    lim = getattr(plan, "timing_limits", None)
+    if lim is None:
+        return []
+    names = plan.kin.chain.joint_names
+    out = []
+    for what, peaks, limits, unit, scale in (("rate", measured.joint_rate_max, lim.speed, "deg/s", math.degrees(1)),
+                                            ("torque", measured.joint_torque_max, lim.torque, "N m", 1.0)):
+        if peaks is None:
+            continue
+        for name, v, cap in zip(names, peaks, limits):
+            if not np.isfinite(cap):
+                continue
+            v, cap = float(v) * scale, float(cap) * scale
+            ok = v <= cap * (1 + LIMIT_TOL)
+            fail = "" if ok else (f"joint '{name}' {what} max {_fmt(v)} {unit} exceeds its limit {_fmt(cap)} {unit} "
+                                  f"({v / cap:.3g} times the limit)")
+            out.append(Check(f"joint '{name}' {what} max", v, f"<= {_fmt(cap)} {unit} (+{LIMIT_TOL:.0%})", ok, fail))
+    return out

@@ -141,7 +141,8 @@ def test_peak_objective_gives_a_smaller_peak_than_length():
     assert by_length.realizable and by_peak.realizable
     psi_start = by_peak.task.start_base_attitude
     peak_len = np.max(np.abs(own(by_length)[1] - psi_start))
-    peak_pk = np.max(np.abs(own(by_peak)[1] - psi_start))
+    peak_pk = np.max(np.abs(rk4_path(by_peak.kin, by_peak.waypoints, by_peak.task.start_joints, psi_start,
+                                     steps=2000)[1] - psi_start))
     _, ps_exact, _, _ = dense(by_peak)
     assert np.max(np.abs(ps_exact - psi_start)) == pytest.approx(peak_pk, abs=1e-5 * DEG)
     # Measured: 5.85 deg for "length" (the straight line), 0.22 deg for "peak".

@@ -199,7 +199,7 @@ def _task_text(model, start, goal, *, limits=(-10.0, 10.0), duration=4.0, extra=
             f"[start]\njoints_deg = {list(map(float, start))}\nbase_attitude_deg = 0.0\n"
             f"[goal]\npose = [{float(goal[0])!r}, {float(goal[1])!r}, {math.degrees(goal[2])!r}]\n"
             f"[limits]\nbase_attitude_deg = [{limits[0]!r}, {limits[1]!r}]\n"
-            f"[timing]\nsegment_duration_s = {duration!r}\ninterval_s = 0.05\n" + extra)
+            f"[timing]\nsegment_duration_s = {duration!r}\ninterval_s = 0.05\nredundancy = \"pinv\"\n" + extra)
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))

@@ -59,7 +59,7 @@ def test_min_base_rotation_solves_its_optimisation(n):
         np.testing.assert_allclose(q, _kkt(J.Jg, J.Jbm_psi, xi_dot, mu), atol=1e-9)
         assert abs(p) <= abs(pp) + 1e-15
         assert p == pytest.approx(J.Jbm_psi @ q, rel=1e-12, abs=1e-15)  # J_bm by another formula
-        assert sigma == pytest.approx(np.linalg.svd(J.Jg, compute_uv=False)[-1], abs=1e-14)
+        assert sigma == pytest.approx(np.linalg.svd(J.Jg, compute_uv=False)[-1], abs=1e-12)  # closed form, one state
 
 
 def test_undamped_limit_is_the_reaction_null_space(monkeypatch):
@@ -104,8 +104,13 @@ def test_task_key(tmp_path):
     assert parse_task(text, "<t>", tmp_path).timing.redundancy == "pinv"
     t = load_task(TASKS / "ffsm_4dof_min_base_rotation.toml")
     assert t.timing.redundancy == "min_base_rotation"
-    bad = text.replace("[limits]", '[timing]\nredundancy = "rns"\n\n[limits]')
-    with pytest.raises(TaskError, match=r"timing.redundancy: expected one of pinv, min_base_rotation"):
+    assert 'redundancy = "pinv"' in text
+    default = parse_task(text.replace('redundancy = "pinv"', ""), "<t>", tmp_path)
+    assert default.timing.redundancy == "auto"
+    assert make_kinematics(load_chain(MJCF / "ffsm_4dof.xml"), redundancy="auto").redundancy == "min_base_rotation"
+    assert make_kinematics(load_chain(MJCF / "ffsm_3dof.xml"), redundancy="auto").redundancy == "pinv"
+    bad = text.replace('redundancy = "pinv"', 'redundancy = "rns"')
+    with pytest.raises(TaskError, match=r"timing.redundancy: expected one of pinv, min_base_rotation, auto"):
         parse_task(bad, "<t>", tmp_path)
 
 
