@@ -45,7 +45,6 @@ MARGINS_DEG = (0.1, 0.3, 1.0)  # margins to the base limit tried in turn (attitu
 BIN_DEG = (0.25, 1.0)  # Psi0 bin width of a search state: BIN_SHARE of the practical range, within these
 BIN_SHARE = 1 / 50
 LIMIT_MARGIN_DEG = 0.5  # how far inside its range the search, the cut and the merge keep a joint
-MERGE_THETA_DEG = 2.0  # how close to the cut's configuration a merged segment must arrive, per joint
 
 
 class SearchBudgetExceeded(Exception):
@@ -407,44 +406,48 @@ def cut_with_attitude(kin: Kinematics, an: Annulus, path: AttitudePath, bounds, 
 
 
 def merge_segments(kin: Kinematics, an: Annulus, corners, keep, theta0, psi0: float, bounds, *, margin: float,
-                   pgrs_range, sigma_floor: float = SIGMA_FLOOR, step_m: float = 0.01) -> np.ndarray:
+                   pgrs_range, sigma_floor: float = SIGMA_FLOOR, step_m: float = 0.005) -> np.ndarray:
     """Fewer straight segments through ``corners`` (k, 3) (a cut path; ``keep`` (k,) marks the
     corners that must stay, the via poses and the goal): from each corner, the farthest later
     one, up to the next kept corner, that a straight segment reaches inside the continuous
     PGRS[pgrs_range] with Psi0 inside [lo + margin, hi - margin] of ``bounds``, the joints inside
-    their ranges and J_g regular all along, integrated from the state reached so far, and that
-    it arrives at in nearly the state the cut path arrives in (Psi0 within ``margin``, each joint
-    within MERGE_THETA_DEG: the configuration at a pose depends on the path behind it, and the
-    rest of the cut path was found feasible from the cut's). The corners are returned as they
-    were when a step of the cut itself no longer qualifies from the merged state."""
+    their ranges and J_g regular all along, integrated from the state reached so far, and from
+    whose end state the rest of the cut path still qualifies segment by segment (the
+    configuration at a pose depends on the path behind it). The corners are returned as they
+    were when no later corner qualifies."""
     pts = np.asarray(corners, dtype=float)
-    ref_th, ref_ps = [np.asarray(theta0, float)], [float(psi0)]
-    for p0, p1 in zip(pts[:-1], pts[1:]):  # the cut's own states at its corners
-        L = float(np.hypot(*(p1[:2] - p0[:2])) + abs(p1[2] - p0[2]))
-        ths, pss = integrate_straight(kin, ref_th[-1], ref_ps[-1], p0, p1[None], steps=int(max(4, np.ceil(L / step_m))))
-        ref_th.append(ths[0, -1])
-        ref_ps.append(float(pss[0, -1]))
-    ref_th, ref_ps = np.array(ref_th), np.array(ref_ps)
     lo, hi = bounds[0] + margin, bounds[1] - margin
     det_sign = start_side(kin, theta0, psi0)
-    out, i, th, ps = [0], 0, ref_th[0], ref_ps[0]
-    while i < len(pts) - 1:
-        stop = next(k for k in range(i + 1, len(pts)) if keep[k])
-        cand = np.arange(i + 1, stop + 1)
+
+    def leg(th, ps, i, cand):
+        """(ok (m,), end theta (m, n), end Psi0 (m,)) of the straight segments pts[i] -> pts[cand]."""
         vis = segments_in_pgrs(an, np.broadcast_to(pts[i], (len(cand), 3)), pts[cand], *pgrs_range)
         length = np.max(np.hypot(*(pts[cand, :2] - pts[i, :2]).T) + np.abs(pts[cand, 2] - pts[i, 2]))
         ths, pss = integrate_straight(kin, th, ps, pts[i], pts[cand], steps=int(max(4, np.ceil(length / step_m))))
-        ok = (vis & np.all((pss >= lo) & (pss <= hi), axis=1) & np.all(within_ranges(kin, ths), axis=1)
-              & (np.abs(pss[:, -1] - ref_ps[cand]) <= margin)
-              & np.all(np.abs(ths[:, -1] - ref_th[cand]) <= np.radians(MERGE_THETA_DEG), axis=1))
+        ok = vis & np.all((pss >= lo) & (pss <= hi), axis=1) & np.all(within_ranges(kin, ths), axis=1)
         if sigma_floor > 0 and ok.any():
             reg = regular(kin, generalized_jacobian(kin, ths[ok], pss[ok])[0], sigma_floor, det_sign)
             ok[np.flatnonzero(ok)] = np.all(reg, axis=1)
-        if not ok.any():
-            return pts  # the merged state has drifted from the cut's: keep the cut
-        j_idx = int(np.max(np.flatnonzero(ok)))
-        th, ps = ths[j_idx, -1], float(pss[j_idx, -1])
-        i = int(cand[j_idx])
+        return ok, ths[:, -1], pss[:, -1]
+
+    def rest_qualifies(th, ps, j) -> bool:
+        for k in range(j, len(pts) - 1):
+            ok, th_, ps_ = leg(th, ps, k, np.array([k + 1]))
+            if not ok[0]:
+                return False
+            th, ps = th_[0], float(ps_[0])
+        return True
+
+    out, i, th, ps = [0], 0, np.asarray(theta0, float), float(psi0)
+    while i < len(pts) - 1:
+        stop = next(k for k in range(i + 1, len(pts)) if keep[k])
+        cand = np.arange(i + 1, stop + 1)
+        ok, th_end, ps_end = leg(th, ps, i, cand)
+        pick = next((m for m in np.flatnonzero(ok)[::-1] if rest_qualifies(th_end[m], float(ps_end[m]), int(cand[m]))),
+                    None)
+        if pick is None:
+            return pts  # nothing qualifies from the merged state: keep the cut
+        th, ps, i = th_end[pick], float(ps_end[pick]), int(cand[pick])
         out.append(i)
     return pts[out]
 
@@ -520,8 +523,10 @@ def attitude_route(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
             continue
         corners = np.array(corners)
         keep = np.array([any(np.array_equal(c, s) for s in stops[1:]) for c in corners])
-        merged = merge_segments(kin, an, corners, keep, theta0, psi0, practical, margin=np.radians(margin_deg) / 2,
-                                pgrs_range=practical, sigma_floor=floor)
+        # Merging keeps the practical range, not the peak the "peak" objective achieved: only for "length".
+        merged = corners if objective != "length" else merge_segments(
+            kin, an, corners, keep, theta0, psi0, practical, margin=np.radians(margin_deg) / 2, pgrs_range=practical,
+            sigma_floor=floor)
         clock.lap("segments")
         for waypoints in ([merged, corners] if len(merged) < len(corners) else [corners]):
             try:

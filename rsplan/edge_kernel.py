@@ -17,6 +17,7 @@ microseconds. The first call compiles (a few seconds, cached on disk afterwards)
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -33,7 +34,8 @@ _jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f:
 
 
 def available() -> bool:
-    return njit is not None
+    """numba is installed and RSPLAN_KERNEL is not "0" (set it to time or check the numpy path)."""
+    return njit is not None and os.environ.get("RSPLAN_KERNEL", "1") != "0"
 
 
 @_jit

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .advice import plan_warnings
 from .attitude import Annulus, annulus, base_attitude_ranges, practical_range
 from .attitude_search import SearchBudgetExceeded, attitude_route
 from .chains import make_kinematics
@@ -76,6 +77,7 @@ class Plan:
       timing_limits: the joints' speed, acceleration and torque limits (rsplan.toppra_timing),
         from the model and the task; the ``limits`` law times the path by them, and a run is
         judged against them whatever the law.
+      warnings: what the path does that a user should know (rsplan.advice), in words.
     """
 
     task: Task
@@ -99,6 +101,7 @@ class Plan:
     joint_limits: LimitsReport | None = None
     robot: Robot | None = None
     timing_limits: JointLimits | None = None
+    warnings: tuple[str, ...] = ()
 
 
 class _Clock:
@@ -373,4 +376,4 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
                 trajectory=outcome.trajectory, timings_s=dict(clock.times), search_expanded=outcome.expanded,
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
-                timing_limits=tlimits)
+                timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude))

@@ -113,6 +113,7 @@ def plan_report(p: Plan) -> dict:
     for key in ("constraints", "joint_limits", "cross_check", "eq41"):
         block = getattr(p, key)
         out[key] = None if block is None else block.report()
+    out["warnings"] = list(p.warnings)
     out["timing"] = timing_block(p)
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
     return out

@@ -58,7 +58,7 @@ def check_folder(folder: Path, longest_name: str, what: str = "--out") -> None:
         if not missing.is_dir():
             raise SimError(f"{what}: {missing} is not a folder")
         for p in reversed(made):
-            p.mkdir()
+            p.mkdir(exist_ok=True)  # another process may make it at the same time (verify's pool)
         temp_beside(folder / longest_name).unlink()
     except SimError:
         raise

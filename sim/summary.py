@@ -30,12 +30,19 @@ def plan_summary(report: dict) -> str:
         lines.append(f"  cells: total {c['total']}, MRS {c['mrs']}, GRS {c['grs']}, PGRS {c['pgrs']}")
     if report.get("path"):
         segs = report["path"]["segments"]
-        lines.append(f"  path: {len(report['path']['waypoints'])} waypoints, {len(segs)} segments, "
-                     f"{sum(s['d_linear_m'] for s in segs):.4f} m")
+        dur = report["path"].get("duration_s")
+        law = (report.get("timing") or {}).get("law", "quintic")
+        lines.append(f"  path: {len(report['path']['waypoints'])} waypoints, {len(segs)} segment"
+                     f"{'' if len(segs) == 1 else 's'}, {sum(s['d_linear_m'] for s in segs):.4f} m"
+                     + ("" if dur is None else f", {dur:.3f} s ({law} timing)"))
+        if report["path"].get("joint_travel_deg"):
+            lines.append("  joint travel: " + ", ".join(f"{x:.1f}" for x in report["path"]["joint_travel_deg"]) + " deg")
     if report.get("predicted"):
         pb = report["predicted"]["base_attitude_deg"]
         lines.append(f"  predicted base attitude: [{pb['min']:.4f}, {pb['max']:.4f}] deg, "
                      f"min singular value {report['predicted']['min_singular_value']:.4f}")
+    for w in report.get("warnings") or ():
+        lines.append(f"  warning: {w}")
     lines.append("  timings: " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in report["timings_s"].items()))
     return "\n".join(lines)
 

@@ -153,6 +153,9 @@ def _rows(jobs, out_dir, workers: int):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
+    jobs = list(jobs)  # (the suite's own errors are raised before any run)
+    # Made here, once: the pool's runs would otherwise each make it and remove it again, racing.
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_worker_start) as pool:
         futures = [None if isinstance(sx, dict) else pool.submit(_row, p, t, pl, sx, out_dir)

@@ -336,8 +336,46 @@ MISLEADING = [
         edits=[("pose = [0.0, -4.0, -90.0]", "pose = [40.0, 0.0, -90.0]")])), d), exits=(3,), keep=("out", "out/*")),
 ]
 
-CASES = BUDGET + TRACEBACK + FILES + SIGNALS + OUTPUT + VERIFY + NAMES + MISLEADING
+LIGHT_URDF = PAPER_MJCF.parent / "light_4dof.urdf"
+
+
+def _light(d: Path, robot: str = 'end_effector = "link4"\nend_effector_offset_m = [0.5, 0.0, 0.0]', timing: str = "",
+           model: Path = LIGHT_URDF) -> str:
+    """A light-base URDF task (issue 12's bad inputs edit one part of it)."""
+    return (f'name = "light"\nmodel = "{model.as_posix()}"\n[robot]\n{robot}\n[start]\n'
+            'joints_deg = [30.0, 60.0, -30.0, -30.0]\nbase_attitude_deg = 0.0\n[goal]\npose = [1.1, 1.45, 45.0]\n'
+            '[limits]\nbase_attitude_deg = [-30.0, 30.0]\n[grid]\nsize = [5.0, 5.0, 360.0]\ncells = [32, 32, 32]\n'
+            f'base_step_deg = 2.0\n[timing]\n{timing}\n')
+
+
+def _bad_urdf(d: Path) -> str:
+    return _light(d, model=_write(d, "broken.urdf", '<robot name="x"><link name="a"><inertial><mass value="1"/>'
+                                                    '</inertial></link><joint name="j" type="revolute"><parent '
+                                                    'link="a"/><child link="nowhere"/></joint></robot>'))
+
+
+REAL_ARMS = [
+    _plan_case("urdf_mujoco_cannot_read", "real arms", _bad_urdf),
+    _plan_case("robot_base_body_missing", "real arms", lambda d: _light(d, robot='base_body = "chassis"')),
+    _plan_case("robot_end_effector_missing", "real arms", lambda d: _light(d, robot='end_effector = "hand"')),
+    _plan_case("robot_offset_two_values", "real arms", lambda d: _light(
+        d, robot='end_effector = "link4"\nend_effector_offset_m = [0.5, 0.0]')),
+    _plan_case("timing_law_unknown", "real arms", lambda d: _light(d, timing='law = "fastest"')),
+    _plan_case("joint_speed_zero", "real arms", lambda d: _light(d, timing='law = "limits"\njoint_speed_deg_s = 0.0')),
+    _plan_case("joint_speed_negative_in_list", "real arms", lambda d: _light(
+        d, timing='law = "limits"\njoint_speed_deg_s = [10.0, -1.0, 10.0, 10.0]')),
+    _plan_case("joint_speed_wrong_length", "real arms", lambda d: _light(
+        d, timing='law = "limits"\njoint_speed_deg_s = [10.0, 10.0]')),
+    _plan_case("limits_law_without_limits", "real arms", lambda d: task_text(extra="").replace(
+        "a5 = 0.0", 'a5 = 0.0\nlaw = "limits"')),
+]
+
+CASES = BUDGET + TRACEBACK + FILES + SIGNALS + OUTPUT + VERIFY + NAMES + MISLEADING + REAL_ARMS
 EXPECTED_MESSAGES = {  # a word the one line must hold, so that "clean" means the right refusal
+    "urdf_mujoco_cannot_read": "URDF", "robot_base_body_missing": "chassis", "robot_end_effector_missing": "hand",
+    "robot_offset_two_values": "end_effector_offset_m", "timing_law_unknown": "timing.law",
+    "joint_speed_zero": "joint_speed_deg_s", "joint_speed_negative_in_list": "joint_speed_deg_s",
+    "joint_speed_wrong_length": "one per joint", "limits_law_without_limits": "needs a speed limit",
     "json_name_is_a_folder": "not a file", "out_is_a_file": "not a folder", "out_dev_null": "not a folder",
     "task_is_a_folder": "folder", "task_is_a_fifo": "FIFO", "task_symlink_loop": "loop",
     "plan_json_empty": "empty", "plan_gravity_model": "gravity", "links_100": "at most 8",

@@ -45,7 +45,7 @@ def test_hostile_run_in_a_child_process(case, tmp_path, monkeypatch, older_runs)
 def test_the_cases_cover_every_class_of_the_review():
     kinds = {c.kind for c in hostile.CASES}
     assert kinds == {"over budget", "traceback", "left files", "stale files", "signals", "output", "verify",
-                     "names", "misleading"}
+                     "names", "misleading", "real arms"}
     assert len(hostile.CASES) >= 40
 
 
