@@ -5,7 +5,7 @@ theta_dot = theta_dot_p + N z with theta_dot_p = J_g^+ xi_dot (the Moore-Penrose
 pseudo-inverse, the smallest joint rate) and N z in the null space of J_g moves the end-effector
 alike. Two resolutions (``[timing] redundancy`` in the task file):
 
-- ``"pinv"`` (default): z = 0, the pseudo-inverse alone.
+- ``"pinv"``: z = 0, the pseudo-inverse alone.
 - ``"min_base_rotation"``: in the spirit of the reaction null space (Yoshida, Nenchev), the
   null-space motion that cancels the base rotation the pseudo-inverse would cause. With
   c = J_bm_psi (Psi0_dot = c . theta_dot, Eq. 53) and the null-space projector
