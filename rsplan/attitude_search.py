@@ -25,6 +25,7 @@ Objectives: "length" (shortest path under the limit, the default) and "peak" (sm
 from __future__ import annotations
 
 import heapq
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -169,6 +170,28 @@ class _States:
         f = (peak, g + hh) if self.objective == "peak" else (g + hh, peak)
         heapq.heappush(self.heap, (f, self.counter, nid, key))
         self.counter += 1
+
+    def push_edges(self, cells, thetas, psis, g0: float, peak0: float, psi_start: float, parent: int, hs):
+        """:meth:`push` for each edge of one expansion, in order (the same states, in fewer
+        Python operations: the search's inner loop)."""
+        lo, bw, best, gl, pl, by_peak = self.lo, self.bin_width, self.best, self.g, self.peak, self.objective == "peak"
+        for c, th, ps, cost, hh in zip(cells, thetas, psis, *hs):
+            c = tuple(c)
+            key = (c, math.floor((ps - lo) / bw))
+            g, peak = g0 + cost, max(peak0, abs(ps - psi_start))
+            old = best.get(key)
+            if old is not None and ((pl[old], gl[old]) <= (peak, g) if by_peak else (gl[old], pl[old]) <= (g, peak)):
+                continue
+            nid = len(self.cell)
+            self.cell.append(c)
+            self.theta.append(th)
+            self.psi.append(ps)
+            gl.append(g)
+            pl.append(peak)
+            self.parent.append(parent)
+            best[key] = nid
+            heapq.heappush(self.heap, ((peak, g + hh) if by_peak else (g + hh, peak), self.counter, nid, key))
+            self.counter += 1
 
     def chain_to(self, nid: int) -> list[int]:
         """State ids from the first seed to ``nid``."""
@@ -347,8 +370,7 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         else:
             _, cells, costs, nth, nps = _edges(kin, grid, free, np.array([cell]), th[None], np.array([ps]), lo, hi,
                                                step_cost, sigma_floor, det_sign)
-        for c, cst, t_, p_, hh in zip(cells.tolist(), costs.tolist(), nth, nps.tolist(), h(cells).tolist()):
-            st.push(tuple(c), t_, p_, g + cst, max(peak, abs(p_ - psi0_start)), nid, hh)
+        st.push_edges(cells.tolist(), nth, nps.tolist(), g, peak, psi0_start, nid, (costs.tolist(), h(cells).tolist()))
     if best_goal < 0:
         return None
     chain = st.chain_to(best_goal)

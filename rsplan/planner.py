@@ -275,7 +275,8 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
     why = f"the shortest PGRS path meets a {timed.singular}; " if timed.singular is not None else ""
     return refused(REASON_ATTITUDE if timed.singular is None else REASON_SINGULAR,
                    why + f"no path found with the predicted base attitude inside {box}"
-                   + (f" and sigma_min(J_g) >= {sigma:g}" if sigma > 0 else ""), expanded=expanded)
+                   + (f" and sigma_min(J_g) >= {sigma:g}" if sigma > 0 else "")
+                   + (f" (joint rates resolved by {kin.redundancy})" if kin.kind.redundant else ""), expanded=expanded)
 
 
 # --- the pipeline ----------------------------------------------------------------------------------
