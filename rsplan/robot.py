@@ -24,6 +24,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from .errors import ModelError
 
 EE_SITE = "rsplan_end_effector"  # the site added on an end-effector named as a body
@@ -81,9 +83,11 @@ def urdf_speed_limits(path: Path) -> dict:
         lim = j.find("limit")
         if lim is not None and lim.get("velocity") not in (None, ""):
             try:
-                out[j.get("name")] = float(lim.get("velocity"))
+                v = float(lim.get("velocity"))
             except ValueError:
                 continue
+            if v > 0 and np.isfinite(v):  # CAD exporters write velocity="0" for "not given"
+                out[j.get("name")] = v
     return out
 
 

@@ -66,8 +66,9 @@ class JointLimits:
 
 
 def _model_torques(model, joint_names) -> tuple[np.ndarray, str | None]:
-    """Torque limits from the compiled model: the joint's actuatorfrcrange, else the ctrlrange
-    (times gear) or forcerange of a motor on it."""
+    """Torque limits from the compiled model: the joint's actuatorfrcrange, else what the
+    actuators on it can give: forcerange times gear, and for a motor (fixed gain, no bias)
+    ctrlrange times gain and gear; the smaller where both are limited."""
     import mujoco
 
     out = np.full(len(joint_names), np.inf)
@@ -75,19 +76,25 @@ def _model_torques(model, joint_names) -> tuple[np.ndarray, str | None]:
     for k, name in enumerate(joint_names):
         j = model.joint(name).id
         if model.jnt_actfrclimited[j]:
-            out[k] = float(np.max(np.abs(model.jnt_actfrcrange[j])))
+            lo, hi = model.jnt_actfrcrange[j]
+            out[k] = float(min(abs(lo), abs(hi)))  # the limit both ways (the plan's bound is symmetric)
             kinds.add("the model's actuatorfrcrange (a URDF's <limit effort>)")
             continue
         for a in range(model.nu):
             if model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[a, 0] != j:
                 continue
             gear = abs(float(model.actuator_gear[a, 0]))
-            if model.actuator_forcelimited[a]:
-                out[k] = min(out[k], float(np.max(np.abs(model.actuator_forcerange[a]))))
-                kinds.add("the actuators' forcerange")
-            elif model.actuator_ctrllimited[a] and model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED:
-                out[k] = min(out[k], gear * float(np.max(np.abs(model.actuator_ctrlrange[a]))))
-                kinds.add("the actuators' ctrlrange times gear")
+            caps = []
+            if model.actuator_forcelimited[a]:  # the actuator's force, before the gear
+                caps.append(gear * float(min(np.abs(model.actuator_forcerange[a]))))
+                kinds.add("the actuators' forcerange times gear")
+            if (model.actuator_ctrllimited[a] and model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
+                    and model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE):
+                # A motor (force = gain ctrl); a servo's ctrl is a position or a speed, not a force.
+                caps.append(gear * abs(float(model.actuator_gainprm[a, 0])) * float(min(np.abs(model.actuator_ctrlrange[a]))))
+                kinds.add("the actuators' ctrlrange times gain and gear")
+            if caps:
+                out[k] = min(out[k], min(caps))
     return out, (", ".join(sorted(kinds)) or None)
 
 
@@ -161,6 +168,14 @@ class _JointPath:
             raise PlanningError(f"integration of a segment's joint path failed: {sol.message}")
         self.sol = sol.sol
         self.end = sol.y[:, -1]
+        # TOPP-RA's path parameter is s = L sigma: L = 1 first; where TOPP-RA finds no profile
+        # (a short segment needs a d sigma / dt beyond what its solver handles: a 0.1 mm segment
+        # failed), limits_profile retries with L the largest joint travel rate along sigma.
+        self.length = 1.0
+
+    def travel_rate(self) -> float:
+        """The largest |d theta_k / d sigma| along the segment (sampled)."""
+        return float(np.max(np.abs(self._rate(np.linspace(0.0, 1.0, 33)))))
 
     def _rate(self, s):
         y = self.sol(np.clip(s, 0.0, 1.0)).T
@@ -181,20 +196,21 @@ class _JointPath:
 
     @property
     def path_interval(self):
-        return np.array([0.0, 1.0])
+        return np.array([0.0, self.length])
 
     @property
     def waypoints(self):
         return None
 
+    # toppra's interface, in s = L sigma (``__call__`` is in sigma).
     def eval(self, ss):
-        return self(ss, 0)
+        return self(np.asarray(ss) / self.length, 0)
 
     def evald(self, ss):
-        return self(ss, 1)
+        return self(np.asarray(ss) / self.length, 1) / self.length
 
     def evaldd(self, ss):
-        return self(ss, 2)
+        return self(np.asarray(ss) / self.length, 2) / self.length ** 2
 
 
 class _TimedPath:
@@ -365,15 +381,19 @@ def limits_profile(path: _JointPath, limits: JointLimits, quantum_s: float = 0.0
     if np.isfinite(limits.torque).any():
         tau = np.where(np.isfinite(limits.torque), TORQUE_SHARE * limits.torque, 1e12)
         cons.append(_torque_constraint(kin, tau))
-    grid = np.linspace(0.0, 1.0, GRID_POINTS)
-    inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
-    sdd, sd, _ = inst.compute_parameterization(0.0, 0.0)  # toppra 0.6: path acceleration, path velocity
+    for length in (1.0, float(np.clip(path.travel_rate(), 1e-12, 1.0))):
+        path.length = length
+        grid = np.linspace(0.0, path.length, GRID_POINTS)  # in s = L sigma (_JointPath)
+        inst = algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+        sdd, sd, _ = inst.compute_parameterization(0.0, 0.0)  # toppra 0.6: path acceleration, path velocity
+        if sdd is not None and sd is not None and np.all(np.isfinite(sd)):
+            break
     if sdd is None or sd is None or not np.all(np.isfinite(sd)):
         raise TaskError("timing.law: no parametrization of a segment meets the joint limits (TOPP-RA found none)")
     sd = np.maximum(np.asarray(sd, float), 0.0)
     dt = 2 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
     knots = np.concatenate([[0.0], np.cumsum(dt)])
-    prof = SampledProfile(knots=knots, s=grid, sd=sd, window=WINDOW_SHARE * knots[-1],
+    prof = SampledProfile(knots=knots, s=grid / path.length, sd=sd / path.length, window=WINDOW_SHARE * knots[-1],
                           distance=float(np.linalg.norm(path.d)))
     use = _use(path, prof, limits)
     over = max([float(use["speed"].max())] + [float(np.sqrt(use[k].max())) for k in ("accel", "torque") if k in use])
@@ -403,7 +423,7 @@ def limits_trajectory(kin: Kinematics, waypoints, theta0, psi0_start: float, lim
             raise TaskError("timing.law: the joint limits make the path " + budget.over(
                 f"at least {t0 + te:.4g} s long: trajectory samples at interval_s = {interval_s:g} s", n,
                 budget.MAX_SAMPLES))
-        tt = t0 + np.linspace(0.0, te, int(round(te / interval_s)) + 1)
+        tt = t0 + np.linspace(0.0, te, max(1, int(round(te / interval_s))) + 1)
         tt = tt if idx == 0 else tt[1:]
         sol = _TimedPath(path, prof, t0)
         segs.append(seg)

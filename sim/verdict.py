@@ -165,7 +165,7 @@ def _joint_limit_checks(plan, measured: Measured) -> list[Check]:
         if peaks is None:
             continue
         for name, v, cap in zip(names, peaks, limits):
-            if not np.isfinite(cap):
+            if not (np.isfinite(cap) and cap > 0):
                 continue
             v, cap = float(v) * scale, float(cap) * scale
             ok = v <= cap * (1 + LIMIT_TOL)

@@ -211,3 +211,56 @@ def test_unknown_law_and_missing_limits(tmp_path):
     t = dataclasses.replace(paper, timing=dataclasses.replace(paper.timing, law="limits"))
     with pytest.raises(TaskError, match=r"needs a speed limit for every joint, and joint 'joint1' has none"):
         plan(t, compute_spaces=False, with_cross_check=False)
+
+
+def test_a_short_segment_is_timed(tmp_path):
+    """A 0.1 mm and a pure 0.05 deg turn: TOPP-RA's path parameter is scaled by the joint travel
+    (over sigma in [0, 1] alone its solver found no parametrization)."""
+    from rsplan.planner import load_task_model
+    from rsplan.chains import make_kinematics
+    from rsplan.kinematics import forward
+    from rsplan.task import parse_task
+    from rsplan.toppra_timing import joint_limits, limits_trajectory
+
+    task = parse_task(task_text("limits"), "<t>", tmp_path)
+    chain, robot = load_task_model(task)
+    kin = make_kinematics(chain, redundancy="auto", avoid_limits=True)
+    lim = joint_limits(robot, chain, task.timing, task.source)
+    a = forward(kin, task.start_joints, 0.0)
+    for step in ([1e-4, 0.0, 0.0], [0.0, 0.0, math.radians(0.05)]):
+        b = a + np.array(step)
+        tr = limits_trajectory(kin, np.array([a, b, a]), task.start_joints, 0.0, lim, 0.02)
+        assert 0 < tr.duration_s < 0.5
+        assert len(tr.t) >= 3  # every segment has samples, however short
+        end = forward(kin, tr.theta[-1], tr.psi0[-1])
+        assert np.allclose(end[:2], a[:2], atol=1e-9)
+        assert np.all(np.max(np.abs(tr.theta_dot), axis=0) <= SPEEDS * (1 + 1e-6))
+
+
+def test_torque_limits_from_actuators(tmp_path):
+    """forcerange times gear; a motor's ctrlrange times gain and gear; a position servo's ctrlrange
+    is not a torque; the smaller where both are limited; velocity="0" in a URDF is no limit."""
+    import mujoco
+
+    from rsplan.robot import urdf_speed_limits
+    from rsplan.toppra_timing import _model_torques
+
+    xml = """<mujoco><worldbody><body name="base"><freejoint/><inertial pos="0 0 0" mass="10" diaginertia="1 1 1"/>
+      <body name="l1"><joint name="j1" type="hinge" axis="0 0 1"/><inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="l2"><joint name="j2" type="hinge" axis="0 0 1"/><inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="l3"><joint name="j3" type="hinge" axis="0 0 1"/><inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="l4"><joint name="j4" type="hinge" axis="0 0 1" actuatorfrcrange="-2 5"/>
+      <inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/></body></body></body></body></body></worldbody>
+      <actuator><motor joint="j1" gear="6" forcerange="-1 1" forcelimited="true"/>
+      <general joint="j2" gear="2" gainprm="10" ctrlrange="-1 1" ctrllimited="true"/>
+      <position joint="j3" kp="10" ctrlrange="-3.14 3.14"/>
+      <motor joint="j3" gear="3" ctrlrange="-0.5 0.5" forcerange="-1 1"/></actuator></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    tau, src = _model_torques(model, ["j1", "j2", "j3", "j4"])
+    assert tau.tolist() == [6.0, 20.0, 1.5, 2.0]
+    urdf = tmp_path / "a.urdf"
+    urdf.write_text('<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/>'
+                    '<child link="b"/><limit lower="-1" upper="1" effort="0" velocity="0"/></joint>'
+                    '<joint name="k" type="revolute"><parent link="b"/><child link="a"/>'
+                    '<limit lower="-1" upper="1" effort="1" velocity="2.5"/></joint></robot>')
+    assert urdf_speed_limits(urdf) == {"k": 2.5}
