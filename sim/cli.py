@@ -38,6 +38,10 @@ def cmd_plan(args) -> int:
     if args.json is not None and not args.json.strip():
         raise RsplanError("--json: an empty path; name a file, or leave --json out for logs/<name>.plan.json")
     task = load_task_arg(args.task)
+    if args.planner:
+        import dataclasses
+
+        task = dataclasses.replace(task, planner=args.planner)
     out = Path(args.json) if args.json else Path("logs") / f"{task.name}.plan.json"
     check_report_path(out, "--json" if args.json else "logs/")
     p = plan(task)
@@ -48,13 +52,28 @@ def cmd_plan(args) -> int:
     return EXIT_OK if p.realizable else EXIT_UNREALIZABLE
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("rsplan")
+    except PackageNotFoundError:
+        return "(not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="rsplan", description="Representation-space planning for "
-                                 "free-floating space manipulators, verified in MuJoCo.")
+    ap = argparse.ArgumentParser(
+        prog="rsplan", description="Representation-space planning for free-floating space manipulators, verified "
+        "in MuJoCo.", formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="exit codes: 0 realizable / pass, 1 fail, 2 bad input, 3 not realizable\n"
+               "tasks: the suite is tasks/ in the source tree (rsplan verify runs it; pytest tasks/ too)")
+    ap.add_argument("--version", action="version", version=f"rsplan {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a task and write its JSON report")
     p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
     p.add_argument("--json", help="report path (default logs/<name>.plan.json)")
+    p.add_argument("--planner", choices=("attitude", "paper"),
+                   help="override the task's planner: attitude-aware (default) or the plain paper planner")
     p.set_defaults(func=cmd_plan, imports=("rsplan.planner", "rsplan.report"))
     for command in (run, view, verify):  # subcommands that live in their own modules
         command.build(sub)

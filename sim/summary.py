@@ -17,6 +17,9 @@ def _fmt_ranges(rs) -> str:
 def plan_summary(report: dict) -> str:
     lines = [f"task {report['name']}: {'REALIZABLE' if report['realizable'] else 'NOT REALIZABLE'}"
              f" ({report['reason']}{': ' + report['detail'] if report.get('detail') else ''})"]
+    planner = {"attitude": "attitude-aware", "paper": "the paper's"}.get(report.get("planner"), report.get("planner"))
+    lines.append(f"  planner: {planner}" + (f", joint rates by {report['redundancy']}" if report.get("redundancy") else "")
+                 + (f", {report['timing']['law']} timing" if report.get("timing") else ""))
     vm = report["vm"]
     lines.append(f"  VM: b0 = {vm['b0_m']:.6f} m, links = " + ", ".join(f"{x:.6f}" for x in vm["links_m"]) + " m")
     for key in ("start", "goal"):
