@@ -35,7 +35,7 @@ from .grid import GridSpec
 from .kinematics import (Kinematics, forward, generalized_jacobian, jacobians, smallest_singular_value,
                          theta_jacobian, wrap_angle)
 from . import edge_kernel
-from .redundancy import LIMIT_GAIN, LIMIT_ZONE, NULL_DAMPING, joint_rates
+from .redundancy import joint_rates, kernel_constants
 from .search import OFFSETS, attach, octile, psi_scale
 from .trajectory import JointLimitError, SingularityError, Trajectory, timed_trajectory
 
@@ -118,8 +118,7 @@ def integrate_straight(kin: Kinematics, theta0, psi00, a, b, *, steps: int):
         return edge_kernel.straight(np.ascontiguousarray(theta0, dtype=float), float(psi00),
                                     np.ascontiguousarray(dxi, dtype=float), int(steps),
                                     edge_kernel.MODE_CODES[kin.redundancy],
-                                    *edge_kernel.constants(kin, kin.kind.edge_kernel, NULL_DAMPING, LIMIT_ZONE,
-                                                           LIMIT_GAIN))
+                                    *kernel_constants(kin))
     th = np.broadcast_to(theta0, (k, kin.n)).copy()
     ps = np.full(k, float(psi00))
     ths, pss = [th.copy()], [ps.copy()]
@@ -256,8 +255,8 @@ def compiled_edges(kin: Kinematics, grid: GridSpec, free: np.ndarray, step_cost,
     or numba is missing (the search then uses :func:`_edges`)."""
     if kin.kind.edge_kernel is None or not edge_kernel.available():
         return None
-    fn = edge_kernel.edges_fn()
-    k = edge_kernel.constants(kin, kin.kind.edge_kernel, NULL_DAMPING, LIMIT_ZONE, LIMIT_GAIN)
+    fn = edge_kernel.edges
+    k = kernel_constants(kin)
     beta, T, signs, inertias, hA, hB, vm, kernel, avoid, ranges, reach, damping, zone, gain = k
     const = (np.ascontiguousarray(free, dtype=np.bool_), np.asarray(grid.shape, np.int64),
              np.asarray(grid.size, float), np.asarray(grid.cell_size, float),

@@ -141,7 +141,7 @@ def pinv(J):
 
 
 @_jit
-def rates(theta, psi0, dxi, kc, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
+def rates(theta, psi0, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
           damping, zone, gain, out):
     """Joint rates into ``out``; returns Psi0's rate (rsplan.redundancy.joint_rates)."""
     n = theta.shape[0]
@@ -234,11 +234,11 @@ def edges(cell, theta, psi0, free, shape, size, cell_size, offsets, lo, hi, sigm
         for a in range(3):
             tgt[a] = -size[a] / 2.0 + (cell[a] + offsets[o, a] + 0.5) * cell_size[a]
             dxi[a] = tgt[a] - c0[a]
-        p1 = rates(theta, psi0, dxi, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
+        p1 = rates(theta, psi0, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
                    damping, zone, gain, k1)
         mt = theta + k1 / 2
         mp = psi0 + p1 / 2
-        p2 = rates(mt, mp, dxi, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
+        p2 = rates(mt, mp, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
                    damping, zone, gain, k2)
         nth = theta + k2
         nps = psi0 + p2
@@ -289,7 +289,7 @@ def joint_rates_one(theta, psi0, dxi, mode, beta, T, signs, inertias, hA, hB, vm
     """(theta_dot, Psi0_dot, sigma_min(J_g)) at one state (rsplan.redundancy.joint_rates)."""
     n = theta.shape[0]
     out = np.empty(n)
-    pd = rates(theta, psi0, dxi, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach, damping,
+    pd = rates(theta, psi0, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach, damping,
                zone, gain, out)
     Jg = np.empty((3, n))
     jbm = np.empty(n)
@@ -317,13 +317,13 @@ def straight(theta0, psi0, dxi, steps, mode, beta, T, signs, inertias, hA, hB, v
         ths[j, 0] = th
         pss[j, 0] = ps
         for i in range(steps):
-            p1 = rates(th, ps, d, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach, damping,
+            p1 = rates(th, ps, d, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach, damping,
                        zone, gain, k1)
-            p2 = rates(th + k1 / 2, ps + p1 / 2, d, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid,
+            p2 = rates(th + k1 / 2, ps + p1 / 2, d, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid,
                        ranges, reach, damping, zone, gain, k2)
-            p3 = rates(th + k2 / 2, ps + p2 / 2, d, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid,
+            p3 = rates(th + k2 / 2, ps + p2 / 2, d, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid,
                        ranges, reach, damping, zone, gain, k3)
-            p4 = rates(th + k3, ps + p3, d, 0, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
+            p4 = rates(th + k3, ps + p3, d, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
                        damping, zone, gain, k4)
             th = th + (k1 + 2 * k2 + 2 * k3 + k4) / 6
             ps = ps + (p1 + 2 * p2 + 2 * p3 + p4) / 6
@@ -341,8 +341,3 @@ def constants(kin, kernel: int, damping: float, zone: float, gain: float) -> tup
     return (f64(c.beta), f64(kin.T), f64(c.signs), f64(c.inertias), f64(kin.hA), f64(kin.hB), f64(kin.vm.vectors),
             int(kernel), bool(kin.avoid_limits), f64(ranges), float(kin.vm.lengths.sum()), float(damping), float(zone),
             float(gain))
-
-
-def edges_fn():
-    """The compiled edges function (compiled on first use, then cached on disk by numba)."""
-    return edges

@@ -54,7 +54,7 @@ NULL_DAMPING = 0.05  # mu / |J_bm_psi|
 LIMIT_ZONE = 0.75  # a joint is pushed beyond this fraction of its half-range from the middle
 LIMIT_GAIN = 2.0  # null-space joint rate per unit of task rate at full activation, rad per reach
 
-__all__ = ["MODES", "NULL_DAMPING", "inverse_rates", "joint_rates", "limit_push", "pinv_rates"]
+__all__ = ["MODES", "NULL_DAMPING", "inverse_rates", "joint_rates", "kernel_constants", "limit_push", "pinv_rates"]
 
 
 def inverse_rates(Jg, xi_dot) -> np.ndarray:
@@ -122,7 +122,7 @@ def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:
 _CONSTANTS: dict = {}
 
 
-def _constants(kin: Kinematics) -> tuple:
+def kernel_constants(kin: Kinematics) -> tuple:
     """The kernel's constants of ``kin`` (rsplan.edge_kernel.constants), computed once per chain."""
     key = id(kin)
     hit = _CONSTANTS.get(key)
@@ -148,7 +148,7 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *
         # One state (the exact integrators' right-hand side): the compiled kernel, ~1 ms -> ~10 us.
         td, pd, sigma = edge_kernel.joint_rates_one(
             np.ascontiguousarray(theta, dtype=float), float(psi0), np.ascontiguousarray(xi_dot, dtype=float),
-            edge_kernel.MODE_CODES[mode], *_constants(kin))
+            edge_kernel.MODE_CODES[mode], *kernel_constants(kin))
         return td, float(pd), (float(sigma) if with_sigma else None)
     Jg, Jbm_psi = generalized_jacobian(kin, theta, psi0)
     push = None

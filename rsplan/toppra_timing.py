@@ -279,13 +279,13 @@ class SampledProfile:
         F = self._F[i] + s[i] * tau + sd[i] * tau ** 2 / 2 + u * tau ** 3 / 6
         return np.where(t <= 0, 0.0, F + np.maximum(t - T, 0.0))
 
-    @property
-    def _F(self):
+    def __post_init__(self):
+        # The integral of sigma_T at each knot (for progress), computed once.
         k, s, sd = self.knots, self.s, self.sd
         dt = np.diff(k)
         u = np.where(dt > 0, np.diff(sd) / np.where(dt > 0, dt, 1.0), 0.0)
         pieces = s[:-1] * dt + sd[:-1] * dt ** 2 / 2 + u * dt ** 3 / 6
-        return np.concatenate([[0.0], np.cumsum(pieces)])
+        object.__setattr__(self, "_F", np.concatenate([[0.0], np.cumsum(pieces)]))
 
     def progress(self, t):
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration_s) / self.stretch
@@ -301,9 +301,6 @@ class SampledProfile:
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration_s) / self.stretch
         w = self.window
         return (self._raw(t, 1) - self._raw(t - w, 1)) / (w * self.stretch ** 2)
-
-    def velocity(self, t):
-        return self.progress_rate(t)
 
 
 def _use(path: _JointPath, prof: SampledProfile, limits: JointLimits, samples: int = 400) -> dict:
@@ -401,8 +398,11 @@ def limits_profile(path: _JointPath, limits: JointLimits, quantum_s: float = 0.0
     if quantum_s > 0:  # the segment ends on the physics step grid
         T = prof.duration_s * stretch
         stretch *= np.ceil(T / quantum_s - 1e-9) * quantum_s / T
-    prof = dataclasses.replace(prof, stretch=float(stretch))
-    return dataclasses.replace(prof, binding=_binding(_use(path, prof, limits), kin.chain.joint_names))
+    # The stretched profile passes the same path points at 1/stretch of the rates: speed uses
+    # scale by 1/stretch, accelerations and torques (no gravity; c~ quadratic in the rates) by
+    # 1/stretch^2, so the use is scaled, not evaluated again.
+    use = {k: v / (stretch if k == "speed" else stretch ** 2) for k, v in use.items()}
+    return dataclasses.replace(prof, stretch=float(stretch), binding=_binding(use, kin.chain.joint_names))
 
 
 def limits_trajectory(kin: Kinematics, waypoints, theta0, psi0_start: float, limits: JointLimits,
