@@ -42,6 +42,7 @@ from .trajectory import JointLimitError, SingularityError, Trajectory, timed_tra
 
 SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have
 MAX_EXPANSIONS = 30_000  # states a search may expand (about 20 s here) before it gives up
+PROGRESS_EVERY = 500  # states between two progress reports of the search (about a third of a second)
 MARGINS_DEG = (0.1, 0.3, 1.0)  # margins to the base limit tried in turn (attitude_route)
 BIN_DEG = (0.25, 1.0)  # Psi0 bin width of a search state: BIN_SHARE of the practical range, within these
 BIN_SHARE = 1 / 50
@@ -314,12 +315,14 @@ def _heuristic(grid: GridSpec, metric, goal, g_cells, g_cost):
 def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulus, start, theta0,
                    psi0_start: float, goal, bounds: tuple[float, float], *, margin: float,
                    bin_width: float, objective: str = "length", sigma_floor: float = SIGMA_FLOOR,
-                   max_expansions: int = MAX_EXPANSIONS, compiled: bool = True) -> AttitudePath | None:
+                   max_expansions: int = MAX_EXPANSIONS, compiled: bool = True,
+                   progress=None) -> AttitudePath | None:
     """A* over (cell, Psi0 bin) from the exact start state to the exact goal pose.
 
     States whose configuration has a smallest singular value of J_g below ``sigma_floor`` are
     not entered: the search routes around dynamic singularities. Each state's edges come from
     the compiled kernel (rsplan.edge_kernel) where there is one, unless ``compiled`` is False.
+    ``progress`` (rsplan.planner.plan's) hears every PROGRESS_EVERY states expanded.
     """
     lo, hi = bounds[0] + margin, bounds[1] - margin
     if not lo <= psi0_start <= hi:
@@ -351,6 +354,9 @@ def attitude_astar(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
             break
         closed.add(key)
         expanded += 1
+        if progress is not None and expanded % PROGRESS_EVERY == 0:
+            progress(f"attitude-aware search: {expanded} states expanded (budget {max_expansions})",
+                     expanded / max_expansions)
         if expanded > max_expansions:
             if best_goal < 0:
                 raise SearchBudgetExceeded(expanded - 1)
@@ -498,7 +504,8 @@ def _legs(kin, grid, free, an, stops, practical, clock, margin, *, theta0, psi0,
     expanded = 0
     for a, b in zip(stops[:-1], stops[1:]):
         path = attitude_astar(kin, grid, free, an, a, theta, psi, b, practical, margin=margin,
-                              bin_width=bin_width(practical), objective=objective, sigma_floor=floor)
+                              bin_width=bin_width(practical), objective=objective, sigma_floor=floor,
+                              progress=getattr(clock, "progress", None))
         clock.lap("attitude_search")
         if path is None:
             raise _NoPath
@@ -533,7 +540,9 @@ def attitude_route(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
     "segments" and "integration". Raises :class:`SearchBudgetExceeded`."""
     floor = max(SIGMA_FLOOR, sigma_min)
     expanded = 0
+    say = getattr(clock, "progress", None) or (lambda description, fraction=None: None)
     for margin_deg in MARGINS_DEG:
+        say(f"attitude-aware search: a path {margin_deg:g} deg inside the base limits")
         try:
             corners, n = _legs(kin, grid, free, an, stops, practical, clock, np.radians(margin_deg),
                                theta0=theta0, psi0=psi0, objective=objective, floor=floor)
@@ -542,6 +551,7 @@ def attitude_route(kin: Kinematics, grid: GridSpec, free: np.ndarray, an: Annulu
         expanded += n
         if corners is None:
             continue
+        say(f"attitude-aware search: merging and integrating the path found ({len(corners) - 1} segments)")
         corners = np.array(corners)
         keep = np.array([any(np.array_equal(c, s) for s in stops[1:]) for c in corners])
         # Merging keeps the practical range, not the peak the "peak" objective achieved: only for "length".

@@ -105,9 +105,12 @@ class Plan:
 
 
 class _Clock:
-    def __init__(self):
+    """Wall time per stage; ``progress`` (plan's) rides along for the stages that report it."""
+
+    def __init__(self, progress=None):
         self.times: dict[str, float] = {}
         self._t = time.perf_counter()
+        self.progress = progress
 
     def lap(self, name: str):
         now = time.perf_counter()
@@ -347,9 +350,14 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
     return paper_decision(task, timed, route.waypoints, route.expanded), dom, eq41
 
 
-def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True) -> Plan:
-    """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55): the stages of the module docstring."""
-    clock = _Clock()
+def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None) -> Plan:
+    """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55): the stages of the module docstring.
+
+    ``progress``, when given, is called as ``progress(description)`` when a stage starts, and by
+    the attitude-aware search as ``progress(description, fraction)`` (states expanded / budget)."""
+    say = progress or (lambda description, fraction=None: None)
+    clock = _Clock(progress)
+    say(f"planning: reading the model {task.model_path.name}")
     chain, robot = load_task_model(task)
     kin = make_kinematics(chain, redundancy=task.timing.redundancy, avoid_limits=task.timing.avoid_joint_limits)
     an = annulus(kin)
@@ -357,14 +365,20 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     clock.lap("model")
     ends = ranges_stage(task, kin, an)
     clock.lap("ranges")
+    say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")
     sp = spaces(task.grid, an, ends.practical) if compute_spaces else None
     clock.lap("spaces")
+    say("planning: cross-checks (CRS three ways, joint limits)")
     xc = cross_check(task.grid, kin, an, task.start_base_attitude) if with_cross_check else None
     clock.lap("cross_check")
     limits = _limits_record(kin, task.grid, an, task.start_base_attitude, with_cross_check)
     if limits is not None and with_cross_check:
         clock.lap("cross_check")
+    say("planning: constraints, the shortest PGRS path, its timing and integration"
+        + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))
     outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock)
+    if task.timing.law == "limits" and outcome.trajectory is not None:
+        say("planning: timing the path by the joint limits (TOPP-RA)")
     outcome = law_stage(task, kin, outcome, tlimits)
     clock.lap("timing_law")
     margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))

@@ -53,6 +53,46 @@ def timing_block(p: Plan) -> dict:
     return out
 
 
+PATH_SHORTEST = "shortest PGRS path"
+PATH_REROUTED = "rerouted by the attitude-aware search"
+
+
+def _choice_why(p: Plan, path: str | None) -> str:
+    if path is None:
+        return f"no path: {p.reason}" + (f" ({p.detail})" if p.detail else "")
+    if p.task.planner == "paper":
+        return "the paper's planner (§III) executes the shortest PGRS path as it is"
+    if path == PATH_SHORTEST:
+        return p.detail or "its predicted base attitude stays inside the practical range"
+    if p.task.objective != "length":
+        return f"the task's objective is {p.task.objective!r}: the search minimises the base's peak turn"
+    return p.detail or ("the shortest PGRS path does not keep the base inside the practical range (or the "
+                        "singular-value margin, or the joint ranges)")
+
+
+def planner_choice(p: Plan) -> dict:
+    """Which planner produced the path, and why (the report's ``planner_choice``).
+
+    ``path``: "shortest PGRS path" (the paper planner's answer, or the attitude-aware planner's
+    when that path keeps the base inside the practical range), "rerouted by the attitude-aware
+    search" (the search ran and its path is the answer: its stage is timed as
+    ``attitude_search``), or None with no path. ``peak_change_deg``: the path's largest
+    |Psi0(t) - Psi0(0)|, deg; ``limit_margin_deg``: how far its predicted Psi0 stays inside the
+    practical range at its closest, deg; ``length_m``: the sum of the segments' d_linear."""
+    tr = p.trajectory
+    path = None
+    if p.realizable and tr is not None:
+        path = PATH_REROUTED if p.task.planner == "attitude" and "attitude_search" in p.timings_s else PATH_SHORTEST
+    out = {"planner": p.task.planner, "path": path, "why": _choice_why(p, path),
+           "peak_change_deg": None, "limit_margin_deg": None, "length_m": None}
+    if path is not None:
+        out["peak_change_deg"] = _deg(np.max(np.abs(tr.psi0 - tr.psi0[0])))
+        if p.practical is not None:
+            out["limit_margin_deg"] = _deg(min(tr.psi0.min() - p.practical[0], p.practical[1] - tr.psi0.max()))
+        out["length_m"] = float(sum(s.d_linear for s in tr.segments))
+    return out
+
+
 def plan_report(p: Plan) -> dict:
     """The ``plan`` report as a JSON-ready dict."""
     vm = p.kin.vm
@@ -63,6 +103,7 @@ def plan_report(p: Plan) -> dict:
         "reason": p.reason,
         "detail": p.detail,
         "planner": p.task.planner,
+        "planner_choice": planner_choice(p),
         "redundancy": p.kin.redundancy if p.kin.kind.redundant else None,
         "model": str(p.task.model_path),
         "model_conversions": [] if p.robot is None else list(p.robot.conversions),

@@ -4,6 +4,9 @@ The imports behind the CLI (numpy, scipy) take a noticeable fraction of a second
 SIGTERM while they run would otherwise end the process with a traceback from whatever module was
 being imported. Until :func:`sim.cli.main` takes over (and turns both into one line and its own
 clean-up), they end the process at once with one line: nothing has been written yet.
+
+The command's first line (sim.console.announce: what it is about to do) is printed before those
+imports, so that it comes within a fraction of a second of the start.
 """
 import os
 import signal
@@ -17,11 +20,14 @@ def _quit(signum, frame):  # pragma: no cover - timing-dependent
 
 def main():
     old = {s: signal.signal(s, _quit) for s in (signal.SIGINT, signal.SIGTERM)}
+    from sim.console import announce
+
+    announce()
     from sim.cli import main as cli_main
 
     for s, handler in old.items():
         signal.signal(s, handler)
-    sys.exit(cli_main())
+    sys.exit(cli_main(status=True))
 
 
 if __name__ == "__main__":

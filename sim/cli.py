@@ -17,8 +17,9 @@ from pathlib import Path
 from rsplan.errors import RsplanError
 
 from . import run, verify, view
+from .console import Quiet, Status, announce
 from .files import check_folder
-from .summary import load_task_arg, plan_summary
+from .summary import load_task_arg, plan_summary, planner_words
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
 
@@ -42,13 +43,21 @@ def cmd_plan(args) -> int:
         import dataclasses
 
         task = dataclasses.replace(task, planner=args.planner)
-    out = Path(args.json) if args.json else Path("logs") / f"{task.name}.plan.json"
+    out = Path(args.json) if args.json else Path("logs") / f"{run.run_name(task)}.plan.json"
     check_report_path(out, "--json" if args.json else "logs/")
-    p = plan(task)
+    args.status(f"planning: {task.name}, {planner_words(task.planner)} planner")
+    p = plan(task, progress=args.status)
     report = plan_report(p)
     write_json_atomic(out, report)
+    args.status.close()
     print(plan_summary(report))
+    print(f"  verdict: {'REALIZABLE' if p.realizable else 'NOT REALIZABLE'}")
     print(f"  report: {out}")
+    if p.realizable:
+        import shlex
+
+        print("  next: rsplan run" + ("" if args.task is None else f" {shlex.quote(args.task)}")
+              + (f" --planner {args.planner}" if args.planner else "") + "  (simulates it; writes the recordings)")
     return EXIT_OK if p.realizable else EXIT_UNREALIZABLE
 
 
@@ -118,19 +127,36 @@ def _import(modules) -> None:
             importlib.import_module(name)
 
 
-def main(argv=None) -> int:
+def main(argv=None, *, status: bool = False) -> int:
     """Run one command. Every error is one line on stderr and exit 2 (unrealizable is 3), with no
     traceback: rsplan's own errors as they are, anything else as an internal error (set
     RSPLAN_TRACEBACK=1 to see where it came from). MuJoCo's warnings are captured where MuJoCo
     runs (rsplan.mjwarnings.captured_warnings), so MuJoCo neither prints them nor writes
-    MUJOCO_LOG.TXT into the working folder."""
+    MUJOCO_LOG.TXT into the working folder.
+
+    ``status``: print what each stage is doing on stderr (sim.console.Status), as the ``rsplan``
+    command does (sim.__main__, which prints the first line before this module's imports).
+    Called from Python without it, a command prints only its results and errors."""
     ap = build_parser()
     args = ap.parse_args(argv)
+    args.status = Status() if status else Quiet()
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
+    return _run_guarded(args)
+
+
+def _run(args) -> int:
     try:
         _import(getattr(args, "imports", ()))
         return args.func(args)
+    finally:
+        args.status.close()  # a terminal line left open ends before an error's line
+
+
+def _run_guarded(args) -> int:
+    """The command with every error turned into one line (see :func:`main`)."""
+    try:
+        return _run(args)
     except RsplanError as exc:
         print(f"rsplan: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -152,4 +178,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    announce()
+    sys.exit(main(status=True))

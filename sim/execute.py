@@ -293,7 +293,8 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
       integrator, timestep_s, kp, kd: default to the task's ``[sim]`` settings.
       sample_interval_s: spacing of the recorded samples (rounded to whole steps).
       chunk_steps: physics steps per rollout chunk (default: about PROGRESS_CHUNKS chunks).
-      progress: called as ``progress(fraction_done, t_sim_s)`` after each chunk.
+      progress: called as ``progress(0.0, 0.0)`` when the simulation starts (the zero of its
+        ``wall_s``) and as ``progress(fraction_done, t_sim_s)`` after each chunk.
       base_disturbance_nm: test hook, an external torque about z on the base (see module doc).
     Raises:
       SimError: invalid settings or model, or (DivergenceError) a diverging simulation.
@@ -303,6 +304,8 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
     if plan.trajectory is None:
         raise SimError(f"{plan.task.name}: the plan has no trajectory ({plan.reason}); nothing to simulate")
     st = _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_s)
+    if progress is not None:
+        progress(0.0, 0.0)
     with captured_warnings() as messages:
         return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0)
 

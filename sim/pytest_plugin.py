@@ -72,7 +72,7 @@ class TaskItem(pytest.Item):
 
         if self.error:
             raise TaskFailed([self.error])
-        t = dataclasses.replace(self.task, planner=self.planner, name=f"{self.task.name}.{self.planner}")
+        t = dataclasses.replace(self.task, planner=self.planner)  # files named as verify's (sim.run.run_name)
         with tempfile.TemporaryDirectory(prefix="rsplan-task-") as out:
             try:
                 report = run_task(t, Path(out), record=False)

@@ -19,19 +19,26 @@ from .rundata import DEFAULT_MAX_PGRS_POINTS, DEFAULT_RATE_HZ, prepare
 
 def write_recordings(plan, result, report: dict, files: RunFiles, *, worker: RrdWorker | None = None,
                      rate_hz: float = DEFAULT_RATE_HZ, max_pgrs_points: int = DEFAULT_MAX_PGRS_POINTS,
-                     mcap: bool = True, rrd: bool = True) -> None:
+                     mcap: bool = True, rrd: bool = True, progress=None) -> None:
     """Write the recordings to temporaries of ``files`` (its "mcap" and "rrd"). On any failure
     or interrupt the worker is stopped before this returns, so no process writes a temporary
-    the caller is about to remove."""
+    the caller is about to remove. ``progress(description)`` hears each step (sim.console)."""
+    say = progress or (lambda description, fraction=None: None)
+    rrd_name, mcap_name = files.finals.get("rrd", Path(".rrd")).name, files.finals.get("mcap", Path(".mcap")).name
+    say("recordings: preparing the samples, frames and PGRS points")
     data = prepare(plan, result, report, rate_hz=rate_hz, max_pgrs_points=max_pgrs_points)
     try:
         if rrd and worker is not None:  # first, so that the worker writes it while the MCAP is written here
             worker.submit(data, files.temp("rrd"))
         elif rrd:
+            say(f"recordings: writing {rrd_name} (Rerun)")
             rerun_log.write_rrd(data, files.temp("rrd"))
         if mcap:
+            say(f"recordings: writing {mcap_name} (MCAP)" + (f"; {rrd_name} in the Rerun writer process"
+                                                              if rrd and worker is not None else ""))
             mcap_log.write_mcap(data, files.temp("mcap"))
         if rrd and worker is not None:
+            say(f"recordings: waiting for the Rerun writer to finish {rrd_name}")
             worker.wait()
     except OSError as exc:
         if worker is not None:

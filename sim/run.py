@@ -12,22 +12,27 @@
    ``measured``, ``verdict``, ``failures`` and ``sim``. A run that stops on an error leaves nothing
    under that name.
 
+With another planner than the default (``--planner paper``) every file is ``DIR/<name>.paper.*``
+(:func:`run_name`). On the console each stage says what it is doing on stderr (sim.console), and
+the run ends with the verdict, the files and the command that opens the Rerun recording.
+
 Exit codes: 0 pass, 1 fail, 2 bad input (one line on stderr), 3 not realizable.
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 from rsplan.jsonio import json_text
+from rsplan.task import PLANNERS
 
 from .files import RunFiles
 from .rrd_worker import RrdWorker
-from .summary import load_task_arg, plan_summary, run_summary
+from .summary import load_task_arg, plan_summary, planner_words, run_summary
 from .verdict import FAIL, UNREALIZABLE, judge, precheck
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
+DEFAULT_PLANNER = PLANNERS[0]  # "attitude": its runs keep the plain names DIR/<name>.*
 
 
 def build(subparsers):
@@ -42,36 +47,26 @@ def build(subparsers):
                                           "sim.record"))
 
 
-class _Progress:
-    """A percentage on stderr: one updating line on a terminal, a line per quarter otherwise."""
+def run_name(task) -> str:
+    """The stem of a run's files: the task's name with the default (attitude-aware) planner,
+    ``<name>.<planner>`` with another (``logs/<name>.paper.json``, ``.mcap``, ``.rrd``), so that
+    the runs of two planners keep apart."""
+    return task.name if task.planner == DEFAULT_PLANNER else f"{task.name}.{task.planner}"
 
-    def __init__(self, stream=None):
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.last_quarter = -1
-        self.t0 = time.perf_counter()
+
+class SimProgress:
+    """simulate's ``progress(fraction, t_sim_s)`` as status lines (sim.console.Status). "wall"
+    counts from the simulation's start, as the report's ``sim.wall_s`` does."""
+
+    def __init__(self, status, duration_s: float):
+        self.status, self.duration_s, self.t0 = status, float(duration_s), None
 
     def __call__(self, fraction: float, t_sim: float):
-        pct = 100.0 * fraction
-        if self.tty:
-            self.stream.write(f"\r  simulating: {pct:5.1f}%  (t = {t_sim:.2f} s)")
-            if fraction >= 1.0:
-                self.stream.write("\n")
-        else:
-            q = int(fraction * 4 + 1e-9)
-            if q > self.last_quarter:
-                self.last_quarter = q
-                self.stream.write(f"  simulating: {pct:5.1f}%  (t = {t_sim:.2f} s, "
-                                  f"{time.perf_counter() - self.t0:.2f} s wall)\n")
-        self.stream.flush()
-        self.open = self.tty and fraction < 1.0
-
-    def close(self):
-        """End an unfinished terminal line (a run that stops early)."""
-        if getattr(self, "open", False):
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open = False
+        now = time.perf_counter()
+        if self.t0 is None:
+            self.t0 = now
+        self.status(f"simulating: {100.0 * fraction:5.1f}% ({t_sim:.2f} of {self.duration_s:.2f} s simulated, "
+                    f"{now - self.t0:.2f} s wall)", fraction)
 
 
 def sim_block(result) -> dict:
@@ -92,9 +87,11 @@ def sim_block(result) -> dict:
 
 
 def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) -> dict:
-    """Plan, simulate, judge and (optionally) record ``task``; write and return its report.
+    """Plan, simulate, judge and (optionally) record ``task``; write ``out_dir/<run_name>.json``
+    (and ``.mcap``, ``.rrd``) and return its report.
 
-    ``echo`` receives the plan summary before the simulation starts (e.g. ``print``).
+    ``progress``, when given, hears every stage as ``progress(description, fraction=None)``
+    (planning, simulating, the recordings: a sim.console.Status). ``echo`` receives the plan summary before the simulation starts (e.g. ``print``).
     A plan whose predicted base attitude already leaves the limits is reported as such first
     (its failures lead the list) and then simulated all the same, so that the report also
     holds what physics measured. The output folder is checked before any work; the report and
@@ -102,7 +99,7 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
     reason leaves the previous set as it was. When recording, the Rerun writer process starts
     first so that its imports overlap planning and simulation.
     """
-    files = RunFiles(out_dir, task.name)
+    files = RunFiles(out_dir, run_name(task))
     files.check()
     worker = _start_rrd_worker() if record else None
     try:
@@ -111,7 +108,7 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
             from .record import write_recordings
 
             t0 = time.perf_counter()
-            write_recordings(p, result, report, files, worker=worker)
+            write_recordings(p, result, report, files, worker=worker, progress=progress)
             report["sim"]["timings_s"]["record"] = time.perf_counter() - t0
         report["logs"] = {key: str(files.finals[key]) for key in files.temps}
         text = json_text(report)  # before any rename: a report that cannot be written changes nothing
@@ -148,7 +145,7 @@ def _plan_and_simulate(task, *, progress, echo):
     from .execute import simulate
     from .measure import measure
 
-    p = plan(task)
+    p = plan(task, progress=progress)
     report = plan_report(p)
     report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
     if echo is not None:
@@ -162,7 +159,7 @@ def _plan_and_simulate(task, *, progress, echo):
         if echo is not None and pre.status == FAIL:
             echo("  " + "\n  ".join(pre.failures))
     if p.trajectory is not None and p.realizable:
-        result = simulate(p, progress=progress)
+        result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s))
         measured = measure(result)
         v = judge(p, measured)
         report["measured"] = measured.report()
@@ -181,13 +178,18 @@ def cmd_run(args) -> int:
         import dataclasses
 
         task = dataclasses.replace(task, planner=args.planner)
-    progress = _Progress()
+    status = args.status
+
+    def echo(text):
+        status.close()
+        print(text, flush=True)
+
+    status(f"planning: {task.name}, {planner_words(task.planner)} planner")
     try:
-        report = run_task(task, args.out, record=not args.no_record, progress=progress, echo=print)
+        report = run_task(task, args.out, record=not args.no_record, progress=status, echo=echo)
     finally:
-        progress.close()
-    print(run_summary(report))
-    print(f"  report: {Path(args.out) / (task.name + '.json')}")
+        status.close()
+    print(run_summary(report, Path(args.out) / (run_name(task) + ".json")))
     if report["verdict"] == UNREALIZABLE:
         return EXIT_UNREALIZABLE
     return EXIT_FAIL if report["verdict"] == FAIL else EXIT_OK

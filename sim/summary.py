@@ -10,14 +10,48 @@ def load_task_arg(task_path):
     return paper_task() if task_path is None else load_task(task_path)
 
 
+PLANNER_WORDS = {"attitude": "attitude-aware", "paper": "the paper's"}
+
+
+def planner_words(planner: str) -> str:
+    """A planner's name in words: "attitude-aware", "the paper's"."""
+    return PLANNER_WORDS.get(planner, planner)
+
+
+def view_command(path) -> str:
+    """The exact command that opens a recording."""
+    import shlex
+
+    return f"rsplan view {shlex.quote(str(path))}"
+
+
 def _fmt_ranges(rs) -> str:
     return ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in rs) or "none"
 
 
+def _header(report: dict) -> list[str]:
+    """The verdict with the path's origin (planner_choice): which planner, which path, why."""
+    choice = report.get("planner_choice") or {}
+    if not report["realizable"]:
+        return [f"task {report['name']}: NOT REALIZABLE ({report['reason']}"
+                f"{': ' + report['detail'] if report.get('detail') else ''})"]
+    lines = [f"task {report['name']}: REALIZABLE ({choice.get('path') or 'a path'}, "
+             f"{planner_words(report.get('planner'))} planner)"]
+    if choice.get("why"):
+        figures = ""
+        if choice.get("peak_change_deg") is not None:
+            figures = f"; the base turns {choice['peak_change_deg']:.4f} deg at most"
+            margin = choice.get("limit_margin_deg")
+            if margin is not None:
+                figures += (f", {margin:.4f} deg inside the practical range at its closest" if margin >= 0 else
+                            f", {-margin:.4f} deg outside the practical range at its worst")
+        lines.append(f"  why: {choice['why']}{figures}")
+    return lines
+
+
 def plan_summary(report: dict) -> str:
-    lines = [f"task {report['name']}: {'REALIZABLE' if report['realizable'] else 'NOT REALIZABLE'}"
-             f" ({report['reason']}{': ' + report['detail'] if report.get('detail') else ''})"]
-    planner = {"attitude": "attitude-aware", "paper": "the paper's"}.get(report.get("planner"), report.get("planner"))
+    lines = _header(report)
+    planner = planner_words(report.get("planner"))
     lines.append(f"  planner: {planner}" + (f", joint rates by {report['redundancy']}" if report.get("redundancy") else "")
                  + (f", {report['timing']['law']} timing" if report.get("timing") else ""))
     vm = report["vm"]
@@ -50,8 +84,9 @@ def plan_summary(report: dict) -> str:
     return "\n".join(lines)
 
 
-def run_summary(report: dict) -> str:
-    """Readable lines for the measured part of a run report."""
+def run_summary(report: dict, report_path=None) -> str:
+    """Readable lines for the measured part of a run report; last the verdict, the files and
+    the command that opens the Rerun recording."""
     lines = []
     m = report.get("measured")
     if m:
@@ -68,11 +103,17 @@ def run_summary(report: dict) -> str:
         ]
     s = report.get("sim")
     if s:
-        lines.append(f"  sim: {s['integrator']} at {s['timestep_s']:g} s, {s['steps']} steps, {s['wall_s']:.2f} s wall, "
-                     f"{s['real_time_factor']:.1f}x real time")
+        simulated = s.get("simulated_s", s["steps"] * s["timestep_s"])
+        lines.append(f"  sim: {s['integrator']} at {s['timestep_s']:g} s, {s['steps']} steps, {simulated:.2f} s simulated "
+                     f"in {s['wall_s']:.2f} s wall, {s['real_time_factor']:.1f}x real time")
     lines.append(f"  verdict: {report['verdict'].upper()}")
     for f in report["failures"]:
         lines.append(f"    - {f}")
-    for key, path in (report.get("logs") or {}).items():
+    logs = report.get("logs") or {}
+    if report_path is not None:
+        lines.append(f"  report: {report_path}")
+    for key, path in logs.items():
         lines.append(f"  {key}: {path}")
+    if logs.get("rrd"):
+        lines.append(f"  view: {view_command(logs['rrd'])}")
     return "\n".join(lines)

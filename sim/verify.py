@@ -10,8 +10,11 @@ Each task file carries its expectation in ``[expect]``:
   momentum or end-effector error, crosses its limit unexpectedly and fails the suite.
 
 The command prints a table (verdict, predicted and measured peak |Psi0|, path length, planning
-time, for each planner), writes ``OUT/verify.json`` and exits 1 when anything differs from what
-was expected, 0 otherwise.
+time, whether the row is as expected, the reason; for each planner), writes ``OUT/verify.json``
+(the suite, ``ok`` and one row per run: :func:`_row`'s keys) and each run's report,
+``OUT/<name>.json`` for the attitude-aware planner and ``OUT/<name>.paper.json`` for the paper's
+(the names ``rsplan run`` gives them: sim.run.run_name), and exits 1 when anything differs from
+what was expected, 0 otherwise.
 """
 from __future__ import annotations
 
@@ -95,16 +98,20 @@ def _load_suite(files) -> tuple[dict, list[dict]]:
 def _error_row(task: str, planner: str, message: str) -> dict:
     return {"task": task, "planner": planner, "expected": "-", "verdict": "error", "reason": message,
             "predicted_peak_deg": None, "measured_peak_deg": None, "path_length_m": None, "segments": 0,
-            "planning_s": 0.0, "problems": [message]}
+            "planning_s": 0.0, "problems": [message], "path": None, "report": None}
 
 
 def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
-    """Run one task with one planner; its row (an error row when the run cannot be made)."""
+    """Run one task with one planner; its row (an error row when the run cannot be made). Keys:
+    task (file name), planner, expected, verdict, reason, predicted_peak_deg, measured_peak_deg
+    (peak |Psi0|, deg), path_length_m, segments, planning_s (the planner's wall time, s),
+    problems (what differs from [expect]), path (planner_choice's: "shortest PGRS path",
+    "rerouted by the attitude-aware search" or None) and report (the run report's file)."""
     from rsplan.errors import RsplanError
 
-    from .run import run_task
+    from .run import run_name, run_task
 
-    t = dataclasses.replace(task, planner=planner, name=f"{task.name}.{planner}")
+    t = dataclasses.replace(task, planner=planner)
     try:
         report = run_task(t, out_dir, record=False)
     except RsplanError as exc:
@@ -117,6 +124,8 @@ def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
         "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None,
         "segments": len(segs), "planning_s": sum(v for k, v in report["timings_s"].items()),
         "problems": check_one(report, task.expect, suffix),
+        "path": (report.get("planner_choice") or {}).get("path"),
+        "report": str(Path(out_dir) / f"{run_name(t)}.json"),
     }
 
 
@@ -175,11 +184,12 @@ def _rows(jobs, out_dir, workers: int):
 
 
 def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
-           workers: int = 1) -> tuple[list[dict], bool]:
+           workers: int = 1, progress=None) -> tuple[list[dict], bool]:
     """Run every task of ``folder`` with each planner it has expectations for, on ``workers``
     processes; the rows, in the suite's order, and whether all are as expected. A task that
     cannot be run is a row with its error; a task with no expectation at all is a failure
-    unless ``allow_no_expect`` (then it runs with its own planner and only has to run)."""
+    unless ``allow_no_expect`` (then it runs with its own planner and only has to run).
+    ``progress(description)`` hears how many runs there are before they start."""
     from rsplan.errors import RsplanError
 
     folder = Path(folder)
@@ -187,28 +197,44 @@ def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
     if not files:
         raise RsplanError(f"{folder}: no task files (*.toml)")
     tasks, rows = _load_suite(files)
-    echo(HEADER)
+    jobs = _jobs(tasks, allow_no_expect)
+    width = max([len("task")] + [len(p.name) for p in files])
+    if progress is not None:
+        runs = sum(not isinstance(j[3], dict) for j in jobs)
+        progress(f"verify: {runs} runs of {len(tasks)} tasks on {min(workers, max(runs, 1))} "
+                 f"worker{'s' if min(workers, max(runs, 1)) > 1 else ''}; a row comes when its run is done")
+        getattr(progress, "close", lambda: None)()  # the rows follow on stdout
+    echo(header(width))
     for row in rows:
-        echo(format_row(row))
-    for row in _rows(_jobs(tasks, allow_no_expect), out_dir, workers):
+        echo(format_row(row, width))
+    for row in _rows(jobs, out_dir, workers):
         rows.append(row)
-        echo(format_row(row))
+        echo(format_row(row, width))
     return rows, not any(r["problems"] for r in rows)
 
 
 def _f(x, fmt):
-    return "-" if x is None else format(x, fmt)
+    """``x`` in ``fmt`` ("11.4f"), or a dash as wide."""
+    return format(x, fmt) if x is not None else "-".rjust(int(fmt.split(".")[0]))
 
 
-HEADER = (f"{'task':28s} {'planner':8s} {'expected':12s} {'verdict':12s} {'pred |Psi0|':>11s} "
-          f"{'meas |Psi0|':>11s} {'length m':>9s} {'segs':>4s} {'plan s':>7s}  ok")
+PATH_WORDS = {"shortest PGRS path": "shortest", "rerouted by the attitude-aware search": "rerouted"}
 
 
-def format_row(r) -> str:
-    return (f"{r['task']:28s} {r['planner']:8s} {r['expected']:12s} {r['verdict']:12s} "
+def header(width: int = 28) -> str:
+    """The table's header for task names up to ``width`` characters."""
+    return (f"{'task':{width}s} {'planner':8s} {'expected':12s} {'verdict':12s} {'path':8s} {'pred |Psi0|':>11s} "
+            f"{'meas |Psi0|':>11s} {'length m':>9s} {'segs':>4s} {'plan s':>7s} {'ok':3s} reason")
+
+
+def format_row(r, width: int = 28) -> str:
+    """One row; a row that differs from its expectation has one more line per problem."""
+    path = PATH_WORDS.get(r.get("path"), "-")
+    line = (f"{r['task']:{width}s} {r['planner']:8s} {r['expected']:12s} {r['verdict']:12s} {path:8s} "
             f"{_f(r['predicted_peak_deg'], '11.4f')} {_f(r['measured_peak_deg'], '11.4f')} "
-            f"{_f(r['path_length_m'], '9.4f')} {r['segments']:4d} {r['planning_s']:7.2f}  "
-            + ("yes" if not r["problems"] else "NO: " + "; ".join(r["problems"])))
+            f"{_f(r['path_length_m'], '9.4f')} {r['segments']:4d} {r['planning_s']:7.2f} "
+            f"{'yes' if not r['problems'] else 'NO':3s} {r['reason']}")
+    return "\n".join([line] + [f"    differs: {problem}" for problem in r["problems"] if problem != r["reason"]])
 
 
 def markdown_table(rows) -> str:
@@ -249,7 +275,8 @@ def cmd_verify(args) -> int:
         check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
     if args.workers < 1:
         raise RsplanError(f"--workers: expected at least 1, got {args.workers}")
-    rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect, workers=args.workers)
+    rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect, workers=args.workers,
+                      progress=args.status)
     out = Path(args.out) / "verify.json"
     from rsplan.jsonio import write_json_atomic
 
@@ -259,6 +286,8 @@ def cmd_verify(args) -> int:
     bad = [r for r in rows if r["problems"]]
     print(f"verify: {len(rows) - len(bad)} as expected, {len(bad)} differ")
     print(f"  summary: {out}")
+    print(f"  reports: {Path(args.out)}/<name>.json (attitude-aware), <name>.paper.json (the paper's); "
+          "rsplan run TASK writes the recordings to view")
     if bad:
         print("rsplan verify: " + "; ".join(f"{r['task']} ({r['planner']}): {r['problems'][0]}" for r in bad),
               file=sys.stderr)
