@@ -20,7 +20,7 @@ REASON_GOAL_PGRS = "goal outside PGRS"
 REASON_VIA_PGRS = "via pose outside PGRS"
 REASON_NO_PATH = "no connected path in PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
-REASON_ATTITUDE = "every PGRS path leaves the base limit"
+REASON_ATTITUDE = "no path found that keeps the base limit"
 REASON_BUDGET = "attitude-aware search budget exhausted"
 REASON_START_SIGMA = "start below the singular-value margin"
 REASON_GOAL_SIGMA = "goal below the singular-value margin"
@@ -30,6 +30,23 @@ REASON_START_LIMITS = "start outside the joint limits"
 REASON_GOAL_LIMITS = "goal outside the joint limits"
 REASON_VIA_LIMITS = "via pose outside the joint limits"
 REASON_JOINT_LIMIT = "a joint leaves its range on the path"
+REASON_HOLD = "no base-holding path found"
+REASON_FINAL_ATTITUDE = "final base attitude outside the base limit"
+REASON_FINAL_REACH = "goal unreachable at the final base attitude"
+
+# What each reason is (the report's ``reason_kind``): a proof that no motion exists; what a
+# search found (a grid at its resolution, an optimiser from its starts), which proves nothing;
+# or a condition of the method that fails (the paper's PGRS, a margin, the path a law gives).
+PROOFS = frozenset({REASON_START_MRS, REASON_GOAL_MRS, REASON_EMPTY_RANGE, REASON_START_LIMITS, REASON_GOAL_LIMITS,
+                    REASON_FINAL_ATTITUDE, REASON_FINAL_REACH})
+SEARCHES = frozenset({REASON_NO_PATH, REASON_ATTITUDE, REASON_BUDGET, REASON_HOLD})
+
+
+def reason_kind(reason: str) -> str | None:
+    """"proof", "search" or "condition" for a refusal; None for a realizable outcome."""
+    if reason == REASON_OK:
+        return None
+    return "proof" if reason in PROOFS else "search" if reason in SEARCHES else "condition"
 
 
 @dataclass(frozen=True)
@@ -43,6 +60,7 @@ class Outcome:
         paper planner's path that meets a singularity, say).
       trajectory: the integrated trajectory of a realizable outcome.
       expanded: cells (or states) expanded by the searches that led here.
+      hold: what the hold planner tried (rsplan.hold_plan.HoldSearch), when it ran.
     """
 
     realizable: bool
@@ -51,6 +69,7 @@ class Outcome:
     waypoints: np.ndarray | None = None
     trajectory: object | None = None
     expanded: int = 0
+    hold: object | None = None
 
 
 def refused(reason: str, detail: str = "", **kw) -> Outcome:

@@ -35,6 +35,8 @@ from . import budget
 from .errors import ModelError, TaskError
 from .external import check_free_floating
 from .grid import GridSpec
+from .hold_plan import HoldSearch, hold_stage, retime
+from .brackets import BracketMap, bracket_map
 from .kinematics import Kinematics, forward
 from .limits import ranges_of
 from .model import Chain, chain_from_mjmodel
@@ -78,6 +80,8 @@ class Plan:
         from the model and the task; the ``limits`` law times the path by them, and a run is
         judged against them whatever the law.
       warnings: what the path does that a user should know (rsplan.advice), in words.
+      hold: what the hold planner tried (rsplan.hold_plan), when it ran; distribution: then
+        also where the base-preserving distribution is bracket-generating (rsplan.brackets).
     """
 
     task: Task
@@ -102,6 +106,8 @@ class Plan:
     robot: Robot | None = None
     timing_limits: JointLimits | None = None
     warnings: tuple[str, ...] = ()
+    hold: HoldSearch | None = None
+    distribution: BracketMap | None = None
 
 
 class _Clock:
@@ -275,11 +281,29 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
         return refused(REASON_SIGMA_PATH, f"the shortest PGRS path: {_margin_detail(traj, sigma)}; no path found "
                                           f"that keeps sigma_min(J_g) >= {sigma:g} and the base inside {box}",
                        expanded=expanded)
+    return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock)
+
+
+def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock) -> Outcome:
+    """No grid path keeps the base: the hold planner (rsplan.hold_plan) is tried, and when it
+    finds none either the reason says which searches failed (neither is a proof)."""
+    held = hold_stage(task, kin, ends.practical, ends.stops[0]) if task.hold_fallback else None
+    clock.lap("hold")
+    if held is not None and held.realizable:
+        return dataclasses.replace(held, expanded=expanded, detail=f"no grid path keeps the base inside {box}; "
+                                                                   + held.detail)
+    sigma = float(task.constraints.min_singular_value)
     why = f"the shortest PGRS path meets a {timed.singular}; " if timed.singular is not None else ""
+    grid = "x".join(str(int(c)) for c in task.grid.cells)
+    searched = f"the attitude-aware grid search ({grid} cells) found none" + (
+        f", nor did {held.hold.summary()} ({held.detail.split(': not a proof')[0] if not held.hold.attempts else 'none converged within the limits'})"
+        if held is not None and held.hold is not None else "")
     return refused(REASON_ATTITUDE if timed.singular is None else REASON_SINGULAR,
-                   why + f"no path found with the predicted base attitude inside {box}"
+                   why + f"no path with the predicted base attitude inside {box}"
                    + (f" and sigma_min(J_g) >= {sigma:g}" if sigma > 0 else "")
-                   + (f" (joint rates resolved by {kin.redundancy})" if kin.kind.redundant else ""), expanded=expanded)
+                   + (f" (joint rates resolved by {kin.redundancy})" if kin.kind.redundant else "")
+                   + f": {searched}; not a proof that none exists", expanded=expanded,
+                   hold=None if held is None else held.hold)
 
 
 # --- the pipeline ----------------------------------------------------------------------------------
@@ -291,6 +315,12 @@ def law_stage(task: Task, kin: Kinematics, outcome: Outcome, tlimits: JointLimit
     re-integration finds singular or past a joint end (it lay on the edge) is refused for that."""
     if task.timing.law != "limits" or outcome.trajectory is None:
         return outcome
+    if outcome.hold is not None:  # a hold path: its joint path, re-timed (rsplan.hold_plan)
+        try:
+            return dataclasses.replace(outcome, trajectory=retime(task, kin, outcome.trajectory, tlimits,
+                                                                  task.sim.timestep_s))
+        except TaskError as exc:
+            raise TaskError(f"{task.source}: {exc}") from None
     try:
         timed = timing_stage(task, kin, outcome.waypoints, tlimits)
     except TaskError as exc:  # raised where the task's file name is not known
@@ -327,6 +357,13 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
     base attitude along a path, Eq. 53, does not depend on its timing: :func:`law_stage`)."""
     if ends.refusal is not None:
         return ends.refusal, None, None
+    if task.planner == "hold" or task.goal_base_attitude is not None:
+        if task.planner == "paper":
+            raise TaskError(f"{task.source}: goal.base_attitude_deg: the paper planner cannot aim the base; "
+                            "use planner = \"attitude\" or \"hold\"")
+        held = hold_stage(task, kin, ends.practical, ends.stops[0])
+        clock.lap("hold")
+        return held, None, None
     attitudes = sp.practical_attitudes if sp is not None else task.grid.base_attitudes(*ends.practical)
     pgrs = sp.pgrs if sp is not None else spaces(task.grid, an, ends.practical).pgrs
     dom = domain_stage(task, kin, an, ends.stops, ends.practical, pgrs, attitudes, limits, clock)
@@ -391,4 +428,5 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
                 trajectory=outcome.trajectory, timings_s=dict(clock.times), search_expanded=outcome.expanded,
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
-                timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude))
+                timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
+                hold=outcome.hold, distribution=None if outcome.hold is None else bracket_map(kin))

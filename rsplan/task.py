@@ -21,7 +21,7 @@ from .kinematics import MODES
 from .robot import RobotSpec
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
-PLANNERS = ("attitude", "paper")  # attitude-aware (default) or the plain paper planner
+PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
 OBJECTIVES = ("length", "peak")
 LAWS = ("quintic", "limits")  # [timing] law
 VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
@@ -29,6 +29,11 @@ MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within
 MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
 MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
 MAX_A5_DISPLACEMENT_M = 1e6  # |a5| t_e^6: what the a5 term alone would move a segment
+GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
+# How closely MuJoCo's integrators keep the base on the planned attitude: ten times the largest
+# difference from the prediction measured on the paper task at 1 ms (README, "Physical
+# verification": RK4 1.5e-8 deg, implicitfast 2.2e-3 deg), scaled by the step to the method's order.
+HOLD_RESOLUTION_DEG = {"RK4": (1.5e-7, 4), "implicitfast": (2.2e-2, 1), "implicit": (2.2e-2, 1), "Euler": (2.2e-2, 1)}
 
 
 @dataclass(frozen=True)
@@ -110,6 +115,13 @@ class Task:
         the whole path) or "paper" (the plain PGRS planner of §III).
       objective: for the attitude-aware planner, "length" or "peak".
       robot: the [robot] table: which body is the base, where the end-effector is (rsplan.robot).
+      base_attitude_tol: [limits] base_attitude_tol_deg, rad: how far the base may pass the
+        limits in MuJoCo (the planner aims inside them widened by it; a band of zero width
+        needs it).
+      goal_base_attitude: [goal] base_attitude_deg, rad, or None: the base attitude the goal
+        asks for (planned by the hold planner, rsplan.hold_plan); goal_base_attitude_tol: rad.
+      hold_fallback: the attitude-aware planner tries the hold planner before it refuses for the
+        base limit (not a task-file key: tests turn it off to see the grid search alone).
     """
 
     name: str
@@ -129,6 +141,10 @@ class Task:
     objective: str = "length"
     constraints: ConstraintSpec = field(default_factory=ConstraintSpec)
     robot: RobotSpec = field(default_factory=RobotSpec)
+    base_attitude_tol: float = 0.0
+    goal_base_attitude: float | None = None
+    goal_base_attitude_tol: float = math.radians(GOAL_ATTITUDE_TOL_DEG)
+    hold_fallback: bool = True
 
 
 _SCHEMA = {
@@ -136,8 +152,8 @@ _SCHEMA = {
          "constraints", "robot"},
     "robot": {"base_body", "end_effector", "end_effector_offset_m"},
     "start": {"joints_deg", "base_attitude_deg"},
-    "goal": {"pose"},
-    "limits": {"base_attitude_deg"},
+    "goal": {"pose", "base_attitude_deg", "base_attitude_tol_deg"},
+    "limits": {"base_attitude_deg", "base_attitude_tol_deg"},
     "path": {"via"},
     "grid": {"size", "cells", "base_step_deg"},
     "timing": {"segment_duration_s", "interval_s", "a5", "redundancy", "avoid_joint_limits", "law",
@@ -322,8 +338,22 @@ def _ends(r: _Reader, data: dict) -> dict:
     goal_pose = _pose_deg(r, "goal.pose", r.vector(goal, "goal", "pose", 3))
     limits = r.table(data, "limits", required=True)
     lim = r.vector(limits, "limits", "base_attitude_deg", 2)
-    if not (-180.0 <= lim[0] < lim[1] <= 180.0):
-        r.fail("limits.base_attitude_deg", f"expected [lo, hi] with -180 <= lo < hi <= 180, got {lim}")
+    tol = r.number(limits, "limits", "base_attitude_tol_deg", default=0.0)
+    if not 0.0 <= tol <= 10.0:
+        r.fail("limits.base_attitude_tol_deg", f"expected a value in [0, 10] deg, got {tol}")
+    if not (-180.0 <= lim[0] <= lim[1] <= 180.0) or (lim[0] == lim[1] and tol == 0):
+        r.fail("limits.base_attitude_deg", f"expected [lo, hi] with -180 <= lo < hi <= 180 (lo = hi with "
+                                           f"[limits] base_attitude_tol_deg > 0), got {lim}")
+    goal_psi, goal_tol = None, math.radians(GOAL_ATTITUDE_TOL_DEG)
+    if "base_attitude_deg" in goal:
+        g = r.number(goal, "goal", "base_attitude_deg")
+        if not -180.0 <= g <= 180.0:
+            r.fail("goal.base_attitude_deg", f"expected a value in [-180, 180], got {g}")
+        goal_psi = math.radians(g)
+    if "base_attitude_tol_deg" in goal:
+        if goal_psi is None:
+            r.fail("goal.base_attitude_tol_deg", "a tolerance without [goal] base_attitude_deg")
+        goal_tol = math.radians(r.number(goal, "goal", "base_attitude_tol_deg", positive=True))
     path = r.table(data, "path")
     via: list[np.ndarray] = []
     if "via" in path:
@@ -337,7 +367,28 @@ def _ends(r: _Reader, data: dict) -> dict:
         if len(via) > budget.MAX_VIA:
             r.fail("path.via", budget.over("via poses", len(via), budget.MAX_VIA))
     return dict(start_joints=joints, start_base_attitude=psi0, goal_pose=goal_pose,
-                limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via))
+                limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via), base_attitude_tol=math.radians(tol),
+                goal_base_attitude=goal_psi, goal_base_attitude_tol=goal_tol)
+
+
+def hold_resolution_deg(sim) -> float:
+    """How closely the task's integrator at its step keeps the base on the plan, deg
+    (:data:`HOLD_RESOLUTION_DEG`)."""
+    at_1ms, order = HOLD_RESOLUTION_DEG[sim.integrator]
+    return at_1ms * (sim.timestep_s / 1e-3) ** order
+
+
+def _band_problems(r: _Reader, ends: dict, sim, top: dict):
+    """A band the integrator cannot hold, and a final base attitude for a planner that cannot aim it."""
+    lo, hi = ends["limits"]
+    width = math.degrees(hi - lo + 2 * ends["base_attitude_tol"])
+    res = hold_resolution_deg(sim)
+    if width < res:
+        r.fail("limits.base_attitude_deg", f"a band of {width:.3g} deg (with base_attitude_tol_deg) is narrower than "
+                                           f"{sim.integrator} at {sim.timestep_s:g} s holds the base (about {res:.2g} deg); "
+                                           "widen it, or give [limits] base_attitude_tol_deg")
+    if ends["goal_base_attitude"] is not None and top["planner"] == "paper":
+        r.fail("goal.base_attitude_deg", "the paper planner cannot aim the base; use planner = \"attitude\" or \"hold\"")
 
 
 def _limit(r: _Reader, tt: dict, key: str):
@@ -484,6 +535,7 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     ends = _ends(r, data)
     grid = _grid(r, data)
     timing, sim = _timing(r, data), _sim(r, data, base_dir)
+    _band_problems(r, ends, sim, top)
     steps = budget.physics_steps(timing.segment_duration_s, sim.timestep_s)
     if steps > budget.MAX_PHYSICS_STEPS:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
