@@ -42,7 +42,7 @@ from .trajectory import JointLimitError, SingularityError, Trajectory, timed_tra
 
 SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have
 MAX_EXPANSIONS = 30_000  # states a search may expand (about 20 s here) before it gives up
-PROGRESS_EVERY = 500  # states between two progress reports of the search (about a third of a second)
+PROGRESS_EVERY = 50  # states between two progress calls of the search (the console throttles what it prints)
 MARGINS_DEG = (0.1, 0.3, 1.0)  # margins to the base limit tried in turn (attitude_route)
 BIN_DEG = (0.25, 1.0)  # Psi0 bin width of a search state: BIN_SHARE of the practical range, within these
 BIN_SHARE = 1 / 50

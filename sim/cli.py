@@ -39,11 +39,11 @@ def cmd_plan(args) -> int:
     if args.json is not None and not args.json.strip():
         raise RsplanError("--json: an empty path; name a file, or leave --json out for logs/<name>.plan.json")
     task = load_task_arg(args.task)
+    out = Path(args.json) if args.json else Path("logs") / f"{run.run_name(task, args.planner)}.plan.json"
     if args.planner:
         import dataclasses
 
         task = dataclasses.replace(task, planner=args.planner)
-    out = Path(args.json) if args.json else Path("logs") / f"{run.run_name(task)}.plan.json"
     check_report_path(out, "--json" if args.json else "logs/")
     args.status(f"planning: {task.name}, {planner_words(task.planner)} planner")
     p = plan(task, progress=args.status)

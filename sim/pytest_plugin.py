@@ -63,8 +63,6 @@ class TaskItem(pytest.Item):
         self.task, self.planner, self.suffix, self.error = task, planner, suffix, error
 
     def runtest(self):
-        import dataclasses
-
         from rsplan.errors import RsplanError
 
         from .run import run_task
@@ -72,10 +70,9 @@ class TaskItem(pytest.Item):
 
         if self.error:
             raise TaskFailed([self.error])
-        t = dataclasses.replace(self.task, planner=self.planner)  # files named as verify's (sim.run.run_name)
         with tempfile.TemporaryDirectory(prefix="rsplan-task-") as out:
             try:
-                report = run_task(t, Path(out), record=False)
+                report = run_task(self.task, Path(out), planner=self.planner, record=False)
             except RsplanError as exc:
                 raise TaskFailed([" ".join(str(exc).split())]) from None
         problems = check_one(report, self.task.expect, self.suffix)

@@ -12,19 +12,20 @@
    ``measured``, ``verdict``, ``failures`` and ``sim``. A run that stops on an error leaves nothing
    under that name.
 
-With another planner than the default (``--planner paper``) every file is ``DIR/<name>.paper.*``
-(:func:`run_name`). On the console each stage says what it is doing on stderr (sim.console), and
-the run ends with the verdict, the files and the command that opens the Rerun recording.
+With another planner than the task's own (``--planner paper`` on a task of the default
+attitude-aware planner) every file is ``DIR/<name>.paper.*`` (:func:`run_name`). On the console
+each stage says what it is doing on stderr (sim.console), and the run ends with the verdict, the
+files and the command that opens the Rerun recording.
 
 Exit codes: 0 pass, 1 fail, 2 bad input (one line on stderr), 3 not realizable.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
 from rsplan.jsonio import json_text
-from rsplan.task import PLANNERS
 
 from .files import RunFiles
 from .rrd_worker import RrdWorker
@@ -32,7 +33,6 @@ from .summary import load_task_arg, plan_summary, planner_words, run_summary
 from .verdict import FAIL, UNREALIZABLE, judge, precheck
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
-DEFAULT_PLANNER = PLANNERS[0]  # "attitude": its runs keep the plain names DIR/<name>.*
 
 
 def build(subparsers):
@@ -47,11 +47,12 @@ def build(subparsers):
                                           "sim.record"))
 
 
-def run_name(task) -> str:
-    """The stem of a run's files: the task's name with the default (attitude-aware) planner,
-    ``<name>.<planner>`` with another (``logs/<name>.paper.json``, ``.mcap``, ``.rrd``), so that
-    the runs of two planners keep apart."""
-    return task.name if task.planner == DEFAULT_PLANNER else f"{task.name}.{task.planner}"
+def run_name(task, planner: str | None = None) -> str:
+    """The stem of a run's files: the task's name with the task's own planner (``planner`` None
+    or the same), ``<name>.<planner>`` with another (``--planner paper`` on a task of the
+    default planner: ``logs/<name>.paper.json``, ``.mcap``, ``.rrd``), so that the runs of two
+    planners keep apart and every run without an override keeps the names it always had."""
+    return task.name if planner in (None, task.planner) else f"{task.name}.{planner}"
 
 
 class SimProgress:
@@ -86,9 +87,10 @@ def sim_block(result) -> dict:
     }
 
 
-def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) -> dict:
-    """Plan, simulate, judge and (optionally) record ``task``; write ``out_dir/<run_name>.json``
-    (and ``.mcap``, ``.rrd``) and return its report.
+def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, progress=None,
+             echo=None) -> dict:
+    """Plan, simulate, judge and (optionally) record ``task`` with its own planner or
+    ``planner``; write ``out_dir/<run_name>.json`` (and ``.mcap``, ``.rrd``) and return its report.
 
     ``progress``, when given, hears every stage as ``progress(description, fraction=None)``
     (planning, simulating, the recordings: a sim.console.Status). ``echo`` receives the plan summary before the simulation starts (e.g. ``print``).
@@ -99,7 +101,9 @@ def run_task(task, out_dir, *, record: bool = True, progress=None, echo=None) ->
     reason leaves the previous set as it was. When recording, the Rerun writer process starts
     first so that its imports overlap planning and simulation.
     """
-    files = RunFiles(out_dir, run_name(task))
+    files = RunFiles(out_dir, run_name(task, planner))
+    if planner is not None:
+        task = dataclasses.replace(task, planner=planner)
     files.check()
     worker = _start_rrd_worker() if record else None
     try:
@@ -174,22 +178,19 @@ def _plan_and_simulate(task, *, progress, echo):
 
 def cmd_run(args) -> int:
     task = load_task_arg(args.task)
-    if getattr(args, "planner", None):
-        import dataclasses
-
-        task = dataclasses.replace(task, planner=args.planner)
+    planner = getattr(args, "planner", None)
     status = args.status
 
     def echo(text):
         status.close()
         print(text, flush=True)
 
-    status(f"planning: {task.name}, {planner_words(task.planner)} planner")
+    status(f"planning: {task.name}, {planner_words(planner or task.planner)} planner")
     try:
-        report = run_task(task, args.out, record=not args.no_record, progress=status, echo=echo)
+        report = run_task(task, args.out, planner=planner, record=not args.no_record, progress=status, echo=echo)
     finally:
         status.close()
-    print(run_summary(report, Path(args.out) / (run_name(task) + ".json")))
+    print(run_summary(report, Path(args.out) / (run_name(task, planner) + ".json")))
     if report["verdict"] == UNREALIZABLE:
         return EXIT_UNREALIZABLE
     return EXIT_FAIL if report["verdict"] == FAIL else EXIT_OK

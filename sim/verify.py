@@ -12,13 +12,13 @@ Each task file carries its expectation in ``[expect]``:
 The command prints a table (verdict, predicted and measured peak |Psi0|, path length, planning
 time, whether the row is as expected, the reason; for each planner), writes ``OUT/verify.json``
 (the suite, ``ok`` and one row per run: :func:`_row`'s keys) and each run's report,
-``OUT/<name>.json`` for the attitude-aware planner and ``OUT/<name>.paper.json`` for the paper's
-(the names ``rsplan run`` gives them: sim.run.run_name), and exits 1 when anything differs from
+``OUT/<name>.json`` for the task's own planner (attitude-aware unless the task says otherwise)
+and ``OUT/<name>.<planner>.json`` for the other (the names ``rsplan run --planner`` gives them:
+sim.run.run_name), and exits 1 when anything differs from
 what was expected, 0 otherwise.
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -111,9 +111,8 @@ def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
 
     from .run import run_name, run_task
 
-    t = dataclasses.replace(task, planner=planner)
     try:
-        report = run_task(t, out_dir, record=False)
+        report = run_task(task, out_dir, planner=planner, record=False)
     except RsplanError as exc:
         return _error_row(path.name, planner, " ".join(str(exc).split()))
     segs = (report.get("path") or {}).get("segments") or []
@@ -125,7 +124,7 @@ def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
         "segments": len(segs), "planning_s": sum(v for k, v in report["timings_s"].items()),
         "problems": check_one(report, task.expect, suffix),
         "path": (report.get("planner_choice") or {}).get("path"),
-        "report": str(Path(out_dir) / f"{run_name(t)}.json"),
+        "report": str(Path(out_dir) / f"{run_name(task, planner)}.json"),
     }
 
 
@@ -286,7 +285,7 @@ def cmd_verify(args) -> int:
     bad = [r for r in rows if r["problems"]]
     print(f"verify: {len(rows) - len(bad)} as expected, {len(bad)} differ")
     print(f"  summary: {out}")
-    print(f"  reports: {Path(args.out)}/<name>.json (attitude-aware), <name>.paper.json (the paper's); "
+    print(f"  reports: {Path(args.out)}/<name>.json (the task's own planner), <name>.paper.json (--planner paper); "
           "rsplan run TASK writes the recordings to view")
     if bad:
         print("rsplan verify: " + "; ".join(f"{r['task']} ({r['planner']}): {r['problems'][0]}" for r in bad),

@@ -90,16 +90,63 @@ def test_missing_task_file(tmp_path, capsys, monkeypatch):
 
 
 def test_console_script_bad_input(tmp_path):
-    """The installed entry point: exit code 2, one line, no traceback, nothing written."""
+    """The installed entry point: its first line (a status line, indented) at once, then exit
+    code 2 with one message line, no traceback, nothing written."""
+    import time
+
     exe = shutil.which("rsplan", path=str(Path(sys.executable).parent))
     cmd = [exe] if exe else [sys.executable, "-m", "sim.cli"]
     task = write(tmp_path, "bad.toml", _edit("base_attitude_deg = 0.0", "base_attitude_deg = nan"))
-    r = subprocess.run([*cmd, "plan", str(task), "--json", str(tmp_path / "r.json")], cwd=tmp_path,
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2
-    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
-    assert "start.base_attitude_deg" in r.stderr and str(task) in r.stderr
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([*cmd, "plan", str(task), "--json", str(tmp_path / "r.json")], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = proc.stderr.readline()
+    first_s = time.perf_counter() - t0
+    out, rest = proc.communicate(timeout=120)
+    assert proc.returncode == 2
+    # Measured 0.07-0.17 s on a loaded 2-core machine; the bound leaves room for a busy test run.
+    assert first.startswith(f"  rsplan plan: {task}; loading ") and first_s < 2.0, (first, first_s)
+    messages = [ln for ln in (first + rest).splitlines() if ln.strip() and not ln.startswith("  ")]
+    assert len(messages) == 1 and "Traceback" not in rest and out == ""
+    assert "start.base_attitude_deg" in messages[0] and str(task) in messages[0]
     assert not (tmp_path / "r.json").exists()
+
+
+HEAVY = ("numpy", "scipy", "mujoco", "numba", "toppra")
+
+
+def test_the_first_line_comes_before_the_heavy_imports():
+    """sim.__main__ prints the first line (sim.console.announce) before it imports anything
+    that imports numpy, SciPy, MuJoCo, numba or toppra: those take seconds."""
+    code = (
+        "import sys\n"
+        "import sim.console as c\n"
+        "seen = []\n"
+        "real = c.announce\n"
+        "def spy(argv=None, stream=None):\n"
+        f"    seen.extend(m for m in {HEAVY!r} if m in sys.modules)\n"
+        "    real(argv, stream)\n"
+        "c.announce = spy\n"
+        "sys.argv = ['rsplan', 'plan', '--help']\n"
+        "import sim.__main__\n"
+        "try:\n"
+        "    sim.__main__.main()\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print('heavy before the first line:', seen, file=sys.stderr)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert "heavy before the first line: []" in r.stderr, r.stderr
+    assert "usage: rsplan plan" in r.stdout
+
+
+def test_first_line_names_the_command_and_its_task():
+    from sim.console import first_line
+
+    assert first_line(["plan"]) == "  rsplan plan: the embedded paper example; loading numpy, SciPy, MuJoCo, numba ..."
+    assert first_line(["run", "--out", "x", "--planner", "paper", "t.toml"]).startswith("  rsplan run: t.toml; loading")
+    assert first_line(["verify", "--workers", "2"]).startswith("  rsplan verify: the suite in tasks/;")
+    assert first_line(["view", "a b.rrd", "--web"]) == "  rsplan view: opening a b.rrd"
+    assert first_line(["--version"]) is None and first_line(["plan", "-h"]) is None and first_line(["bogus"]) is None
 
 
 # --- good runs ------------------------------------------------------------------------------------
@@ -123,19 +170,35 @@ def default_run(tmp_path_factory):
         from contextlib import redirect_stderr, redirect_stdout
 
         o, e = io.StringIO(), io.StringIO()
+        argv = ["plan", "--json", str(d / "paper.plan.json")]
         with redirect_stdout(o), redirect_stderr(e):
-            rc = main(["plan", "--json", str(d / "paper.plan.json")])
+            rc = main(argv)
     finally:
         mp.undo()
-    return rc, o.getvalue(), e.getvalue(), read_report(d / "paper.plan.json")
+    return rc, o.getvalue(), e.getvalue(), read_report(d / "paper.plan.json"), argv
 
 
 def test_default_plan_exits_0(default_run):
-    rc, out, err, rep = default_run
+    rc, out, err, rep, _ = default_run
     assert rc == 0
-    assert err == ""
+    assert err == ""  # called from Python, not the console: no status lines
     assert "REALIZABLE" in out and "NOT REALIZABLE" not in out
     assert rep["name"] == "paper-3dof" and rep["realizable"] is True
+    # Which planner, which path and why, in the report and on the console; it ends with the
+    # verdict, the file and what to run next.
+    choice = rep["planner_choice"]
+    assert choice["planner"] == "attitude" and choice["path"] == "shortest PGRS path"
+    pb = rep["predicted"]["base_attitude_deg"]
+    assert choice["peak_change_deg"] == pytest.approx(max(abs(pb["min"]), abs(pb["max"])))  # the start is 0 deg
+    assert choice["limit_margin_deg"] == pytest.approx(min(pb["min"] + 20.0, 20.0 - pb["max"]))
+    assert out.startswith("task paper-3dof: REALIZABLE (shortest PGRS path, attitude-aware planner)\n  why: ")
+    assert out.splitlines()[-3:] == ["  verdict: REALIZABLE", "  report: " + str(Path(rep_source(default_run))),
+                                     "  next: rsplan run  (simulates it; writes the recordings)"]
+
+
+def rep_source(default_run):
+    """Where default_run wrote its report (its --json)."""
+    return next(Path(a) for a in default_run[4] if a.endswith(".plan.json"))
 
 
 def test_default_json_path(tmp_path, capsys, monkeypatch):
@@ -181,6 +244,9 @@ def check_contract(rep, realizable: bool):
     t = rep["timings_s"]
     assert isinstance(t, dict) and t and all(_is_num(v) and v >= 0 for v in t.values())
     assert {"model", "ranges", "spaces"} <= set(t)
+    choice = rep["planner_choice"]  # added for issue 16: which planner, which path, why
+    assert set(choice) >= {"planner", "path", "why", "peak_change_deg", "limit_margin_deg", "length_m"}
+    assert choice["planner"] == rep["planner"] and (choice["path"] is None) is (not realizable)
     if realizable:
         path = rep["path"]
         assert len(path["waypoints"]) >= 2
@@ -232,3 +298,4 @@ def test_unrealizable_exits_3(tmp_path, capsys, monkeypatch, case, edit, reason)
     check_contract(rep, False)
     assert rep["reason"].startswith(reason)
     assert rep["path"] is None and rep["predicted"] is None
+    assert rep["planner_choice"]["path"] is None and rep["planner_choice"]["why"].startswith(f"no path: {reason}")

@@ -47,12 +47,22 @@ def test_version_help_and_plan_planner(tmp_path):
     def cli(*argv):
         r = subprocess.run([sys.executable, "-m", "sim", *argv], capture_output=True, text=True, cwd=tmp_path,
                            timeout=120)
+        cli.stderr = r.stderr
         return r.returncode, r.stdout
 
     rc, out = cli("--version")
     assert rc == 0 and out.startswith("rsplan ")
     rc, out = cli("--help")
     assert rc == 0 and "exit codes: 0 realizable / pass, 1 fail, 2 bad input, 3 not realizable" in out and "tasks/" in out
-    rc, out = cli("plan", str(ROOT / "tasks" / "paper_3dof.toml"), "--planner", "paper", "--json", str(tmp_path / "p.json"))
+    assert cli.stderr == ""  # --help and --version: no status line
+    rc, out = cli("plan", str(ROOT / "tasks" / "paper_3dof.toml"), "--planner", "paper")
     assert rc == 0 and "  planner: the paper's, quintic timing" in out
-    assert json.loads((tmp_path / "p.json").read_text())["planner"] == "paper"
+    # Another planner than the task's own: its own file name, beside the default planner's.
+    assert [p.name for p in (tmp_path / "logs").iterdir()] == ["paper-3dof.paper.plan.json"]
+    rep = json.loads((tmp_path / "logs" / "paper-3dof.paper.plan.json").read_text())
+    assert rep["planner"] == "paper" and rep["planner_choice"]["path"] == "shortest PGRS path"
+    assert "REALIZABLE (shortest PGRS path, the paper's planner)" in out
+    # The console's first line and the planning stages, on stderr.
+    assert cli.stderr.startswith(f"  rsplan plan: {ROOT / 'tasks' / 'paper_3dof.toml'}; loading ")
+    assert "  planning: paper-3dof, the paper's planner\n" in cli.stderr
+    assert "  planning: MRS, GRS and PGRS on 512000 cells\n" in cli.stderr

@@ -30,7 +30,7 @@ def _error_lines(err: str) -> list[str]:
 
 def test_paper_run_passes_with_the_default_out_dir(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "--no-record"]) == 0
+    assert main(["run", "--no-record"], status=True) == 0
     out, err = capsys.readouterr()
     rep = _report(tmp_path / "logs")
     # The plan report of the planning issue, plus the run's blocks.
@@ -52,6 +52,19 @@ def test_paper_run_passes_with_the_default_out_dir(tmp_path, monkeypatch, capsys
     assert "verdict: PASS" in out and "real time" in out
     assert "simulating" in err and "100.0%" in err
     assert [p.name for p in (tmp_path / "logs").iterdir()] == ["paper-3dof.json"]
+    # Status lines (stderr, indented): each stage as it starts, in order.
+    stages = ["  planning: paper-3dof, attitude-aware planner", "  planning: reading the model ffsm_3dof.xml",
+              "  planning: MRS, GRS and PGRS on 512000 cells", "  simulating:   0.0% (0.00 of 40.00 s simulated, "]
+    at = [err.find(s) for s in stages]
+    assert all(i >= 0 for i in at) and at == sorted(at), err
+    assert all(line.startswith("  ") for line in err.splitlines()), err
+    # "wall" means one thing: seconds since the simulation started, in the progress and the summary.
+    last = [ln for ln in err.splitlines() if "simulating: 100.0%" in ln][-1]
+    progress_wall = float(last.split("simulated, ")[1].split(" s wall")[0])
+    assert 0.0 <= rep["sim"]["wall_s"] - progress_wall < 0.5, (last, rep["sim"]["wall_s"])
+    assert f"40.00 s simulated in {rep['sim']['wall_s']:.2f} s wall" in out
+    # The verdict, then the file; without recordings there is nothing to view.
+    assert out.splitlines()[-2:] == ["  verdict: PASS", f"  report: {Path('logs') / 'paper-3dof.json'}"]
 
 
 def test_limit_tighter_than_the_drift_fails_with_exit_1(tmp_path):
@@ -95,6 +108,23 @@ def test_unrealizable_task_exits_3(tmp_path):
     assert rep["verdict"] == "unrealizable" and rep["realizable"] is False and rep["measured"] is None
 
 
+def test_another_planner_writes_its_own_files(tmp_path, capsys):
+    """--planner paper: DIR/<name>.paper.*, beside (not over) the default planner's DIR/<name>.*."""
+    task = write_task(tmp_path, goal=(7.5, 7.5, 0.0), planner=None)
+    out_dir = tmp_path / "out"
+    (out_dir).mkdir()
+    (out_dir / "paper-3dof.json").write_text("{}")  # the default planner's run, left alone
+    assert main(["run", str(task), "--out", str(out_dir), "--no-record", "--planner", "paper"]) == 3
+    out = capsys.readouterr().out
+    assert sorted(p.name for p in out_dir.iterdir()) == ["paper-3dof.json", "paper-3dof.paper.json"]
+    assert (out_dir / "paper-3dof.json").read_text() == "{}"
+    rep = _report(out_dir, "paper-3dof.paper")
+    assert rep["name"] == "paper-3dof" and rep["planner"] == "paper"
+    assert rep["planner_choice"]["planner"] == "paper" and rep["planner_choice"]["path"] is None
+    assert "task paper-3dof: NOT REALIZABLE (goal outside MRS" in out
+    assert out.splitlines()[-1] == f"  report: {out_dir / 'paper-3dof.paper.json'}"
+
+
 @pytest.mark.parametrize("sim, text", [
     ({"integrator": "Verlet"}, "sim.integrator"),
     ({"timestep_s": 0.0}, "sim.timestep_s"),
@@ -125,9 +155,14 @@ def test_bad_input_exits_2_with_one_line_and_no_report(tmp_path, capsys, sim, te
     assert not out_dir.exists() or list(out_dir.iterdir()) == []
 
 
-def test_recordings_are_written_before_the_report(tmp_path):
-    assert main(["run", "--out", str(tmp_path)]) == 0
+def test_recordings_are_written_before_the_report(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path)], status=True) == 0
+    out, err = capsys.readouterr()
     rep = _report(tmp_path)
+    # The recordings say what they do; the run ends with the files and the command to view them.
+    assert "  recordings: writing paper-3dof.mcap" in err
+    assert out.splitlines()[-4:] == [f"  report: {tmp_path / 'paper-3dof.json'}", f"  rrd: {rep['logs']['rrd']}",
+                                     f"  mcap: {rep['logs']['mcap']}", f"  view: rsplan view {rep['logs']['rrd']}"]
     assert set(rep["logs"]) >= {"mcap", "rrd"}
     for path in rep["logs"].values():
         assert Path(path).is_file() and Path(path).parent == tmp_path

@@ -63,6 +63,14 @@ def test_the_suite_verifies(suite):
 def test_every_expectation_has_a_row_with_the_expected_verdict(suite):
     _, stdout, _, summary, _ = suite
     want = expectations(TASKS)
+    width = max(len(p.name) for p in TASKS.glob("*.toml"))
+    # The table keeps its columns whatever the names' lengths (the longest is over 28 characters).
+    lines = stdout.splitlines()
+    header = lines[0]
+    assert header.startswith("task ") and header.rstrip().endswith(" ok  reason")
+    for line in lines[1:1 + len(summary["rows"])]:
+        assert line[width] == " " and line[width + 1:].split()[0] in ("attitude", "paper"), line
+        assert line.index(" yes ") == header.index(" ok "), line
     rows = {(r["task"], r["planner"]): r for r in summary["rows"]}
     assert set(rows) == set(want)
     for key, exp in want.items():
@@ -71,7 +79,7 @@ def test_every_expectation_has_a_row_with_the_expected_verdict(suite):
         assert r["verdict"] == exp["verdict"], key
         if "reason" in exp:
             assert r["reason"] == exp["reason"], key
-        assert f"{key[0]:28s} {key[1]:8s}" in stdout  # one table line per row
+        assert f"{key[0]:{width}s} {key[1]:8s} " in stdout  # one table line per row
     # The suite holds what the issue asks for: both planners, every outcome.
     assert {r["verdict"] for r in summary["rows"]} == {"pass", "fail", "unrealizable"}
     assert {r["planner"] for r in summary["rows"]} == {"attitude", "paper"}
@@ -85,7 +93,9 @@ def test_measured_figures_agree_with_the_verdicts(suite):
     for r in summary["rows"]:
         data = tomllib.loads((TASKS / r["task"]).read_text(encoding="utf-8"))
         lo, hi = data["limits"]["base_attitude_deg"]
-        rep = json.loads((out / f"{data['name']}.{r['planner']}.json").read_text())
+        rep = json.loads((out / (data["name"] + {"attitude": "", "paper": ".paper"}[r["planner"]] + ".json")).read_text())
+        assert r["report"] == str(out / (data["name"] + {"attitude": "", "paper": ".paper"}[r["planner"]] + ".json"))
+        assert rep["planner_choice"]["path"] == r["path"]
         assert rep["planner"] == r["planner"]
         assert rep["verdict"] == r["verdict"]
         m = rep["measured"]
@@ -104,12 +114,17 @@ def test_measured_figures_agree_with_the_verdicts(suite):
             assert rep["failures"]
     rows = {(r["task"], r["planner"]): r for r in summary["rows"]}
     tight_paper = json.loads((out / "tight-limit.paper.json").read_text())
-    tight_att = json.loads((out / "tight-limit.attitude.json").read_text())
+    tight_att = json.loads((out / "tight-limit.json").read_text())  # the task's own planner: the plain name
     assert rows[("tight_limit.toml", "paper")]["verdict"] == "fail"
     assert tight_paper["measured"]["base_attitude_deg"]["min"] < -4.0  # measured, not only predicted
     assert any(f.startswith("measured base attitude min") for f in tight_paper["failures"])
     assert tight_att["measured"]["base_attitude_deg"]["min"] >= -4.0
     assert rows[("tight_limit.toml", "attitude")]["segments"] > 1
+    # Which path served: the paper planner's is the shortest; the attitude-aware one had to reroute.
+    assert rows[("tight_limit.toml", "paper")]["path"] == "shortest PGRS path"
+    assert rows[("tight_limit.toml", "attitude")]["path"] == "rerouted by the attitude-aware search"
+    assert tight_att["planner_choice"]["limit_margin_deg"] >= 0 > tight_paper["planner_choice"]["limit_margin_deg"]
+    assert rows[("paper_3dof.toml", "attitude")]["path"] == "shortest PGRS path"
     # On the direct task both planners take the straight start-goal line.
     direct = [rows[("paper_3dof_direct.toml", p)] for p in ("attitude", "paper")]
     assert direct[0]["path_length_m"] == pytest.approx(direct[1]["path_length_m"])
