@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 from rsplan.planner import plan  # noqa: E402
 from rsplan.task import load_task  # noqa: E402
 
-TASKS = ["paper_3dof.toml", "light_4dof_reach.toml", "servicer_5dof_reach.toml", "servicer_5dof_no_path.toml",
+TASKS = ["paper_3dof.toml", "light_4dof_reach.toml", "servicer_5dof_reach.toml", "servicer_5dof_hold.toml",
          "ffsm_4dof_limits.toml"]
 
 

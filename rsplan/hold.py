@@ -39,10 +39,13 @@ from .kinematics import Kinematics, forward, generalized_jacobian, smallest_sing
 HARMONICS = 6  # sine terms per joint
 PANELS = 100  # quadrature panels of Psi0(sigma); the band is imposed at their ends
 GAUSS = 4  # Gauss-Legendre points per panel
+RANGE_POINTS = 32  # path positions where the joint ranges are imposed
 BAND_SHARE = 0.9  # of the band's half-width the optimiser may use
 SEEDS = 3  # starts per goal configuration: the straight joint path, then fixed-seed perturbations
 SEED_SCALE = 0.3  # rad
 MAX_ITER = 300
+FEASIBLE_TURN = 1e-10  # rad: the final base attitude of a solution, against the one asked for
+FEASIBLE_SHARE = 1e-3  # of the band's half-width: how far a solution may pass the band at a panel end
 LIMIT_MARGIN = np.radians(0.5)  # kept inside a joint range
 CHECK_SAMPLES = 2001  # the final checks along the path
 
@@ -58,7 +61,8 @@ class Quadrature:
     C: np.ndarray
 
 
-def quadrature(harmonics: int = HARMONICS, panels: int = PANELS) -> Quadrature:
+def quadrature(harmonics: int = HARMONICS, panels: int | None = None) -> Quadrature:
+    panels = PANELS if panels is None else panels
     x, wg = np.polynomial.legendre.leggauss(GAUSS)
     h = 1.0 / panels
     sigma = (np.arange(panels)[:, None] * h + h * (x[None] + 1) / 2).reshape(-1)
@@ -95,16 +99,40 @@ def base_turn(kin: Kinematics, theta_s, theta_g, b, q: Quadrature) -> tuple[np.n
     return F, dF.reshape(panels, -1 if n else 0)
 
 
-def goal_joints(kin: Kinematics, goal_pose, psi0_goal: float, theta_s) -> list[tuple[float, np.ndarray]]:
-    """The goal's configurations at the final base attitude, (elbow, theta) for each branch that
-    reaches it, each joint the representative nearest the start's (the first n - 3 joints are
-    the start's for a longer chain)."""
+PREFIX_STEP = np.radians(30.0)  # grid of the first n - 3 joints of a longer chain's goal configurations
+PREFIX_RANDOM = 256  # or this many random prefixes (fixed seed) when that grid would be larger
+GOALS_PER_BRANCH = 2  # goal configurations kept per elbow branch, nearest the start first
+
+
+def _prefixes(theta_s: np.ndarray, m: int) -> np.ndarray:
+    """The first m joints of candidate goal configurations: the start's, then offsets from it."""
+    if m == 0:
+        return np.zeros((1, 0))
+    steps = np.arange(-np.pi + PREFIX_STEP, np.pi + 1e-9, PREFIX_STEP)
+    if len(steps) ** m <= PREFIX_RANDOM:
+        off = np.stack(np.meshgrid(*[steps] * m, indexing="ij"), axis=-1).reshape(-1, m)
+    else:
+        off = np.random.default_rng(0).uniform(-np.pi, np.pi, (PREFIX_RANDOM, m))
+    return np.concatenate([theta_s[None, :m], theta_s[:m] + off])
+
+
+def goal_joints(kin: Kinematics, goal_pose, psi0_goal: float, theta_s, ranges=None) -> list[tuple[float, np.ndarray]]:
+    """The goal's configurations at the final base attitude, (elbow, theta), each joint the
+    representative nearest the start's and inside ``ranges`` (n, 2) when given: for 3 joints the
+    two elbow branches (complete); for a longer chain, with the first n - 3 joints on a grid
+    around the start's, the :data:`GOALS_PER_BRANCH` nearest the start on each branch."""
     theta_s = np.asarray(theta_s, float)
+    pre = _prefixes(theta_s, kin.n - 3)
     out = []
     for elbow in (1.0, -1.0):
-        th, ok = ik_with_prefix(kin, goal_pose, psi0_goal, theta_s[:kin.n - 3], elbow)
-        if bool(ok):
-            out.append((elbow, theta_s + (th - theta_s + np.pi) % (2 * np.pi) - np.pi))
+        th, ok = ik_with_prefix(kin, goal_pose, np.full(len(pre), psi0_goal), pre, elbow)
+        th = theta_s + (th - theta_s + np.pi) % (2 * np.pi) - np.pi
+        if ranges is not None:
+            r = np.asarray(ranges, float)
+            ok &= ((th >= r[:, 0]) & (th <= r[:, 1])).all(axis=-1)
+        th = th[ok]
+        order = np.argsort(np.linalg.norm(th - theta_s, axis=-1))[:GOALS_PER_BRANCH]
+        out += [(elbow, th[i]) for i in order]
     return out
 
 
@@ -144,9 +172,8 @@ def _constraints(kin, theta_s, theta_g, q, turn, band, ranges):
 
 
 def _range_rows(theta_s, theta_g, q, ranges):
-    """theta(sigma) at the panel ends inside [lo + margin, hi - margin]: rows A b + c0 >= 0."""
-    panels = len(q.sigma) // GAUSS
-    sig = np.arange(1, panels) / panels
+    """theta(sigma) inside [lo + margin, hi - margin] at RANGE_POINTS positions: rows A b + c0 >= 0."""
+    sig = np.arange(1, RANGE_POINTS) / RANGE_POINTS
     K = q.S.shape[1]
     S = np.sin(np.outer(sig, np.arange(1, K + 1) * np.pi))
     base = theta_s + np.outer(sig, np.asarray(theta_g) - theta_s)
@@ -166,17 +193,22 @@ def _range_rows(theta_s, theta_g, q, ranges):
 
 
 def optimise(kin: Kinematics, theta_s, theta_g, turn: float, band, ranges, seed: int,
-             harmonics: int = HARMONICS) -> tuple[np.ndarray, object]:
+             harmonics: int = HARMONICS) -> tuple[np.ndarray, object, bool]:
     """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
-    (b (K, n), scipy's result). ``band``: (lo, hi) of Psi0 - Psi0_s, rad."""
+    (b (K, n), scipy's result, whether b meets every constraint). ``band``: (lo, hi) of
+    Psi0 - Psi0_s, rad."""
     n = kin.n
     q = quadrature(harmonics)
     weights = np.repeat((np.arange(1, harmonics + 1) * np.pi) ** 2, n)
     b0 = np.zeros(harmonics * n) if seed == 0 else SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n)
+    cons = _constraints(kin, np.asarray(theta_s, float), theta_g, q, turn, band, ranges)
     res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
-                   constraints=_constraints(kin, np.asarray(theta_s, float), theta_g, q, turn, band, ranges),
-                   options={"maxiter": MAX_ITER, "ftol": 1e-12})
-    return res.x.reshape(harmonics, n), res
+                   constraints=cons, options={"maxiter": MAX_ITER, "ftol": 1e-12})
+    # SLSQP can stop at a feasible optimum with "positive directional derivative" (its line
+    # search at a tolerance it cannot meet): such a point counts when it meets every constraint.
+    eq = float(np.abs(cons[0]["fun"](res.x)).max())
+    ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:])
+    return res.x.reshape(harmonics, n), res, eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE * 0.5 * (band[1] - band[0])
 
 
 CHECK_PANELS = 1000  # panels of the independent integration of Psi0 (5-point Gauss-Legendre each)

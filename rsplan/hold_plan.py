@@ -77,18 +77,15 @@ def _check(kin: Kinematics, p: hold.HoldPath, band, sigma_req: float) -> str:
 
 def _goals(kin: Kinematics, task, psi_f: float):
     """The goal's configurations at the final attitude inside the joint ranges, shortest first;
-    or the refusal that proves there is none."""
-    goals = hold.goal_joints(kin, task.goal_pose, psi_f, task.start_joints)
-    if not goals:
+    or the refusal that says there is none (a proof for 3 joints, whose inverse kinematics is
+    complete; for a longer chain the prefix grid of rsplan.hold.goal_joints is what was searched)."""
+    if not hold.goal_joints(kin, task.goal_pose, psi_f, task.start_joints):
         return None, refused(REASON_FINAL_REACH, f"no configuration reaches the goal pose with the base at "
                                                  f"{math.degrees(psi_f):.4f} deg (the Virtual Manipulator's annulus)")
-    ranges = kin.chain.joint_ranges
-    if ranges is not None:
-        r = np.asarray(ranges, float)
-        goals = [(e, g) for e, g in goals if ((g >= r[:, 0]) & (g <= r[:, 1])).all()]
-        if not goals:
-            return None, refused(REASON_GOAL_LIMITS, f"at the final base attitude {math.degrees(psi_f):.4f} deg "
-                                                     "every elbow branch of the goal is outside the joint ranges")
+    goals = hold.goal_joints(kin, task.goal_pose, psi_f, task.start_joints, kin.chain.joint_ranges)
+    if not goals:
+        return None, refused(REASON_GOAL_LIMITS, f"at the final base attitude {math.degrees(psi_f):.4f} deg "
+                                                 "every configuration of the goal found is outside the joint ranges")
     return sorted(goals, key=lambda eg: float(np.linalg.norm(eg[1] - task.start_joints))), None
 
 
@@ -110,12 +107,12 @@ def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, 
     attempts = []
     for elbow, goal in goals:
         for seed in range(hold.SEEDS):
-            b, res = hold.optimise(kin, task.start_joints, goal, psi_f - psi_s, rel, kin.chain.joint_ranges, seed)
-            msg = "converged" if res.success else f"no solution: {res.message}"
-            path = hold.check_path(kin, task.start_joints, goal, b, elbow, psi_s) if res.success else None
+            b, res, ok = hold.optimise(kin, task.start_joints, goal, psi_f - psi_s, rel, kin.chain.joint_ranges, seed)
+            msg = "converged" if ok else f"no solution: {res.message}"
+            path = hold.check_path(kin, task.start_joints, goal, b, elbow, psi_s) if ok else None
             if path is not None:
                 msg = _check(kin, path, band, sigma_req) or "taken"
-            attempts.append(hold.Attempt(elbow, seed, bool(res.success), float(res.fun), msg))
+            attempts.append(hold.Attempt(elbow, seed, ok, float(res.fun), msg))
             if msg == "taken":
                 search = HoldSearch(band, psi_f, tuple(attempts), len(attempts) - 1)
                 return found(None, None, 0, "the hold planner's joint path: the base held inside "

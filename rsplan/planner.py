@@ -295,9 +295,11 @@ def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str
     sigma = float(task.constraints.min_singular_value)
     why = f"the shortest PGRS path meets a {timed.singular}; " if timed.singular is not None else ""
     grid = "x".join(str(int(c)) for c in task.grid.cells)
-    searched = f"the attitude-aware grid search ({grid} cells) found none" + (
-        f", nor did {held.hold.summary()} ({held.detail.split(': not a proof')[0] if not held.hold.attempts else 'none converged within the limits'})"
-        if held is not None and held.hold is not None else "")
+    searched = f"the attitude-aware grid search ({grid} cells) found none"
+    if held is not None and held.hold.attempts:
+        searched += f", nor did {held.hold.summary()}"
+    elif held is not None:
+        searched += f"; the hold planner cannot start: {held.reason} ({held.detail})"
     return refused(REASON_ATTITUDE if timed.singular is None else REASON_SINGULAR,
                    why + f"no path with the predicted base attitude inside {box}"
                    + (f" and sigma_min(J_g) >= {sigma:g}" if sigma > 0 else "")
@@ -411,8 +413,11 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     limits = _limits_record(kin, task.grid, an, task.start_base_attitude, with_cross_check)
     if limits is not None and with_cross_check:
         clock.lap("cross_check")
-    say("planning: constraints, the shortest PGRS path, its timing and integration"
-        + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))
+    if task.planner == "hold" or task.goal_base_attitude is not None:
+        say("planning: a joint path that holds the base (rsplan.hold_plan)")
+    else:
+        say("planning: constraints, the shortest PGRS path, its timing and integration"
+            + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))
     outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock)
     if task.timing.law == "limits" and outcome.trajectory is not None:
         say("planning: timing the path by the joint limits (TOPP-RA)")

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .outcome import reason_kind
 from .planner import Plan
 from .trajectory import final_pose_error
 
@@ -55,6 +56,7 @@ def timing_block(p: Plan) -> dict:
 
 PATH_SHORTEST = "shortest PGRS path"
 PATH_REROUTED = "rerouted by the attitude-aware search"
+PATH_HELD = "joint path holding the base (hold planner)"
 
 
 def _choice_why(p: Plan, path: str | None) -> str:
@@ -62,6 +64,8 @@ def _choice_why(p: Plan, path: str | None) -> str:
         return f"no path: {p.reason}" + (f" ({p.detail})" if p.detail else "")
     if p.task.planner == "paper":
         return "the paper's planner (§III) executes the shortest PGRS path as it is"
+    if path == PATH_HELD:
+        return p.detail
     if path == PATH_SHORTEST:
         return p.detail or "its predicted base attitude stays inside the practical range"
     if p.task.objective != "length":
@@ -83,13 +87,36 @@ def planner_choice(p: Plan) -> dict:
     path = None
     if p.realizable and tr is not None:
         path = PATH_REROUTED if p.task.planner == "attitude" and "attitude_search" in p.timings_s else PATH_SHORTEST
+        path = PATH_HELD if p.hold is not None else path
     out = {"planner": p.task.planner, "path": path, "why": _choice_why(p, path),
            "peak_change_deg": None, "limit_margin_deg": None, "length_m": None}
     if path is not None:
         out["peak_change_deg"] = _deg(np.max(np.abs(tr.psi0 - tr.psi0[0])))
         if p.practical is not None:
             out["limit_margin_deg"] = _deg(min(tr.psi0.min() - p.practical[0], p.practical[1] - tr.psi0.max()))
-        out["length_m"] = float(sum(s.d_linear for s in tr.segments))
+        out["length_m"] = float(sum(s.d_linear for s in tr.segments)) if p.hold is None else _ee_length(p.waypoints)
+    return out
+
+
+def _ee_length(poses) -> float:
+    return float(np.hypot(*np.diff(np.asarray(poses)[:, :2], axis=0).T).sum())
+
+
+def hold_block(p: Plan) -> dict | None:
+    """What the hold planner tried and, with a path, what the path does (deg, m, rad^2)."""
+    if p.hold is None:
+        return None
+    out = p.hold.report()
+    tr = p.trajectory
+    if tr is not None and getattr(tr, "path", None) is not None:
+        hp = tr.path
+        goal_psi = p.task.goal_base_attitude
+        final = float(tr.psi0[-1])
+        out.update(elbow=int(hp.elbow), energy_rad2=hp.energy, joint_length_deg=_deg(hp.joint_length),
+                   ee_path_length_m=hp.ee_length_m, ee_path="free: the end-effector leaves straight lines",
+                   peak_change_deg=_deg(hp.peak), min_singular_value=hp.sigma_min,
+                   final_base_attitude_deg=_deg(final),
+                   final_base_attitude_error_deg=None if goal_psi is None else _deg(abs(final - goal_psi)))
     return out
 
 
@@ -101,6 +128,7 @@ def plan_report(p: Plan) -> dict:
         "name": p.task.name,
         "realizable": bool(p.realizable),
         "reason": p.reason,
+        "reason_kind": reason_kind(p.reason),
         "detail": p.detail,
         "planner": p.task.planner,
         "planner_choice": planner_choice(p),
@@ -113,8 +141,11 @@ def plan_report(p: Plan) -> dict:
         "start": {"pose": _pose(p.start_pose), "base_attitude_ranges_deg": _ranges(p.start_ranges),
                   "joints_deg": [_deg(x) for x in p.task.start_joints],
                   "base_attitude_deg": _deg(p.task.start_base_attitude)},
-        "goal": {"pose": _pose(p.goal_pose), "base_attitude_ranges_deg": _ranges(p.goal_ranges)},
-        "limits": {"base_attitude_deg": [_deg(p.task.limits[0]), _deg(p.task.limits[1])]},
+        "goal": {"pose": _pose(p.goal_pose), "base_attitude_ranges_deg": _ranges(p.goal_ranges),
+                 "base_attitude_deg": None if p.task.goal_base_attitude is None else _deg(p.task.goal_base_attitude),
+                 "base_attitude_tol_deg": None if p.task.goal_base_attitude is None else _deg(p.task.goal_base_attitude_tol)},
+        "limits": {"base_attitude_deg": [_deg(p.task.limits[0]), _deg(p.task.limits[1])],
+                   "base_attitude_tol_deg": _deg(p.task.base_attitude_tol)},
         "practical_range_deg": None if p.practical is None else [_deg(p.practical[0]), _deg(p.practical[1])],
     }
     g = p.task.grid
@@ -130,7 +161,12 @@ def plan_report(p: Plan) -> dict:
                    "cell_size": [float(g.cell_size[0]), float(g.cell_size[1]), _deg(g.cell_size[2])]}
     if p.waypoints is not None:
         segs = [] if p.trajectory is None else [_segment(s) for s in p.trajectory.segments]
+        if p.hold is not None and segs:  # one curved leg: what the end-effector travels along it
+            psi_e = np.unwrap(np.asarray(p.waypoints)[:, 2])
+            segs[0].update(d_linear_m=_ee_length(p.waypoints), d_angular_deg=_deg(np.abs(np.diff(psi_e)).sum()))
         out["path"] = {"waypoints": [_pose(w) for w in p.waypoints], "segments": segs,
+                       "kind": "straight segments" if p.hold is None else "joint path (hold planner): the end-effector "
+                                                                          "on a curve through the waypoints",
                        "search_expanded": int(p.search_expanded)}
         if p.trajectory is not None:
             out["path"].update(duration_s=float(p.trajectory.duration_s), **joint_travel(p.trajectory))
@@ -155,6 +191,8 @@ def plan_report(p: Plan) -> dict:
         block = getattr(p, key)
         out[key] = None if block is None else block.report()
     out["warnings"] = list(p.warnings)
+    out["hold"] = hold_block(p)
+    out["distribution"] = None if p.distribution is None else p.distribution.report()
     out["timing"] = timing_block(p)
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
     return out

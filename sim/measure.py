@@ -43,6 +43,9 @@ class Measured:
       t_of: time (s) at which each of the above (by attribute name) is reached.
       joint_rate_max, joint_torque_max: (n,) each joint's largest |theta_dot| (rad/s) and
         actuator |torque| (N m) over every physics step; None from a SimResult without them.
+      base_attitude_final: the base attitude at the end of the run, rad;
+      ee_position_error_final, ee_attitude_error_final: the end-effector's pose at the end of the
+        run against the plan's end (the goal pose), m and rad.
       joint_limit_margin_min: for limited joints, the smallest distance of any joint to the
         nearer end of its range over every physics step, rad (negative: it went past); None
         when no joint of the executed model is limited.
@@ -62,6 +65,9 @@ class Measured:
     joint_limit_margin_min: float | None = None
     joint_rate_max: np.ndarray | None = None
     joint_torque_max: np.ndarray | None = None
+    base_attitude_final: float | None = None
+    ee_position_error_final: float | None = None
+    ee_attitude_error_final: float | None = None
 
     def report(self) -> dict:
         """The report's ``measured`` block (degrees under ``_deg`` keys)."""
@@ -82,6 +88,10 @@ class Measured:
                                      else [float(x) for x in d(self.joint_rate_max)]),
             "joint_torque_nm_max": (None if self.joint_torque_max is None
                                     else [float(x) for x in self.joint_torque_max]),
+            "final": {"base_attitude_deg": None if self.base_attitude_final is None else float(d(self.base_attitude_final)),
+                      "ee_position_error_m": self.ee_position_error_final,
+                      "ee_attitude_error_deg": (None if self.ee_attitude_error_final is None
+                                                else float(d(self.ee_attitude_error_final)))},
             "units": {"linear_momentum_max": "kg m/s", "angular_momentum_max": "kg m^2/s"},
             "t_of_max_s": {k: float(v) for k, v in self.t_of.items()},
         }
@@ -127,4 +137,7 @@ def measure(result) -> Measured:
     for key in ("joint_rate_max", "joint_torque_max"):
         if key in sm:
             out[key] = np.asarray(sm[key][0], float)
+    out["base_attitude_final"] = float(result.base_attitude[-1])
+    out["ee_position_error_final"] = float(np.hypot(*(result.ee_pose[-1, :2] - result.ee_ref[-1, :2])))
+    out["ee_attitude_error_final"] = float(abs(wrap_angle(result.ee_pose[-1, 2] - result.ee_ref[-1, 2])))
     return Measured(t_of=t_of, **out)

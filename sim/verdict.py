@@ -93,14 +93,16 @@ def _ceiling(figure: str, value: float, limit: float, unit: str) -> Check:
     return Check(figure, float(value), f"<= {_fmt(limit)} {unit}", ok, fail)
 
 
-def _bounds(what: str, lo_val: float, hi_val: float, limits, practical) -> list[Check]:
-    """Base attitude extremes (rad) against the allowed deflection and the practical range.
+def _bounds(what: str, lo_val: float, hi_val: float, limits, practical, tol: float = 0.0) -> list[Check]:
+    """Base attitude extremes (rad) against the allowed deflection and the practical range, each
+    widened by ``tol`` (``[limits] base_attitude_tol_deg``, rad).
 
     One check per extreme; a failure names the allowed deflection when that is left, else the
     practical range (which lies inside it).
     """
     d = math.degrees
     ranges = [("allowed deflection", limits)] + ([("practical range", practical)] if practical else [])
+    ranges = [(name + (f" widened by {d(tol):g} deg" if tol > 0 else ""), (lo - tol, hi + tol)) for name, (lo, hi) in ranges]
     limit = " and ".join(f"inside the {name} [{d(lo):.4f}, {d(hi):.4f}] deg" for name, (lo, hi) in ranges)
     checks = []
     for side, val in (("min", lo_val), ("max", hi_val)):
@@ -123,7 +125,7 @@ def precheck(plan) -> Verdict | None:
         return Verdict(UNREALIZABLE, (f"the task is not realizable: {why}",), simulated=False)
     psi = plan.trajectory.psi0
     checks = _bounds("predicted base attitude", float(psi.min()), float(psi.max()),
-                     plan.task.limits, plan.practical)
+                     plan.task.limits, plan.practical, plan.task.base_attitude_tol)
     failures = tuple(c.failure + " (planner's prediction, before simulation)" for c in checks if c.failure)
     if failures:
         return Verdict(FAIL, failures, tuple(checks), simulated=False)
@@ -134,7 +136,8 @@ def judge(plan, measured: Measured, tol: Tolerances | None = None) -> Verdict:
     """Judge a measured run of ``plan`` (see the module docstring)."""
     tol = Tolerances.from_spec(plan.task.sim) if tol is None else tol
     checks = _bounds("measured base attitude", measured.base_attitude_min, measured.base_attitude_max,
-                     plan.task.limits, plan.practical)
+                     plan.task.limits, plan.practical, plan.task.base_attitude_tol)
+    checks += _final_checks(plan, measured)
     checks += [
         _ceiling("linear momentum max", measured.linear_momentum_max, tol.linear_momentum, "kg m/s"),
         _ceiling("angular momentum max", measured.angular_momentum_max, tol.angular_momentum, "kg m^2/s"),
@@ -151,6 +154,20 @@ def judge(plan, measured: Measured, tol: Tolerances | None = None) -> Verdict:
     checks += _joint_limit_checks(plan, measured)
     failures = tuple(c.failure for c in checks if c.failure)
     return Verdict(FAIL if failures else PASS, failures, tuple(checks))
+
+
+def _final_checks(plan, measured: Measured) -> list[Check]:
+    """A goal base attitude (``[goal] base_attitude_deg``): the measured final attitude within its
+    tolerance of it, and the end-effector within the [sim] tolerances of the goal pose at the end."""
+    goal = plan.task.goal_base_attitude
+    if goal is None or measured.base_attitude_final is None:
+        return []
+    tol = Tolerances.from_spec(plan.task.sim)
+    err = abs(math.degrees(measured.base_attitude_final - goal))
+    return [_ceiling("final base attitude error", err, math.degrees(plan.task.goal_base_attitude_tol), "deg"),
+            _ceiling("final end-effector position error", measured.ee_position_error_final, tol.ee_position_m, "m"),
+            _ceiling("final end-effector attitude error", math.degrees(measured.ee_attitude_error_final),
+                     math.degrees(tol.ee_attitude), "deg")]
 
 
 def _joint_limit_checks(plan, measured: Measured) -> list[Check]:

@@ -158,13 +158,17 @@ def test_peak_objective_gives_a_smaller_peak_than_length():
 # ---------------------------------------------------------------------------------------------
 # Two different failures: no path under the limit, and no PGRS path at all.
 
-def test_tight_limit_gives_every_pgrs_path_leaves_the_base_limit():
-    p = planned("no_path_under_limit")
+def test_tight_limit_grid_search_says_what_it_searched():
+    # The grid search alone (the hold fallback off): its reason is a search result, not a proof.
+    task = dataclasses.replace(load_task(TASKS / "paper_3dof_hold.toml"), hold_fallback=False)
+    p = plan(task, with_cross_check=False)
     assert not p.realizable and p.trajectory is None
-    assert p.reason == REASON_ATTITUDE == "every PGRS path leaves the base limit"
-    assert plan_report(p)["reason"] == REASON_ATTITUDE
+    assert p.reason == REASON_ATTITUDE == "no path found that keeps the base limit"
+    assert "attitude-aware grid search (80x80x80 cells) found none" in p.detail and "not a proof" in p.detail
+    r = plan_report(p)
+    assert r["reason"] == REASON_ATTITUDE and r["reason_kind"] == "search"
     # A PGRS path exists: the paper planner finds one, and it leaves +-0.2 deg.
-    q = planned("no_path_under_limit", "paper")
+    q = planned("paper_3dof_hold", "paper")
     assert q.realizable and q.waypoints is not None
     _, ps = own(q)
     assert ps.min() < q.practical[0]
