@@ -149,15 +149,15 @@ def zero_surface(kin: Kinematics, theta_grid: np.ndarray, iters: int = 40) -> np
 
 
 def _samples(kin: Kinematics) -> np.ndarray:
-    """Joint configurations of the rank map: a grid over the joint ranges (or full turns) for 3
-    joints or fewer, uniform random samples (fixed seed) for longer chains."""
+    """Joint configurations of the rank map: a grid over the joint ranges (or full turns) while
+    it has at most 2 SAMPLES points, else SAMPLES uniform random ones (fixed seed)."""
     n = kin.n
     lo, hi = np.full(n, -np.pi), np.full(n, np.pi)
     if kin.chain.joint_ranges is not None:
         r = np.asarray(kin.chain.joint_ranges, float)
         lo, hi = np.where(np.isfinite(r[:, 0]), np.maximum(r[:, 0], -np.pi), lo), \
             np.where(np.isfinite(r[:, 1]), np.minimum(r[:, 1], np.pi), hi)
-    if n <= 3:
+    if GRID_PER_JOINT ** n <= SAMPLES * 2:  # a grid while it is small (3 joints: 4096 points)
         axes = [lo[k] + (np.arange(GRID_PER_JOINT) + 0.5) * (hi[k] - lo[k]) / GRID_PER_JOINT for k in range(n)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
     return lo + np.random.default_rng(0).random((SAMPLES, n)) * (hi - lo)
