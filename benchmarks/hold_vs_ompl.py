@@ -299,7 +299,7 @@ def _rollout(fast: Fast, path, n: int, dt_max: float):
 
 def ompl_run(planner: str, limit_deg: float, seed: int, s: dict) -> dict:
     """One OMPL run (call in a fresh process: the seed only takes in a new one)."""
-    from ompl import control as oc, util as ou
+    from ompl import base as ob, control as oc, util as ou
     ou.setLogLevel(ou.LOG_ERROR)
     ou.RNG.setSeed(seed)
     task, kin = load(limit_deg)
@@ -311,6 +311,9 @@ def ompl_run(planner: str, limit_deg: float, seed: int, s: dict) -> dict:
     wall = time.perf_counter() - t0
     out = {"planner": f"OMPL {planner}", "limit_deg": limit_deg, "seed": seed, "status": status.asString(),
            "success": bool(ss.haveExactSolutionPath()), "time_s": wall}
+    data = ob.PlannerData(si)
+    ss.getPlannerData(data)
+    out["tree_states"] = int(data.numVertices())  # how far the Python propagator let the planner get
     if ss.haveSolutionPath():
         path = ss.getSolutionPath()
         theta, psi0, drift = _rollout(fast, path, fast.n, 0.05)
