@@ -125,7 +125,7 @@ def contact_scalar(a: np.ndarray, Ja: np.ndarray) -> np.ndarray:
     return a[..., 0] * C[..., 1, 2] + a[..., 1] * C[..., 2, 0] + a[..., 2] * C[..., 0, 1]
 
 
-def zero_surface(kin: Kinematics, theta_grid: np.ndarray, iters: int = 40) -> np.ndarray:
+def zero_surface(kin: Kinematics, theta_grid: np.ndarray, iters: int = 30) -> np.ndarray:
     """For 3 joints on a grid (g, g, g, 3): configurations where a . curl a = 0 (D is not
     bracket-generating there), one per grid edge across which it changes sign, by bisection."""
     a, Ja = jbm_derivative(kin, theta_grid)
@@ -163,30 +163,48 @@ def _samples(kin: Kinematics) -> np.ndarray:
     return lo + np.random.default_rng(0).random((SAMPLES, n)) * (hi - lo)
 
 
+def curl_norm(Ja: np.ndarray) -> np.ndarray:
+    """|C|_F, C = Ja^T - Ja: the brackets of the full system theta' = u, Psi0' = a . u in
+    (theta, Psi0) are (0, C_ij), so it reaches other base attitudes with the joints back where
+    they were (the reorientation problem) exactly where C != 0."""
+    return np.linalg.norm(np.swapaxes(Ja, -1, -2) - Ja, axis=(-2, -1))
+
+
 @dataclass(frozen=True)
 class BracketMap:
     """Where the base-preserving distribution is bracket-generating, over sampled joint space.
 
     Attributes:
       theta: (k, n) the sampled configurations, rad; rank: (k,) rank of fields and first
-        brackets; kappa: (k,) 1/rad (:func:`kappa`).
-      n: joints.
+        brackets; kappa: (k,) 1/rad (:func:`kappa`); curl: (k,) |C| (:func:`curl_norm`), 1/rad.
+      n: joints; surface: for a contact distribution (3 joints) on a grid, configurations on the
+        surface a . curl a = 0 where it is not bracket-generating (:func:`zero_surface`), else None.
     """
 
     theta: np.ndarray
     rank: np.ndarray
     kappa: np.ndarray
+    curl: np.ndarray
     n: int
+    surface: np.ndarray | None = None
 
     @property
     def generating(self) -> bool:
         return bool((self.rank == self.n).all())
 
+    @property
+    def reorientable(self) -> bool:
+        return bool((self.curl > RANK_RTOL * max(1.0, float(self.curl.max()))).any())
+
     def report(self) -> dict:
         """The plan report's ``distribution`` block: degrees, 1/rad."""
         med = float(np.median(self.kappa))
-        weak = self.kappa < WEAK_SHARE * med
         low = np.argsort(self.kappa)[:3]
+        deg = lambda th: [round(float(np.degrees(x)), 4) for x in th]  # noqa: E731
+        where = None
+        if self.surface is not None:
+            where = {"set": "the surface a . curl a = 0 (rank n - 1 there)", "points_found": int(len(self.surface)),
+                     "examples_joints_deg": [deg(t) for t in self.surface[:: max(1, len(self.surface) // 4)][:4]]}
         return {
             "fields": "kernel of J_bm (joint motions that hold the base) and their first Lie brackets",
             "bracket_generating": self.generating,
@@ -194,16 +212,25 @@ class BracketMap:
             "rank_min": int(self.rank.min()), "rank_full": int(self.n),
             "rank_deficient_share": float((self.rank < self.n).mean()),
             "kappa_per_rad": {"min": float(self.kappa.min()), "median": med, "max": float(self.kappa.max())},
-            "weak_share": float(weak.mean()),
-            "weakest_joints_deg": [[round(float(np.degrees(x)), 4) for x in self.theta[i]] for i in low],
+            "weak_share": float((self.kappa < WEAK_SHARE * med).mean()),
+            "weakest_joints_deg": [deg(self.theta[i]) for i in low],
+            "not_generating_on": where,
+            "reorientable": self.reorientable,
+            "curl_per_rad": {"min": float(self.curl.min()), "max": float(self.curl.max())},
         }
 
 
 def bracket_map(kin: Kinematics, theta=None) -> BracketMap:
-    """The rank map over ``theta`` (k, n), by default the samples of :func:`_samples`."""
-    theta = _samples(kin) if theta is None else np.atleast_2d(np.asarray(theta, float))
+    """The rank map over ``theta`` (k, n), by default the samples of :func:`_samples` (and, for
+    a contact distribution on that grid, its surface of non-generation)."""
+    grid = theta is None
+    theta = _samples(kin) if grid else np.atleast_2d(np.asarray(theta, float))
     a, Ja = jbm_derivative(kin, theta)
-    return BracketMap(theta=theta, rank=bracket_rank(a, Ja), kappa=kappa(a, Ja), n=kin.n)
+    surface = None
+    if grid and kin.kind.contact and len(theta) == GRID_PER_JOINT ** kin.n:
+        surface = zero_surface(kin, theta.reshape((GRID_PER_JOINT,) * kin.n + (kin.n,)))
+    return BracketMap(theta=theta, rank=bracket_rank(a, Ja), kappa=kappa(a, Ja), curl=curl_norm(Ja), n=kin.n,
+                      surface=surface)
 
 
 def jbm(kin: Kinematics, theta) -> np.ndarray:

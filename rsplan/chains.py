@@ -79,6 +79,7 @@ class ChainKind(ABC):
     name: str = ""
     redundant: bool = False  # J_g has a null space; the report names its resolution
     edge_kernel: int | None = None  # how rsplan.edge_kernel inverts J_g for this kind (None: no kernel)
+    contact: bool = False  # ker J_bm is 2 fields in 3 joints: not bracket-generating exactly where a . curl a = 0
 
     @abstractmethod
     def rates(self, Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:
@@ -123,6 +124,7 @@ class ClosedForm3(ChainKind):
 
     name = "planar, 3 joints: closed form"
     edge_kernel = kernels.SQUARE
+    contact = True
 
     def rates(self, Jg, Jbm_psi, xi_dot, mode, push=None):
         return inverse_rates(Jg, xi_dot)

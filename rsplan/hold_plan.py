@@ -23,9 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import hold
+from .brackets import BracketMap, bracket_map
 from .kinematics import Kinematics, forward, generalized_jacobian, smallest_singular_value, wrap_angle
-from .outcome import (REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_GOAL_LIMITS, REASON_HOLD, Outcome,
-                      found, refused)
+from .outcome import (REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_GOAL_LIMITS, REASON_HOLD,
+                      REASON_NOT_REORIENTABLE, Outcome, found, refused)
 from .timing import quintic
 from .trajectory import Segment, Trajectory
 
@@ -38,6 +39,7 @@ class HoldSearch:
     final_attitude: float
     attempts: tuple
     chosen: int | None = None
+    distribution: BracketMap | None = None
 
     def summary(self) -> str:
         branches = len({a.elbow for a in self.attempts})
@@ -89,19 +91,33 @@ def _goals(kin: Kinematics, task, psi_f: float):
     return sorted(goals, key=lambda eg: float(np.linalg.norm(eg[1] - task.start_joints))), None
 
 
+def _proofs(task, kin: Kinematics, band, psi_s: float, psi_f: float, dist: BracketMap):
+    """The refusal that proves no path exists, or None."""
+    d = math.degrees
+    if not band[0] - 1e-12 <= psi_f <= band[1] + 1e-12:
+        return refused(REASON_FINAL_ATTITUDE, f"the final base attitude {d(psi_f):.4f} deg lies outside "
+                                              f"[{d(band[0]):.4f}, {d(band[1]):.4f}] deg (the practical range, "
+                                              "Eq. 20, inside the allowed deflection)")
+    if psi_f != psi_s and not dist.reorientable:
+        return refused(REASON_NOT_REORIENTABLE, "J_bm . d theta is exact on every sample (its curl vanishes): "
+                                                "the base attitude is a function of the joint angles, so no path "
+                                                "chooses where it ends (rsplan.brackets)")
+    return None
+
+
 def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, hold.HoldPath | None]:
     """The hold planner on ``task``: (outcome without trajectory, what was tried, the path)."""
     band = band_of(task, practical)
     psi_s = float(task.start_base_attitude)
     psi_f = psi_s if task.goal_base_attitude is None else float(task.goal_base_attitude)
-    if not band[0] - 1e-12 <= psi_f <= band[1] + 1e-12:
-        return refused(REASON_FINAL_ATTITUDE, f"the final base attitude {math.degrees(psi_f):.4f} deg lies outside "
-                                              f"[{math.degrees(band[0]):.4f}, {math.degrees(band[1]):.4f}] deg "
-                                              "(the practical range, Eq. 20, inside the allowed deflection)"), \
-            HoldSearch(band, psi_f, ()), None
-    goals, why = _goals(kin, task, psi_f)
+    dist = bracket_map(kin)
+    empty = HoldSearch(band, psi_f, (), distribution=dist)
+    why = _proofs(task, kin, band, psi_s, psi_f, dist)
+    goals = None
+    if why is None:
+        goals, why = _goals(kin, task, psi_f)
     if why is not None:
-        return why, HoldSearch(band, psi_f, ()), None
+        return why, empty, None
     rel = (band[0] - psi_s, band[1] - psi_s)
     sigma_req = float(task.constraints.min_singular_value)
     attempts = []
@@ -114,11 +130,11 @@ def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, 
                 msg = _check(kin, path, band, sigma_req) or "taken"
             attempts.append(hold.Attempt(elbow, seed, ok, float(res.fun), msg))
             if msg == "taken":
-                search = HoldSearch(band, psi_f, tuple(attempts), len(attempts) - 1)
+                search = HoldSearch(band, psi_f, tuple(attempts), len(attempts) - 1, dist)
                 return found(None, None, 0, "the hold planner's joint path: the base held inside "
                                             f"[{math.degrees(band[0]):.4f}, {math.degrees(band[1]):.4f}] deg, the "
                                             "end-effector off straight lines"), search, path
-    search = HoldSearch(band, psi_f, tuple(attempts))
+    search = HoldSearch(band, psi_f, tuple(attempts), distribution=dist)
     return refused(REASON_HOLD, f"{search.summary()} found none: not a proof that none exists"), search, None
 
 

@@ -36,7 +36,7 @@ from .errors import ModelError, TaskError
 from .external import check_free_floating
 from .grid import GridSpec
 from .hold_plan import HoldSearch, hold_stage, retime
-from .brackets import BracketMap, bracket_map
+from .brackets import BracketMap
 from .kinematics import Kinematics, forward
 from .limits import ranges_of
 from .model import Chain, chain_from_mjmodel
@@ -434,4 +434,4 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                 trajectory=outcome.trajectory, timings_s=dict(clock.times), search_expanded=outcome.expanded,
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
-                hold=outcome.hold, distribution=None if outcome.hold is None else bracket_map(kin))
+                hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution)

@@ -140,3 +140,20 @@ def test_hold_planner_by_name_and_band_tolerance_in_the_report():
                                                 "base_attitude_deg = [-0.05, 0.05]\nbase_attitude_tol_deg = 0.01")
     t = _parse(text)
     assert t.planner == "hold" and abs(t.base_attitude_tol - 0.01 * DEG) < 1e-15
+
+
+def test_a_model_whose_base_cannot_be_turned_refuses_a_goal_attitude(monkeypatch):
+    # If J_bm . d theta were exact (curl 0 on every sample), the final base attitude would be a
+    # function of the joint angles: the planner says so instead of searching.
+    import rsplan.hold_plan as hp
+    from rsplan.brackets import bracket_map
+
+    def flat(kin):
+        m = bracket_map(kin)
+        return dataclasses.replace(m, curl=np.zeros_like(m.curl))
+
+    monkeypatch.setattr(hp, "bracket_map", flat)
+    task = load_task(TASKS / "paper_3dof_reorient.toml")
+    p = plan(task, compute_spaces=False, with_cross_check=False)
+    assert not p.realizable and p.reason == "the base cannot be turned to the goal attitude"
+    assert plan_report(p)["reason_kind"] == "proof" and p.hold.attempts == ()
