@@ -26,10 +26,13 @@ def plan_warnings(kin, traj, psi0_start: float) -> tuple[str, ...]:
     reach = float(np.sum(kin.vm.lengths))
     i = int(np.argmin(traj.sigma_min))
     s = float(traj.sigma_min[i])
+    held = getattr(traj, "path", None) is not None  # a hold path (rsplan.hold_plan): planned in joint space
     if s < SIGMA_WARN * reach:
         out.append(f"the path passes near a dynamic singularity: sigma_min(J_g) = {s:.4g} at t = {traj.t[i]:.2f} s, "
-                   f"{s / reach:.3g} of the reach ({reach:.3f} m), below the warning level {SIGMA_WARN:g}; joint rates "
-                   f"there are about 1/sigma_min times the end-effector rate")
+                   f"{s / reach:.3g} of the reach ({reach:.3f} m), below the warning level {SIGMA_WARN:g}; "
+                   + ("the hold planner's path is a joint path, followed without inverting J_g, so the joint rates "
+                      "stay as planned, but the end-effector cannot be steered in every direction there" if held else
+                      "joint rates there are about 1/sigma_min times the end-effector rate"))
     spin = float(np.degrees(np.max(np.abs(traj.psi0 - psi0_start))))
     if spin > SPIN_WARN_DEG:
         out.append(f"the base turns {spin:.1f} deg along the path (more than half a turn)")
