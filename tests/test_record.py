@@ -401,16 +401,47 @@ def test_view_without_display_says_so_and_exits_0(run, monkeypatch, capsys):
 
 
 def test_view_opens_the_viewer_on_rrd_and_mcap(run, monkeypatch):
+    """An .rrd opens as it is; an .mcap is converted first with its log times as durations
+    (simulation time), so Rerun's timeline does not read 1970-01-01."""
     import sim.view as view
     from sim.cli import main
 
     seen = []
+
+    def fake_call(cmd):
+        seen.append(cmd)
+        if cmd[-1].endswith(".rrd") and "rsplan-view-" in cmd[-1]:  # the converted MCAP, while it exists
+            from rerun.chunk import RrdReader
+
+            chunks = RrdReader(cmd[-1]).stream().to_chunks()
+            seen.append({tl for c in chunks for tl in c.timeline_names})
+        return 0
+
     monkeypatch.setenv("DISPLAY", ":99")
-    monkeypatch.setattr(view.subprocess, "call", lambda cmd: seen.append(cmd) or 0)
+    monkeypatch.setattr(view.subprocess, "call", fake_call)
     for key in ("rrd", "mcap"):
         assert main(["view", str(run["paths"][key])]) == 0
-    assert [c[-1] for c in seen] == [str(run["paths"]["rrd"].resolve()), str(run["paths"]["mcap"].resolve())]
-    assert all(Path(c[0]).name.startswith(("rerun", "python")) for c in seen)
+    assert seen[0][-1] == str(run["paths"]["rrd"].resolve())
+    converted = Path(seen[1][-1])
+    assert converted.name == run["paths"]["mcap"].stem + ".rrd" and not converted.exists()  # removed after
+    assert "message_log_time" in seen[2]
+    assert all(Path(c[0]).name.startswith(("rerun", "python")) for c in seen if isinstance(c, list))
+
+
+def test_view_converted_mcap_has_a_duration_timeline(run, tmp_path):
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    from sim.view import mcap_as_rrd
+
+    out = mcap_as_rrd(run["paths"]["mcap"], tmp_path)
+    for c in RrdReader(out).stream().to_chunks():
+        if c.entity_path == "/base_attitude" and not c.is_static:
+            col = c.to_record_batch().column("message_log_time")
+            assert pa.types.is_duration(col.type), col.type
+            assert col.cast(pa.int64()).to_pylist()[0] == 0
+            return
+    raise AssertionError("no /base_attitude rows in the converted MCAP")
 
 
 def test_view_bad_input_exits_2(tmp_path, capsys):
