@@ -15,6 +15,7 @@ import threading
 from pathlib import Path
 
 from rsplan.errors import RsplanError
+from rsplan.task import PLANNERS
 
 from . import run, verify, view
 from .console import Quiet, Status, announce
@@ -81,8 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan a task and write its JSON report")
     p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
     p.add_argument("--json", help="report path (default logs/<name>.plan.json)")
-    p.add_argument("--planner", choices=("attitude", "paper"),
-                   help="override the task's planner: attitude-aware (default) or the plain paper planner")
+    p.add_argument("--planner", choices=PLANNERS,
+                   help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
+                        "(the base held along a joint path)")
     p.set_defaults(func=cmd_plan, imports=("rsplan.planner", "rsplan.report"))
     for command in (run, view, verify):  # subcommands that live in their own modules
         command.build(sub)

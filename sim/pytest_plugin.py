@@ -2,7 +2,8 @@
 
 ``pytest tasks/`` collects every ``*.toml`` with an ``[expect]`` table and makes one item per
 planner it has expectations for (``verdict`` for the attitude-aware planner, ``verdict_paper``
-for the paper's), named ``<file>::attitude`` and ``<file>::paper``. Each item plans, simulates
+for the paper's, ``verdict_hold`` for the base-holding one: sim.verify.PLANNERS), named
+``<file>::attitude``, ``<file>::paper`` and ``<file>::hold``. Each item plans, simulates
 in MuJoCo and judges the run exactly as ``rsplan verify`` does (:func:`sim.verify.check_one`),
 without recordings, in a temporary folder. A failing item's message is the verify problem
 (the verdict, reason or failure that differs) followed by the run's failures, each naming its

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from rsplan.jsonio import json_text
+from rsplan.task import PLANNERS
 
 from .files import RunFiles
 from .rrd_worker import RrdWorker
@@ -41,8 +42,9 @@ def build(subparsers):
     p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
     p.add_argument("--out", default="logs", help="output folder (default logs/)")
     p.add_argument("--no-record", action="store_true", help="do not write the MCAP and Rerun recordings")
-    p.add_argument("--planner", choices=("attitude", "paper"),
-                   help="override the task's planner: attitude-aware (default) or the plain paper planner")
+    p.add_argument("--planner", choices=PLANNERS,
+                   help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
+                        "(the base held along a joint path)")
     p.set_defaults(func=cmd_run, imports=("rsplan.planner", "rsplan.report", "sim.execute", "sim.measure",
                                           "sim.record"))
 

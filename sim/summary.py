@@ -10,7 +10,7 @@ def load_task_arg(task_path):
     return paper_task() if task_path is None else load_task(task_path)
 
 
-PLANNER_WORDS = {"attitude": "attitude-aware", "paper": "the paper's"}
+PLANNER_WORDS = {"attitude": "attitude-aware", "paper": "the paper's", "hold": "base-holding"}
 
 
 def planner_words(planner: str) -> str:

@@ -4,7 +4,8 @@ Each task file carries its expectation in ``[expect]``:
 
 - ``verdict``: "pass", "fail" or "unrealizable" for the task's own planner (attitude-aware by
   default); ``reason``: the planner's reason, when it matters.
-- ``verdict_paper`` / ``reason_paper``: the same for the plain paper planner (``--planner paper``).
+- ``verdict_paper`` / ``reason_paper``: the same for the plain paper planner (``--planner paper``);
+  ``verdict_hold`` / ``reason_hold`` for the base-holding planner (rsplan.hold_plan).
 - ``failures`` / ``failures_paper``: for an expected "fail", the figures allowed to fail (each
   failure line must name one of them, e.g. "base attitude"); any other failed figure, such as
   momentum or end-effector error, crosses its limit unexpectedly and fails the suite.
@@ -26,7 +27,7 @@ from pathlib import Path
 from rsplan.errors import RsplanError
 
 EXIT_OK, EXIT_FAIL = 0, 1
-PLANNERS = (("attitude", ""), ("paper", "_paper"))
+PLANNERS = (("attitude", ""), ("paper", "_paper"), ("hold", "_hold"))  # (planner, its [expect] keys' suffix)
 
 
 def build(subparsers):
@@ -139,7 +140,7 @@ def _jobs(tasks: dict, allow_no_expect: bool) -> list:
                 path.name, task.planner, "no [expect] verdict: the task checks nothing "
                 "(add one, or run verify with --allow-no-expect)")))
             continue
-        for planner, suffix in planners or [(task.planner, "" if task.planner == "attitude" else "_paper")]:
+        for planner, suffix in planners or [(task.planner, dict(PLANNERS)[task.planner])]:
             jobs.append((path, task, planner, suffix))
     return jobs
 

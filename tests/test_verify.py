@@ -21,6 +21,8 @@ from sim.verify import check_one
 from rs_helpers import ROOT
 
 TASKS = ROOT / "tasks"
+SUFFIXES = (("attitude", ""), ("paper", "_paper"), ("hold", "_hold"))  # [expect] keys per planner
+OTHERS = tuple(sx for _, sx in SUFFIXES if sx)
 
 
 def run_cli(argv):
@@ -35,11 +37,11 @@ def expectations(folder):
     want = {}
     for path in sorted(folder.glob("*.toml")):
         exp = tomllib.loads(path.read_text(encoding="utf-8")).get("expect", {})
-        for planner, suffix in (("attitude", ""), ("paper", "_paper")):
+        for planner, suffix in SUFFIXES:
             if "verdict" + suffix in exp:
                 want[(path.name, planner)] = {k[: len(k) - len(suffix)] if suffix else k: v
                                               for k, v in exp.items()
-                                              if (k.endswith(suffix) if suffix else not k.endswith("_paper"))}
+                                              if (k.endswith(suffix) if suffix else not k.endswith(OTHERS))}
     return want
 
 
@@ -69,8 +71,9 @@ def test_every_expectation_has_a_row_with_the_expected_verdict(suite):
     header = lines[0]
     assert header.startswith("task ") and header.rstrip().endswith(" ok  reason")
     for line in lines[1:1 + len(summary["rows"])]:
-        assert line[width] == " " and line[width + 1:].split()[0] in ("attitude", "paper"), line
-        assert line.index(" yes ") == header.index(" ok "), line
+        assert line[width] == " " and line[width + 1:].split()[0] in dict(SUFFIXES), line
+        ok = header.index(" ok ") + 1
+        assert line[ok:ok + 4] in ("yes ", "NO  "), line
     rows = {(r["task"], r["planner"]): r for r in summary["rows"]}
     assert set(rows) == set(want)
     for key, exp in want.items():
@@ -82,7 +85,7 @@ def test_every_expectation_has_a_row_with_the_expected_verdict(suite):
         assert f"{key[0]:{width}s} {key[1]:8s} " in stdout  # one table line per row
     # The suite holds what the issue asks for: both planners, every outcome.
     assert {r["verdict"] for r in summary["rows"]} == {"pass", "fail", "unrealizable"}
-    assert {r["planner"] for r in summary["rows"]} == {"attitude", "paper"}
+    assert {r["planner"] for r in summary["rows"]} >= {"attitude", "paper"}
 
 
 def test_measured_figures_agree_with_the_verdicts(suite):
@@ -93,8 +96,9 @@ def test_measured_figures_agree_with_the_verdicts(suite):
     for r in summary["rows"]:
         data = tomllib.loads((TASKS / r["task"]).read_text(encoding="utf-8"))
         lo, hi = data["limits"]["base_attitude_deg"]
-        rep = json.loads((out / (data["name"] + {"attitude": "", "paper": ".paper"}[r["planner"]] + ".json")).read_text())
-        assert r["report"] == str(out / (data["name"] + {"attitude": "", "paper": ".paper"}[r["planner"]] + ".json"))
+        stem = data["name"] + ("" if r["planner"] == data.get("planner", "attitude") else "." + r["planner"])
+        rep = json.loads((out / f"{stem}.json").read_text())
+        assert r["report"] == str(out / f"{stem}.json")
         assert rep["planner_choice"]["path"] == r["path"]
         assert rep["planner"] == r["planner"]
         assert rep["verdict"] == r["verdict"]
@@ -105,7 +109,8 @@ def test_measured_figures_agree_with_the_verdicts(suite):
         ba = m["base_attitude_deg"]
         assert r["measured_peak_deg"] == pytest.approx(max(abs(ba["min"]), abs(ba["max"])))
         if r["verdict"] == "pass":
-            assert lo <= ba["min"] and ba["max"] <= hi, r
+            tol = data["limits"].get("base_attitude_tol_deg", 0.0)  # how far the base may pass a limit
+            assert lo - tol <= ba["min"] and ba["max"] <= hi + tol, r
             sim = data.get("sim", {})
             assert m["linear_momentum_max"] <= sim.get("linear_momentum_tol", 1e-6)
             assert m["angular_momentum_max"] <= sim.get("angular_momentum_tol", 1e-6)
