@@ -33,7 +33,7 @@ from rsplan import rotation
 
 from rsplan.jsonio import json_text as report_json
 
-from .rundata import ordinal
+from .rundata import ordinal, psi_colors
 
 PROTO_PACKAGE = "rsplan"
 TOPICS = ("/tf", "/scene/robot", "/scene/path", "/pgrs", "/base_attitude", "/momentum", "/joints",
@@ -178,14 +178,108 @@ def _scene_path(data, SceneUpdate, LinePrimitive):
     return msg
 
 
-def _pgrs_cloud(data, PointCloud, PackedElementField):
-    msg = PointCloud(frame_id="rs", point_stride=12)
+def cloud_message(PointCloud, PackedElementField, frame_id: str, xyz, rgba):
+    """A foxglove.PointCloud in ``frame_id``: float32 x, y, z and uint8 red, green, blue, alpha
+    (Foxglove's "RGBA (separate fields)" colour mode, and the fields Rerun's importer turns into
+    Points3D colours), 16 bytes a point."""
+    msg = PointCloud(frame_id=frame_id, point_stride=16)
     msg.timestamp.FromNanoseconds(0)
     _pose(msg.pose, [0, 0, 0], [0, 0, 0, 1])
     for i, name in enumerate("xyz"):
         msg.fields.add(name=name, offset=4 * i, type=PackedElementField.FLOAT32)
-    msg.data = np.ascontiguousarray(data.pgrs_points, dtype="<f4").tobytes()
+    for i, name in enumerate(("red", "green", "blue", "alpha")):
+        msg.fields.add(name=name, offset=12 + i, type=PackedElementField.UINT8)
+    rows = np.zeros(len(xyz), dtype=[("xyz", "<f4", 3), ("rgba", "u1", 4)])
+    rows["xyz"] = np.asarray(xyz, dtype=float).reshape(-1, 3)
+    rows["rgba"] = np.asarray(rgba, dtype=np.uint8).reshape(-1, 4)
+    msg.data = rows.tobytes()
     return msg
+
+
+def _pgrs_cloud(data, PointCloud, PackedElementField):
+    pts = np.asarray(data.pgrs_points, dtype=float).reshape(-1, 3)
+    return cloud_message(PointCloud, PackedElementField, "rs", pts, psi_colors(pts[:, 2], alpha=160))
+
+
+def _sphere_dirs(n: int) -> np.ndarray:
+    """(n, 3) nearly even unit vectors (a Fibonacci sphere)."""
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (1 + 5 ** 0.5) * k
+    r = np.sqrt(1 - z * z)
+    return np.c_[r * np.cos(phi), r * np.sin(phi), z]
+
+
+def geom_surface_points(g, spacing_m: float = 0.05, max_points: int = 4000) -> np.ndarray:
+    """(k, 3) points on the surface of geom ``g`` (a sim.rundata.Geom), in its body's frame, about
+    ``spacing_m`` apart (coarser where that would exceed ``max_points``)."""
+    s = np.asarray(g.size, dtype=float)
+    if g.kind == "box":
+        h = s[:3]
+        area = 8 * (h[0] * h[1] + h[1] * h[2] + h[0] * h[2])
+        step = max(spacing_m, np.sqrt(area / max_points))
+        faces = []
+        for ax in range(3):
+            u, v = [i for i in range(3) if i != ax]
+            gu = np.linspace(-h[u], h[u], max(2, int(2 * h[u] / step) + 1))
+            gv = np.linspace(-h[v], h[v], max(2, int(2 * h[v] / step) + 1))
+            uu, vv = np.meshgrid(gu, gv)
+            for sign in (-1.0, 1.0):
+                f = np.zeros((uu.size, 3))
+                f[:, u], f[:, v], f[:, ax] = uu.ravel(), vv.ravel(), sign * h[ax]
+                faces.append(f)
+        local = np.vstack(faces)
+    elif g.kind in ("cylinder", "capsule"):
+        r, half = s[0], s[1]
+        step = max(spacing_m, np.sqrt(4 * np.pi * r * (half + r) / max_points))
+        th = np.linspace(0, 2 * np.pi, max(8, int(2 * np.pi * r / step)), endpoint=False)
+        zs = np.linspace(-half, half, max(2, int(2 * half / step) + 1))
+        tt, zz = np.meshgrid(th, zs)
+        local = np.c_[r * np.cos(tt.ravel()), r * np.sin(tt.ravel()), zz.ravel()]
+        n_cap = max(8, int(2 * np.pi * r * r / step ** 2))
+        d = _sphere_dirs(2 * n_cap) * r
+        if g.kind == "capsule":  # two half spheres
+            caps = np.vstack([d[d[:, 2] > 0] + [0, 0, half], d[d[:, 2] <= 0] - [0, 0, half]])
+        else:  # two discs
+            rr = r * np.sqrt(np.linspace(0, 1, n_cap))
+            ang = np.pi * (1 + 5 ** 0.5) * np.arange(n_cap)
+            disc = np.c_[rr * np.cos(ang), rr * np.sin(ang)]
+            caps = np.vstack([np.c_[disc, np.full(n_cap, half)], np.c_[disc, np.full(n_cap, -half)]])
+        local = np.vstack([local, caps])
+    else:  # sphere, ellipsoid
+        h = s[:3] if g.kind == "ellipsoid" else np.full(3, s[0])
+        n = int(min(max_points, max(32, 4 * np.pi * float(np.mean(h)) ** 2 / spacing_m ** 2)))
+        local = _sphere_dirs(n) * h
+    return np.asarray(g.pos, dtype=float) + rotation.rotate(g.quat_wxyz, local)
+
+
+def robot_clouds(data) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Body name -> (points (k, 3) in the body frame, colours (k, 4) uint8) from its geoms."""
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for g in data.geoms:
+        pts = geom_surface_points(g)
+        rgba = np.tile(np.round(255 * np.clip(np.asarray(g.rgba, dtype=float), 0, 1)).astype(np.uint8), (len(pts), 1))
+        rgba[:, 3] = 255
+        name = data.bodies[g.body]
+        if name in out:
+            pts, rgba = np.vstack([out[name][0], pts]), np.vstack([out[name][1], rgba])
+        out[name] = (pts, rgba)
+    return out
+
+
+def path_samples(corners, spacing: float = 0.05) -> np.ndarray:
+    """(k, d) points along the straight pieces between ``corners`` (w, d), about ``spacing`` apart."""
+    c = np.asarray(corners, dtype=float)
+    if len(c) < 2:
+        return c
+    pieces = []
+    for a, b in zip(c[:-1], c[1:]):
+        n = max(2, int(np.linalg.norm(b - a) / spacing) + 1)
+        pieces.append(a + np.linspace(0, 1, n)[:, None] * (b - a))
+    return np.vstack(pieces)
+
+
+PATH_RGBA = (250, 210, 30, 255)
 
 
 def _foxglove():
@@ -200,8 +294,8 @@ def _foxglove():
             "PackedElementField": PackedElementField, "PointCloud": PointCloud, "SceneUpdate": SceneUpdate}
 
 
-def _channels(w, data, fg, tel) -> dict:
-    """Register every topic (schema, channel metadata) with the writer; topic -> channel id."""
+def _registrar(w):
+    """``channel(topic, cls, meta)``: registers a channel, and its schema once per message type."""
     schemas: dict[str, int] = {}
 
     def channel(topic, cls, meta=None):
@@ -210,6 +304,12 @@ def _channels(w, data, fg, tel) -> dict:
             schemas[name] = w.register_schema(name=name, encoding="protobuf", data=_file_descriptor_set(cls))
         return w.register_channel(topic=topic, message_encoding="protobuf", schema_id=schemas[name],
                                   metadata={k: str(v) for k, v in (meta or {}).items()})
+
+    return channel
+
+
+def _channels(channel, data, fg, tel) -> dict:
+    """Register every topic (schema, channel metadata) with the writer; topic -> channel id."""
 
     rec = data.metadata()
     off = rs_offset(data)
@@ -229,6 +329,7 @@ def _channels(w, data, fg, tel) -> dict:
             "content": "planned path corners, straight between: in the world plane (z = 0) and in rs"}),
         "/pgrs": channel("/pgrs", fg["PointCloud"], {
             "content": "PGRS cell centres (x m, y m, z = Psi_e rad) in the rs frame",
+            "colour": "red, green, blue, alpha fields: Psi_e from -180 deg (blue) to 180 deg (red), as in the .rrd",
             "cells_total": data.pgrs_total, "cells_shown": len(data.pgrs_points),
             "subsampled": "true" if data.pgrs_every > 1 else "false",
             "subsample_rule": (f"every {ordinal(data.pgrs_every)} cell along x, y and Psi_e" if data.pgrs_every > 1
@@ -243,6 +344,35 @@ def _channels(w, data, fg, tel) -> dict:
         "/tracking": channel("/tracking", tel["TrackingErrors"], {
             "joint_names": jn, "frame": "end-effector errors in the CoM frame against the planned path"}),
     }
+
+
+def _point_channels(channel, data, fg) -> dict:
+    """The point-cloud topics that Rerun's MCAP importer draws (it does not decode SceneUpdate):
+    one a body (``/robot/<body>``, in the body's frame, so the /tf tree moves it) and the path
+    (``/path/world``, ``/path/rs``)."""
+    pc = fg["PointCloud"]
+    out = {f"/robot/{b}": channel(f"/robot/{b}", pc, {
+        "content": f"points on the surfaces of {b}'s MJCF geoms, in frame {b}, coloured as the geoms",
+        "why": "for Rerun, which draws PointCloud but not SceneUpdate; in Foxglove /scene/robot draws the robot"})
+        for b in robot_clouds(data)}
+    for frame in ("world", "rs"):
+        out[f"/path/{frame}"] = channel(f"/path/{frame}", pc, {
+            "content": f"the planned path sampled every 5 cm between its corners, in frame {frame}",
+            "why": "for Rerun, which draws PointCloud but not SceneUpdate (/scene/path)"})
+    return out
+
+
+def _write_points(w, ch: dict, data, fg):
+    """The static point clouds, at log time 0: bodies, path, PGRS."""
+    PC, PEF = fg["PointCloud"], fg["PackedElementField"]
+    for body, (pts, rgba) in robot_clouds(data).items():
+        w.add_message(ch[f"/robot/{body}"], 0, cloud_message(PC, PEF, body, pts, rgba).SerializeToString(), 0)
+    wp = np.asarray(data.waypoints, dtype=float).reshape(-1, 3)
+    for frame, corners in (("world", np.c_[wp[:, :2], np.zeros(len(wp))]), ("rs", wp)):
+        pts = path_samples(corners)
+        msg = cloud_message(PC, PEF, frame, pts, np.tile(PATH_RGBA, (len(pts), 1)))
+        w.add_message(ch[f"/path/{frame}"], 0, msg.SerializeToString(), 0)
+    w.add_message(ch["/pgrs"], 0, _pgrs_cloud(data, PC, PEF).SerializeToString(), 0)
 
 
 def _transform_template(data, FrameTransforms):
@@ -324,12 +454,13 @@ def write_mcap(data, path: Path) -> None:
     with open(path, "wb") as fh:
         w = Writer(fh, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
         w.start(profile="", library="rsplan sim.mcap_log")
-        ch = _channels(w, data, fg, tel)
+        channel = _registrar(w)
+        ch = _channels(channel, data, fg, tel)
+        ch.update(_point_channels(channel, data, fg))
         w.add_message(ch["/scene/robot"], 0, _scene_robot(data, fg["SceneUpdate"]).SerializeToString(), 0)
         w.add_message(ch["/scene/path"], 0,
                       _scene_path(data, fg["SceneUpdate"], fg["LinePrimitive"]).SerializeToString(), 0)
-        w.add_message(ch["/pgrs"], 0,
-                      _pgrs_cloud(data, fg["PointCloud"], fg["PackedElementField"]).SerializeToString(), 0)
+        _write_points(w, ch, data, fg)
         _write_samples(w, ch, data, fg, tel)
         end = int(data.t_ns[-1]) if len(data.t_ns) else 0
         w.add_attachment(create_time=0, log_time=0, name=f"{data.name}.toml", media_type="application/toml",

@@ -31,6 +31,8 @@ import numpy as np
 
 from rsplan.jsonio import json_text as report_json
 
+from .rundata import psi_colors
+
 TIMELINE = "sim_time"
 
 _PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
@@ -41,15 +43,8 @@ def _rgba8(rgba) -> list[int]:
     return [int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in rgba]
 
 
-def _psi_colors(psi: np.ndarray) -> np.ndarray:
-    """A blue -> cyan -> yellow -> red ramp over Psi_e in [-pi, pi], with some transparency."""
-    u = np.clip((np.asarray(psi, dtype=float) + np.pi) / (2 * np.pi), 0.0, 1.0)
-    stops = np.array([[40, 60, 200], [40, 200, 220], [240, 220, 40], [220, 50, 40]], dtype=float)
-    x = u * (len(stops) - 1)
-    i = np.minimum(x.astype(int), len(stops) - 2)
-    f = (x - i)[:, None]
-    rgb = stops[i] * (1 - f) + stops[i + 1] * f
-    return np.c_[rgb, np.full(len(u), 90.0)].astype(np.uint8)
+def _psi_colors(psi) -> np.ndarray:
+    return psi_colors(psi)
 
 
 def body_paths(data) -> list[str]:

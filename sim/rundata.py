@@ -43,6 +43,18 @@ def ordinal(n: int) -> str:
     return f"{n}{suffix}"
 
 
+def psi_colors(psi, alpha: int = 90) -> np.ndarray:
+    """(n, 4) uint8 RGBA for Psi_e values (rad): a blue -> cyan -> yellow -> red ramp over
+    [-pi, pi] (-180 to 180 deg), the PGRS's colour in both recordings and its legend in Rerun."""
+    u = np.clip((np.asarray(psi, dtype=float).reshape(-1) + np.pi) / (2 * np.pi), 0.0, 1.0)
+    stops = np.array([[40, 60, 200], [40, 200, 220], [240, 220, 40], [220, 50, 40]], dtype=float)
+    x = u * (len(stops) - 1)
+    i = np.minimum(x.astype(int), len(stops) - 2)
+    f = (x - i)[:, None]
+    rgb = stops[i] * (1 - f) + stops[i + 1] * f
+    return np.c_[np.round(rgb), np.full(len(u), float(alpha))].astype(np.uint8)
+
+
 @dataclass(frozen=True)
 class Geom:
     """One drawable MJCF geom, in its body's frame (from the compiled MjModel)."""

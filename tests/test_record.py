@@ -105,8 +105,11 @@ def test_mcap_topics_and_message_counts(run, mcap_data):
     assert k // stride <= m <= k // stride + 12  # the 25 Hz grid plus a few extreme samples
     counts = summary.statistics.channel_message_counts
     by_topic = {c.topic: counts[cid] for cid, c in summary.channels.items()}
-    assert by_topic == {"/tf": m, "/scene/robot": 1, "/scene/path": 1, "/pgrs": 1,
-                        **{t: m for t in NUMERIC}}
+    robot = {t: n for t, n in by_topic.items() if t.startswith("/robot/")}
+    assert set(robot) == {"/robot/base", "/robot/link1", "/robot/link2", "/robot/link3"}  # the paper arm
+    assert set(robot.values()) == {1}
+    assert by_topic == {"/tf": m, "/scene/robot": 1, "/scene/path": 1, "/pgrs": 1, "/path/world": 1, "/path/rs": 1,
+                        **robot, **{t: m for t in NUMERIC}}
     assert {t: len(v) for t, v in msgs.items()} == by_topic
     dt = np.diff([lt for lt, _ in msgs["/base_attitude"]]) / 1e9
     assert np.median(dt) == pytest.approx(1 / DEFAULT_RATE_HZ, rel=1e-6)  # 25 Hz of simulation time
@@ -249,14 +252,47 @@ def test_mcap_path_and_pgrs(run, mcap_data):
     wp[:, 2] = np.radians(wp[:, 2])
     assert np.array(pts) == pytest.approx(wp)
     cloud = msgs["/pgrs"][0][1]
-    assert cloud.frame_id == "rs" and cloud.point_stride == 12
-    xyz = np.frombuffer(cloud.data, dtype="<f4").reshape(-1, 3)
+    assert cloud.frame_id == "rs" and cloud.point_stride == 16  # x, y, z float32 and RGBA bytes
+    rows = _cloud_rows(cloud)
+    xyz = np.c_[rows["x"], rows["y"], rows["z"]]
     ch = [c for c in summary.channels.values() if c.topic == "/pgrs"][0]
     assert int(ch.metadata["cells_total"]) == report["cells"]["pgrs"]
     assert int(ch.metadata["cells_shown"]) == len(xyz) < report["cells"]["pgrs"]
     assert ch.metadata["subsampled"] == "true"
     g = run["plan"].task.grid
     assert np.all(np.abs(xyz) <= np.asarray(g.size) / 2 + 1e-6)
+
+
+def _cloud_rows(msg):
+    """A foxglove.PointCloud's points as {field: array}, decoded from its own field table."""
+    kinds = {7: "<f4", 1: "u1"}  # PackedElementField FLOAT32, UINT8
+    dt = np.dtype({"names": [f.name for f in msg.fields], "formats": [kinds[f.type] for f in msg.fields],
+                   "offsets": [f.offset for f in msg.fields], "itemsize": msg.point_stride})
+    return np.frombuffer(msg.data, dtype=dt)
+
+
+def test_mcap_point_clouds_have_colour_fields_and_draw_robot_and_path(run, mcap_data):
+    """What Rerun's importer draws (it decodes PointCloud and FrameTransforms, not SceneUpdate):
+    every cloud carries red, green, blue, alpha; the robot's bodies each in their own frame."""
+    msgs = mcap_data[0]
+    for topic, (_, msg) in ((t, v[0]) for t, v in msgs.items() if t == "/pgrs" or t.startswith(("/robot/", "/path/"))):
+        assert [f.name for f in msg.fields] == ["x", "y", "z", "red", "green", "blue", "alpha"], topic
+        rows = _cloud_rows(msg)
+        assert len(rows) > 10, topic
+        if topic.startswith("/robot/"):
+            assert msg.frame_id == topic.split("/")[-1]
+        if topic.startswith("/path/"):
+            assert {tuple(c) for c in np.c_[rows["red"], rows["green"], rows["blue"]]} == {(250, 210, 30)}
+    pgrs = _cloud_rows(msgs["/pgrs"][0][1])
+    hot, cold = pgrs["z"] > 2.5, pgrs["z"] < -2.5  # Psi_e near +180 deg is red, near -180 deg blue
+    assert hot.any() and cold.any()
+    assert (pgrs["red"][hot] > pgrs["blue"][hot]).all() and (pgrs["blue"][cold] > pgrs["red"][cold]).all()
+    tf_children = {t.child_frame_id for t in msgs["/tf"][0][1].transforms}
+    assert {t.split("/")[-1] for t in msgs if t.startswith("/robot/")} <= tf_children  # /tf moves them
+    w = run["plan"].waypoints
+    path = _cloud_rows(msgs["/path/rs"][0][1])
+    assert np.allclose([path["x"][0], path["y"][0], path["z"][0]], w[0], atol=1e-5)
+    assert np.allclose([path["x"][-1], path["y"][-1], path["z"][-1]], w[-1], atol=1e-5)
 
 
 # ---------------------------------------------------------------------------------------- RRD
