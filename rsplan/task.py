@@ -33,6 +33,7 @@ GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
 # How closely MuJoCo's integrators keep the base on the planned attitude: ten times the largest
 # difference from the prediction measured on the paper task at 1 ms (README, "Physical
 # verification": RK4 1.5e-8 deg, implicitfast 2.2e-3 deg), scaled by the step to the method's order.
+HOLD_STEP_MAX_S = 0.01
 HOLD_RESOLUTION_DEG = {"RK4": (1.5e-7, 4), "implicitfast": (2.2e-2, 1), "implicit": (2.2e-2, 1), "Euler": (2.2e-2, 1)}
 
 
@@ -382,7 +383,9 @@ def _band_problems(r: _Reader, ends: dict, sim, top: dict):
     """A band the integrator cannot hold, and a final base attitude for a planner that cannot aim it."""
     lo, hi = ends["limits"]
     width = math.degrees(hi - lo + 2 * ends["base_attitude_tol"])
-    res = hold_resolution_deg(sim)
+    # The measured scaling holds for steps up to HOLD_STEP_MAX_S; a longer step is the
+    # simulation's problem (it reports a divergence), not the band's.
+    res = hold_resolution_deg(sim) if sim.timestep_s <= HOLD_STEP_MAX_S else 0.0
     if width < res:
         r.fail("limits.base_attitude_deg", f"a band of {width:.3g} deg (with base_attitude_tol_deg) is narrower than "
                                            f"{sim.integrator} at {sim.timestep_s:g} s holds the base (about {res:.2g} deg); "

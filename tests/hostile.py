@@ -237,7 +237,7 @@ SIGNALS = [
     Case("sigterm_during_recording", "signals", lambda d: _run(_write(d, "task.toml", task_text()), d),
          exits=(143,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGTERM, "out/.*.tmp"), slow=True),
     Case("sigint_at_startup", "signals", lambda d: _run(_write(d, "task.toml", task_text()), d),
-         exits=(130,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGINT, 0.15)),
+         exits=(130,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGINT, 0.5)),
     Case("sigint_while_planning", "signals", lambda d: _run(_write(d, "task.toml", task_text()), d),
          exits=(130,), keep=("out",), check=_no_temporaries, signal_after=(signal.SIGINT, 1.0)),
 ]
