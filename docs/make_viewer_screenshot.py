@@ -106,11 +106,28 @@ def main() -> int:
     cmd = [str(Path(sys.executable).parent / "rerun"), *inputs, "--window-size", args.size, "--screenshot-to", out]
     print(" ".join(cmd), f"(DISPLAY={env.get('DISPLAY')})")
     try:
-        return subprocess.call(cmd, env=env)
+        rc = subprocess.call(cmd, env=env)
     finally:
         if xvfb is not None:
             xvfb.terminate()
             xvfb.wait()
+    if rc == 0:
+        shrink(Path(out), args.size)
+    return rc
+
+
+def shrink(png: Path, size: str) -> None:
+    """The viewer renders at twice the window size (pixels per point 2): keep the window's size,
+    a quarter of the bytes in the repository."""
+    from PIL import Image
+
+    w, h = (int(v) for v in size.split("x"))
+    with Image.open(png) as im:
+        if im.size[0] > w:
+            small = im.convert("RGB").resize((w, h), Image.LANCZOS)
+        else:
+            return
+    small.save(png, optimize=True)
 
 
 if __name__ == "__main__":
