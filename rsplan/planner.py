@@ -287,7 +287,8 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
 def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock) -> Outcome:
     """No grid path keeps the base: the hold planner (rsplan.hold_plan) is tried, and when it
     finds none either the reason says which searches failed (neither is a proof)."""
-    held = hold_stage(task, kin, ends.practical, ends.stops[0]) if task.hold_fallback else None
+    # The hold planner joins the start to the goal; it passes no via pose, so with via poses it is not tried.
+    held = hold_stage(task, kin, ends.practical, ends.stops[0]) if task.hold_fallback and not task.via else None
     clock.lap("hold")
     if held is not None and held.realizable:
         return dataclasses.replace(held, expanded=expanded, detail=f"no grid path keeps the base inside {box}; "
@@ -363,6 +364,9 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
         if task.planner == "paper":
             raise TaskError(f"{task.source}: goal.base_attitude_deg: the paper planner cannot aim the base; "
                             "use planner = \"attitude\" or \"hold\"")
+        if task.via:
+            raise TaskError(f"{task.source}: path.via: the hold planner joins the start to the goal in joint space "
+                            "and passes no via pose (a goal base attitude is planned by it)")
         held = hold_stage(task, kin, ends.practical, ends.stops[0])
         clock.lap("hold")
         return held, None, None

@@ -157,3 +157,11 @@ def test_a_model_whose_base_cannot_be_turned_refuses_a_goal_attitude(monkeypatch
     p = plan(task, compute_spaces=False, with_cross_check=False)
     assert not p.realizable and p.reason == "the base cannot be turned to the goal attitude"
     assert plan_report(p)["reason_kind"] == "proof" and p.hold.attempts == ()
+
+
+def test_the_hold_planner_refuses_via_poses():
+    text = 'planner = "hold"\n' + (TASKS / "paper_3dof.toml").read_text(encoding="utf-8").replace(
+        'model = "../mjcf/ffsm_3dof.xml"', f'model = "{(ROOT / "mjcf" / "ffsm_3dof.xml").as_posix()}"')
+    assert "via = " in text
+    with pytest.raises(TaskError, match="path.via: the hold planner joins the start to the goal"):
+        plan(parse_task(text, "t.toml", ROOT), compute_spaces=False, with_cross_check=False)
