@@ -19,6 +19,7 @@ from .errors import TaskError
 from .grid import GridSpec
 from .kinematics import MODES
 from .robot import RobotSpec
+from .sweep_spec import SweepSpec, parse_sweep
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
@@ -146,11 +147,12 @@ class Task:
     goal_base_attitude: float | None = None
     goal_base_attitude_tol: float = math.radians(GOAL_ATTITUDE_TOL_DEG)
     hold_fallback: bool = True
+    sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (rsplan.sweep_spec, `rsplan sweep`)
 
 
 _SCHEMA = {
     "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect",
-         "constraints", "robot"},
+         "constraints", "robot", "sweep"},
     "robot": {"base_body", "end_effector", "end_effector_offset_m"},
     "start": {"joints_deg", "base_attitude_deg"},
     "goal": {"pose", "base_attitude_deg", "base_attitude_tol_deg"},
@@ -544,7 +546,8 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
                                              steps, budget.MAX_PHYSICS_STEPS))
     return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
-                constraints=_constraints(r, data), expect=_expect(r, data), robot=_robot(r, data))
+                constraints=_constraints(r, data), expect=_expect(r, data), robot=_robot(r, data),
+                sweep=parse_sweep(data.get("sweep"), origin))
 
 
 def load_task(path: str | Path) -> Task:
