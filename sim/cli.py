@@ -17,7 +17,7 @@ from pathlib import Path
 from rsplan.errors import RsplanError
 from rsplan.task import PLANNERS
 
-from . import run, verify, view
+from . import run, sweep, verify, view
 from .console import Quiet, Status, announce
 from .files import check_folder
 from .summary import load_task_arg, plan_summary, planner_words
@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
                         "(the base held along a joint path)")
     p.set_defaults(func=cmd_plan, imports=("rsplan.planner", "rsplan.report"))
-    for command in (run, view, verify):  # subcommands that live in their own modules
+    for command in (run, view, verify, sweep):  # subcommands that live in their own modules
         command.build(sub)
     return ap
 

@@ -1,0 +1,248 @@
+"""The physics of a sweep: one perturbed MjModel per sample, batched with ``mujoco.rollout``.
+
+What the robot knows and what physics does are kept apart (rsplan sweep, README "Campaigns"):
+
+- the plan and the controller (:func:`sim.control.control_table`, its feedforward and its PD
+  gains) are computed once, on the nominal plant (:func:`sim.plant.build_plant` of the task's
+  planning model);
+- each sample executes those same actuator inputs on its own model: a copy of the nominal plant's
+  compiled model with its sample's masses, principal moments and centroids changed and the
+  payload merged into the end-effector's body as a point mass (parallel-axis theorem, new
+  principal axes), then ``mj_setConst`` for the constants the compiler derives from them. The
+  models are edited compiled, not re-written to MJCF and compiled again, because MjSpec.to_xml
+  keeps 6 significant digits: a round trip would move every body of every sample by ~1e-6 m;
+- each sample starts from its own start state: the task's start joints and base attitude plus the
+  sample's offsets, zero velocity, the perturbed system's centre of mass at the origin.
+
+Every sample is rolled out in one piece from zero warmstart on whichever thread's MjData takes
+it, so its figures do not depend on the batch, the worker count or the other samples. A sample
+whose state becomes NaN or infinite is a failed sample ("diverged"), not an error of the sweep.
+Per-sample measurement mirrors sim.execute (every-step maxima, samples every ``record_every``
+steps and the final state) and is judged by sim.measure / sim.verdict exactly as ``rsplan run``.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+
+from rsplan.rotation import tilt_of, yaw_of
+from rsplan.sweep_spec import SweepSpec, draws
+
+from .control import control_table, set_gains
+from .execute import DEFAULT_SAMPLE_INTERVAL_S
+from .measure import measure, unwrap_near
+from .plant import Plant, build_plant, initial_qpos
+from .result import SimResult
+from .verdict import judge
+
+BATCH_BYTES = 256 * 2 ** 20  # rollout output of one batch (states + sensors), bytes
+
+
+def perturbed_model(plant: Plant, spec: SweepSpec, values: dict):
+    """A copy of ``plant.model`` with the sample's ``values`` (rsplan.sweep_spec.draws) applied."""
+    import mujoco
+
+    m = copy.copy(plant.model)
+    for p in spec.perturb:
+        x = values[p.label]
+        if p.body is None:
+            continue
+        b = m.body(p.body).id
+        if p.key == "mass_rel":
+            m.body_mass[b] *= 1.0 + x[0]
+        elif p.key == "mass_kg":
+            m.body_mass[b] += x[0]
+        elif p.key == "inertia_rel":
+            m.body_inertia[b] *= 1.0 + x[0]
+        elif p.key == "inertia_kgm2":
+            m.body_inertia[b] += x[0]
+        elif p.key == "centroid_m":
+            m.body_ipos[b, :2] += x
+    if "payload_kg" in values and values["payload_kg"][0] > 0:
+        _merge_point_mass(m, int(m.site_bodyid[plant.site]), np.array(m.site_pos[plant.site]),
+                          float(values["payload_kg"][0]))
+    mujoco.mj_setConst(m, mujoco.MjData(m))
+    return m
+
+
+def _merge_point_mass(m, b: int, pos: np.ndarray, mass: float):
+    """Body ``b``'s inertial with a point ``mass`` at ``pos`` (body frame) added to it."""
+    import mujoco
+
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, m.body_iquat[b])
+    R = R.reshape(3, 3)
+    m0, c0 = float(m.body_mass[b]), np.array(m.body_ipos[b])
+    total = m0 + mass
+    c = (m0 * c0 + mass * pos) / total
+
+    def shift(mk, r):  # parallel-axis term of a mass mk at r from the new centroid
+        return mk * (float(r @ r) * np.eye(3) - np.outer(r, r))
+
+    inertia = R @ np.diag(m.body_inertia[b]) @ R.T + shift(m0, c0 - c) + shift(mass, pos - c)
+    w, V = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, V.reshape(-1))
+    m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = total, c, w, q
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+    """One sample's figures: passed, diverged, its ``rsplan run``-style measured block and verdict."""
+
+    index: int
+    values: dict
+    passed: bool
+    diverged: bool
+    figures: dict
+    failures: tuple
+
+
+class Campaign:
+    """The nominal plan, plant and controller of a sweep, and one MjData per worker thread."""
+
+    def __init__(self, plan, spec: SweepSpec, workers: int):
+        import mujoco
+
+        task = plan.task
+        self.plan, self.spec = plan, spec
+        self.dt = float(task.sim.timestep_s)
+        self.nsteps = max(1, int(math.ceil(float(plan.trajectory.duration_s) / self.dt - 1e-9)))
+        self.every = max(1, int(round(DEFAULT_SAMPLE_INTERVAL_S / self.dt)))
+        self.plant = build_plant(task.model_path, plan.kin.chain, integrator=task.sim.integrator,
+                                 timestep_s=self.dt, robot=task.robot)
+        self.table = control_table(self.plant, plan.trajectory, self.dt, self.nsteps, task.sim.kp, task.sim.kd)
+        set_gains(self.plant, self.table.Kp, self.table.Kd)  # copied into every sample's model
+        self.datas = [mujoco.MjData(self.plant.model) for _ in range(max(1, int(workers)))]
+        m = self.plant.model
+        self.nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        per_sample = self.nsteps * (self.nstate + m.nsensordata) * 8
+        self.batch = int(max(1, min(4 * len(self.datas), BATCH_BYTES // max(1, per_sample))))
+
+    def sample_plant(self, index: int) -> tuple[Plant, dict]:
+        """Sample ``index``'s plant and its drawn values."""
+        values = draws(self.spec, index, self.plant.n)
+        model = perturbed_model(self.plant, self.spec, values)
+        base = self.plant.base_body
+        return dataclasses.replace(self.plant, model=model, total_mass=float(model.body_subtreemass[base])), values
+
+    def start(self, plant: Plant, values: dict, d):
+        """(full physics state, CoM) of the sample's start, as sim.execute starts a run."""
+        import mujoco
+
+        task = self.plan.task
+        theta = np.array(task.start_joints, float)
+        psi = float(task.start_base_attitude)
+        if "start_joints_offset_deg" in values:
+            theta = theta + np.radians(values["start_joints_offset_deg"])
+        if "start_base_attitude_offset_deg" in values:
+            psi += math.radians(float(values["start_base_attitude_offset_deg"][0]))
+        mujoco.mj_resetData(plant.model, d)
+        d.qpos[:] = initial_qpos(plant, d, theta, psi)
+        d.qvel[:] = 0.0
+        d.time = 0.0
+        mujoco.mj_forward(plant.model, d)
+        state = np.empty(self.nstate)
+        mujoco.mj_getState(plant.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        return state, np.array(d.sensordata[plant.sensors["com"]])
+
+    def run(self, indices) -> list[Outcome]:
+        """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""
+        import mujoco
+        import mujoco.rollout
+
+        plants, starts = [], []
+        for i in indices:
+            plant, values = self.sample_plant(i)
+            plants.append((plant, values))
+            starts.append(self.start(plant, values, self.datas[0]))
+        state0 = np.stack([s for s, _ in starts])
+        out, sens = mujoco.rollout.rollout(
+            [p.model for p, _ in plants], self.datas, state0, self.table.ctrl[None],
+            control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=self.nsteps,
+            initial_warmstart=np.zeros((len(indices), self.plant.model.nv)))
+        return [self._outcome(i, plant, values, state0[k], com0, out[k], sens[k])
+                for k, (i, (plant, values), (_, com0)) in enumerate(zip(indices, plants, starts))]
+
+    def _outcome(self, index, plant, values, state0, com0, out, sens) -> Outcome:
+        vals = {k: [float(x) for x in v] for k, v in values.items()}
+        if not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
+            return Outcome(index, vals, False, True, {}, ("the simulation diverged (NaN or infinite state)",))
+        result = self._result(plant, com0, np.vstack([state0[None], out]), sens, self._final(plant, out[-1]))
+        measured = measure(result)
+        v = judge(self.plan, measured)
+        return Outcome(index, vals, v.passed, False, measured.report(), tuple(v.failures))
+
+    def _final(self, plant: Plant, state) -> np.ndarray:
+        """Sensors of the final state (the sample after the last step)."""
+        import mujoco
+
+        d = self.datas[0]
+        mujoco.mj_setState(plant.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        d.ctrl[:] = self.table.ctrl[-1]
+        mujoco.mj_forward(plant.model, d)
+        return np.array(d.sensordata)
+
+    def _result(self, plant: Plant, com0, states, sens, final_sens) -> SimResult:
+        """The SimResult of one sample: ``states`` (nsteps + 1, nstate) from the start, ``sens``
+        (nsteps, nsensor) of the states before each step, ``final_sens`` after the last."""
+        sens = np.vstack([sens, final_sens[None]])
+        return sample_result(self.plan, plant, states, sens, com0, self.dt, self.every)
+
+
+def _step_max(plant: Plant, states, sens, com0, dt) -> dict:
+    """Maxima over every physics step, (value, t_s), as sim.execute keeps them."""
+    sl, m = plant.sensors, plant.model
+    t = np.arange(len(states)) * dt
+
+    def best(values):
+        i = int(np.argmax(values))
+        return float(values[i]), float(t[i])
+
+    def each(values):
+        i = np.argmax(values, axis=0)
+        return np.asarray(values[i, np.arange(values.shape[1])], float), np.asarray(t[i], float)
+
+    out = {"linear_momentum_max": best(np.linalg.norm(sens[:, sl["linvel"]], axis=1) * plant.total_mass),
+           "angular_momentum_max": best(np.linalg.norm(sens[:, sl["angmom"]], axis=1)),
+           "com_drift_max": best(np.linalg.norm(sens[:, sl["com"]] - com0, axis=1)),
+           "tilt_max": best(np.abs(tilt_of(sens[:, sl["body_quat"][0]])))}
+    if plant.chain.joint_ranges is not None:
+        r = np.asarray(plant.chain.joint_ranges, float)
+        th = states[:, 1 + plant.joint_qpos]
+        out["joint_limit_intrusion_max"] = best(np.max(np.maximum(r[:, 0] - th, th - r[:, 1]), axis=1))
+    out["joint_rate_max"] = each(np.abs(states[:, 1 + m.nq + plant.joint_dof]))
+    out["joint_torque_max"] = each(np.abs(sens[:, sl["torque"]]))
+    return out
+
+
+def sample_result(plan, plant: Plant, states, sens, com0, dt: float, every: int) -> SimResult:
+    """A SimResult from every step's state and sensors (``states``, ``sens``: (nsteps + 1, .)),
+    kept every ``every`` steps and at the end, as sim.execute keeps them."""
+    m, task, traj, sl = plant.model, plan.task, plan.trajectory, plant.sensors
+    nsteps = len(states) - 1
+    steps = np.arange(nsteps + 1)
+    keep = (steps % every == 0) | (steps == nsteps)
+    pre, s, t = states[keep], sens[keep], steps[keep] * dt
+    qpos, qvel = pre[:, 1:1 + m.nq], pre[:, 1 + m.nq:1 + m.nq + m.nv]
+    tref = np.minimum(t, float(traj.duration_s))
+    theta_ref, theta_dot_ref, psi0_pred = traj.evaluate(tref)
+    ee_ref = traj.desired_pose(tref)
+    com, base_q, site = s[:, sl["com"]], s[:, sl["body_quat"][0]], s[:, sl["ee_pos"]]
+    ee = np.column_stack([site[:, :2] - com[:, :2], unwrap_near(yaw_of(s[:, sl["ee_quat"]]), float(ee_ref[0, 2]))])
+    return SimResult(
+        t=t, base_attitude=unwrap_near(yaw_of(base_q), float(task.start_base_attitude)), base_tilt=tilt_of(base_q),
+        linear_momentum=s[:, sl["linvel"]] * plant.total_mass, angular_momentum=s[:, sl["angmom"]].copy(),
+        com=com.copy(), theta=qpos[:, plant.joint_qpos].copy(), theta_dot=qvel[:, plant.joint_dof].copy(),
+        theta_ref=theta_ref, theta_dot_ref=theta_dot_ref, torque=s[:, sl["torque"]].copy(), ee_pose=ee,
+        ee_ref=ee_ref, psi0_pred=psi0_pred,
+        body_pos=np.stack([s[:, x] for x in sl["body_pos"]], axis=1),
+        body_quat=np.stack([s[:, x] for x in sl["body_quat"]], axis=1),
+        site_pos=site.copy(), integrator=task.sim.integrator, timestep_s=dt, steps=nsteps, wall_s=0.0,
+        model_path=str(plant.path), body_names=plant.chain.body_names, record_every=every,
+        step_max=_step_max(plant, states, sens, com0, dt))
