@@ -71,3 +71,144 @@ def test_perturbations_the_model_refuses(perturb, words):
     with pytest.raises(TaskError) as e:
         check_against_model(s, _model(), 3)
     assert words in str(e.value) and str(e.value).startswith("m.toml: sweep.perturb.")
+
+
+# --- the campaign (sim.sweep): short paper task, 8 samples -------------------------------------------
+
+SWEEP = ('\n[sweep]\nsamples = 8\nseed = 11\nrequire_pass_rate = {rate}\n[sweep.perturb]\n'
+         'mass_rel = [{{body = "link2", uniform = [-0.05, 0.05]}}, {{body = "link3", uniform = [-0.05, 0.05]}}]\n'
+         'centroid_m = {{body = "link3", normal_sd = 0.001}}\npayload_kg = {{uniform = [0, 0.05]}}\n'
+         'start_joints_offset_deg = {{normal_sd = 0.001}}\nstart_base_attitude_offset_deg = {{uniform = [-0.01, 0.01]}}\n'
+         '[sim]\nee_position_tol_m = 0.05\nee_attitude_tol_deg = 2.0\n')
+
+
+def _short(tmp_path, rate=0.5, name="short.toml", sweep=SWEEP):
+    text = PAPER.replace("segment_duration_s = 20.0", "segment_duration_s = 1.0").replace(
+        'model = "../mjcf/', f'model = "{ROOT}/mjcf/')
+    path = tmp_path / name
+    path.write_text(text + (sweep.format(rate=rate) if "{rate}" in sweep else sweep))
+    return path
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    from rsplan.task import load_task
+    from sim.sweep import run_sweep
+
+    tmp = tmp_path_factory.mktemp("sweep")
+    task = load_task(_short(tmp))
+    return tmp, task, {w: run_sweep(task, tmp / f"w{w}", workers=w) for w in (1, 2)}
+
+
+def _lines(path):
+    import json
+
+    return [json.loads(x) for x in open(path, encoding="utf-8")]
+
+
+def test_same_seed_same_figures_whatever_the_worker_count(runs):
+    tmp, task, reports = runs
+    one, two = (_lines(tmp / f"w{w}" / "paper-3dof.sweep.jsonl") for w in (1, 2))
+    assert [s["measured"] for s in one] == [s["measured"] for s in two]  # bit for bit, through JSON's repr
+    assert reports[1]["figures"] == reports[2]["figures"]
+    assert len({json_key(s["values"]) for s in one}) == 8  # eight different samples
+    assert len({s["measured"]["base_attitude_deg"]["max"] for s in one}) == 8
+
+
+def json_key(values):
+    return tuple(sorted((k, tuple(v)) for k, v in values.items()))
+
+
+def test_summary_and_files(runs):
+    tmp, task, reports = runs
+    r = reports[2]
+    assert r["samples"] == 8 and 0 <= r["passed"] <= 8 and r["pass_rate"] == r["passed"] / 8
+    lo, hi = r["pass_rate_wilson95"]
+    assert lo <= r["pass_rate"] <= hi
+    peak = r["figures"]["peak_base_attitude_deg"]
+    assert peak["p50"] <= peak["p95"] <= peak["p99"] <= peak["max"]
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(tmp / "w2" / "paper-3dof.sweep.parquet")
+    assert table.num_rows == 8 and "mass_rel.link3" in table.column_names and "centroid_m.link3[1]" in table.column_names
+    assert max(table.column("peak_base_attitude_deg").to_pylist()) == peak["max"]
+    assert not list((tmp / "w2").glob(".*"))  # no temporaries left
+
+
+def test_worst_sample_replays_alone_with_the_same_figures(runs, tmp_path):
+    from rsplan.task import load_task
+    from sim.sweep import run_sweep
+
+    tmp, task, reports = runs
+    worst = reports[1]["worst"]["sample"]
+    again = run_sweep(load_task(tmp / "w1" / "paper-3dof.worst.toml"), tmp_path, workers=1)
+    one = _lines(tmp / "w1" / "paper-3dof.sweep.jsonl")[worst]
+    replay = _lines(tmp_path / "paper-3dof.worst.sweep.jsonl")[0]
+    assert replay["measured"] == one["measured"] and replay["values"] == one["values"]
+    assert again["samples"] == 1
+    assert (tmp / "w1" / "paper-3dof.worst.xml").read_text().startswith("<mujoco")
+
+
+def test_an_unperturbed_sample_is_rsplan_run(runs):
+    """The sweep's own stepping and measuring against sim.execute.simulate: bit for bit."""
+    import dataclasses
+
+    from rsplan.planner import plan
+    from sim.execute import simulate
+    from sim.measure import measure
+    from sim.sweep_batch import Campaign
+
+    _, task, _ = runs
+    p = plan(task)
+    o = Campaign(p, dataclasses.replace(task.sweep, perturb=()), 1).run([0])[0]
+    assert o.figures == measure(simulate(p)).report()
+
+
+def test_payload_merge_keeps_the_system_mass_and_centre(runs):
+    import mujoco
+
+    from rsplan.planner import plan
+    from sim.sweep_batch import Campaign, perturbed_model
+
+    _, task, _ = runs
+    c = Campaign(plan(task), task.sweep, 1)
+    base = c.plant.model
+    m = perturbed_model(c.plant, dataclasses_replace_payload(task.sweep), {"payload_kg": np.array([2.0])})
+    assert m.body_subtreemass[1] == pytest.approx(base.body_subtreemass[1] + 2.0)
+    d0, d1 = mujoco.MjData(base), mujoco.MjData(m)
+    for mm, dd in ((base, d0), (m, d1)):
+        mujoco.mj_kinematics(mm, dd)
+        mujoco.mj_comPos(mm, dd)
+    expect = (base.body_subtreemass[1] * d0.subtree_com[1] + 2.0 * d0.site_xpos[c.plant.site]) / m.body_subtreemass[1]
+    assert np.allclose(d1.subtree_com[1], expect, atol=1e-12)
+
+
+def dataclasses_replace_payload(spec):
+    import dataclasses
+
+    return dataclasses.replace(spec, perturb=tuple(p for p in spec.perturb if p.key == "payload_kg"))
+
+
+@pytest.mark.parametrize("rate, code", [(0.0, 0), (1.0, 1)])
+def test_exit_code_from_require_pass_rate(tmp_path, rate, code, capsys):
+    from sim.cli import main
+
+    sweep = SWEEP.replace("samples = 8", "samples = 2").replace("ee_position_tol_m = 0.05", "ee_position_tol_m = 1e-9")
+    assert main(["sweep", str(_short(tmp_path, rate, sweep=sweep)), "--out", str(tmp_path / "o")]) == code
+    assert "verdict: " + ("PASS" if code == 0 else "FAIL") in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("sweep, args, words", [
+    ("\n[sweep.perturb]\nmass_rel = {body = 'nope', uniform = [0, 0.1]}\n", [], "no body named 'nope'"),
+    ("\n[sweep]\nsamples = 0\n", [], "sweep.samples"),
+    ("\n[sweep]\nsamples = 2\n", ["--samples", "0"], "--samples"),
+    ("\n[sweep.perturb]\nmass_kg = {body = 'link1', normal_sd = 1}\n", [], "refused, not clipped"),
+])
+def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args, words):
+    from sim.cli import main
+
+    out = tmp_path / "o"
+    assert main(["sweep", str(_short(tmp_path, sweep=sweep)), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rsplan: error: ") and words in err[0], err
+    assert not out.exists() or not list(out.iterdir())
