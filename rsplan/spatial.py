@@ -239,9 +239,9 @@ def spatial_chain_from_mjmodel(model, base: str = "base", site: str = "end_effec
 
     bodies, s = _chain_bodies(model, base, site)
     n = len(bodies) - 1
+    names, jpos, axes, refs, ranges = _link_hinges(model, bodies)
     if model.nv != 6 + n:
         raise ModelError(f"the model has {model.nv} degrees of freedom; the chain has {6 + n}")
-    names, jpos, axes, refs, ranges = _link_hinges(model, bodies)
     masses = np.array([float(model.body_mass[b]) for b in bodies])
     if not np.all(np.isfinite(masses)) or np.any(masses <= 0):
         raise ModelError("every body of the chain needs a finite positive mass")
