@@ -169,7 +169,12 @@ def _viewer_recording(page, timeout_s=150.0) -> bytes:
     raise AssertionError("the web viewer never held a recording")
 
 
+BROWSER_ENV = "RSPLAN_BROWSER_TESTS"  # the browser test takes 1-2 minutes (wasm load, software WebGL): opt in
+
+
 def test_browser_shows_the_recording_at_the_printed_address(rrd, tmp_path):
+    if not os.environ.get(BROWSER_ENV):
+        pytest.skip(f"the headless-browser test takes 1-2 minutes; {BROWSER_ENV}=1 runs it")
     pw = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (pip install playwright)")
     chromium = _chromium()
     if chromium is None:
