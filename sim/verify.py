@@ -218,7 +218,8 @@ def _f(x, fmt):
     return format(x, fmt) if x is not None else "-".rjust(int(fmt.split(".")[0]))
 
 
-PATH_WORDS = {"shortest PGRS path": "shortest", "rerouted by the attitude-aware search": "rerouted"}
+PATH_WORDS = {"shortest PGRS path": "shortest", "rerouted by the attitude-aware search": "rerouted",
+              "joint path holding the base (hold planner)": "held"}
 
 
 def header(width: int = 28) -> str:

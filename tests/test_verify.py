@@ -130,6 +130,9 @@ def test_measured_figures_agree_with_the_verdicts(suite):
     assert rows[("tight_limit.toml", "attitude")]["path"] == "rerouted by the attitude-aware search"
     assert tight_att["planner_choice"]["limit_margin_deg"] >= 0 > tight_paper["planner_choice"]["limit_margin_deg"]
     assert rows[("paper_3dof.toml", "attitude")]["path"] == "shortest PGRS path"
+    # Under +-0.2 deg the default planner falls back on the hold planner (issue 13).
+    assert rows[("paper_3dof_hold.toml", "attitude")]["path"] == "joint path holding the base (hold planner)"
+    assert rows[("paper_3dof_hold.toml", "hold")]["path"] == "joint path holding the base (hold planner)"
     # On the direct task both planners take the straight start-goal line.
     direct = [rows[("paper_3dof_direct.toml", p)] for p in ("attitude", "paper")]
     assert direct[0]["path_length_m"] == pytest.approx(direct[1]["path_length_m"])
