@@ -20,10 +20,10 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import sys
 import time
-from pathlib import Path
 
-from rsplan.errors import TaskError
+from rsplan.errors import RsplanError, TaskError
 from rsplan.sweep_spec import MAX_SAMPLES, check_against_model
 
 from .summary import load_task_arg
@@ -41,7 +41,10 @@ def build(subparsers):
     p.add_argument("--seed", type=int, help="seed of the draws (overrides [sweep] seed)")
     p.add_argument("--workers", type=int, default=None, help="threads of mujoco.rollout (default: every core)")
     p.add_argument("--out", default="logs", help="output folder (default logs/)")
-    p.set_defaults(func=cmd_sweep, imports=("rsplan.planner", "sim.sweep_batch"))
+    p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
+                                                         "(interrupted or crashed): same figures as one run")
+    p.set_defaults(func=cmd_sweep, imports=("rsplan.planner", "sim.sweep_batch", "sim.sweep_resume", "sim.sweep_rrd",
+                                         "sim.sweep_plot"))
 
 
 def _spec(task, samples, seed):
@@ -57,14 +60,15 @@ def _spec(task, samples, seed):
 
 
 class Progress:
-    """``  sweep: done/N samples, rate, time left`` through a sim.console.Status."""
+    """``  sweep: done/N samples, rate, time left`` through a sim.console.Status (``start``: the
+    samples a resumed sweep had done, which do not count in its rate)."""
 
-    def __init__(self, status, n: int):
-        self.status, self.n, self.t0 = status, n, time.perf_counter()
+    def __init__(self, status, n: int, start: int = 0):
+        self.status, self.n, self.start, self.t0 = status, n, start, time.perf_counter()
 
     def __call__(self, done: int):
         dt = time.perf_counter() - self.t0
-        rate = done / dt if dt > 0 else 0.0
+        rate = (done - self.start) / dt if dt > 0 else 0.0
         left = (self.n - done) / rate if rate > 0 else float("nan")
         self.status(f"sweep: {done}/{self.n} samples, {rate:.2f} samples/s, about {left:.0f} s left", done / self.n)
 
@@ -76,50 +80,102 @@ def _worse(a, b) -> bool:
     return b is None or key(a) > key(b)
 
 
-def _stream(campaign, spec, jsonl: Path, progress) -> tuple[int, int, object, dict]:
-    """Run every sample, appending its line to ``jsonl``; (passed, diverged, worst, figure columns)."""
-    passed = diverged = 0
-    worst, columns = None, {k: [] for k in FIGURES}
-    with open(jsonl, "w", encoding="utf-8") as fh:
-        for start in range(0, spec.samples, campaign.batch):
-            for o in campaign.run(list(range(start, min(spec.samples, start + campaign.batch)))):
-                figs = figures_of(o.figures)
-                fh.write(json.dumps({"sample": o.index, "passed": o.passed, "diverged": o.diverged,
-                                     "values": o.values, "figures": figs, "measured": o.figures,
-                                     "failures": list(o.failures)}) + "\n")
-                passed += o.passed
-                diverged += o.diverged
-                for k in FIGURES:  # N floats per figure: the quantiles need them
-                    columns[k].append(figs[k])
-                if _worse(o, worst):
-                    worst = o
-            fh.flush()
-            progress(min(spec.samples, start + campaign.batch))
-    return passed, diverged, worst, columns
+class Tally:
+    """What the summary needs of the samples so far: counts, the worst, N floats per figure (the
+    quantiles need them; nothing else of a sample stays in memory)."""
+
+    def __init__(self):
+        self.passed = self.diverged = self.done = 0
+        self.worst, self.columns = None, {k: [] for k in FIGURES}
+
+    def add(self, o, figs: dict) -> None:
+        self.done += 1
+        self.passed += o.passed
+        self.diverged += o.diverged
+        for k in FIGURES:
+            self.columns[k].append(figs[k])
+        if _worse(o, self.worst):
+            self.worst = o
 
 
-def summary(task, spec, passed, diverged, worst, columns, workers, wall_s) -> dict:
-    """The ``.sweep.json`` report."""
-    lo, hi = wilson(passed, spec.samples)
-    rate = passed / spec.samples
+def _points(campaign, o, stride: int) -> np.ndarray:
+    """Sample ``o``'s overlay points, deg (NaN for a diverged sample)."""
+    import numpy as np
+
+    from .sweep_rrd import thin
+
+    if o.base_attitude_rad is None:
+        return np.full(len(thin(campaign.t_s, stride)), np.nan)
+    return thin(np.degrees(o.base_attitude_rad), stride)
+
+
+def _stream(campaign, spec, partial, overlay, tally: Tally, progress) -> None:
+    """Run the samples from ``tally.done`` on, appending each batch to ``partial`` as it ends."""
+    from .sweep_rrd import OVERLAY_SAMPLES
+
+    for start in range(tally.done, spec.samples, campaign.batch):
+        for o in campaign.run(list(range(start, min(spec.samples, start + campaign.batch)))):
+            figs = figures_of(o.figures)
+            row = _points(campaign, o, overlay.stride) if o.index < OVERLAY_SAMPLES else None
+            partial.write(o, figs, row)
+            if row is not None:
+                overlay.add(o.index, o.passed, row)
+            tally.add(o, figs)
+        partial.flush()
+        progress(tally.done)
+
+
+def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0) -> dict:
+    """The ``.sweep.json`` report. ``workers``, ``wall_s``, ``samples_per_s`` (of this process's
+    samples), ``resumed_from`` and ``files`` are of the run; the rest is of the samples alone."""
+    lo, hi = wilson(tally.passed, spec.samples)
+    rate = tally.passed / spec.samples
+    worst, ran = tally.worst, spec.samples - resumed_from
     return {
         "task": task.name, "source": task.source, "samples": spec.samples, "seed": spec.seed,
-        "workers": workers, "passed": passed, "diverged": diverged, "pass_rate": rate,
+        "workers": workers, "passed": tally.passed, "diverged": tally.diverged, "pass_rate": rate,
         "pass_rate_wilson95": [lo, hi], "require_pass_rate": spec.require_pass_rate,
         "verdict": "pass" if rate >= spec.require_pass_rate else "fail",
         "perturb": [{"key": p.key, "body": p.body, "law": p.law.kind, "params": list(p.law.params)}
                     for p in spec.perturb],
-        "figures": {k: {"unit": u, **stats(columns[k])} for k, u in FIGURES.items()},
+        "figures": {k: {"unit": u, **stats(tally.columns[k])} for k, u in FIGURES.items()},
         "worst": {"sample": worst.index, "passed": worst.passed, "values": worst.values,
                   "failures": list(worst.failures)},
         "model": "plan and controller on the nominal model; physics on each sample's perturbed model",
-        "wall_s": wall_s, "samples_per_s": spec.samples / wall_s if wall_s > 0 else None,
+        "wall_s": wall_s, "samples_per_s": ran / wall_s if wall_s > 0 else None, "resumed_from": resumed_from,
     }
 
 
-def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=None) -> dict:
-    """Plan ``task`` once and execute its sweep; write the files and return the summary (with
-    ``files``) or, for a task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
+RUN_KEYS = ("workers", "wall_s", "samples_per_s", "resumed_from", "files")  # of the run, not of the samples
+
+
+def _open(task, campaign, files, spec, resume: bool):
+    """The unfinished-sweep files (fresh, or resumed: its samples replayed into a Tally) and the
+    overlay; (partial, overlay, tally)."""
+    import numpy as np
+
+    from .sweep_resume import Partial, fingerprint
+    from .sweep_rrd import OVERLAY_SAMPLES, Overlay, stride_of, thin
+
+    stride = stride_of(len(campaign.t_s))
+    partial = Partial(files, fingerprint(task, spec), len(thin(campaign.t_s, stride)), OVERLAY_SAMPLES)
+    done = partial.resume(spec.samples, str(files.out_dir)) if resume else partial.fresh() or ()
+    files.adopt(".sweep.jsonl", partial.lines)
+    tref = np.minimum(campaign.t_s, float(campaign.plan.trajectory.duration_s))
+    overlay = Overlay(files.temp(".sweep.rrd"), task.name, campaign.t_s, np.degrees(task.limits),
+                      np.degrees(campaign.plan.trajectory.evaluate(tref)[2]), samples=spec.samples)
+    tally = Tally()
+    for o, row in done:
+        tally.add(o, figures_of(o.figures))
+        if row is not None:
+            overlay.add(o.index, o.passed, row)
+    return partial, overlay, tally
+
+
+def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=None, resume=False) -> dict:
+    """Plan ``task`` once and execute its sweep (``resume``: continue the unfinished one in
+    ``out_dir``, sim.sweep_resume); write the files and return the summary (with ``files``) or,
+    for a task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
     from rsplan.planner import plan
 
     from .sweep_batch import Campaign
@@ -138,20 +194,45 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
     t0 = time.perf_counter()
     campaign = Campaign(p, spec, workers)
     check_against_model(spec, campaign.plant.model, campaign.plant.n)
+    partial, overlay, tally = _open(task, campaign, files, spec, resume)
+    start = tally.done
     try:
-        jsonl = files.temp(".sweep.jsonl")
-        got = _stream(campaign, spec, jsonl, Progress(say, spec.samples))
-        report = summary(task, spec, *got, workers, time.perf_counter() - t0)
-        table = write_table(files, jsonl, [q.label for q in spec.perturb])
-        _write_worst(files, dataclasses.replace(task, sweep=spec), campaign, got[2])
-        report["files"] = {s: str(files.final(s)) for s in list(files.temps) + [".sweep.json"]}
-        report["table"] = table
-        files.temp(".sweep.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        files.commit()
+        _stream(campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
+        partial.close()
+        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start)
+        _finish(files, dataclasses.replace(task, sweep=spec), campaign, tally, overlay, report)
+        partial.remove_side_files()
         return report
-    except BaseException:
+    except BaseException as exc:
+        overlay.close()
+        partial.close()
         files.discard()
+        if not isinstance(exc, RsplanError):
+            print(f"rsplan: sweep stopped after {tally.done}/{spec.samples} samples, kept in {partial.lines}; "
+                  "the same command with --resume continues", file=sys.stderr)
         raise
+
+
+def _finish(files: SweepFiles, task, campaign, tally: Tally, overlay, report: dict) -> None:
+    """Every file but the JSON lines (already written), then the commit."""
+    import numpy as np
+
+    from . import sweep_plot
+
+    worst = tally.worst
+    if worst.base_attitude_rad is None and not worst.diverged:  # read back by --resume: run it again
+        worst = campaign.run([worst.index])[0]
+    report["table"] = write_table(files, files.temps[".sweep.jsonl"], [q.label for q in task.sweep.perturb])
+    _write_worst(files, task, campaign, worst)
+    if sweep_plot.available():
+        sweep_plot.histogram_png(files.temp(".sweep.png"), tally.columns["peak_base_attitude_deg"],
+                                 tuple(np.degrees(task.limits)),
+                                 title=f"{task.name}: peak base attitude of {task.sweep.samples} samples")
+    names = list(files.temps) + [".sweep.json"]
+    report["files"] = {s: str(files.final(s)) for s in names}
+    overlay.finish(worst.index, None if worst.diverged else _points(campaign, worst, overlay.stride), report)
+    files.temp(".sweep.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    files.commit()
 
 
 def _write_worst(files: SweepFiles, task, campaign, worst):
@@ -168,7 +249,7 @@ def cmd_sweep(args) -> int:
     status = args.status
     try:
         report = run_sweep(task, args.out, samples=args.samples, seed=args.seed, workers=args.workers,
-                           progress=status)
+                           progress=status, resume=args.resume)
     finally:
         status.close()
     if report["verdict"] == "unrealizable":

@@ -101,6 +101,9 @@ class Outcome:
     diverged: bool
     figures: dict
     failures: tuple
+    # (len(Campaign.t_s),) base attitude, rad, at the recorded samples; None for a diverged sample
+    # or one read back from a sweep's JSON lines (sim.sweep_resume). Only the overlay uses it.
+    base_attitude_rad: np.ndarray | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
 class Campaign:
@@ -123,6 +126,8 @@ class Campaign:
         self.nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         per_sample = self.nsteps * (self.nstate + m.nsensordata) * 8
         self.batch = int(max(1, min(4 * len(self.datas), BATCH_BYTES // max(1, per_sample))))
+        steps = np.arange(self.nsteps + 1)
+        self.t_s = steps[(steps % self.every == 0) | (steps == self.nsteps)] * self.dt  # the recorded times
 
     def sample_plant(self, index: int) -> tuple[Plant, dict]:
         """Sample ``index``'s plant and its drawn values."""
@@ -176,7 +181,8 @@ class Campaign:
         result = self._result(plant, com0, np.vstack([state0[None], out]), sens, self._final(plant, out[-1]))
         measured = measure(result)
         v = judge(self.plan, measured)
-        return Outcome(index, vals, v.passed, False, measured.report(), tuple(v.failures))
+        return Outcome(index, vals, v.passed, False, measured.report(), tuple(v.failures),
+                       np.asarray(result.base_attitude, float))
 
     def _final(self, plant: Plant, state) -> np.ndarray:
         """Sensors of the final state (the sample after the last step)."""

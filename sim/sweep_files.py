@@ -6,10 +6,14 @@
   one row per sample, its perturbation and its figures;
 - ``DIR/<name>.sweep.json``: pass rate with a Wilson 95 % interval, and for peak |Psi0|, the
   end-effector error and the momenta: mean, p50, p95, p99, max;
-- ``DIR/<name>.worst.toml`` and ``.worst.xml``: the worst sample (see :func:`worst_task_text`).
+- ``DIR/<name>.worst.toml`` and ``.worst.xml``: the worst sample (see :func:`worst_task_text`);
+- ``DIR/<name>.sweep.png``: the histogram of peak |Psi0| with the limits (sim.sweep_plot, with
+  matplotlib, the ``sweep`` extra) and ``DIR/<name>.sweep.rrd``: every sample's base attitude on
+  one plot (sim.sweep_rrd).
 
 Every file is written under a temporary name beside its final one and renamed into place only
-when all are written (sim.files.temp_beside); a sweep that stops leaves nothing new.
+when all are written (sim.files.temp_beside); a sweep that stops leaves nothing new but its
+unfinished samples (sim.sweep_resume), which ``--resume`` continues.
 """
 from __future__ import annotations
 
@@ -60,23 +64,31 @@ def stats(values) -> dict:
 class SweepFiles:
     """The set of files of one sweep in ``out_dir`` (see the module docstring)."""
 
-    SUFFIXES = (".sweep.json", ".sweep.jsonl", ".sweep.parquet", ".sweep.csv", ".worst.toml", ".worst.xml")
+    SUFFIXES = (".sweep.json", ".sweep.jsonl", ".sweep.parquet", ".sweep.csv", ".worst.toml", ".worst.xml",
+                ".sweep.png", ".sweep.rrd")
 
     def __init__(self, out_dir, name: str):
         self.out_dir, self.name = Path(out_dir), name
         self.temps: dict[str, Path] = {}
+        self.kept: set[Path] = set()  # adopted files: renamed on commit, left alone on discard
 
     def final(self, suffix: str) -> Path:
         return self.out_dir / f"{self.name}{suffix}"
 
     def check(self):
-        check_folder(self.out_dir, f"{self.name}.sweep.parquet")
+        check_folder(self.out_dir, f"{self.name}.sweep.partial.series")
         self.out_dir.mkdir(parents=True, exist_ok=True)
 
     def temp(self, suffix: str) -> Path:
         if suffix not in self.temps:
             self.temps[suffix] = temp_beside(self.final(suffix))
         return self.temps[suffix]
+
+    def adopt(self, suffix: str, path: Path) -> None:
+        """``path`` becomes ``suffix``'s file at :meth:`commit`; :meth:`discard` leaves it (the
+        unfinished sweep's JSON lines, sim.sweep_resume)."""
+        self.temps[suffix] = Path(path)
+        self.kept.add(Path(path))
 
     def commit(self) -> dict[str, Path]:
         """Rename every temporary into place; remove the older sweep's files this one does not write."""
@@ -87,16 +99,18 @@ class SweepFiles:
         for suffix in self.SUFFIXES:
             if suffix not in done and self.final(suffix).is_file():
                 self.final(suffix).unlink()
-        self.temps = {}
+        self.temps, self.kept = {}, set()
         return done
 
     def discard(self):
         for tmp in self.temps.values():
+            if tmp in self.kept:
+                continue
             try:
                 tmp.unlink()
             except OSError:
                 pass
-        self.temps = {}
+        self.temps, self.kept = {}, set()
 
 
 def write_table(files: SweepFiles, jsonl: Path, labels: list[str]) -> str:

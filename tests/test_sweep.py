@@ -212,3 +212,49 @@ def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rsplan: error: ") and words in err[0], err
     assert not out.exists() or not list(out.iterdir())
+
+
+# --- the histogram (sim.sweep_plot) and the Rerun overlay (sim.sweep_rrd) ---------------------------
+
+def test_histogram_png_is_written_with_the_set_and_is_deterministic(runs, tmp_path):
+    from sim.sweep_plot import histogram_png
+
+    tmp, _, reports = runs
+    one, two = ((tmp / f"w{w}" / "paper-3dof.sweep.png").read_bytes() for w in (1, 2))
+    assert one.startswith(b"\x89PNG") and one == two  # the same figures, the same bytes
+    assert reports[1]["files"][".sweep.png"].endswith("paper-3dof.sweep.png")
+    peaks = np.array([2.0, 2.1, 2.15, np.nan])
+    histogram_png(tmp_path / "a.png", peaks, (-2.2, 20.0), title="t")
+    histogram_png(tmp_path / "b.png", peaks, (-2.2, 20.0), title="t")
+    histogram_png(tmp_path / "c.png", peaks, (-2.0, 20.0), title="t")
+    a = (tmp_path / "a.png").read_bytes()
+    assert a == (tmp_path / "b.png").read_bytes() and a != (tmp_path / "c.png").read_bytes()  # the limit is drawn
+
+
+def _rrd_series(path):
+    from rerun.chunk import RrdReader
+
+    out: dict[str, list] = {}
+    for c in RrdReader(str(path)).stream().to_chunks():
+        rb = c.to_record_batch()
+        if not c.is_static and "Scalars:scalars" in rb.schema.names:
+            out.setdefault(c.entity_path, []).extend(v[0] for v in rb.column("Scalars:scalars").to_pylist())
+    return out
+
+
+def test_rerun_overlay_has_every_sample_the_worst_the_plan_and_the_limits(runs):
+    import json
+
+    tmp, task, reports = runs
+    series = _rrd_series(tmp / "w2" / "paper-3dof.sweep.rrd")
+    root = "/sweep/base_attitude"
+    assert {f"{root}/samples/{i}" for i in range(8)} | {f"{root}/{k}" for k in ("worst", "predicted", "limit_lo",
+                                                                                 "limit_hi")} == set(series)
+    lines = _lines(tmp / "w2" / "paper-3dof.sweep.jsonl")
+    for i, s in enumerate(lines):  # each sample's own curve: its peak is its measured peak
+        assert max(abs(x) for x in series[f"{root}/samples/{i}"]) == pytest.approx(s["figures"]["peak_base_attitude_deg"],
+                                                                                  abs=1e-3)
+    worst = reports[2]["worst"]["sample"]
+    assert series[f"{root}/worst"] == series[f"{root}/samples/{worst}"]
+    assert set(series[f"{root}/limit_lo"]) == {-20.0}
+    assert json.loads((tmp / "w2" / "paper-3dof.sweep.json").read_text())["files"][".sweep.rrd"].endswith(".sweep.rrd")
