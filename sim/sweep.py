@@ -186,6 +186,10 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
         raise TaskError(f"--workers: expected a positive number of threads, got {workers}")
     files = SweepFiles(out_dir, task.name)
     files.check()
+    if resume:  # before the plan: a wrong --resume is bad input, said at once
+        from .sweep_resume import STATE, check_resumable, fingerprint
+
+        check_resumable(files.out_dir, files.final(STATE).name, fingerprint(task, spec), str(files.out_dir))
     say = progress or (lambda *a, **k: None)
     say(f"planning: {task.name}, once, on the nominal model")
     p = plan(task, progress=progress)

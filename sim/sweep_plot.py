@@ -66,5 +66,5 @@ def histogram_png(path: Path, peaks_deg, limits_deg: tuple[float, float], *, tit
     ax.set_title(title + (f" ({lost} diverged, not drawn)" if lost else ""), fontsize=10)
     ax.legend(loc="best", fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.12, top=0.92)  # fixed: tight_layout draws twice
     fig.savefig(str(path), format="png", metadata={"Software": None})

@@ -57,6 +57,21 @@ def outcome_of(line: dict):
                    line["measured"], tuple(line["failures"]))
 
 
+def check_resumable(folder: Path, state_name: str, print_: str, where: str) -> None:
+    """Before any work: ``folder`` holds an unfinished sweep of fingerprint ``print_``; TaskError
+    with one line otherwise."""
+    state_path = Path(folder) / state_name
+    if not state_path.is_file() or not (Path(folder) / state_name.replace(STATE, LINES)).is_file():
+        raise TaskError(f"--resume: no unfinished sweep in {where} (no {state_name}); run without --resume")
+    try:
+        state = json.loads(state_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise TaskError(f"--resume: {state_path} cannot be read; run without --resume to start again") from None
+    if not isinstance(state, dict) or state.get("fingerprint") != print_:
+        raise TaskError(f"--resume: the unfinished sweep in {where} is of another task, model or [sweep] "
+                        "(its fingerprint differs); run without --resume to start again")
+
+
 class Partial:
     """The three files of an unfinished sweep (see the module docstring)."""
 
@@ -72,13 +87,11 @@ class Partial:
         self._fh, self._sf = open(self.lines, "w", encoding="utf-8"), open(self.series, "wb")
 
     def _check_state(self, where: str):
-        try:
-            state = json.loads(self.state.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            raise TaskError(f"--resume: {self.state} cannot be read; run without --resume to start again") from None
-        if state.get("fingerprint") != self.print or state.get("row_len") != self.row_len:
-            raise TaskError(f"--resume: the unfinished sweep in {where} is of another task, model or [sweep] "
-                            "(its fingerprint differs); run without --resume to start again")
+        check_resumable(self.state.parent, self.state.name, self.print, where)
+        state = json.loads(self.state.read_text(encoding="utf-8"))
+        if state.get("row_len") != self.row_len:
+            raise TaskError(f"--resume: the unfinished sweep in {where} recorded {state.get('row_len')} overlay "
+                            f"points a sample, this one {self.row_len}; run without --resume to start again")
 
     def _valid(self, samples: int) -> tuple[int, int]:
         """(samples done, bytes of their lines): complete lines of indices 0, 1, ... in order."""
@@ -104,9 +117,6 @@ class Partial:
         """Check and trim the files (TaskError, one line, for missing or foreign ones); an iterator
         of (Outcome, overlay row or None) of each sample done, in order, that leaves the files
         open for appending when it is through."""
-        if not (self.state.is_file() and self.lines.is_file()):
-            raise TaskError(f"--resume: no unfinished sweep in {where} (no {self.state.name}); "
-                            "run without --resume")
         self._check_state(where)
         done, size = self._valid(samples)
         with open(self.lines, "r+b") as fh:

@@ -258,3 +258,53 @@ def test_rerun_overlay_has_every_sample_the_worst_the_plan_and_the_limits(runs):
     assert series[f"{root}/worst"] == series[f"{root}/samples/{worst}"]
     assert set(series[f"{root}/limit_lo"]) == {-20.0}
     assert json.loads((tmp / "w2" / "paper-3dof.sweep.json").read_text())["files"][".sweep.rrd"].endswith(".sweep.rrd")
+
+
+# --- --resume (sim.sweep_resume) ---------------------------------------------------------------------
+
+def test_resume_after_an_interruption_gives_the_same_files_bit_for_bit(runs, tmp_path, capsys):
+    import json
+
+    from sim.cli import main
+    from sim.sweep import RUN_KEYS, run_sweep
+
+    tmp, task, reports = runs
+    out = tmp_path / "r"
+
+    def stop(msg, *args):
+        if msg.startswith("sweep: 4/"):  # after the first batch of 4 (1 worker): as a Ctrl-C there
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(task, out, workers=1, progress=stop)
+    partial = out / "paper-3dof.sweep.partial.jsonl"
+    assert len(_lines(partial)) == 4 and not (out / "paper-3dof.sweep.json").exists()
+    assert "--resume continues" in capsys.readouterr().err
+    with open(partial, "a", encoding="utf-8") as fh:
+        fh.write('{"sample": 4, "passed": tr')  # a crash in the middle of a line
+    assert main(["sweep", str(_short(tmp_path)), "--out", str(out), "--resume", "--seed", "12"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fingerprint differs" in err[0], err
+    again = run_sweep(task, out, workers=2, resume=True)
+
+    def of_samples(r):
+        return json.dumps({k: v for k, v in r.items() if k not in RUN_KEYS})
+
+    assert again["resumed_from"] == 4 and of_samples(again) == of_samples(reports[1])  # bit for bit, via repr
+    for suffix in (".sweep.jsonl", ".worst.toml", ".worst.xml", ".sweep.png"):
+        assert (out / f"paper-3dof{suffix}").read_bytes() == (tmp / "w1" / f"paper-3dof{suffix}").read_bytes(), suffix
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(out / "paper-3dof.sweep.parquet").equals(pq.read_table(tmp / "w1" / "paper-3dof.sweep.parquet"))
+    assert _rrd_series(out / "paper-3dof.sweep.rrd") == _rrd_series(tmp / "w1" / "paper-3dof.sweep.rrd")
+    assert not list(out.glob("*.partial*")) and not list(out.glob(".*"))
+
+
+def test_resume_without_an_unfinished_sweep_is_one_line_exit_2(tmp_path, capsys):
+    from sim.cli import main
+
+    out = tmp_path / "o"
+    assert main(["sweep", str(_short(tmp_path)), "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no unfinished sweep" in err[0], err
+    assert not out.exists() or not list(out.iterdir())
