@@ -271,11 +271,23 @@ class ShellReach:
         return out
 
 
-def halton(count: int, dim: int, seed: int = 0) -> np.ndarray:
-    """(count, dim) scrambled Halton points in [0, 1) (scipy.stats.qmc, deterministic per seed)."""
-    from scipy.stats import qmc
+PRIMES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37)
 
-    return qmc.Halton(d=dim, scramble=True, seed=seed).random(count)
+
+def halton(count: int, dim: int, seed: int = 0) -> np.ndarray:
+    """(count, dim) Halton points in [0, 1) (radical inverses in the first primes), shifted
+    modulo 1 by a random vector drawn from ``seed`` (deterministic; seeds give independent sets)."""
+    if not 1 <= dim <= len(PRIMES):
+        raise ValueError(f"dim must be 1..{len(PRIMES)}, not {dim}")
+    i = np.arange(1, count + 1)
+    out = np.zeros((count, dim))
+    for d, base in enumerate(PRIMES[:dim]):
+        k, f = i.copy(), 1.0 / base
+        while k.any():
+            out[:, d] += f * (k % base)
+            k //= base
+            f /= base
+    return (out + np.random.default_rng(seed).random(dim)) % 1.0
 
 
 @dataclass(frozen=True)
