@@ -358,6 +358,20 @@ class SampledReach:
     def intersection(self, grid: Grid3, quats) -> np.ndarray:
         return self.union_intersection(grid, quats)[1]
 
+    def practical_intersection(self, grid: Grid3, quats, points) -> tuple[np.ndarray, np.ndarray, int]:
+        """(PGRS (total,), kept quats, dropped): Eq. 20's filter and Eq. 21's intersection in one
+        pass (one CRS per attitude; the cells of ``points`` (m, 3) decide whether it is kept)."""
+        pts = np.zeros((0, 3)) if points is None else np.asarray(points, dtype=float).reshape(-1, 3)
+        need = [grid.bin(p[None]) for p in pts]
+        inter = np.ones(grid.total, dtype=bool)
+        keep = np.zeros(len(quats), dtype=bool)
+        for i, q in enumerate(quats):
+            c = self.crs(grid, q)
+            if all((c & m).any() for m in need):
+                keep[i] = True
+                inter &= c
+        return (inter if keep.any() else np.zeros(grid.total, dtype=bool)), np.asarray(quats)[keep], int((~keep).sum())
+
 
 def sampled_reach(chain: SpatialChain, orientation, samples: int, *, seed: int = 0) -> SampledReach:
     """The certified membership of ``chain`` under an attitude rule (``"free"``, a wxyz
@@ -424,6 +438,15 @@ def practical_set(reach, grid: Grid3, ball: RotationBall, points=None) -> tuple[
     return ball.quats[keep], int((~keep).sum())
 
 
+def pgrs_of(reach, grid: Grid3, ball: RotationBall, points=None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(PGRS (total,) bool, the kept ball samples, how many Eq. 20 dropped) (Eq. 20-21)."""
+    if isinstance(reach, SampledReach):
+        return reach.practical_intersection(grid, ball.quats, points)
+    prac, dropped = practical_set(reach, grid, ball, points)
+    pgrs = reach.intersection(grid, prac) if len(prac) else np.zeros(grid.total, dtype=bool)
+    return pgrs, prac, dropped
+
+
 def so3_samples(*, axes: int = 32, levels: int = 6) -> RotationBall:
     """Samples of all of SO(3): the ball of angle pi around the identity."""
     return rotation_ball(rotation.IDENTITY, np.pi, axes=axes, levels=levels)
@@ -433,9 +456,8 @@ def spatial_spaces(reach, grid: Grid3, ball: RotationBall, *, full: RotationBall
                    points=None, with_full: bool = True) -> Spaces3:
     """CRS at the ball's centre, MRS and GRS over ``full`` (default :func:`so3_samples`), PGRS
     over the practical set of ``ball`` (``points``: the start and goal positions, Eq. 20-21)."""
-    prac, dropped = practical_set(reach, grid, ball, points)
+    pgrs, prac, dropped = pgrs_of(reach, grid, ball, points)
     crs = reach.crs(grid, ball.centre)
-    pgrs = reach.intersection(grid, prac) if len(prac) else np.zeros(grid.total, dtype=bool)
     if with_full:
         fq = np.concatenate([(full or so3_samples()).quats, prac])
         mrs, grs = reach.union_intersection(grid, fq)
