@@ -84,7 +84,7 @@ class Served:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)  # Ctrl-C
         try:
-            return self.proc.wait(timeout=15)
+            return self.proc.wait(timeout=60)  # a loaded CI machine took over 15 s once
         finally:
             if self.proc.poll() is None:
                 os.killpg(self.proc.pid, signal.SIGKILL)
