@@ -112,9 +112,39 @@ def _listening(port: int, bind: str) -> bool:
         return s.connect_ex((host, port)) == 0
 
 
+def rerun_binary() -> list[str]:
+    """The Rerun binary itself (rerun-sdk's ``rerun`` script is a Python wrapper that starts it
+    as a child): a server started from it dies with rsplan (:func:`_die_with_parent`), which a
+    wrapper's child would not. The wrapper where the binary is not found."""
+    try:
+        import rerun_cli
+
+        exe = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform.startswith("win") else "rerun")
+        if exe.is_file() and os.access(exe, os.X_OK):
+            return [str(exe)]
+    except ImportError:
+        pass
+    return rerun_program()
+
+
 def serve_command(path: Path, web_port: int, grpc_port: int, bind: str) -> list[str]:
-    return rerun_program() + ["--serve-web", "--bind", bind, "--web-viewer-port", str(web_port),
-                              "--port", str(grpc_port), str(path)]
+    return rerun_binary() + ["--serve-web", "--bind", bind, "--web-viewer-port", str(web_port),
+                             "--port", str(grpc_port), str(path)]
+
+
+def _die_with_parent():
+    """In the server, before exec: its own process group (stop() ends it as a group) and, on
+    Linux, the kernel ends it when rsplan dies however it dies (a SIGKILLed ``rsplan view --web``
+    left two servers serving at 60 % of a core each)."""
+    os.setsid()
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        try:
+            ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
 
 
 def _ports(web_port: int, grpc_port: int, bind: str) -> tuple[int, int]:
@@ -144,7 +174,7 @@ def start_web(path: Path, *, web_port: int = 0, grpc_port: int = 0, bind: str = 
         # Its own process group: the venv's ``rerun`` is a Python wrapper around the binary, and
         # stop() must end both (a terminated wrapper leaves the binary serving).
         proc = subprocess.Popen(serve_command(path, web, grpc, bind), env=env, stdin=subprocess.DEVNULL,
-                                start_new_session=True)
+                                preexec_fn=_die_with_parent)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and proc.poll() is None:
             if _listening(web, bind) and _listening(grpc, bind):

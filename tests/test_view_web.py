@@ -211,3 +211,14 @@ def test_browser_shows_the_recording_at_the_printed_address(rrd, tmp_path):
                          (b"Base attitude", b"/plots/base_attitude"), (b"Report", b"/run/report")):
         assert view in state and origin in state, view  # the file's blueprint is the layout on the page
     assert _yellow_pixels(png) > 200  # the path is drawn: a 3D view, not the welcome page
+
+
+def test_a_killed_view_leaves_no_server(rrd):
+    # SIGKILL gives rsplan no chance to clean up: the kernel must end the server with it.
+    s = Served(rrd)
+    os.kill(s.proc.pid, signal.SIGKILL)
+    s.proc.wait(timeout=30)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and (_listening(s.web) or _listening(s.grpc)):
+        time.sleep(0.2)
+    assert not _listening(s.web) and not _listening(s.grpc)
