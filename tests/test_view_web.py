@@ -27,6 +27,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -73,6 +74,11 @@ class Served:
             if line.lstrip().startswith("ssh -L"):
                 break
         self.text = "\n".join(self.lines)
+        # Keep reading what the command and its server print: a full pipe would block the
+        # command's last line ("rsplan: interrupted") and with it the exit being tested.
+        self.drain = threading.Thread(target=lambda: [self.lines.append(ln.rstrip("\n")) for ln in self.proc.stdout],
+                                      daemon=True)
+        self.drain.start()
         m = re.search(r"open (http://localhost:(\d+)/\?url=\S+)", self.text)
         assert m, self.text
         self.url, self.web = m.group(1), int(m.group(2))
@@ -84,7 +90,9 @@ class Served:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)  # Ctrl-C
         try:
-            return self.proc.wait(timeout=60)  # a loaded CI machine took over 15 s once
+            return self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            raise AssertionError("rsplan view --web did not end on Ctrl-C; it printed:\n" + "\n".join(self.lines[-40:]))
         finally:
             if self.proc.poll() is None:
                 os.killpg(self.proc.pid, signal.SIGKILL)
