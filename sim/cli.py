@@ -144,6 +144,9 @@ def main(argv=None, *, status: bool = False) -> int:
     args.status = Status() if status else Quiet()
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
+        # Ctrl-C (and kill -INT) stop a command cleanly even where SIGINT came in ignored: a job
+        # started with & from a script inherits SIG_IGN, and `rsplan view --web` then never ended.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     return _run_guarded(args)
 
 

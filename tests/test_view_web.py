@@ -61,9 +61,14 @@ def _rsplan():
 class Served:
     """``rsplan view --web FILE`` as a user starts it, until its address is printed."""
 
-    def __init__(self, path, *extra):
+    def __init__(self, path, *extra, sigint_ignored: bool = False):
+        def pre():  # a job started with & from a script inherits SIGINT ignored
+            os.setsid()
+            if sigint_ignored:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
         self.proc = subprocess.Popen(_rsplan() + ["view", "--web", str(path), *extra], stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                                     stderr=subprocess.STDOUT, text=True, preexec_fn=pre)
         self.lines = []
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -229,4 +234,10 @@ def test_a_killed_view_leaves_no_server(rrd):
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline and (_listening(s.web) or _listening(s.grpc)):
         time.sleep(0.2)
+    assert not _listening(s.web) and not _listening(s.grpc)
+
+
+def test_ctrl_c_stops_the_view_even_where_sigint_came_in_ignored(rrd):
+    s = Served(rrd, sigint_ignored=True)
+    assert s.close() == 130
     assert not _listening(s.web) and not _listening(s.grpc)
