@@ -19,14 +19,15 @@ def _quit(signum, frame):  # pragma: no cover - timing-dependent
 
 
 def main():
-    old = {s: signal.signal(s, _quit) for s in (signal.SIGINT, signal.SIGTERM)}
+    # _quit stays until sim.cli.main installs the command's own handlers, just before the
+    # command runs (restoring the old ones here left argparse's set-up unguarded).
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, _quit)
     from sim.console import announce
 
     announce()
     from sim.cli import main as cli_main
 
-    for s, handler in old.items():
-        signal.signal(s, handler)
     sys.exit(cli_main(status=True))
 
 
