@@ -15,10 +15,11 @@ from __future__ import annotations
 import sys
 import time
 
-COMMANDS = ("plan", "run", "verify", "view")
+COMMANDS = ("plan", "run", "verify", "view", "sweep")
 LOADING = {"plan": "numpy, SciPy, MuJoCo, numba",
            "run": "numpy, SciPy, MuJoCo, numba, the Rerun writer",
-           "verify": "numpy, SciPy, MuJoCo, numba"}
+           "verify": "numpy, SciPy, MuJoCo, numba",
+           "sweep": "numpy, SciPy, MuJoCo, numba, the Rerun writer"}
 UPDATE_EVERY_S = 1.0  # off a terminal: the least time between two updates of one stage
 
 
@@ -30,12 +31,12 @@ def _command(argv) -> tuple[str | None, list[str]]:
     words = [a for a in argv if not a.startswith("-")]
     if not words or words[0] not in COMMANDS:
         return None, []
-    # Drop option values: every option of plan/run/verify/view that takes a value is a --word.
+    # Drop option values: every option of plan/run/verify/view/sweep that takes a value is a --word.
     pos, skip = [], False
     for a in argv[argv.index(words[0]) + 1:]:
         if skip:
             skip = False
-        elif a.startswith("--") and "=" not in a and a not in ("--no-record", "--allow-no-expect", "--web"):
+        elif a.startswith("--") and "=" not in a and a not in ("--no-record", "--allow-no-expect", "--web", "--resume"):
             skip = True
         elif not a.startswith("-"):
             pos.append(a)

@@ -146,6 +146,7 @@ def test_first_line_names_the_command_and_its_task():
     assert first_line(["run", "--out", "x", "--planner", "paper", "t.toml"]).startswith("  rsplan run: t.toml; loading")
     assert first_line(["verify", "--workers", "2"]).startswith("  rsplan verify: the suite in tasks/;")
     assert first_line(["view", "a b.rrd", "--web"]) == "  rsplan view: opening a b.rrd"
+    assert first_line(["sweep", "--resume", "s.toml", "--workers", "2"]).startswith("  rsplan sweep: s.toml; loading")
     assert first_line(["--version"]) is None and first_line(["plan", "-h"]) is None and first_line(["bogus"]) is None
 
 
