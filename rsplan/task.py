@@ -19,7 +19,7 @@ from .errors import TaskError
 from .grid import GridSpec
 from .kinematics import MODES
 from .robot import RobotSpec
-from .sweep_spec import SweepSpec, parse_sweep
+from .sweep_spec import BODY_KEYS, PERTURB_KEYS, SweepSpec, parse_sweep
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
@@ -84,6 +84,13 @@ class SimSpec:
     Attributes:
       integrator: MuJoCo integrator name; timestep_s: its step.
       model: MJCF to execute, when it differs from the planning model (to test robustness).
+      controller_model: MJCF the controller (feedforward, PD gains) is computed on; None: the
+        executed model (``perturb`` included).
+      perturb: exact changes to the executed model, edited compiled as ``rsplan sweep`` edits a
+        sample's: (label, values) pairs in rsplan.sweep_spec.PERTURB_KEYS order, a label being
+        ``<key>.<body>`` (mass_rel, mass_kg, inertia_rel, inertia_kgm2, centroid_m) or payload_kg.
+      start_joints_offset_deg: (n,) added to the executed start's joints (the plan keeps the
+        task's start); start_base_attitude_offset_deg: the same for the base attitude; None: none.
       kp, kd: joint PD feedback gains on top of the computed torque, 1/s^2 and 1/s.
       *_tol*: pass/fail tolerances of the verdict.
     """
@@ -91,6 +98,10 @@ class SimSpec:
     integrator: str = "RK4"
     timestep_s: float = 0.001
     model: Path | None = None
+    controller_model: Path | None = None
+    perturb: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    start_joints_offset_deg: tuple[float, ...] | None = None
+    start_base_attitude_offset_deg: float | None = None
     kp: float = 100.0
     kd: float = 20.0
     linear_momentum_tol: float = 1e-6
@@ -163,7 +174,8 @@ _SCHEMA = {
                "joint_speed_deg_s", "joint_accel_deg_s2"},
     "constraints": {"min_singular_value"},
     "sim": {"integrator", "timestep_s", "model", "kp", "kd", "linear_momentum_tol",
-            "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg"},
+            "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg", "controller_model", "perturb",
+            "start_joints_offset_deg", "start_base_attitude_offset_deg"},
 }
 _REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints_deg", "base_attitude_deg"},
              "goal": {"pose"}, "limits": {"base_attitude_deg"}}
@@ -482,7 +494,41 @@ def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
               for k in ("timestep_s", "kp", "kd") + positive[1:]}
     for key, msg in sim_setting_problems(kp=values["kp"], kd=values["kd"]):
         r.fail(f"sim.{key}", msg)
-    return SimSpec(integrator=integ, model=sim_model, **values)
+    ctrl_model = (_model_file(r, "sim.controller_model", st["controller_model"], base_dir)
+                  if "controller_model" in st else None)
+    joints = data.get("start", {}).get("joints_deg") if isinstance(data.get("start"), dict) else None
+    offsets = (tuple(r.vector(st, "sim", "start_joints_offset_deg", len(joints) if isinstance(joints, list) else None))
+               if "start_joints_offset_deg" in st else None)
+    psi_off = (r.number(st, "sim", "start_base_attitude_offset_deg")
+               if "start_base_attitude_offset_deg" in st else None)
+    return SimSpec(integrator=integ, model=sim_model, controller_model=ctrl_model, perturb=_sim_perturb(r, st),
+                   start_joints_offset_deg=offsets, start_base_attitude_offset_deg=psi_off, **values)
+
+
+def _sim_perturb(r: _Reader, st: dict) -> tuple[tuple[str, tuple[float, ...]], ...]:
+    """``[sim.perturb]``: label -> value(s), e.g. ``"mass_rel.link2" = [0.03]``, ``payload_kg = 0.5``;
+    sorted into PERTURB_KEYS order (the order ``rsplan sweep`` applies them in)."""
+    table = st.get("perturb", {})
+    if not isinstance(table, dict):
+        r.fail("sim.perturb", f"expected a table [sim.perturb], got {type(table).__name__}")
+    out = []
+    for label, v in table.items():
+        full = f"sim.perturb.{_key_text(label)}"
+        key, _, body = label.partition(".")
+        if key in ("start_joints_offset_deg", "start_base_attitude_offset_deg") and not body:
+            r.fail(full, f"the start offsets are [sim] keys: give sim.{key}")
+        if not ((key in BODY_KEYS and body) or (key == "payload_kg" and not body)):
+            r.fail(full, "unknown key (expected payload_kg or <key>.<body> with <key> one of: "
+                   f"{', '.join(BODY_KEYS)})")
+        vals = r.vector({full: v if isinstance(v, list) else [v]}, "", full, 2 if key == "centroid_m" else 1)
+        if key == "payload_kg" and vals[0] < 0:
+            r.fail(full, f"expected a payload >= 0 kg, got {vals[0]:g}")
+        out.append((PERTURB_KEYS.index(key), label, tuple(vals)))
+    return tuple((label, vals) for _, label, vals in sorted(out, key=lambda e: e[0]))
+
+
+def _key_text(label: str) -> str:
+    return label if label.replace("_", "").replace(".", "").replace("-", "").isalnum() else repr(label)
 
 
 def _constraints(r: _Reader, data: dict) -> ConstraintSpec:

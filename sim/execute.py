@@ -1,14 +1,18 @@
 """Execute a plan in MuJoCo with the base floating freely, and measure what physics does.
 
 :func:`simulate` takes a :class:`rsplan.planner.Plan` and runs its joint trajectory on the MJCF
-model (the planning model, or ``[sim] model`` when the task names another one):
+model (the planning model, or ``[sim] model`` when the task names another one, edited by
+``[sim.perturb]`` when it has one, as ``rsplan sweep`` edits a sample's: :func:`perturbed_plant`):
 
 1. The plant (:mod:`sim.plant`): the MJCF plus joint actuators and sensors added with MjSpec, the
    task's integrator and timestep, and checks that nothing outside the system acts on it.
-2. The start state: the task's joint angles and base attitude, zero velocities (so zero momentum),
-   and the base placed so that the system's centre of mass is at the origin.
+2. The start state (:func:`start_state`): the task's joint angles and base attitude (plus
+   ``[sim] start_joints_offset_deg`` / ``start_base_attitude_offset_deg``: only the executed start
+   moves, the plan keeps the task's), zero velocities (so zero momentum), and the base placed so
+   that the system's centre of mass is at the origin.
 3. The controller (:mod:`sim.control`): inverse dynamics along the plan with the base rows of the
-   equations of motion left free, plus PD feedback inside the actuators. Only internal joint
+   equations of motion left free, plus PD feedback inside the actuators, computed on the executed
+   model or on ``[sim] controller_model`` (what the robot knows, when physics differs). Only internal joint
    torques act. Nothing pushes, welds or moves the base; the state is never written during
    the run.
 4. Stepping: ``mujoco.rollout`` in chunks, open loop on the precomputed actuator inputs. A chunk
@@ -192,12 +196,28 @@ class _Samples:
         self.k.append(ks[sel])
 
 
-def _start(plant: Plant, d, task):
-    """The start state (full physics state) and the system CoM there."""
+def executed_start(joints, base_attitude: float, joints_offset_deg=None,
+                   base_attitude_offset_deg: float | None = None) -> tuple[np.ndarray, float]:
+    """(theta rad, psi rad) of the executed start: the task's start plus the offsets, deg (None:
+    none). The plan keeps the task's start; ``rsplan sweep`` and ``[sim] start_*_offset_deg``
+    move only what is executed."""
+    theta, psi = np.array(joints, float), float(base_attitude)
+    if joints_offset_deg is not None:
+        theta = theta + np.radians(np.asarray(joints_offset_deg, float))
+    if base_attitude_offset_deg is not None:
+        psi += math.radians(float(base_attitude_offset_deg))
+    return theta, psi
+
+
+def start_state(plant: Plant, d, theta, psi: float) -> tuple[np.ndarray, np.ndarray]:
+    """(full physics state, system CoM) of the start at joints ``theta`` and base attitude ``psi``:
+    zero velocity (zero momentum), the system's centre of mass at the origin. One implementation
+    for ``rsplan run`` and every sample of ``rsplan sweep``."""
     import mujoco
 
     m = plant.model
-    d.qpos[:] = initial_qpos(plant, d, task.start_joints, task.start_base_attitude)
+    mujoco.mj_resetData(m, d)
+    d.qpos[:] = initial_qpos(plant, d, theta, psi)
     d.qvel[:] = 0.0
     d.time = 0.0
     mujoco.mj_forward(m, d)
@@ -205,6 +225,68 @@ def _start(plant: Plant, d, task):
     state = np.empty(mujoco.mj_stateSize(m, full))
     mujoco.mj_getState(m, d, state, full)
     return state, np.array(d.sensordata[plant.sensors["com"]])
+
+
+def perturbed_plant(plant: Plant, changes) -> Plant:
+    """``plant`` with a copy of its compiled model changed by ``changes``, (label, values) pairs
+    (rsplan.task.SimSpec.perturb; a sweep sample's draws): ``mass_rel.<body>`` m (1 + x),
+    ``mass_kg`` m + x, ``inertia_rel`` / ``inertia_kgm2`` each principal moment, ``centroid_m`` x
+    and y of the centroid, applied in the given order, then ``payload_kg`` merged into the
+    end-effector's body as a point mass, then ``mj_setConst``. Edited compiled, not through MJCF,
+    because MjSpec.to_xml keeps 6 significant digits. SimError for an unknown body or a mass or
+    moment made <= 0."""
+    import copy
+
+    import mujoco
+
+    m, payload = copy.copy(plant.model), 0.0
+    for label, x in changes:
+        key, _, body = label.partition(".")
+        if key == "payload_kg":
+            payload = float(x[0])
+            continue
+        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body) if body else -1
+        if bid <= 0:
+            raise SimError(f"{plant.path}: sim.perturb.{label}: no body named {body!r} in the model")
+        if key == "mass_rel":
+            m.body_mass[bid] *= 1.0 + x[0]
+        elif key == "mass_kg":
+            m.body_mass[bid] += x[0]
+        elif key == "inertia_rel":
+            m.body_inertia[bid] *= 1.0 + x[0]
+        elif key == "inertia_kgm2":
+            m.body_inertia[bid] += x[0]
+        elif key == "centroid_m":
+            m.body_ipos[bid, :2] += x
+        if not (m.body_mass[bid] > 0 and np.all(m.body_inertia[bid] > 0)):
+            raise SimError(f"{plant.path}: sim.perturb.{label}: makes the mass or a principal moment of {body!r} <= 0")
+    if payload > 0:
+        _merge_point_mass(m, int(m.site_bodyid[plant.site]), np.array(m.site_pos[plant.site]), payload)
+    mujoco.mj_setConst(m, mujoco.MjData(m))
+    return dataclasses.replace(plant, model=m, total_mass=float(m.body_subtreemass[plant.base_body]))
+
+
+def _merge_point_mass(m, b: int, pos: np.ndarray, mass: float):
+    """Body ``b``'s inertial with a point ``mass`` at ``pos`` (body frame) added to it."""
+    import mujoco
+
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, m.body_iquat[b])
+    R = R.reshape(3, 3)
+    m0, c0 = float(m.body_mass[b]), np.array(m.body_ipos[b])
+    total = m0 + mass
+    c = (m0 * c0 + mass * pos) / total
+
+    def shift(mk, r):  # parallel-axis term of a mass mk at r from the new centroid
+        return mk * (float(r @ r) * np.eye(3) - np.outer(r, r))
+
+    inertia = R @ np.diag(m.body_inertia[b]) @ R.T + shift(m0, c0 - c) + shift(mass, pos - c)
+    w, V = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    if np.linalg.det(V) < 0:
+        V[:, 0] = -V[:, 0]
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, V.reshape(-1))
+    m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = total, c, w, q
 
 
 def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _Samples, chunk: int, progress,
@@ -310,16 +392,30 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
         return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0)
 
 
+def _plants(plan, st: _Settings) -> tuple[Plant, Plant]:
+    """(executed plant, controller's plant): ``[sim] model`` (or the planning model) with
+    ``[sim.perturb]`` applied, and ``[sim] controller_model`` (default: the executed plant)."""
+    spec = plan.task.sim
+
+    def build(path):
+        return build_plant(path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt, robot=plan.task.robot)
+
+    plant = build(st.path)
+    if spec.perturb:
+        plant = perturbed_plant(plant, spec.perturb)
+    return plant, plant if spec.controller_model is None else build(spec.controller_model)
+
+
 def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, messages, wall0) -> SimResult:
     """:func:`simulate` once its settings are checked, with MuJoCo's warnings in ``messages``."""
     import mujoco
 
-    plant = build_plant(st.path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt, robot=plan.task.robot)
+    plant, ctrl_plant = _plants(plan, st)
     d = mujoco.MjData(plant.model)
     timings = {"build": time.perf_counter() - wall0}
 
     t1 = time.perf_counter()
-    table = control_table(plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
+    table = control_table(ctrl_plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
     set_gains(plant, table.Kp, table.Kd)
     controls, bits = table.ctrl, mujoco.mjtState.mjSTATE_CTRL
     if base_disturbance_nm:
@@ -330,7 +426,9 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     timings["control"] = time.perf_counter() - t1
 
     t2 = time.perf_counter()
-    state, com0 = _start(plant, d, plan.task)
+    sim = plan.task.sim
+    state, com0 = start_state(plant, d, *executed_start(plan.task.start_joints, plan.task.start_base_attitude,
+                                                          sim.start_joints_offset_deg, sim.start_base_attitude_offset_deg))
     chunk = (int(chunk_steps) if chunk_steps else
              st.every * max(1, math.ceil(st.nsteps / (PROGRESS_CHUNKS * st.every))))
     if chunk < 1:
@@ -343,5 +441,7 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
 
     t3 = time.perf_counter()
     result = _result(plan, plant, st, samples, table, timings)
+    if ctrl_plant is not plant:
+        result.controller["model"] = str(ctrl_plant.path)
     timings["measure"] = time.perf_counter() - t3
     return dataclasses.replace(result, wall_s=time.perf_counter() - wall0, timings_s=dict(timings))

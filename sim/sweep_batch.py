@@ -22,7 +22,6 @@ steps and the final state) and is judged by sim.measure / sim.verdict exactly as
 """
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 
@@ -32,9 +31,9 @@ from rsplan.rotation import tilt_of, yaw_of
 from rsplan.sweep_spec import SweepSpec, draws
 
 from .control import control_table, set_gains
-from .execute import DEFAULT_SAMPLE_INTERVAL_S
+from .execute import DEFAULT_SAMPLE_INTERVAL_S, executed_start, perturbed_plant, start_state
 from .measure import measure, unwrap_near
-from .plant import Plant, build_plant, initial_qpos
+from .plant import Plant, build_plant
 from .result import SimResult
 from .verdict import judge
 
@@ -42,53 +41,16 @@ BATCH_BYTES = 256 * 2 ** 20  # rollout output of one batch (states + sensors), b
 
 
 def perturbed_model(plant: Plant, spec: SweepSpec, values: dict):
-    """A copy of ``plant.model`` with the sample's ``values`` (rsplan.sweep_spec.draws) applied."""
-    import mujoco
-
-    m = copy.copy(plant.model)
-    for p in spec.perturb:
-        x = values[p.label]
-        if p.body is None:
-            continue
-        b = m.body(p.body).id
-        if p.key == "mass_rel":
-            m.body_mass[b] *= 1.0 + x[0]
-        elif p.key == "mass_kg":
-            m.body_mass[b] += x[0]
-        elif p.key == "inertia_rel":
-            m.body_inertia[b] *= 1.0 + x[0]
-        elif p.key == "inertia_kgm2":
-            m.body_inertia[b] += x[0]
-        elif p.key == "centroid_m":
-            m.body_ipos[b, :2] += x
-    if "payload_kg" in values and values["payload_kg"][0] > 0:
-        _merge_point_mass(m, int(m.site_bodyid[plant.site]), np.array(m.site_pos[plant.site]),
-                          float(values["payload_kg"][0]))
-    mujoco.mj_setConst(m, mujoco.MjData(m))
-    return m
+    """A copy of ``plant.model`` with the sample's ``values`` (rsplan.sweep_spec.draws) applied
+    (sim.execute.perturbed_plant, which ``rsplan run`` uses for ``[sim.perturb]``)."""
+    return perturbed_plant(plant, sample_changes(spec, values)).model
 
 
-def _merge_point_mass(m, b: int, pos: np.ndarray, mass: float):
-    """Body ``b``'s inertial with a point ``mass`` at ``pos`` (body frame) added to it."""
-    import mujoco
-
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, m.body_iquat[b])
-    R = R.reshape(3, 3)
-    m0, c0 = float(m.body_mass[b]), np.array(m.body_ipos[b])
-    total = m0 + mass
-    c = (m0 * c0 + mass * pos) / total
-
-    def shift(mk, r):  # parallel-axis term of a mass mk at r from the new centroid
-        return mk * (float(r @ r) * np.eye(3) - np.outer(r, r))
-
-    inertia = R @ np.diag(m.body_inertia[b]) @ R.T + shift(m0, c0 - c) + shift(mass, pos - c)
-    w, V = np.linalg.eigh(0.5 * (inertia + inertia.T))
-    if np.linalg.det(V) < 0:
-        V[:, 0] = -V[:, 0]
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, V.reshape(-1))
-    m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = total, c, w, q
+def sample_changes(spec: SweepSpec, values: dict) -> tuple:
+    """The sample's model changes as (label, values) pairs in the order of ``spec.perturb``
+    (``[sim.perturb]`` of its worst-sample task file); the start offsets are not among them."""
+    return tuple((p.label, tuple(float(x) for x in values[p.label])) for p in spec.perturb if p.body is not None
+                 or p.key == "payload_kg")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,29 +94,15 @@ class Campaign:
     def sample_plant(self, index: int) -> tuple[Plant, dict]:
         """Sample ``index``'s plant and its drawn values."""
         values = draws(self.spec, index, self.plant.n)
-        model = perturbed_model(self.plant, self.spec, values)
-        base = self.plant.base_body
-        return dataclasses.replace(self.plant, model=model, total_mass=float(model.body_subtreemass[base])), values
+        return perturbed_plant(self.plant, sample_changes(self.spec, values)), values
 
     def start(self, plant: Plant, values: dict, d):
         """(full physics state, CoM) of the sample's start, as sim.execute starts a run."""
-        import mujoco
-
         task = self.plan.task
-        theta = np.array(task.start_joints, float)
-        psi = float(task.start_base_attitude)
-        if "start_joints_offset_deg" in values:
-            theta = theta + np.radians(values["start_joints_offset_deg"])
-        if "start_base_attitude_offset_deg" in values:
-            psi += math.radians(float(values["start_base_attitude_offset_deg"][0]))
-        mujoco.mj_resetData(plant.model, d)
-        d.qpos[:] = initial_qpos(plant, d, theta, psi)
-        d.qvel[:] = 0.0
-        d.time = 0.0
-        mujoco.mj_forward(plant.model, d)
-        state = np.empty(self.nstate)
-        mujoco.mj_getState(plant.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        return state, np.array(d.sensordata[plant.sensors["com"]])
+        psi_off = values.get("start_base_attitude_offset_deg")
+        theta, psi = executed_start(task.start_joints, task.start_base_attitude, values.get("start_joints_offset_deg"),
+                                    None if psi_off is None else psi_off[0])
+        return start_state(plant, d, theta, psi)
 
     def run(self, indices) -> list[Outcome]:
         """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""

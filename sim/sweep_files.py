@@ -6,7 +6,8 @@
   one row per sample, its perturbation and its figures;
 - ``DIR/<name>.sweep.json``: pass rate with a Wilson 95 % interval, and for peak |Psi0|, the
   end-effector error and the momenta: mean, p50, p95, p99, max;
-- ``DIR/<name>.worst.toml`` and ``.worst.xml``: the worst sample (see :func:`worst_task_text`);
+- ``DIR/<name>.worst.toml`` and ``.worst.xml``: the worst sample (see :func:`worst_task_text`),
+  which ``rsplan sweep`` and ``rsplan run`` both replay bit for bit;
 - ``DIR/<name>.sweep.png``: the histogram of peak |Psi0| with the limits (sim.sweep_plot, with
   matplotlib, the ``sweep`` extra) and ``DIR/<name>.sweep.rrd``: every sample's base attitude on
   one plot (sim.sweep_rrd).
@@ -172,8 +173,11 @@ def toml_text(data: dict, prefix: str = "") -> str:
 def worst_task_text(task, outcome, xml_name: str | None) -> str:
     """The worst sample as a task file: the task as it was, the planning model by its absolute
     path, ``[sweep]`` replaced by one sample of fixed laws (the sample's own draws, so
-    ``rsplan sweep`` of the file replays it: the same figures, bit for bit), and ``[sim] model``
-    the sample's perturbed model (for ``rsplan run`` and ``rsplan view``, see its header)."""
+    ``rsplan sweep`` of the file replays it: the same figures, bit for bit), and ``[sim]`` set so
+    that ``rsplan run`` executes the sample as the sweep did (the same figures, bit for bit): the
+    controller on the nominal model (``controller_model``), physics on the nominal model edited
+    by the sample's draws (``[sim.perturb]``, as sim.sweep_batch edits it; the ``.worst.xml``,
+    rounded by MjSpec.to_xml, is for other tools), the sample's start offsets."""
     data = tomllib.loads(task.text)
     data["name"] = f"{task.name}.worst"
     data["model"] = str(task.model_path)
@@ -186,14 +190,32 @@ def worst_task_text(task, outcome, xml_name: str | None) -> str:
         else:
             perturb[p.key] = entry
     data["sweep"] = {"samples": 1, "seed": task.sweep.seed, "require_pass_rate": 1.0, "perturb": perturb}
-    if xml_name is not None:
-        data.setdefault("sim", {})["model"] = xml_name
+    data["sim"] = _worst_sim(data.get("sim", {}), task, outcome.values)
+    xml = (f"# {xml_name} is the perturbed model as MjSpec.to_xml writes it (6 significant digits), for other\n"
+           "# tools: it is not what runs here.\n") if xml_name is not None else ""
     head = (f"# The worst of {task.sweep.samples} samples of {task.source} (sample {outcome.index}, seed "
-            f"{task.sweep.seed}): `rsplan sweep` of this file replays it exactly.\n"
-            "# [sim] model is its perturbed model as MjSpec.to_xml writes it (6 significant digits): `rsplan run`\n"
-            "# executes it with a controller computed on that model and the nominal start, not the sweep's\n"
-            "# nominal controller and perturbed start, so its figures are close to the sweep's, not the same.\n")
+            f"{task.sweep.seed}): `rsplan sweep` of this file\n"
+            "# replays it exactly, and so does `rsplan run`: the controller on the nominal model ([sim] controller_model),\n"
+            "# physics on the nominal model edited by the sample's draws ([sim.perturb], as the sweep edits it), from\n"
+            "# the sample's start ([sim] start_*_offset_deg).\n" + xml)
     return head + toml_text(data) + "\n"
+
+
+def _worst_sim(sim: dict, task, values: dict) -> dict:
+    """The worst task's ``[sim]``: the task's settings and tolerances, with the sample's controller
+    model, model changes and start offsets (any of the task's own replaced)."""
+    sim = {k: v for k, v in sim.items() if k not in ("model", "controller_model", "perturb", "start_joints_offset_deg",
+                                                     "start_base_attitude_offset_deg")}
+    sim["controller_model"] = str(task.model_path)
+    for key in ("start_joints_offset_deg", "start_base_attitude_offset_deg"):
+        if key in values:
+            v = [float(x) for x in values[key]]
+            sim[key] = v if key == "start_joints_offset_deg" else v[0]
+    changes = {p.label: [float(x) for x in values[p.label]] for p in task.sweep.perturb
+               if p.body is not None or p.key == "payload_kg"}
+    if changes:
+        sim["perturb"] = changes
+    return sim
 
 
 def worst_xml(task, model) -> str | None:

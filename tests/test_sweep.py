@@ -149,6 +149,46 @@ def test_worst_sample_replays_alone_with_the_same_figures(runs, tmp_path):
     assert (tmp / "w1" / "paper-3dof.worst.xml").read_text().startswith("<mujoco")
 
 
+def test_rsplan_run_of_the_worst_file_gives_the_sweep_figures_bit_for_bit(runs, tmp_path):
+    """The worst task's [sim] (controller on the nominal model, physics on the nominal model edited
+    by the sample's draws, the sample's start offsets): `rsplan run` of it is the sweep's sample."""
+    import json
+    import tomllib
+
+    from sim.cli import main
+
+    tmp, task, reports = runs
+    worst = reports[1]["worst"]["sample"]
+    path = tmp / "w1" / "paper-3dof.worst.toml"
+    sim = tomllib.loads(path.read_text())["sim"]
+    assert sim["controller_model"] == str(task.model_path) and "model" not in sim
+    assert sim["perturb"]["payload_kg"] and len(sim["start_joints_offset_deg"]) == 3
+    code = main(["run", str(path), "--out", str(tmp_path), "--no-record"])
+    report = json.loads((tmp_path / "paper-3dof.worst.json").read_text())
+    one = _lines(tmp / "w1" / "paper-3dof.sweep.jsonl")[worst]
+    assert report["measured"] == one["measured"]  # bit for bit, through JSON's repr
+    assert code == (0 if one["passed"] else 1) and report["sim"]["controller"]["model"] == str(task.model_path)
+
+
+@pytest.mark.parametrize("sim, key", [
+    ("start_joints_offset_deg = [0.1, 0.2]", "sim.start_joints_offset_deg"),
+    ("start_joints_offset_deg = [0.1, 0.2, nan]", "sim.start_joints_offset_deg"),
+    ("start_base_attitude_offset_deg = inf", "sim.start_base_attitude_offset_deg"),
+    ("start_base_attitude_offset_deg = [0.1]", "sim.start_base_attitude_offset_deg"),
+    ("controller_model = 'nope.xml'", "sim.controller_model"),
+    ("perturb = {mass = [0.1]}", "sim.perturb.mass"),
+    ("perturb = {'mass_rel' = [0.1]}", "sim.perturb.mass_rel"),
+    ("perturb = {'centroid_m.link3' = [0.1]}", "sim.perturb.centroid_m.link3"),
+    ("perturb = {payload_kg = -1.0}", "sim.perturb.payload_kg"),
+    ("perturb = {start_joints_offset_deg = [0, 0, 0]}", "sim.perturb.start_joints_offset_deg"),
+])
+def test_bad_sim_replay_keys_are_one_line_naming_the_key(sim, key):
+    with pytest.raises(TaskError) as e:
+        _task(f"[sim]\n{sim}\n", "bad.toml")
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(f"bad.toml: {key}:"), msg
+
+
 def test_an_unperturbed_sample_is_rsplan_run(runs):
     """The sweep's own stepping and measuring against sim.execute.simulate: bit for bit."""
     import dataclasses
