@@ -166,11 +166,12 @@ def _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_
 
 
 class _Samples:
-    """What a run keeps: maxima over every physics step (momentum, CoM drift, tilt, joint-limit
-    intrusion, each joint's |rate| and |torque|) and the full state and sensors of every ``every``-th step and the last."""
+    """What a run keeps: extremes over every physics step (momentum, CoM drift, tilt, the base
+    attitude, joint-limit intrusion, each joint's |rate| and |torque|) and the full state and sensors of every ``every``-th step and the last."""
 
-    def __init__(self, plant: Plant, com0, every: int, nsteps: int, dt: float):
+    def __init__(self, plant: Plant, com0, every: int, nsteps: int, dt: float, psi_start: float = 0.0):
         self.plant, self.com0, self.every, self.nsteps, self.dt = plant, com0, every, nsteps, dt
+        self.last_yaw = float(psi_start)  # the base attitude, continuous across chunks
         self.step_max = _StepMax()
         self.pre, self.sens, self.k = [], [], []
         self.ranges = None if plant.chain.joint_ranges is None else np.asarray(plant.chain.joint_ranges, float)
@@ -183,6 +184,10 @@ class _Samples:
         sm.update("angular_momentum_max", np.linalg.norm(sens[:, sl["angmom"]], axis=1), tt)
         sm.update("com_drift_max", np.linalg.norm(sens[:, sl["com"]] - self.com0, axis=1), tt)
         sm.update("tilt_max", np.abs(tilt_of(sens[:, sl["body_quat"][0]])), tt)
+        yaw = unwrap_near(yaw_of(sens[:, sl["body_quat"][0]]), self.last_yaw)
+        self.last_yaw = float(yaw[-1])
+        sm.update("base_attitude_max", yaw, tt)
+        sm.update("base_attitude_min_neg", -yaw, tt)  # the minimum, as the maximum of its negative
         if self.ranges is not None:
             th = pre[:, 1 + self.plant.joint_qpos]  # full physics state: time, qpos, ...
             sm.update("joint_limit_intrusion_max",
@@ -433,7 +438,7 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
              st.every * max(1, math.ceil(st.nsteps / (PROGRESS_CHUNKS * st.every))))
     if chunk < 1:
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
-    samples = _Samples(plant, com0, st.every, st.nsteps, st.dt)
+    samples = _Samples(plant, com0, st.every, st.nsteps, st.dt, float(plan.task.start_base_attitude))
     messages.clear()
     state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
     _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)

@@ -114,6 +114,10 @@ def measure(result) -> Measured:
     t_of["base_attitude_min"] = float(t[i_min])
     t_of["base_attitude_max"] = float(t[i_max])
     sm = result.step_max
+    if "base_attitude_max" in sm:  # every physics step, not only the kept samples
+        out["base_attitude_max"], t_of["base_attitude_max"] = float(sm["base_attitude_max"][0]), float(sm["base_attitude_max"][1])
+        out["base_attitude_min"], t_of["base_attitude_min"] = (-float(sm["base_attitude_min_neg"][0]),
+                                                               float(sm["base_attitude_min_neg"][1]))
     for key in ("tilt_max", "linear_momentum_max", "angular_momentum_max", "com_drift_max"):
         if key in sm:
             out[key], t_of[key] = float(sm[key][0]), float(sm[key][1])

@@ -149,7 +149,7 @@ class Campaign:
         return sample_result(self.plan, plant, states, sens, com0, self.dt, self.every)
 
 
-def _step_max(plant: Plant, states, sens, com0, dt) -> dict:
+def _step_max(plant: Plant, states, sens, com0, dt, psi_start: float = 0.0) -> dict:
     """Maxima over every physics step, (value, t_s), as sim.execute keeps them."""
     sl, m = plant.sensors, plant.model
     t = np.arange(len(states)) * dt
@@ -166,6 +166,8 @@ def _step_max(plant: Plant, states, sens, com0, dt) -> dict:
            "angular_momentum_max": best(np.linalg.norm(sens[:, sl["angmom"]], axis=1)),
            "com_drift_max": best(np.linalg.norm(sens[:, sl["com"]] - com0, axis=1)),
            "tilt_max": best(np.abs(tilt_of(sens[:, sl["body_quat"][0]])))}
+    yaw = unwrap_near(yaw_of(sens[:, sl["body_quat"][0]]), float(psi_start))
+    out["base_attitude_max"], out["base_attitude_min_neg"] = best(yaw), best(-yaw)
     if plant.chain.joint_ranges is not None:
         r = np.asarray(plant.chain.joint_ranges, float)
         th = states[:, 1 + plant.joint_qpos]
@@ -199,4 +201,4 @@ def sample_result(plan, plant: Plant, states, sens, com0, dt: float, every: int)
         body_quat=np.stack([s[:, x] for x in sl["body_quat"]], axis=1),
         site_pos=site.copy(), integrator=task.sim.integrator, timestep_s=dt, steps=nsteps, wall_s=0.0,
         model_path=str(plant.path), body_names=plant.chain.body_names, record_every=every,
-        step_max=_step_max(plant, states, sens, com0, dt))
+        step_max=_step_max(plant, states, sens, com0, dt, float(task.start_base_attitude)))
