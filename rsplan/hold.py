@@ -244,6 +244,7 @@ class HoldPath:
       energy: int |theta'|^2 d sigma, rad^2; joint_length: int |theta'| d sigma, rad.
       peak: largest |Psi0 - Psi0_s| on the check grid, rad; sigma_min: smallest singular value of
         J_g there; ee_length_m: the end-effector's path length, m.
+      psi0_range: (min, max) of Psi0 on the check grid, rad; theta_range: ((n,), (n,)) of theta.
     """
 
     theta_s: np.ndarray
@@ -258,6 +259,8 @@ class HoldPath:
     peak: float
     sigma_min: float
     ee_length_m: float
+    psi0_range: tuple[float, float] = (0.0, 0.0)
+    theta_range: tuple = ()
 
     def at(self, sigma):
         """(theta, theta', theta'', Psi0) at path positions ``sigma`` (k,)."""
@@ -280,4 +283,5 @@ def check_path(kin: Kinematics, theta_s, theta_g, b, elbow: float, psi0_s: float
                     energy=float(np.trapezoid(speed ** 2, sigma)), joint_length=float(np.trapezoid(speed, sigma)),
                     peak=float(np.abs(psi - psi0_s).max()),
                     sigma_min=float(smallest_singular_value(Jg).min()),
-                    ee_length_m=float(np.hypot(*np.diff(ee[:, :2], axis=0).T).sum()))
+                    ee_length_m=float(np.hypot(*np.diff(ee[:, :2], axis=0).T).sum()),
+                    psi0_range=(float(psi.min()), float(psi.max())), theta_range=(th.min(axis=0), th.max(axis=0)))

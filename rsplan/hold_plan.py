@@ -24,10 +24,11 @@ import numpy as np
 
 from . import hold
 from .brackets import BracketMap, bracket_map
-from .kinematics import Kinematics, forward, generalized_jacobian, smallest_singular_value, wrap_angle
+from .kinematics import Kinematics, forward, generalized_jacobian, smallest_singular_value
 from .outcome import (REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_GOAL_LIMITS, REASON_HOLD,
                       REASON_NOT_REORIENTABLE, Outcome, found, refused)
 from .timing import quintic
+from .toppra_timing import SigmaPath, limits_profile
 from .trajectory import Segment, Trajectory
 
 
@@ -63,14 +64,12 @@ def band_of(task, practical) -> tuple[float, float]:
 
 def _check(kin: Kinematics, p: hold.HoldPath, band, sigma_req: float) -> str:
     """Why a converged path is not taken ("" when it is)."""
-    psi = p.psi0(np.linspace(0.0, 1.0, hold.CHECK_SAMPLES))[0]
-    if psi.min() < band[0] - 1e-12 or psi.max() > band[1] + 1e-12:
-        return f"base attitude reaches [{math.degrees(psi.min()):.5f}, {math.degrees(psi.max()):.5f}] deg"
+    if p.psi0_range[0] < band[0] - 1e-12 or p.psi0_range[1] > band[1] + 1e-12:
+        return f"base attitude reaches [{math.degrees(p.psi0_range[0]):.5f}, {math.degrees(p.psi0_range[1]):.5f}] deg"
     ranges = kin.chain.joint_ranges
     if ranges is not None:
-        th = hold.joint_path(p.theta_s, p.theta_g, p.b, np.linspace(0.0, 1.0, hold.CHECK_SAMPLES))[0]
         r = np.asarray(ranges, float)
-        if (th < r[:, 0] - 1e-9).any() or (th > r[:, 1] + 1e-9).any():
+        if (p.theta_range[0] < r[:, 0] - 1e-9).any() or (p.theta_range[1] > r[:, 1] + 1e-9).any():
             return "a joint leaves its range"
     if sigma_req > 0 and p.sigma_min < sigma_req:
         return f"sigma_min(J_g) {p.sigma_min:.4g} below the margin {sigma_req:g}"
@@ -186,15 +185,7 @@ def hold_trajectory(task, kin: Kinematics, p: hold.HoldPath, start_pose, goal_po
                           sigma_min=smallest_singular_value(Jg), solutions=(solution,), kin=kin, path=p)
 
 
-def final_errors(traj: HoldTrajectory, goal_pose, psi_f: float) -> dict:
-    """The planned end against the goal: end-effector position (m) and attitude (deg), base (deg)."""
-    end = forward(traj.kin, traj.theta[-1], traj.psi0[-1], wrap=False)
-    return {"position_m": float(np.hypot(*(end[:2] - np.asarray(goal_pose)[:2]))),
-            "attitude_deg": float(abs(math.degrees(wrap_angle(end[2] - goal_pose[2])))),
-            "base_attitude_deg": float(abs(math.degrees(traj.psi0[-1] - psi_f)))}
-
-
-class _TimedHoldPath:
+class _TimedHoldPath(SigmaPath):
     """theta(sigma) of a hold path for TOPP-RA (toppra's geometric-path interface, as
     rsplan.toppra_timing's segment paths): exact derivatives of the sine series."""
 
@@ -209,27 +200,6 @@ class _TimedHoldPath:
     def __call__(self, ss, order: int = 0):
         out = self.p.at(np.atleast_1d(np.asarray(ss, float)))
         return out[order]
-
-    @property
-    def dof(self) -> int:
-        return self.kin.n
-
-    @property
-    def path_interval(self):
-        return np.array([0.0, self.length])
-
-    @property
-    def waypoints(self):
-        return None
-
-    def eval(self, ss):
-        return self(np.asarray(ss) / self.length, 0)
-
-    def evald(self, ss):
-        return self(np.asarray(ss) / self.length, 1) / self.length
-
-    def evaldd(self, ss):
-        return self(np.asarray(ss) / self.length, 2) / self.length ** 2
 
 
 WAYPOINTS = 101  # end-effector poses along a hold path, for the report and the recordings
@@ -249,8 +219,6 @@ def hold_stage(task, kin: Kinematics, practical, start_pose) -> Outcome:
 
 def retime(task, kin: Kinematics, traj: HoldTrajectory, tlimits, quantum_s: float = 0.0) -> HoldTrajectory:
     """The same joint path timed by the ``limits`` law: TOPP-RA (rsplan.toppra_timing)."""
-    from .toppra_timing import limits_profile
-
     seg = traj.segments[0]
     profile = limits_profile(_TimedHoldPath(kin, traj.path, seg.start, seg.end), tlimits, quantum_s)
     return hold_trajectory(task, kin, traj.path, seg.start, seg.end, profile)

@@ -138,7 +138,39 @@ def joint_limits(robot, chain, timing, source: str, *, required: bool = True) ->
     return JointLimits(speed=speed, accel=accel, torque=torque, sources=sources)
 
 
-class _JointPath:
+class SigmaPath:
+    """toppra's geometric-path interface over a joint path theta(sigma), sigma in [0, 1]: a
+    subclass gives ``kin``, ``d`` (the end-effector displacement the segment covers, for the
+    profile's distance), ``length`` (toppra's path parameter is s = length sigma),
+    ``travel_rate()`` and ``__call__(sigma, order)`` (theta and its first two derivatives)."""
+
+    kin: Kinematics
+    length: float = 1.0
+
+    @property
+    def dof(self) -> int:
+        return self.kin.n
+
+    @property
+    def path_interval(self):
+        return np.array([0.0, self.length])
+
+    @property
+    def waypoints(self):
+        return None
+
+    # toppra's interface, in s = L sigma (``__call__`` is in sigma).
+    def eval(self, ss):
+        return self(np.asarray(ss) / self.length, 0)
+
+    def evald(self, ss):
+        return self(np.asarray(ss) / self.length, 1) / self.length
+
+    def evaldd(self, ss):
+        return self(np.asarray(ss) / self.length, 2) / self.length ** 2
+
+
+class _JointPath(SigmaPath):
     """theta(sigma) of one segment for TOPP-RA (toppra's geometric-path interface): the dense
     solution of d theta / d sigma = rates(theta, Psi0, end - start) (Eq. 53-55 in the path
     parameter), exact first derivative from the rates, second by central differences of it.
@@ -190,27 +222,6 @@ class _JointPath:
         h = 1e-5
         return (self._rate(ss + h) - self._rate(ss - h)) / (2 * h)
 
-    @property
-    def dof(self) -> int:
-        return self.kin.n
-
-    @property
-    def path_interval(self):
-        return np.array([0.0, self.length])
-
-    @property
-    def waypoints(self):
-        return None
-
-    # toppra's interface, in s = L sigma (``__call__`` is in sigma).
-    def eval(self, ss):
-        return self(np.asarray(ss) / self.length, 0)
-
-    def evald(self, ss):
-        return self(np.asarray(ss) / self.length, 1) / self.length
-
-    def evaldd(self, ss):
-        return self(np.asarray(ss) / self.length, 2) / self.length ** 2
 
 
 class _TimedPath:
