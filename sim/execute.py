@@ -340,11 +340,21 @@ def _final(plant: Plant, d, state, last_ctrl, disturbance: float, st: _Settings,
     samples.add(np.array(d.sensordata)[None, :], state[None, :], np.array([st.nsteps]))
 
 
-def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings) -> SimResult:
-    """The SimResult of the kept samples, with the plan's reference at the same times."""
+def step_extremes(plant: Plant, com0, states, sens, dt: float, psi_start: float) -> dict:
+    """The extremes over every physics step that a run keeps (:class:`_Samples`), of a run held
+    whole: ``states`` and ``sens`` (nsteps + 1, .), the full physics state and the sensors before
+    each step and at the end (rsplan sweep's batches)."""
+    ks = np.arange(len(states))
+    samples = _Samples(plant, com0, len(states), len(states) - 1, dt, psi_start)
+    samples.add(np.asarray(sens), np.asarray(states), ks)
+    return dict(samples.step_max.best)
+
+
+def sampled_result(plan, plant: Plant, pre, sens, t, **run) -> SimResult:
+    """A SimResult of the kept samples ``pre`` (full physics states) and ``sens`` at times ``t``,
+    with the plan's reference at the same times; ``run``: the SimResult fields of the run itself
+    (integrator, timestep_s, steps, model_path, record_every, step_max, ...)."""
     m, task, traj, sl = plant.model, plan.task, plan.trajectory, plant.sensors
-    pre, sens = np.concatenate(samples.pre), np.concatenate(samples.sens)
-    t = np.concatenate(samples.k) * st.dt
     qpos, qvel = pre[:, 1:1 + m.nq], pre[:, 1 + m.nq:1 + m.nq + m.nv]
     tref = np.minimum(t, float(traj.duration_s))
     theta_ref, theta_dot_ref, psi0_pred = traj.evaluate(tref)
@@ -359,13 +369,19 @@ def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings
         ee_ref=ee_ref, psi0_pred=psi0_pred,
         body_pos=np.stack([sens[:, s_] for s_ in sl["body_pos"]], axis=1),
         body_quat=np.stack([sens[:, s_] for s_ in sl["body_quat"]], axis=1),
-        site_pos=site.copy(), integrator=st.integrator, timestep_s=st.dt, steps=st.nsteps, wall_s=0.0,
-        model_path=str(st.path), body_names=plant.chain.body_names, record_every=st.every,
-        step_max=dict(samples.step_max.best), timings_s=timings,
+        site_pos=site.copy(), body_names=plant.chain.body_names, wall_s=0.0, **run)
+
+
+def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings) -> SimResult:
+    """The SimResult of the kept samples (:func:`sampled_result`) and the run's own fields."""
+    pre, sens = np.concatenate(samples.pre), np.concatenate(samples.sens)
+    return sampled_result(
+        plan, plant, pre, sens, np.concatenate(samples.k) * st.dt, integrator=st.integrator, timestep_s=st.dt,
+        steps=st.nsteps, model_path=str(st.path), record_every=st.every, step_max=dict(samples.step_max.best),
+        timings_s=timings,
         controller={"kind": CONTROLLER, "kp_per_s2": float(st.kp), "kd_per_s": float(st.kd),
                     "Kp_nm_per_rad": [float(x) for x in table.Kp], "Kd_nms_per_rad": [float(x) for x in table.Kd],
-                    "feedforward_grid_s": float(np.diff(table.grid).max())},
-    )
+                    "feedforward_grid_s": float(np.diff(table.grid).max())})
 
 
 def simulate(plan, *, model_path: str | Path | None = None, integrator: str | None = None,

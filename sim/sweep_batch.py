@@ -17,8 +17,8 @@ What the robot knows and what physics does are kept apart (rsplan sweep, README 
 Every sample is rolled out in one piece from zero warmstart on whichever thread's MjData takes
 it, so its figures do not depend on the batch, the worker count or the other samples. A sample
 whose state becomes NaN or infinite is a failed sample ("diverged"), not an error of the sweep.
-Per-sample measurement mirrors sim.execute (every-step maxima, samples every ``record_every``
-steps and the final state) and is judged by sim.measure / sim.verdict exactly as ``rsplan run``.
+Per-sample measurement is sim.execute's own (every-step extremes, samples every ``record_every``
+steps and the final state: sim.execute.step_extremes and sampled_result), judged by sim.measure / sim.verdict exactly as ``rsplan run``.
 """
 from __future__ import annotations
 
@@ -27,12 +27,12 @@ import math
 
 import numpy as np
 
-from rsplan.rotation import tilt_of, yaw_of
 from rsplan.sweep_spec import SweepSpec, draws
 
 from .control import control_table, set_gains
-from .execute import DEFAULT_SAMPLE_INTERVAL_S, executed_start, perturbed_plant, start_state
-from .measure import measure, unwrap_near
+from .execute import (DEFAULT_SAMPLE_INTERVAL_S, executed_start, perturbed_plant, sampled_result, start_state,
+                      step_extremes)
+from .measure import measure
 from .plant import Plant, build_plant
 from .result import SimResult
 from .verdict import judge
@@ -149,56 +149,14 @@ class Campaign:
         return sample_result(self.plan, plant, states, sens, com0, self.dt, self.every)
 
 
-def _step_max(plant: Plant, states, sens, com0, dt, psi_start: float = 0.0) -> dict:
-    """Maxima over every physics step, (value, t_s), as sim.execute keeps them."""
-    sl, m = plant.sensors, plant.model
-    t = np.arange(len(states)) * dt
-
-    def best(values):
-        i = int(np.argmax(values))
-        return float(values[i]), float(t[i])
-
-    def each(values):
-        i = np.argmax(values, axis=0)
-        return np.asarray(values[i, np.arange(values.shape[1])], float), np.asarray(t[i], float)
-
-    out = {"linear_momentum_max": best(np.linalg.norm(sens[:, sl["linvel"]], axis=1) * plant.total_mass),
-           "angular_momentum_max": best(np.linalg.norm(sens[:, sl["angmom"]], axis=1)),
-           "com_drift_max": best(np.linalg.norm(sens[:, sl["com"]] - com0, axis=1)),
-           "tilt_max": best(np.abs(tilt_of(sens[:, sl["body_quat"][0]])))}
-    yaw = unwrap_near(yaw_of(sens[:, sl["body_quat"][0]]), float(psi_start))
-    out["base_attitude_max"], out["base_attitude_min_neg"] = best(yaw), best(-yaw)
-    if plant.chain.joint_ranges is not None:
-        r = np.asarray(plant.chain.joint_ranges, float)
-        th = states[:, 1 + plant.joint_qpos]
-        out["joint_limit_intrusion_max"] = best(np.max(np.maximum(r[:, 0] - th, th - r[:, 1]), axis=1))
-    out["joint_rate_max"] = each(np.abs(states[:, 1 + m.nq + plant.joint_dof]))
-    out["joint_torque_max"] = each(np.abs(sens[:, sl["torque"]]))
-    return out
-
-
 def sample_result(plan, plant: Plant, states, sens, com0, dt: float, every: int) -> SimResult:
     """A SimResult from every step's state and sensors (``states``, ``sens``: (nsteps + 1, .)),
-    kept every ``every`` steps and at the end, as sim.execute keeps them."""
-    m, task, traj, sl = plant.model, plan.task, plan.trajectory, plant.sensors
+    kept every ``every`` steps and at the end, as sim.execute keeps them (its
+    :func:`sim.execute.sampled_result` and :func:`sim.execute.step_extremes`)."""
+    task = plan.task
     nsteps = len(states) - 1
     steps = np.arange(nsteps + 1)
     keep = (steps % every == 0) | (steps == nsteps)
-    pre, s, t = states[keep], sens[keep], steps[keep] * dt
-    qpos, qvel = pre[:, 1:1 + m.nq], pre[:, 1 + m.nq:1 + m.nq + m.nv]
-    tref = np.minimum(t, float(traj.duration_s))
-    theta_ref, theta_dot_ref, psi0_pred = traj.evaluate(tref)
-    ee_ref = traj.desired_pose(tref)
-    com, base_q, site = s[:, sl["com"]], s[:, sl["body_quat"][0]], s[:, sl["ee_pos"]]
-    ee = np.column_stack([site[:, :2] - com[:, :2], unwrap_near(yaw_of(s[:, sl["ee_quat"]]), float(ee_ref[0, 2]))])
-    return SimResult(
-        t=t, base_attitude=unwrap_near(yaw_of(base_q), float(task.start_base_attitude)), base_tilt=tilt_of(base_q),
-        linear_momentum=s[:, sl["linvel"]] * plant.total_mass, angular_momentum=s[:, sl["angmom"]].copy(),
-        com=com.copy(), theta=qpos[:, plant.joint_qpos].copy(), theta_dot=qvel[:, plant.joint_dof].copy(),
-        theta_ref=theta_ref, theta_dot_ref=theta_dot_ref, torque=s[:, sl["torque"]].copy(), ee_pose=ee,
-        ee_ref=ee_ref, psi0_pred=psi0_pred,
-        body_pos=np.stack([s[:, x] for x in sl["body_pos"]], axis=1),
-        body_quat=np.stack([s[:, x] for x in sl["body_quat"]], axis=1),
-        site_pos=site.copy(), integrator=task.sim.integrator, timestep_s=dt, steps=nsteps, wall_s=0.0,
-        model_path=str(plant.path), body_names=plant.chain.body_names, record_every=every,
-        step_max=_step_max(plant, states, sens, com0, dt, float(task.start_base_attitude)))
+    return sampled_result(plan, plant, states[keep], sens[keep], steps[keep] * dt, integrator=task.sim.integrator,
+                          timestep_s=dt, steps=nsteps, model_path=str(plant.path), record_every=every,
+                          step_max=step_extremes(plant, com0, states, sens, dt, float(task.start_base_attitude)))
