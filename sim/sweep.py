@@ -1,4 +1,5 @@
-"""``rsplan sweep [TASK] [--samples N] [--seed S] [--workers K] [--out DIR]``: a Monte Carlo campaign.
+"""``rsplan sweep [TASK] [--samples N] [--seed S] [--workers K] [--backend local|ray] [--address ADDR]
+[--out DIR] [--resume]``: a Monte Carlo campaign.
 
 1. The task's ``[sweep]`` table (rsplan.sweep_spec; ``--samples`` and ``--seed`` override it),
    checked against the model before any work (unknown bodies, laws that can make a mass
@@ -6,9 +7,11 @@
 2. The plan, once, on the nominal model; the controller, once, on the nominal plant: what the
    robot knows (sim.sweep_batch).
 3. The samples in batches, each batch one ``mujoco.rollout`` call over one perturbed MjModel per
-   sample on ``--workers`` threads (default: every core). Sample i's draws come from its own
-   seed (rsplan.sweep_spec.SweepSpec.rng), and nothing of a sample depends on another one, so the
-   same seed gives the same figures, bit for bit, whatever the worker count.
+   sample on ``--workers`` threads (default: every core); with ``--backend ray``, chunks of
+   samples as Ray tasks on a local cluster of ``--workers`` CPUs or on the cluster at
+   ``--address`` (sim.sweep_ray). Sample i's draws come from its own seed
+   (rsplan.sweep_spec.SweepSpec.rng), and nothing of a sample depends on another one, so the
+   same seed gives the same figures, bit for bit, whatever the backend and the worker count.
 4. Each batch's samples are appended to the JSON lines as it finishes; only the worst sample so
    far is kept in memory. Progress on stderr: ``  sweep: 40/200 samples, 3.1 samples/s, about
    52 s left``.
@@ -39,7 +42,12 @@ def build(subparsers):
                                            "example with an empty [sweep]")
     p.add_argument("--samples", type=int, help="number of samples (overrides [sweep] samples)")
     p.add_argument("--seed", type=int, help="seed of the draws (overrides [sweep] seed)")
-    p.add_argument("--workers", type=int, default=None, help="threads of mujoco.rollout (default: every core)")
+    p.add_argument("--workers", type=int, default=None, help="threads of mujoco.rollout, or Ray CPUs with --backend "
+                                                            "ray (default: every core; a cluster's CPUs with --address)")
+    p.add_argument("--backend", choices=("local", "ray"), default=None,
+                   help="local: threads of this process (default); ray: Ray tasks (needs rsplan[ray])")
+    p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
+                                     "--backend ray; without it --backend ray starts a local cluster")
     p.add_argument("--out", default="logs", help="output folder (default logs/)")
     p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
                                                          "(interrupted or crashed): same figures as one run")
@@ -109,12 +117,26 @@ def _points(campaign, o, stride: int) -> np.ndarray:
     return thin(np.degrees(o.base_attitude_rad), stride)
 
 
-def _stream(campaign, spec, partial, overlay, tally: Tally, progress) -> None:
+class LocalRunner:
+    """The local backend: ``batches(indices)`` yields the outcomes of ``campaign.batch`` samples at
+    a time, each batch one ``mujoco.rollout`` call on the campaign's threads (sim.sweep_ray's
+    RayRunner yields Ray tasks' chunks the same way)."""
+
+    def __init__(self, campaign):
+        self.campaign = campaign
+
+    def batches(self, indices):
+        indices, size = list(indices), self.campaign.batch
+        for k in range(0, len(indices), size):
+            yield self.campaign.run(indices[k:k + size])
+
+
+def _stream(runner, campaign, spec, partial, overlay, tally: Tally, progress) -> None:
     """Run the samples from ``tally.done`` on, appending each batch to ``partial`` as it ends."""
     from .sweep_rrd import OVERLAY_SAMPLES
 
-    for start in range(tally.done, spec.samples, campaign.batch):
-        for o in campaign.run(list(range(start, min(spec.samples, start + campaign.batch)))):
+    for outcomes in runner.batches(range(tally.done, spec.samples)):
+        for o in outcomes:
             figs = figures_of(o.figures)
             row = _points(campaign, o, overlay.stride) if o.index < OVERLAY_SAMPLES else None
             partial.write(o, figs, row)
@@ -125,7 +147,7 @@ def _stream(campaign, spec, partial, overlay, tally: Tally, progress) -> None:
         progress(tally.done)
 
 
-def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0) -> dict:
+def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0, backend="local") -> dict:
     """The ``.sweep.json`` report. ``workers``, ``wall_s``, ``samples_per_s`` (of this process's
     samples), ``resumed_from`` and ``files`` are of the run; the rest is of the samples alone."""
     lo, hi = wilson(tally.passed, spec.samples)
@@ -133,7 +155,7 @@ def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0) -> dict:
     worst, ran = tally.worst, spec.samples - resumed_from
     return {
         "task": task.name, "source": task.source, "samples": spec.samples, "seed": spec.seed,
-        "workers": workers, "passed": tally.passed, "diverged": tally.diverged, "pass_rate": rate,
+        "backend": backend, "workers": workers, "passed": tally.passed, "diverged": tally.diverged, "pass_rate": rate,
         "pass_rate_wilson95": [lo, hi], "require_pass_rate": spec.require_pass_rate,
         "verdict": "pass" if rate >= spec.require_pass_rate else "fail",
         "perturb": [{"key": p.key, "body": p.body, "law": p.law.kind, "params": list(p.law.params)}
@@ -146,7 +168,7 @@ def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0) -> dict:
     }
 
 
-RUN_KEYS = ("workers", "wall_s", "samples_per_s", "resumed_from", "files")  # of the run, not of the samples
+RUN_KEYS = ("backend", "workers", "wall_s", "samples_per_s", "resumed_from", "files")  # of the run, not of the samples
 
 
 def _open(task, campaign, files, spec, resume: bool):
@@ -172,18 +194,31 @@ def _open(task, campaign, files, spec, resume: bool):
     return partial, overlay, tally
 
 
-def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=None, resume=False) -> dict:
+def _backend(backend, address) -> str:
+    if address is not None and backend == "local":
+        raise TaskError("--address names a Ray cluster: it needs --backend ray (or no --backend)")
+    return "ray" if address is not None else (backend or "local")
+
+
+def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=None, resume=False,
+              backend=None, address=None) -> dict:
     """Plan ``task`` once and execute its sweep (``resume``: continue the unfinished one in
-    ``out_dir``, sim.sweep_resume); write the files and return the summary (with ``files``) or,
-    for a task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
+    ``out_dir``, sim.sweep_resume) on ``backend`` ("local" threads, or "ray": a local Ray cluster,
+    or the one at ``address``); write the files and return the summary (with ``files``) or, for a
+    task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
     from rsplan.planner import plan
 
-    from .sweep_batch import Campaign
-
     spec = _spec(task, samples, seed)
-    workers = int(workers) if workers else (os.cpu_count() or 1)
-    if workers < 1:
-        raise TaskError(f"--workers: expected a positive number of threads, got {workers}")
+    backend = _backend(backend, address)
+    if workers is not None and int(workers) < 1:
+        raise TaskError(f"--workers: expected a positive number of {'threads' if backend == 'local' else 'CPUs'}, "
+                        f"got {workers}")
+    if backend == "ray":
+        from . import sweep_ray
+
+        sweep_ray._require()  # before the plan: a missing Ray is bad input, said at once
+        if address is not None:
+            sweep_ray.probe(address)
     files = SweepFiles(out_dir, task.name)
     files.check()
     if resume:  # before the plan: a wrong --resume is bad input, said at once
@@ -195,15 +230,29 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
     p = plan(task, progress=progress)
     if not p.realizable or p.trajectory is None:
         return {"verdict": "unrealizable", "reason": p.reason}
+    if backend == "local":
+        return _run(task, p, spec, files, int(workers) if workers else (os.cpu_count() or 1), say, resume,
+                    lambda campaign: LocalRunner(campaign), "local")
+    from .sweep_ray import RayRunner, cluster
+
+    say("ray: connecting to " + address if address is not None else "ray: starting a local cluster")
+    with cluster(address, workers) as cpus:
+        return _run(task, p, spec, files, cpus, say, resume, lambda campaign: RayRunner(campaign, cpus), "ray")
+
+
+def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backend: str) -> dict:
+    """The campaign of plan ``p`` on ``runner_of(campaign)``'s backend, its files and its summary."""
+    from .sweep_batch import Campaign
+
     t0 = time.perf_counter()
-    campaign = Campaign(p, spec, workers)
+    campaign = Campaign(p, spec, workers if backend == "local" else 1)
     check_against_model(spec, campaign.plant.model, campaign.plant.n)
     partial, overlay, tally = _open(task, campaign, files, spec, resume)
     start = tally.done
     try:
-        _stream(campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
+        _stream(runner_of(campaign), campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
         partial.close()
-        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start)
+        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend)
         _finish(files, dataclasses.replace(task, sweep=spec), campaign, tally, overlay, report)
         partial.remove_side_files()
         return report
@@ -253,7 +302,7 @@ def cmd_sweep(args) -> int:
     status = args.status
     try:
         report = run_sweep(task, args.out, samples=args.samples, seed=args.seed, workers=args.workers,
-                           progress=status, resume=args.resume)
+                           progress=status, resume=args.resume, backend=args.backend, address=args.address)
     finally:
         status.close()
     if report["verdict"] == "unrealizable":

@@ -91,6 +91,17 @@ class Campaign:
         steps = np.arange(self.nsteps + 1)
         self.t_s = steps[(steps % self.every == 0) | (steps == self.nsteps)] * self.dt  # the recorded times
 
+    def __getstate__(self):
+        """Pickled for another process (sim.sweep_ray): everything but the MjData, which are per
+        thread; an unpickled campaign runs on one thread (the Ray backend's one task per CPU)."""
+        return {k: v for k, v in self.__dict__.items() if k != "datas"}
+
+    def __setstate__(self, state):
+        import mujoco
+
+        self.__dict__.update(state)
+        self.datas = [mujoco.MjData(self.plant.model)]
+
     def sample_plant(self, index: int) -> tuple[Plant, dict]:
         """Sample ``index``'s plant and its drawn values."""
         values = draws(self.spec, index, self.plant.n)
