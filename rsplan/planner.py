@@ -68,7 +68,7 @@ class Plan:
       spaces: the rasterized MRS, GRS and PGRS, or None when not computed.
       waypoints: (k, 3) corners of the path, or None.
       trajectory: the integrated trajectory, or None.
-      timings_s: wall time of each stage.
+      timings_s: wall time of each stage (but those in stages_reused, taken from a SharedStages).
       search_expanded: cells (and attitude-search states) expanded over all legs.
       cross_check: CRS at the start attitude three ways (rsplan.crosscheck), or None.
       eq41: the a5 search of Eq. 41 on the paper planner's path, when it leaves the range.
@@ -97,6 +97,7 @@ class Plan:
     waypoints: np.ndarray | None = None
     trajectory: Trajectory | None = None
     timings_s: dict = field(default_factory=dict)
+    stages_reused: tuple = ()
     search_expanded: int = 0
     detail: str = ""
     cross_check: CrossCheck | None = None
@@ -122,6 +123,61 @@ class _Clock:
         now = time.perf_counter()
         self.times[name] = self.times.get(name, 0.0) + (now - self._t)
         self._t = now
+
+
+class SharedStages:
+    """The stages every planner of one task computes alike (model, ranges, spaces, cross-checks,
+    constraints and limits, the shortest PGRS path, its timing and integration), kept by the
+    first :func:`plan` of the task and reused by the next ones (rsplan verify plans a task with
+    each planner it has expectations for, in turn). Only tasks that differ in ``planner`` alone,
+    field by field the same objects (``dataclasses.replace(task, planner=...)``), may share one:
+    another task is refused (ValueError), so that a stage cannot leak from one task to another.
+
+    ``reused`` names the stages the last plan took from here; its ``timings_s`` then hold only
+    what it computed itself."""
+
+    def __init__(self):
+        self.task = None
+        self.values: dict = {}
+        self.reused: list[str] = []
+
+    def bind(self, task: Task) -> "SharedStages":
+        import dataclasses
+
+        if self.task is None:
+            self.task = task
+        elif any(getattr(task, f.name) is not getattr(self.task, f.name)
+                 for f in dataclasses.fields(task) if f.name != "planner"):
+            raise ValueError(f"SharedStages: {task.source} is not the task these stages were computed for "
+                             f"({self.task.source}), or not the same objects but its planner")
+        self.reused = []
+        return self
+
+    def get(self, name: str, compute):
+        if name in self.values:
+            self.reused.append(name)
+            return self.values[name]
+        value = compute()
+        self.values[name] = value
+        return value
+
+
+class _Keyed:
+    """``memo``'s entries under a key that includes the plan's options (spaces, cross-checks)."""
+
+    def __init__(self, memo, opts):
+        self.memo, self.opts = memo, opts
+
+    def get(self, name, compute):
+        return self.memo.get((name, self.opts), compute)
+
+
+class _NoSharing:
+    reused: list = []
+
+    @staticmethod
+    def get(name, compute):
+        return compute()
 
 
 # --- stage 1: model ------------------------------------------------------------------------------
@@ -355,7 +411,25 @@ def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> L
     return LimitsReport(ranges_of(kin), kin.kind.limits_rule(kin.n), membership)
 
 
-def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | None, Eq41Search | None]:
+def _shortest(task, kin, an, ends, sp, limits, clock) -> tuple:
+    """Stages 4-6, alike for every planner: (the domain, the shortest PGRS route, its timing and
+    integration); the route and the timing are None where the stage before refuses."""
+    attitudes = sp.practical_attitudes if sp is not None else task.grid.base_attitudes(*ends.practical)
+    pgrs = sp.pgrs if sp is not None else spaces(task.grid, an, ends.practical).pgrs
+    dom = domain_stage(task, kin, an, ends.stops, ends.practical, pgrs, attitudes, limits, clock)
+    if dom.refusal is not None:
+        return dom, None, None
+    route = paper_route(task.grid, dom.free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
+    if route.waypoints is None:
+        return dom, route, None
+    _check_samples(task, len(route.waypoints) - 1)
+    timed = timing_stage(task, kin, route.waypoints)
+    clock.lap("integration")
+    return dom, route, timed
+
+
+def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[Outcome, Domain | None,
+                                                                                  Eq41Search | None]:
     """Stages 4-7, from the ranges to the outcome, every candidate path timed by the quintic (the
     base attitude along a path, Eq. 53, does not depend on its timing: :func:`law_stage`)."""
     if ends.refusal is not None:
@@ -370,17 +444,11 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
         held = hold_stage(task, kin, ends.practical, ends.stops[0])
         clock.lap("hold")
         return held, None, None
-    attitudes = sp.practical_attitudes if sp is not None else task.grid.base_attitudes(*ends.practical)
-    pgrs = sp.pgrs if sp is not None else spaces(task.grid, an, ends.practical).pgrs
-    dom = domain_stage(task, kin, an, ends.stops, ends.practical, pgrs, attitudes, limits, clock)
+    dom, route, timed = shared.get("path", lambda: _shortest(task, kin, an, ends, sp, limits, clock))
     if dom.refusal is not None:
         return dom.refusal, dom, None
-    route = paper_route(task.grid, dom.free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
     if route.waypoints is None:
         return refused(REASON_NO_PATH, expanded=route.expanded), dom, None
-    _check_samples(task, len(route.waypoints) - 1)
-    timed = timing_stage(task, kin, route.waypoints)
-    clock.lap("integration")
     if task.planner == "attitude":
         return attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock), dom, None
     eq41 = None
@@ -393,28 +461,39 @@ def _decide(task, kin, an, ends, sp, limits, clock) -> tuple[Outcome, Domain | N
     return paper_decision(task, timed, route.waypoints, route.expanded), dom, eq41
 
 
-def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None) -> Plan:
+def _model_stage(task: Task):
+    chain, robot = load_task_model(task)
+    kin = make_kinematics(chain, redundancy=task.timing.redundancy, avoid_limits=task.timing.avoid_joint_limits)
+    tlimits = joint_limits(robot, chain, task.timing, task.source, required=task.timing.law == "limits")
+    return chain, robot, kin, annulus(kin), tlimits
+
+
+def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None,
+         shared: SharedStages | None = None) -> Plan:
     """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55): the stages of the module docstring.
 
     ``progress``, when given, is called as ``progress(description)`` when a stage starts, and by
-    the attitude-aware search as ``progress(description, fraction)`` (states expanded / budget)."""
+    the attitude-aware search as ``progress(description, fraction)`` (states expanded / budget).
+    ``shared``: the planner-independent stages of this task's earlier plans (:class:`SharedStages`),
+    reused instead of computed again; the plan is the same, only its ``timings_s`` lose them."""
     say = progress or (lambda description, fraction=None: None)
+    memo = _NoSharing if shared is None else shared.bind(task)
+    opts = (bool(compute_spaces), bool(with_cross_check))
     clock = _Clock(progress)
     say(f"planning: reading the model {task.model_path.name}")
-    chain, robot = load_task_model(task)
-    kin = make_kinematics(chain, redundancy=task.timing.redundancy, avoid_limits=task.timing.avoid_joint_limits)
-    an = annulus(kin)
-    tlimits = joint_limits(robot, chain, task.timing, task.source, required=task.timing.law == "limits")
+    chain, robot, kin, an, tlimits = memo.get("model", lambda: _model_stage(task))
     clock.lap("model")
-    ends = ranges_stage(task, kin, an)
+    ends = memo.get("ranges", lambda: ranges_stage(task, kin, an))
     clock.lap("ranges")
     say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")
-    sp = spaces(task.grid, an, ends.practical) if compute_spaces else None
+    sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
     clock.lap("spaces")
     say("planning: cross-checks (CRS three ways, joint limits)")
-    xc = cross_check(task.grid, kin, an, task.start_base_attitude) if with_cross_check else None
+    xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
+                  if with_cross_check else None)
     clock.lap("cross_check")
-    limits = _limits_record(kin, task.grid, an, task.start_base_attitude, with_cross_check)
+    limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
+                                                               with_cross_check))
     if limits is not None and with_cross_check:
         clock.lap("cross_check")
     if task.planner == "hold" or task.goal_base_attitude is not None:
@@ -422,7 +501,8 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     else:
         say("planning: constraints, the shortest PGRS path, its timing and integration"
             + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))
-    outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock)
+    outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock,
+                                 _Keyed(memo, opts))
     if task.timing.law == "limits" and outcome.trajectory is not None:
         say("planning: timing the path by the joint limits (TOPP-RA)")
     outcome = law_stage(task, kin, outcome, tlimits)
@@ -435,7 +515,9 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     return Plan(task=task, kin=kin, realizable=outcome.realizable, reason=outcome.reason, detail=outcome.detail,
                 start_pose=ends.stops[0], goal_pose=ends.stops[-1], start_ranges=ends.start_ranges,
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
-                trajectory=outcome.trajectory, timings_s=dict(clock.times), search_expanded=outcome.expanded,
+                trajectory=outcome.trajectory, timings_s=dict(clock.times),
+                stages_reused=tuple(str(k if isinstance(k, str) else k[0]) for k in memo.reused),
+                search_expanded=outcome.expanded,
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
                 hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution)

@@ -195,4 +195,5 @@ def plan_report(p: Plan) -> dict:
     out["distribution"] = None if p.distribution is None else p.distribution.report()
     out["timing"] = timing_block(p)
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
+    out["stages_reused"] = list(p.stages_reused)  # taken from the task's earlier plan (rsplan verify), not timed
     return out

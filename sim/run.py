@@ -90,7 +90,7 @@ def sim_block(result) -> dict:
 
 
 def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, progress=None,
-             echo=None) -> dict:
+             echo=None, shared=None) -> dict:
     """Plan, simulate, judge and (optionally) record ``task`` with its own planner or
     ``planner``; write ``out_dir/<run_name>.json`` (and ``.mcap``, ``.rrd``) and return its report.
 
@@ -101,7 +101,8 @@ def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, 
     holds what physics measured. The output folder is checked before any work; the report and
     the recordings are committed as one set (sim.files.RunFiles), and a run that stops for any
     reason leaves the previous set as it was. When recording, the Rerun writer process starts
-    first so that its imports overlap planning and simulation.
+    first so that its imports overlap planning and simulation. ``shared``: an
+    rsplan.planner.SharedStages of this task's runs with other planners (rsplan verify).
     """
     files = RunFiles(out_dir, run_name(task, planner))
     if planner is not None:
@@ -109,7 +110,7 @@ def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, 
     files.check()
     worker = _start_rrd_worker() if record else None
     try:
-        report, p, result = _plan_and_simulate(task, progress=progress, echo=echo)
+        report, p, result = _plan_and_simulate(task, progress=progress, echo=echo, shared=shared)
         if result is not None and record:
             from .record import write_recordings
 
@@ -141,7 +142,7 @@ def _start_rrd_worker():
         return None
 
 
-def _plan_and_simulate(task, *, progress, echo):
+def _plan_and_simulate(task, *, progress, echo, shared=None):
     """(report, plan, SimResult or None): the plan report with the measured blocks."""
     # The CLI has imported these already (sim.cli: in one piece, so that a Ctrl-C cannot cut
     # one in the middle); for a library caller they load here.
@@ -151,7 +152,7 @@ def _plan_and_simulate(task, *, progress, echo):
     from .execute import simulate
     from .measure import measure
 
-    p = plan(task, progress=progress)
+    p = plan(task, progress=progress, shared=shared)
     report = plan_report(p)
     report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
     if echo is not None:

@@ -102,7 +102,7 @@ def _error_row(task: str, planner: str, message: str) -> dict:
             "planning_s": 0.0, "problems": [message], "path": None, "report": None}
 
 
-def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
+def _row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> dict:
     """Run one task with one planner; its row (an error row when the run cannot be made). Keys:
     task (file name), planner, expected, verdict, reason, predicted_peak_deg, measured_peak_deg
     (peak |Psi0|, deg), path_length_m, segments, planning_s (the planner's wall time, s),
@@ -113,7 +113,7 @@ def _row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
     from .run import run_name, run_task
 
     try:
-        report = run_task(task, out_dir, planner=planner, record=False)
+        report = run_task(task, out_dir, planner=planner, record=False, shared=shared)
     except RsplanError as exc:
         return _error_row(path.name, planner, " ".join(str(exc).split()))
     segs = (report.get("path") or {}).get("segments") or []
@@ -151,33 +151,65 @@ def _worker_start():
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent owns Ctrl-C and stops the pool
 
 
+def _task_rows(path: Path, task, runs, out_dir) -> list[dict]:
+    """The rows of one task's runs (``runs``: (planner, suffix) pairs), one after another in one
+    process, sharing the stages every planner computes alike (rsplan.planner.SharedStages)."""
+    from rsplan.planner import SharedStages
+
+    shared = SharedStages()
+    return [_row(path, task, planner, suffix, out_dir, shared) for planner, suffix in runs]
+
+
+def _groups(jobs) -> list:
+    """The jobs by task, in the suite's order: (path, task, [(planner, suffix), ...]) for runs, or
+    (path, task, error row) for a task that checks nothing."""
+    groups, at = [], {}
+    for path, task, planner, suffix in jobs:
+        if isinstance(suffix, dict):
+            groups.append((path, task, suffix))
+        elif path in at:
+            groups[at[path]][2].append((planner, suffix))
+        else:
+            at[path] = len(groups)
+            groups.append((path, task, [(planner, suffix)]))
+    return groups
+
+
 def _rows(jobs, out_dir, workers: int):
-    """Each job's row, in the jobs' order, as soon as it and those before it are done: run here
-    with one worker, in a pool of processes with more (each run is independent: its own files,
-    its own MuJoCo model)."""
+    """Each job's row, in the jobs' order, as soon as it and those before it are done. A task's
+    runs go together (one after another, sharing their common stages); tasks run here with one
+    worker, in a pool of processes with more (each task is independent: its own files, its own
+    MuJoCo models). The largest tasks (most runs) start first, so that the pool's last minutes
+    are not one long task alone."""
+    groups = _groups(jobs)
     if workers <= 1:
-        for path, task, planner, suffix in jobs:
-            yield suffix if isinstance(suffix, dict) else _row(path, task, planner, suffix, out_dir)
+        for path, task, runs in groups:
+            yield from [runs] if isinstance(runs, dict) else _task_rows(path, task, runs, out_dir)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    jobs = list(jobs)  # (the suite's own errors are raised before any run)
     # Made here, once: the pool's runs would otherwise each make it and remove it again, racing.
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_worker_start) as pool:
-        futures = [None if isinstance(sx, dict) else pool.submit(_row, p, t, pl, sx, out_dir)
-                   for p, t, pl, sx in jobs]
+        order = sorted(range(len(groups)), key=lambda k: -len(groups[k][2]) if not isinstance(groups[k][2], dict)
+                       else 0)
+        futures = [None] * len(groups)
+        for k in order:
+            path, task, runs = groups[k]
+            if not isinstance(runs, dict):
+                futures[k] = pool.submit(_task_rows, path, task, runs, out_dir)
         try:
-            for (path, _, planner, suffix), fut in zip(jobs, futures):
+            for (path, _, runs), fut in zip(groups, futures):
                 if fut is None:
-                    yield suffix
+                    yield runs
                     continue
                 try:
-                    yield fut.result()
-                except Exception as exc:  # a worker that died: its row says so
-                    yield _error_row(path.name, planner, f"the run's process failed: {type(exc).__name__}: {exc}")
+                    yield from fut.result()
+                except Exception as exc:  # a worker that died: its rows say so
+                    for planner, _ in runs:
+                        yield _error_row(path.name, planner, f"the run's process failed: {type(exc).__name__}: {exc}")
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
