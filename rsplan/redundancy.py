@@ -144,7 +144,7 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *
     mode = kin.redundancy if mode is None else mode
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
-    if kin.kind.redundant and np.ndim(theta) == 1 and edge_kernel.available() and mode in edge_kernel.MODE_CODES:
+    if kin.kind.edge_kernel is not None and np.ndim(theta) == 1 and edge_kernel.available() and mode in edge_kernel.MODE_CODES:
         # One state (the exact integrators' right-hand side): the compiled kernel, ~1 ms -> ~10 us.
         td, pd, sigma = edge_kernel.joint_rates_one(
             np.ascontiguousarray(theta, dtype=float), float(psi0), np.ascontiguousarray(xi_dot, dtype=float),
