@@ -308,7 +308,7 @@ def paper_decision(task: Task, timed: Timed, waypoints, expanded: int) -> Outcom
 
 
 def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, ends: Ends, timed: Timed,
-                      waypoints, expanded: int, clock) -> Outcome:
+                      waypoints, expanded: int, clock, shared=_NoSharing) -> Outcome:
     """The attitude-aware planner: the shortest PGRS path when its predicted Psi0 stays inside
     the practical range (and it meets no singularity or margin), otherwise a rerouted path, and
     when none is found the reason that names what the shortest path broke."""
@@ -337,14 +337,15 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
         return refused(REASON_SIGMA_PATH, f"the shortest PGRS path: {_margin_detail(traj, sigma)}; no path found "
                                           f"that keeps sigma_min(J_g) >= {sigma:g} and the base inside {box}",
                        expanded=expanded)
-    return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock)
+    return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock, shared)
 
 
-def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock) -> Outcome:
+def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock, shared=_NoSharing) -> Outcome:
     """No grid path keeps the base: the hold planner (rsplan.hold_plan) is tried, and when it
     finds none either the reason says which searches failed (neither is a proof)."""
     # The hold planner joins the start to the goal; it passes no via pose, so with via poses it is not tried.
-    held = hold_stage(task, kin, ends.practical, ends.stops[0]) if task.hold_fallback and not task.via else None
+    held = (shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
+            if task.hold_fallback and not task.via else None)
     clock.lap("hold")
     if held is not None and held.realizable:
         return dataclasses.replace(held, expanded=expanded, detail=f"no grid path keeps the base inside {box}; "
@@ -441,7 +442,7 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[
         if task.via:
             raise TaskError(f"{task.source}: path.via: the hold planner joins the start to the goal in joint space "
                             "and passes no via pose (a goal base attitude is planned by it)")
-        held = hold_stage(task, kin, ends.practical, ends.stops[0])
+        held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
         clock.lap("hold")
         return held, None, None
     dom, route, timed = shared.get("path", lambda: _shortest(task, kin, an, ends, sp, limits, clock))
@@ -450,7 +451,8 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[
     if route.waypoints is None:
         return refused(REASON_NO_PATH, expanded=route.expanded), dom, None
     if task.planner == "attitude":
-        return attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock), dom, None
+        return (attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock, shared),
+                dom, None)
     eq41 = None
     if timed.trajectory is not None and not timed.trajectory.inside(ends.practical):
         # Eq. 41: the paper's lever, a5, on the path this planner returns; it cannot move the

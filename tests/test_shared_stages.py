@@ -22,20 +22,24 @@ def _untimed(p) -> str:
     return json.dumps(r, sort_keys=True, default=str)
 
 
-def test_shared_plans_are_the_plans_made_alone():
-    # tight_limit: the paper planner's shortest path leaves the limit, the attitude-aware one
-    # reroutes on the same domain; the hold planner is planned from the same ranges.
-    task = load_task(ROOT / "tasks" / "tight_limit.toml")
+@pytest.mark.parametrize("name, order, reused", [
+    # the paper planner's shortest path leaves the limit; the attitude-aware one reroutes on the
+    # same domain
+    ("tight_limit", ("paper", "attitude"), {"model", "ranges", "spaces", "cross_check", "path"}),
+    # no grid path keeps the base: the attitude-aware planner falls back to the hold planner, whose
+    # own run then takes that stage too
+    ("paper_3dof_hold", ("attitude", "hold"), {"model", "ranges", "spaces", "cross_check", "hold"}),
+])
+def test_shared_plans_are_the_plans_made_alone(name, order, reused):
+    task = load_task(ROOT / "tasks" / f"{name}.toml")
     shared = SharedStages()
-    order = ("paper", "attitude", "hold")
     together = [plan(dataclasses.replace(task, planner=pl), shared=shared) for pl in order]
     alone = [plan(dataclasses.replace(task, planner=pl)) for pl in order]
     for a, b in zip(together, alone):
         assert _untimed(a) == _untimed(b)
     assert together[0].stages_reused == () and alone[1].stages_reused == ()
-    assert {"model", "ranges", "spaces", "cross_check", "path"} <= set(together[1].stages_reused)
-    assert "spaces" not in together[1].timings_s or together[1].timings_s["spaces"] < alone[1].timings_s["spaces"]
-    assert together[1].timings_s.get("attitude_search") is not None  # computed, not shared
+    assert reused <= set(together[1].stages_reused), together[1].stages_reused
+    assert together[1].timings_s["spaces"] < alone[1].timings_s["spaces"]
 
 
 def test_another_task_cannot_use_them():
