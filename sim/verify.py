@@ -37,8 +37,13 @@ def build(subparsers):
     p.add_argument("--markdown", help="also write the table as Markdown to this file")
     p.add_argument("--allow-no-expect", action="store_true",
                    help="run tasks without [expect] too, instead of counting them as failures")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                   help="processes that run the tasks (default: one per core)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes (or Ray CPUs) that run the tasks (default: one per core; a cluster's CPUs "
+                        "with --address)")
+    p.add_argument("--backend", choices=("local", "ray"), default=None,
+                   help="local: a pool of processes here (default); ray: Ray tasks, as rsplan sweep's (needs rsplan[ray])")
+    p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
+                                     "--backend ray; its nodes need the suite's task and model files at the same paths")
     p.set_defaults(func=cmd_verify, imports=("rsplan.planner", "rsplan.report", "sim.execute", "sim.measure"))
 
 
@@ -215,10 +220,63 @@ def _rows(jobs, out_dir, workers: int):
             raise
 
 
+def _shipped_rows(path: Path, task, runs) -> tuple[list[dict], dict]:
+    """One Ray task: :func:`_task_rows` into a folder of its own node, and the reports' texts, which
+    the driver writes into the suite's output folder (the node may be another machine)."""
+    import shutil
+    import tempfile
+
+    tmp = tempfile.mkdtemp(prefix="rsplan-verify-")
+    try:
+        rows = _task_rows(path, task, runs, tmp)
+        texts = {}
+        for r in rows:
+            if r.get("report") and Path(r["report"]).is_file():
+                texts[Path(r["report"]).name] = Path(r["report"]).read_text(encoding="utf-8")
+        return rows, texts
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _ray_rows(jobs, out_dir, cpus: int):
+    """:func:`_rows` on Ray (sim.sweep_ray's cluster): each task's runs one Ray task of one CPU,
+    the largest first; rows in the suite's order, the reports written here as they come."""
+    import ray
+
+    groups = _groups(jobs)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    remote = ray.remote(num_cpus=1, max_retries=0)(_shipped_rows)
+    refs = [None] * len(groups)
+    for k in sorted(range(len(groups)), key=lambda k: -len(groups[k][2]) if not isinstance(groups[k][2], dict)
+                    else 0):
+        path, task, runs = groups[k]
+        if not isinstance(runs, dict):
+            refs[k] = remote.remote(path, task, runs)
+    for (path, _, runs), ref in zip(groups, refs):
+        if ref is None:
+            yield runs
+            continue
+        try:
+            rows, texts = ray.get(ref)
+        except Exception as exc:  # a task that died: its rows say so
+            for planner, _ in runs:
+                yield _error_row(path.name, planner, f"the run's Ray task failed: {type(exc).__name__}: "
+                                                     f"{' '.join(str(exc).split())[:300]}")
+            continue
+        for name, text in texts.items():
+            _write_text_atomic(Path(out_dir) / name, text)
+        for r in rows:
+            if r.get("report"):
+                r["report"] = str(Path(out_dir) / Path(r["report"]).name)
+            yield r
+
+
 def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
-           workers: int = 1, progress=None) -> tuple[list[dict], bool]:
+           workers: int | None = 1, progress=None, backend: str = "local",
+           address: str | None = None) -> tuple[list[dict], bool]:
     """Run every task of ``folder`` with each planner it has expectations for, on ``workers``
-    processes; the rows, in the suite's order, and whether all are as expected. A task that
+    processes (``backend`` "ray": Ray tasks on a local cluster of ``workers`` CPUs or on the one at
+    ``address``, sim.sweep_ray); the rows, in the suite's order, and whether all are as expected. A task that
     cannot be run is a row with its error; a task with no expectation at all is a failure
     unless ``allow_no_expect`` (then it runs with its own planner and only has to run).
     ``progress(description)`` hears how many runs there are before they start."""
@@ -231,17 +289,33 @@ def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
     tasks, rows = _load_suite(files)
     jobs = _jobs(tasks, allow_no_expect)
     width = max([len("task")] + [len(p.name) for p in files])
-    if progress is not None:
-        runs = sum(not isinstance(j[3], dict) for j in jobs)
-        progress(f"verify: {runs} runs of {len(tasks)} tasks on {min(workers, max(runs, 1))} "
-                 f"worker{'s' if min(workers, max(runs, 1)) > 1 else ''}; a row comes when its run is done")
-        getattr(progress, "close", lambda: None)()  # the rows follow on stdout
-    echo(header(width))
-    for row in rows:
-        echo(format_row(row, width))
-    for row in _rows(jobs, out_dir, workers):
-        rows.append(row)
-        echo(format_row(row, width))
+    runs = sum(not isinstance(j[3], dict) for j in jobs)
+
+    def start(cpus: int, where: str = ""):
+        if progress is not None:
+            n = min(cpus, max(runs, 1))
+            progress(f"verify: {runs} runs of {len(tasks)} tasks on {n} worker{'s' if n > 1 else ''}{where}; "
+                     "a row comes when its task's runs are done")
+            getattr(progress, "close", lambda: None)()  # the rows follow on stdout
+        echo(header(width))
+        for row in rows[:]:
+            echo(format_row(row, width))
+
+    def collect(found):
+        for row in found:
+            rows.append(row)
+            echo(format_row(row, width))
+
+    if backend == "ray":
+        from .sweep_ray import cluster
+
+        with cluster(address, workers) as cpus:
+            start(cpus, " (Ray)")
+            collect(_ray_rows(jobs, out_dir, cpus))
+    else:
+        workers = int(workers) if workers else (os.cpu_count() or 1)
+        start(workers)
+        collect(_rows(jobs, out_dir, workers))
     return rows, not any(r["problems"] for r in rows)
 
 
@@ -306,10 +380,19 @@ def cmd_verify(args) -> int:
     check_folder(Path(args.out), "verify.json")
     if args.markdown:
         check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         raise RsplanError(f"--workers: expected at least 1, got {args.workers}")
+    if args.address is not None and args.backend == "local":
+        raise RsplanError("--address names a Ray cluster: it needs --backend ray (or no --backend)")
+    backend = "ray" if args.address is not None else (args.backend or "local")
+    if backend == "ray":
+        from . import sweep_ray
+
+        sweep_ray._require()
+        if args.address is not None:
+            sweep_ray.probe(args.address)
     rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect, workers=args.workers,
-                      progress=args.status)
+                      progress=args.status, backend=backend, address=args.address)
     out = Path(args.out) / "verify.json"
     from rsplan.jsonio import write_json_atomic
 

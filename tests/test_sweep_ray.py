@@ -101,8 +101,38 @@ def test_existing_cluster_by_address_gives_the_local_figures_bit_for_bit(local):
         assert report["backend"] == "ray" and report["workers"] == 2  # the cluster's CPUs
         assert _of_samples(report) == json.loads(json.dumps(_of_samples(ref)))
         _same_files(ref_dir, out)
+        _verify_on_the_cluster(ref_dir.parent, port, env)
     finally:
         subprocess.run([ray_bin, "stop", "--force"], capture_output=True, env=env, timeout=120)
+
+
+def _suite(folder: Path) -> Path:
+    """Two tasks of the suite, one with two planners and a simulation (1 s segments), one refused."""
+    folder.mkdir()
+    for name in ("paper_3dof", "goal_outside_mrs"):
+        text = (ROOT / "tasks" / f"{name}.toml").read_text().replace(
+            'model = "../mjcf/', f'model = "{ROOT}/mjcf/').replace("segment_duration_s = 20.0", "segment_duration_s = 1.0")
+        (folder / f"{name}.toml").write_text(text)
+    return folder
+
+
+def _verify_on_the_cluster(tmp: Path, port: int, env: dict):
+    """rsplan verify --address: the local pool's rows and reports, the reports written by the driver."""
+    suite = _suite(tmp / "suite")
+    outs = {}
+    for how, extra in (("local", []), ("ray", ["--address", f"127.0.0.1:{port}"])):
+        outs[how] = tmp / f"verify-{how}"
+        got = subprocess.run([sys.executable, "-m", "sim", "verify", str(suite), "--out", str(outs[how]), *extra],
+                             capture_output=True, text=True, env=env, timeout=300)
+        assert got.returncode == 0, got.stdout + got.stderr
+    rows = {h: json.loads((o / "verify.json").read_text())["rows"] for h, o in outs.items()}
+    assert len(rows["ray"]) == 4
+    for a, b in zip(rows["local"], rows["ray"]):
+        assert Path(b["report"]).parent == outs["ray"]
+        ra, rb = (json.loads(Path(r["report"]).read_text()) for r in (a, b))
+        assert ra["measured"] == rb["measured"] and ra["predicted"] == rb["predicted"]
+        a, b = ({k: v for k, v in r.items() if k not in ("planning_s", "report")} for r in (a, b))
+        assert a == b
 
 
 @pytest.mark.parametrize("args, words", [
@@ -130,3 +160,18 @@ def test_without_ray_installed_the_ray_backend_is_one_line(tmp_path, capsys, mon
     assert main(["sweep", str(_short(tmp_path)), "--backend", "ray", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Ray is not installed" in err[0], err
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--address", "127.0.0.1:{port}"], "no Ray cluster answers at 127.0.0.1:"),
+    (["--address", "127.0.0.1:1", "--backend", "local"], "needs --backend ray"),
+])
+def test_bad_verify_ray_input_is_one_line_exit_2(tmp_path, capsys, args, words):
+    _ray()
+    from sim.cli import main
+
+    args = [a.format(port=_free_port()) for a in args]
+    assert main(["verify", str(ROOT / "tasks"), "--out", str(tmp_path / "o"), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rsplan: error: ") and words in err[0], err
+    assert not (tmp_path / "o").exists()
