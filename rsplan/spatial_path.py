@@ -1,0 +1,223 @@
+"""Cartesian paths of a spatial chain at zero momentum: straight segments of the end-effector,
+timed by the quintic (Eq. 35-41), joint rates from the generalized Jacobian (Eq. 49-55 in 3-D),
+the base attitude integrated with them (issue 14, item 5: the path's timing and integration).
+
+Each segment moves the end-effector position on the straight line p(s) = p_a + s (p_b - p_a)
+and, when the orientation is held, its attitude by the slerp q(s) = exp(s u) q_a with
+u = log(q_b q_a^*) (constant in the inertial frame); s = sigma(t) is the quintic's progress
+(rsplan.timing.quintic over the segment's length, or its angle for a pure turn). The task rates
+are v = sigma_dot (p_b - p_a) and omega = sigma_dot u. The joint rates are (rsplan.spatial):
+
+- orientation held: theta_dot = J_g^+ [v; omega] (J_g^-1 for a 6-joint arm);
+- orientation ``None`` ("free"): theta_dot = J_p^+ v with J_p the position rows of J_g;
+- ``redundancy = "min_base_rotation"`` (7 joints with a held orientation, or any arm with a
+  free one): the minimum-norm rates corrected in the null space N = I - J^+ J so that the base
+  turns as little as the null space allows, theta_dot = theta_dot_0 - N (J_b N)^+ J_b theta_dot_0
+  (the reaction null space's least-squares form: J theta_dot is unchanged, |J_b theta_dot| is
+  the smallest over theta_dot_0 + range N);
+
+and the base attitude follows dq/dt = 1/2 [0, J_b theta_dot] q (wxyz, inertial frame).
+(theta, q) is integrated by DOP853 (rtol 1e-10); a smallest singular value of the used Jacobian
+below :data:`SINGULAR_SIGMA` stops it with rsplan.trajectory.SingularityError (a dynamic
+singularity, the Appendix after Eq. 55).
+
+:class:`SpatialTrajectory` has the interface sim's controller reads (``segments`` with ``t0``
+and ``profile``, ``duration_s``, ``theta``, ``evaluate``), so MuJoCo executes it as it executes
+a planar plan (sim.spatial_exec).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import rotation
+from .errors import PlanningError
+from .spatial import SpatialChain, frames, spatial_jacobians
+from .timing import Profile, quintic
+from .trajectory import SingularityError
+
+SINGULAR_SIGMA = 1e-6  # the smallest singular value below which the Jacobian counts as singular
+RTOL, ATOL = 1e-10, 1e-12
+MODES = ("pinv", "min_base_rotation")
+
+
+@dataclass(frozen=True)
+class SpatialSegment:
+    """One straight segment from ``p_a`` to ``p_b`` (m), attitude ``q_a`` -> ``q_b`` (wxyz) or
+    None when the orientation is free, timed by ``profile`` from ``t0``."""
+
+    t0: float
+    profile: Profile
+    p_a: np.ndarray
+    p_b: np.ndarray
+    q_a: np.ndarray | None
+    q_b: np.ndarray | None
+
+    @property
+    def axis(self) -> np.ndarray:
+        """u = log(q_b q_a^*), rad (zero when the orientation is free)."""
+        if self.q_a is None:
+            return np.zeros(3)
+        return rotation.log(rotation.mul(self.q_b, rotation.conj(self.q_a)))
+
+    def pose(self, t):
+        """(positions (k, 3), attitudes (k, 4) or None) at times ``t`` (k,)."""
+        s = self.profile.progress(np.asarray(t, dtype=float) - self.t0)
+        p = self.p_a + s[..., None] * (self.p_b - self.p_a)
+        if self.q_a is None:
+            return p, None
+        return p, rotation.mul(rotation.exp(s[..., None] * self.axis), self.q_a)
+
+    def rates(self, t):
+        """(v (..., 3), omega (..., 3)) at times ``t``."""
+        sd = self.profile.progress_rate(np.asarray(t, dtype=float) - self.t0)
+        return sd[..., None] * (self.p_b - self.p_a), sd[..., None] * self.axis
+
+
+def segments_through(points, quats, duration_s: float, interval_s: float) -> tuple[SpatialSegment, ...]:
+    """Segments through ``points`` (m, 3) with attitudes ``quats`` (m, 4) (None: free), each of
+    ``duration_s`` and timed by the quintic with a5 = 0 on the ``interval_s`` grid (Eq. 39)."""
+    points = np.asarray(points, dtype=float)
+    segs, t0 = [], 0.0
+    for i in range(len(points) - 1):
+        qa = None if quats is None else np.asarray(quats[i], dtype=float)
+        qb = None if quats is None else np.asarray(quats[i + 1], dtype=float)
+        d = float(np.linalg.norm(points[i + 1] - points[i]))
+        if d == 0.0 and qa is not None:
+            d = float(np.linalg.norm(rotation.log(rotation.mul(qb, rotation.conj(qa)))))
+        if d == 0.0:
+            raise PlanningError(f"segment {i + 1} has zero length and no turn")
+        segs.append(SpatialSegment(t0, quintic(d, duration_s, interval_s), points[i], points[i + 1], qa, qb))
+        t0 += duration_s
+    return tuple(segs)
+
+
+def _null_correct(J, Jb, td0):
+    """theta_dot_0 - N (J_b N)^+ J_b theta_dot_0, N = I - J^+ J."""
+    N = np.eye(J.shape[1]) - np.linalg.pinv(J) @ J
+    JbN = Jb @ N
+    return td0 - N @ (np.linalg.pinv(JbN, rcond=1e-9) @ (Jb @ td0))
+
+
+def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv"):
+    """(theta_dot (n,), base angular velocity (3,), sigma_min of the Jacobian used) at one state."""
+    if mode not in MODES:
+        raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
+    jac = spatial_jacobians(chain, theta, quat)
+    J = jac.Jg if held else jac.Jg[:3]
+    xd = np.concatenate([v, omega]) if held else np.asarray(v, dtype=float)
+    sigma = float(np.linalg.svd(J, compute_uv=False)[-1])
+    if J.shape[0] == J.shape[1]:
+        td = np.linalg.solve(J, xd) if sigma > 0 else np.full(chain.n, np.nan)
+    else:
+        td = np.linalg.pinv(J) @ xd
+        if mode == "min_base_rotation":
+            td = _null_correct(J, jac.Jb, td)
+    return td, jac.Jb @ td, sigma
+
+
+@dataclass(frozen=True)
+class SpatialTrajectory:
+    """The integrated path. ``t`` (k,) s on each segment's interval grid; ``theta`` (k, n) rad,
+    ``theta_dot`` (k, n), ``quat`` (k, 4) the base attitude, ``ee_pos`` (k, 3) the planned
+    end-effector position; ``solutions`` the dense output of each segment (theta, q)."""
+
+    chain: SpatialChain
+    segments: tuple
+    held: bool
+    mode: str
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    quat: np.ndarray
+    ee_pos: np.ndarray
+    solutions: tuple
+
+    @property
+    def duration_s(self) -> float:
+        s = self.segments[-1]
+        return float(s.t0 + s.profile.duration_s)
+
+    @property
+    def rotation_deg(self) -> np.ndarray:
+        """(k,) the base's rotation angle from its start attitude along the path, deg."""
+        return rotation_angle_deg(self.quat, self.quat[0])
+
+    def state(self, t):
+        """(theta (k, n), quat (k, 4)) at times ``t`` from the dense solutions."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        starts = np.array([s.t0 for s in self.segments])
+        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        theta, quat = np.empty((len(t), self.chain.n)), np.empty((len(t), 4))
+        for i, (seg, sol) in enumerate(zip(self.segments, self.solutions)):
+            sel = which == i
+            if np.any(sel):
+                y = sol(np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s)).T
+                theta[sel], quat[sel] = y[:, :-4], y[:, -4:] / np.linalg.norm(y[:, -4:], axis=1)[:, None]
+        return theta, quat
+
+    def evaluate(self, t):
+        """(theta, theta_dot, base rotation angle rad) at times ``t``: the interface of
+        rsplan.trajectory.Trajectory.evaluate that sim's controller reads."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        theta, quat = self.state(t)
+        starts = np.array([s.t0 for s in self.segments])
+        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        td = np.empty_like(theta)
+        for k in range(len(t)):
+            seg = self.segments[which[k]]
+            v, w = seg.rates(np.clip(t[k], seg.t0, seg.t0 + seg.profile.duration_s))
+            td[k] = joint_rates(self.chain, theta[k], quat[k], v, w, held=self.held, mode=self.mode)[0]
+        return theta, td, np.radians(rotation_angle_deg(quat, self.quat[0]))
+
+
+def rotation_angle_deg(q, q_ref) -> np.ndarray:
+    """The angle of the rotation from ``q_ref`` to ``q`` ((..., 4) wxyz), deg in [0, 180]."""
+    return np.degrees(np.linalg.norm(rotation.log(rotation.mul(q, rotation.conj(q_ref))), axis=-1))
+
+
+def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *, mode: str = "pinv",
+              rtol: float = RTOL, atol: float = ATOL) -> SpatialTrajectory:
+    """Integrate (theta, base attitude) along ``segments`` from (``theta0``, ``quat0``)."""
+    held = segments[0].q_a is not None
+    n = chain.n
+    y = np.concatenate([np.asarray(theta0, dtype=float), np.asarray(quat0, dtype=float)])
+    ts, ys, sols = [], [], []
+    for idx, seg in enumerate(segments):
+        te = seg.profile.duration_s
+
+        def rhs(t, yy, seg=seg):
+            q = yy[n:] / np.linalg.norm(yy[n:])
+            v, w = seg.rates(t)
+            td, w0, sigma = joint_rates(chain, yy[:n], q, v, w, held=held, mode=mode)
+            if not sigma > SINGULAR_SIGMA:
+                raise SingularityError(float(t), sigma)
+            return np.concatenate([td, 0.5 * rotation.mul(np.concatenate([[0.0], w0]), q)])
+
+        sol = solve_ivp(rhs, (seg.t0, seg.t0 + te), y, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+        if not sol.success:
+            raise PlanningError(f"integration of segment {idx + 1} failed: {sol.message}")
+        steps = int(round(te / interval_s))
+        tt = seg.t0 + np.linspace(0.0, te, steps + 1)
+        if idx > 0:
+            tt = tt[1:]
+        ts.append(tt)
+        ys.append(sol.sol(tt).T)
+        sols.append(sol.sol)
+        y = sol.y[:, -1].copy()
+        y[n:] /= np.linalg.norm(y[n:])
+    t = np.concatenate(ts)
+    Y = np.concatenate(ys)
+    theta, quat = Y[:, :n], Y[:, n:] / np.linalg.norm(Y[:, n:], axis=1)[:, None]
+    starts = np.array([s.t0 for s in segments])
+    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+    td = np.empty_like(theta)
+    for k in range(len(t)):
+        seg = segments[which[k]]
+        v, w = seg.rates(t[k])
+        td[k] = joint_rates(chain, theta[k], quat[k], v, w, held=held, mode=mode)[0]
+    ee = frames(chain, theta, quat).ee_pos
+    return SpatialTrajectory(chain=chain, segments=tuple(segments), held=held, mode=mode, t=t, theta=theta,
+                             theta_dot=td, quat=quat, ee_pos=ee, solutions=tuple(sols))

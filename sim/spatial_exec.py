@@ -1,0 +1,209 @@
+"""MuJoCo executes a spatial plan (rsplan.spatial_path) with the base left free (issue 14, item 5).
+
+The same plant and controller as a planar run (sim.plant, sim.control): the MJCF compiled with
+the sim's unlimited hinge actuators and sensors in place of the file's own actuators, joint
+torques only (feedforward of the free-base reduced dynamics on the plan, plus PD inside the
+actuators), nothing applied to the base, stepped by ``mujoco.rollout``. The free-base dynamics
+do not depend on how the base is turned, so the controller's reference base attitude stays the
+identity (sim.control) while the base turns in three axes.
+
+What is measured, at every physics step: the base attitude as MuJoCo's quaternion (the free
+joint's qpos), its rotation angle from the start attitude, and the angle of the rotation between
+it and the plan's predicted attitude at the same time (measured minus predicted, the spatial
+counterpart of the planar Psi0 difference); at every sample: the system's linear and angular
+momentum (subtree sensors at the base) and the end-effector position against the plan's.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rsplan.spatial import SpatialChain
+from rsplan.spatial_path import SpatialTrajectory, rotation_angle_deg
+from rsplan.task import sim_setting_problems
+
+from .control import control_table, set_gains
+from .errors import SimError
+from .plant import INTEGRATOR_CODES, PREFIX, Plant, _add_actuators_and_sensors, _base_dofs, _sensor_slices
+
+SAMPLE_INTERVAL_S = 0.01
+
+
+@dataclass(frozen=True)
+class _PlantChain:
+    """What sim.plant and sim.control read of a chain, for a spatial one."""
+
+    joint_names: tuple
+    body_names: tuple
+    site_name: str
+    base_kind: str = "free"
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_names)
+
+
+def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", timestep_s: float = 1e-3) -> Plant:
+    """Compile the spatial MJCF ``path`` for executing a plan made on ``chain`` (its base a free
+    joint): the sim's actuators and sensors, the integrator and step."""
+    import mujoco
+
+    for key, msg in sim_setting_problems(integrator=integrator, timestep_s=timestep_s):
+        raise SimError(f"{key}: {msg}")
+    path = Path(path)
+    pc = _PlantChain(tuple(chain.joint_names), tuple(chain.body_names), chain.site_name)
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
+    spec.option.timestep = float(timestep_s)
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    _add_actuators_and_sensors(spec, pc)
+    model = spec.compile()
+    base = model.body(pc.body_names[0]).id
+    base_qpos, base_dof = _base_dofs(model, base)
+    if len(base_dof) != 6:
+        raise SimError(f"{path}: the base {pc.body_names[0]!r} has no free joint")
+    jids = [model.joint(j).id for j in pc.joint_names]
+    return Plant(model=model, path=path, chain=pc, base_body=base,
+                 bodies=np.array([model.body(b).id for b in pc.body_names]), site=model.site(pc.site_name).id,
+                 joint_qpos=np.array([model.jnt_qposadr[j] for j in jids]),
+                 joint_dof=np.array([model.jnt_dofadr[j] for j in jids]),
+                 base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),
+                 actuators=np.array([model.actuator(f"{PREFIX}{j}").id for j in pc.joint_names]),
+                 sensors=_sensor_slices(model, pc), total_mass=float(model.body_subtreemass[base]))
+
+
+def start_state(plant: Plant, d, theta, quat) -> np.ndarray:
+    """The full physics state at joints ``theta``, base attitude ``quat``, zero velocity, the
+    system's centre of mass at the origin (the inertial frame of the plan)."""
+    import mujoco
+
+    m = plant.model
+    mujoco.mj_resetData(m, d)
+    q = np.array(m.qpos0, dtype=float)
+    q[plant.joint_qpos] = theta
+    bq = plant.base_qpos
+    q[bq[0:3]] = 0.0
+    q[bq[3:7]] = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    q[bq[0:3]] -= np.array(d.subtree_com[plant.base_body])
+    d.qpos[:] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, full))
+    mujoco.mj_getState(m, d, state, full)
+    return state
+
+
+@dataclass(frozen=True)
+class SpatialRun:
+    """What MuJoCo measured. Angles deg; ``t_s`` (k,) the sample times.
+
+    Attributes:
+      rotation_deg_max: the base's peak rotation angle from its start attitude, over every step;
+        predicted_rotation_deg_max: the plan's, over the same steps.
+      diff_deg_max: the peak angle between the measured and the predicted base attitude.
+      base_rpy_deg: {"min": [r, p, y], "max": [...]} the base's roll, pitch, yaw over every
+        step (:func:`rpy_deg`).
+      linear_momentum_max, angular_momentum_max: peak |P| (kg m/s) and |L| (kg m^2/s) at the samples.
+      ee_position_error_m_max: peak |p_e - p_e planned| at the samples, m.
+      final_rotation_deg: the base's rotation at the end; steps, timestep_s, wall_s.
+    """
+
+    rotation_deg_max: float
+    predicted_rotation_deg_max: float
+    diff_deg_max: float
+    base_rpy_deg: dict
+    linear_momentum_max: float
+    angular_momentum_max: float
+    ee_position_error_m_max: float
+    final_rotation_deg: float
+    steps: int
+    timestep_s: float
+    wall_s: float
+    t_s: np.ndarray
+    rotation_deg: np.ndarray
+
+    def report(self) -> dict:
+        return {"base_rotation_deg_max": self.rotation_deg_max,
+                "predicted_base_rotation_deg_max": self.predicted_rotation_deg_max,
+                "base_rotation_diff_from_predicted_deg_max": self.diff_deg_max,
+                "base_attitude_rpy_deg": self.base_rpy_deg,
+                "linear_momentum_max": self.linear_momentum_max, "angular_momentum_max": self.angular_momentum_max,
+                "ee_position_error_m_max": self.ee_position_error_m_max,
+                "final_base_rotation_deg": self.final_rotation_deg, "steps": self.steps,
+                "timestep_s": self.timestep_s, "wall_s": self.wall_s}
+
+
+def rpy_deg(q) -> np.ndarray:
+    """(..., 3) roll, pitch, yaw of wxyz quaternions, deg: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.degrees(np.stack([roll, pitch, yaw], axis=-1))
+
+
+def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
+            kp: float = 100.0, kd: float = 20.0) -> SpatialRun:
+    """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring)."""
+    import time
+
+    import mujoco
+    import mujoco.rollout
+
+    t_wall = time.perf_counter()
+    plant = build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s)
+    dt = float(timestep_s)
+    nsteps = max(1, int(math.ceil(traj.duration_s / dt - 1e-9)))
+    table = control_table(plant, traj, dt, nsteps, kp, kd)
+    set_gains(plant, table.Kp, table.Kd)
+    m = plant.model
+    d = mujoco.MjData(m)
+    state0 = start_state(plant, d, traj.theta[0], traj.quat[0])
+    out, sens = mujoco.rollout.rollout(m, d, state0[None], table.ctrl[None],
+                                       control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=nsteps)
+    states = np.vstack([state0[None], out[0]])  # (nsteps + 1, nstate): the start, then after each step
+    if not np.all(np.isfinite(states)):
+        raise SimError("the simulation diverged (NaN or infinite state)")
+    t = np.arange(nsteps + 1) * dt
+    bq = 1 + plant.base_qpos[3:7]  # FULLPHYSICS state: time, then qpos
+    quat = states[:, bq]
+    quat = quat / np.linalg.norm(quat, axis=1)[:, None]
+    _, q_pred = traj.state(np.minimum(t, traj.duration_s))
+    rot = rotation_angle_deg(quat, quat[0])
+    diff = rotation_angle_deg(quat, q_pred)
+    rpy = rpy_deg(quat)
+    every = max(1, int(round(SAMPLE_INTERVAL_S / dt)))
+    keep = np.arange(0, nsteps, every)  # sensors of the state before each kept step
+    s = sens[0][keep]
+    sl = plant.sensors
+    lin = np.linalg.norm(s[:, sl["linvel"]], axis=1) * plant.total_mass
+    ang = np.linalg.norm(s[:, sl["angmom"]], axis=1)
+    planned = _planned_ee(traj, t[keep])
+    ee_err = np.linalg.norm(s[:, sl["ee_pos"]] - planned, axis=1)
+    return SpatialRun(rotation_deg_max=float(rot.max()),
+                      predicted_rotation_deg_max=float(rotation_angle_deg(q_pred, q_pred[0]).max()),
+                      diff_deg_max=float(diff.max()),
+                      base_rpy_deg={"min": rpy.min(axis=0).tolist(), "max": rpy.max(axis=0).tolist()},
+                      linear_momentum_max=float(lin.max()), angular_momentum_max=float(ang.max()),
+                      ee_position_error_m_max=float(ee_err.max()), final_rotation_deg=float(rot[-1]),
+                      steps=nsteps, timestep_s=dt, wall_s=time.perf_counter() - t_wall, t_s=t, rotation_deg=rot)
+
+
+def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:
+    out = np.empty((len(t), 3))
+    starts = np.array([s.t0 for s in traj.segments])
+    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(traj.segments) - 1)
+    for i, seg in enumerate(traj.segments):
+        sel = which == i
+        if np.any(sel):
+            out[sel] = seg.pose(np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s))[0]
+    return out
+
