@@ -19,7 +19,10 @@ are v = sigma_dot (p_b - p_a) and omega = sigma_dot u. The joint rates are (rspl
 and the base attitude follows dq/dt = 1/2 [0, J_b theta_dot] q (wxyz, inertial frame).
 (theta, q) is integrated by DOP853 (rtol 1e-10); a smallest singular value of the used Jacobian
 below :data:`SINGULAR_SIGMA` stops it with rsplan.trajectory.SingularityError (a dynamic
-singularity, the Appendix after Eq. 55).
+singularity, the Appendix after Eq. 55). The threshold is 1e-3, not the planar core's 1e-6: at
+1e-3 m/rad the joints already move a thousand times faster than the end-effector in the worst
+direction, and the integrator's steps shrink so fast as sigma falls (rates grow as 1/sigma) that
+reaching 1e-6 on a line out of reach took 40 s of integration on the 6-DOF arm, 5 s to 1e-3.
 
 :class:`SpatialTrajectory` has the interface sim's controller reads (``segments`` with ``t0``
 and ``profile``, ``duration_s``, ``theta``, ``evaluate``), so MuJoCo executes it as it executes
@@ -38,7 +41,7 @@ from .spatial import SpatialChain, frames, spatial_jacobians
 from .timing import Profile, quintic
 from .trajectory import SingularityError
 
-SINGULAR_SIGMA = 1e-6  # the smallest singular value below which the Jacobian counts as singular
+SINGULAR_SIGMA = 1e-3  # smallest singular value of the used Jacobian, m/rad or rad/rad: below it, singular
 RTOL, ATOL = 1e-10, 1e-12
 MODES = ("pinv", "min_base_rotation")
 
