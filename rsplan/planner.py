@@ -68,7 +68,8 @@ class Plan:
       spaces: the rasterized MRS, GRS and PGRS, or None when not computed.
       waypoints: (k, 3) corners of the path, or None.
       trajectory: the integrated trajectory, or None.
-      timings_s: wall time of each stage (but those in stages_reused, taken from a SharedStages).
+      timings_s: wall time of each stage this plan computed (those in stages_reused, taken from
+        a SharedStages, are not among them).
       search_expanded: cells (and attitude-search states) expanded over all legs.
       cross_check: CRS at the start attitude three ways (rsplan.crosscheck), or None.
       eq41: the a5 search of Eq. 41 on the paper planner's path, when it leaves the range.
@@ -134,7 +135,7 @@ class SharedStages:
     another task is refused (ValueError), so that a stage cannot leak from one task to another.
 
     ``reused`` names the stages the last plan took from here; its ``timings_s`` then hold only
-    what it computed itself."""
+    what it computed itself (the reused stages' laps are dropped, :func:`_own_times`)."""
 
     def __init__(self):
         self.task = None
@@ -463,6 +464,21 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[
     return paper_decision(task, timed, route.waypoints, route.expanded), dom, eq41
 
 
+# The clock's laps of each shareable stage (rsplan.planner.SharedStages' names -> _Clock's).
+STAGE_LAPS = {"model": ("model",), "ranges": ("ranges",), "spaces": ("spaces",), "cross_check": ("cross_check",),
+              "limits": ("cross_check",), "path": ("constraints", "joint_limits", "search", "segments", "integration"),
+              "hold": ("hold",)}
+
+
+def _own_times(times: dict, reused) -> dict:
+    """``times`` without the laps of the ``reused`` stages (which took no time here: a plan's
+    timings are what it computed itself)."""
+    drop = {lap for stage in reused for lap in STAGE_LAPS.get(stage, ())}
+    if "cross_check" in drop and not {"cross_check", "limits"} <= set(reused):
+        drop.discard("cross_check")  # one lap of two stages: kept while one was computed here
+    return {k: v for k, v in times.items() if k not in drop}
+
+
 def _model_stage(task: Task):
     chain, robot = load_task_model(task)
     kin = make_kinematics(chain, redundancy=task.timing.redundancy, avoid_limits=task.timing.avoid_joint_limits)
@@ -509,6 +525,7 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
         say("planning: timing the path by the joint limits (TOPP-RA)")
     outcome = law_stage(task, kin, outcome, tlimits)
     clock.lap("timing_law")
+    reused = tuple(dict.fromkeys(str(k if isinstance(k, str) else k[0]) for k in memo.reused))
     margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))
     limits = dom.limits if dom is not None else limits
     if outcome.trajectory is not None:
@@ -517,8 +534,8 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     return Plan(task=task, kin=kin, realizable=outcome.realizable, reason=outcome.reason, detail=outcome.detail,
                 start_pose=ends.stops[0], goal_pose=ends.stops[-1], start_ranges=ends.start_ranges,
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
-                trajectory=outcome.trajectory, timings_s=dict(clock.times),
-                stages_reused=tuple(str(k if isinstance(k, str) else k[0]) for k in memo.reused),
+                trajectory=outcome.trajectory, timings_s=_own_times(clock.times, reused),
+                stages_reused=reused,
                 search_expanded=outcome.expanded,
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),

@@ -120,6 +120,7 @@ def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:
 
 
 _CONSTANTS: dict = {}
+SIGMA_RECHECK = 1e-5  # below it (10 x rsplan.trajectory.SINGULAR_SIGMA) the kernel's sigma_min is recomputed by SVD
 
 
 def kernel_constants(kin: Kinematics) -> tuple:
@@ -149,7 +150,13 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *
         td, pd, sigma = edge_kernel.joint_rates_one(
             np.ascontiguousarray(theta, dtype=float), float(psi0), np.ascontiguousarray(xi_dot, dtype=float),
             edge_kernel.MODE_CODES[mode], *kernel_constants(kin))
-        return td, float(pd), (float(sigma) if with_sigma else None)
+        sigma = float(sigma)
+        if with_sigma and not sigma >= SIGMA_RECHECK:
+            # Near a singularity the kernel's sigma (from the Gram matrix) is good to ~1e-7 only:
+            # the SVD's, as the numpy path gives it, decides where integration stops.
+            Jg, _ = generalized_jacobian(kin, theta, psi0)
+            sigma = float(np.linalg.svd(Jg, compute_uv=False)[-1])
+        return td, float(pd), (sigma if with_sigma else None)
     Jg, Jbm_psi = generalized_jacobian(kin, theta, psi0)
     push = None
     if kin.avoid_limits:

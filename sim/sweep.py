@@ -133,9 +133,18 @@ class LocalRunner:
 
 def _stream(runner, campaign, spec, partial, overlay, tally: Tally, progress) -> None:
     """Run the samples from ``tally.done`` on, appending each batch to ``partial`` as it ends."""
+    import contextlib
+
+    # closing: a Ray runner's pending tasks are cancelled however the loop ends (its finally)
+    with contextlib.closing(runner.batches(range(tally.done, spec.samples))) as batches:
+        _consume(batches, campaign, partial, overlay, tally, progress)
+
+
+def _consume(batches, campaign, partial, overlay, tally: Tally, progress) -> None:
+    """Each batch's outcomes into the JSON lines, the overlay and the tally; progress after each."""
     from .sweep_rrd import OVERLAY_SAMPLES
 
-    for outcomes in runner.batches(range(tally.done, spec.samples)):
+    for outcomes in batches:
         for o in outcomes:
             figs = figures_of(o.figures)
             row = _points(campaign, o, overlay.stride) if o.index < OVERLAY_SAMPLES else None

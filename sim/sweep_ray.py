@@ -30,6 +30,8 @@ import socket
 
 from rsplan.errors import TaskError
 
+from .errors import SimError
+
 PROBE_S = 5.0  # seconds the address probe waits for a TCP answer
 
 
@@ -81,7 +83,10 @@ def cluster(address: str | None, workers: int | None):
             raise TaskError(f"--address: cannot connect to the Ray cluster at {address}: "
                             f"{' '.join(str(exc).split())}") from None
     else:
-        ray.init(num_cpus=int(workers or os.cpu_count() or 1), **quiet)
+        try:  # "local": a new cluster here, even when RAY_ADDRESS or a `ray start` names another
+            ray.init(address="local", num_cpus=int(workers or os.cpu_count() or 1), **quiet)
+        except (ConnectionError, RuntimeError, ValueError) as exc:
+            raise TaskError(f"--backend ray: cannot start a local Ray cluster: {' '.join(str(exc).split())}") from None
     try:
         cpus = int(ray.cluster_resources().get("CPU", 1))
         yield max(1, int(workers) if workers else cpus)
@@ -121,7 +126,12 @@ class RayRunner:
                 while nxt < len(chunks) and len(pending) < 2 * self.workers:
                     pending.append(self.remote.remote(self.ref, chunks[nxt]))
                     nxt += 1
-                yield self.ray.get(pending.pop(0))
+                try:
+                    outcomes = self.ray.get(pending.pop(0))
+                except self.ray.exceptions.RayError as exc:  # a task or a node that failed
+                    first = (str(exc).strip().splitlines() or [type(exc).__name__])[-1]
+                    raise SimError(f"a Ray task of the sweep failed: {type(exc).__name__}: {first[:300]}") from None
+                yield outcomes
         finally:
             for ref in pending:
                 with contextlib.suppress(Exception):

@@ -110,8 +110,8 @@ def _error_row(task: str, planner: str, message: str) -> dict:
 def _row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> dict:
     """Run one task with one planner; its row (an error row when the run cannot be made). Keys:
     task (file name), planner, expected, verdict, reason, predicted_peak_deg, measured_peak_deg
-    (peak |Psi0|, deg), path_length_m, segments, planning_s (the planner's wall time, s),
-    problems (what differs from [expect]), path (planner_choice's: "shortest PGRS path",
+    (peak |Psi0|, deg), path_length_m, segments, planning_s (the planner's wall time, s,
+    without the stages it took from the task's earlier run), problems (what differs from [expect]), path (planner_choice's: "shortest PGRS path",
     "rerouted by the attitude-aware search" or None) and report (the run report's file)."""
     from rsplan.errors import RsplanError
 
@@ -162,7 +162,13 @@ def _task_rows(path: Path, task, runs, out_dir) -> list[dict]:
     from rsplan.planner import SharedStages
 
     shared = SharedStages()
-    return [_row(path, task, planner, suffix, out_dir, shared) for planner, suffix in runs]
+    rows = []
+    for planner, suffix in runs:
+        try:
+            rows.append(_row(path, task, planner, suffix, out_dir, shared))
+        except Exception as exc:  # a bug in one run: its row says so, the task's other runs still run
+            rows.append(_error_row(path.name, planner, f"the run failed: {type(exc).__name__}: {exc}"))
+    return rows
 
 
 def _groups(jobs) -> list:
@@ -246,29 +252,54 @@ def _ray_rows(jobs, out_dir, cpus: int):
     groups = _groups(jobs)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     remote = ray.remote(num_cpus=1, max_retries=0)(_shipped_rows)
-    refs = [None] * len(groups)
-    for k in sorted(range(len(groups)), key=lambda k: -len(groups[k][2]) if not isinstance(groups[k][2], dict)
-                    else 0):
-        path, task, runs = groups[k]
-        if not isinstance(runs, dict):
-            refs[k] = remote.remote(path, task, runs)
-    for (path, _, runs), ref in zip(groups, refs):
-        if ref is None:
-            yield runs
-            continue
-        try:
-            rows, texts = ray.get(ref)
-        except Exception as exc:  # a task that died: its rows say so
-            for planner, _ in runs:
-                yield _error_row(path.name, planner, f"the run's Ray task failed: {type(exc).__name__}: "
-                                                     f"{' '.join(str(exc).split())[:300]}")
-            continue
-        for name, text in texts.items():
-            _write_text_atomic(Path(out_dir) / name, text)
-        for r in rows:
-            if r.get("report"):
-                r["report"] = str(Path(out_dir) / Path(r["report"]).name)
-            yield r
+    order = iter(sorted((k for k in range(len(groups)) if not isinstance(groups[k][2], dict)),
+                        key=lambda k: -len(groups[k][2])))
+    pending: dict = {}  # group index -> its Ray task, submitted and not yet read
+
+    def submit_next() -> bool:
+        k = next(order, None)
+        if k is not None:
+            pending[k] = remote.remote(*groups[k])
+        return k is not None
+
+    try:
+        for k, (path, _, runs) in enumerate(groups):
+            if isinstance(runs, dict):
+                yield runs
+                continue
+            while len(pending) < 2 * cpus and submit_next():  # the sweep's bound: 2 x cpus in flight
+                pass
+            while k not in pending:  # further down the largest-first order: submit up to it
+                submit_next()
+            try:
+                rows, texts = ray.get(pending.pop(k))
+            except Exception as exc:  # a task that died: its rows say so
+                for planner, _ in runs:
+                    yield _error_row(path.name, planner, f"the run's Ray task failed: {type(exc).__name__}: "
+                                                         f"{' '.join(str(exc).split())[:300]}")
+                continue
+            for name, text in texts.items():
+                _commit_report(Path(out_dir), name, text)
+            for r in rows:
+                if r.get("report"):
+                    r["report"] = str(Path(out_dir) / Path(r["report"]).name)
+                yield r
+    finally:  # stopped early (Ctrl-C, an error): the tasks not read are cancelled
+        for ref in pending.values():
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:
+                pass
+
+
+def _commit_report(out_dir: Path, name: str, text: str) -> None:
+    """A run's report written into ``out_dir`` as ``rsplan run --no-record`` commits it: with the
+    run's set (sim.files.RunFiles), so that an older run's recordings of that name do not stay."""
+    from .files import RunFiles
+
+    files = RunFiles(out_dir, name.removesuffix(".json"))
+    files.temp("json").write_text(text, encoding="utf-8")
+    files.commit()
 
 
 def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
@@ -309,9 +340,11 @@ def verify(folder, out_dir, *, echo=print, allow_no_expect: bool = False,
     if backend == "ray":
         from .sweep_ray import cluster
 
-        with cluster(address, workers) as cpus:
+        import contextlib
+
+        with cluster(address, workers) as cpus, contextlib.closing(_ray_rows(jobs, out_dir, cpus)) as found:
             start(cpus, " (Ray)")
-            collect(_ray_rows(jobs, out_dir, cpus))
+            collect(found)
     else:
         workers = int(workers) if workers else (os.cpu_count() or 1)
         start(workers)

@@ -39,7 +39,8 @@ def test_shared_plans_are_the_plans_made_alone(name, order, reused):
         assert _untimed(a) == _untimed(b)
     assert together[0].stages_reused == () and alone[1].stages_reused == ()
     assert reused <= set(together[1].stages_reused), together[1].stages_reused
-    assert together[1].timings_s["spaces"] < alone[1].timings_s["spaces"]
+    assert "spaces" not in together[1].timings_s and "spaces" in alone[1].timings_s  # not timed where not computed
+    assert set(together[1].timings_s) | set(together[0].timings_s) >= set(alone[1].timings_s) - {"attitude_search"}
 
 
 def test_another_task_cannot_use_them():

@@ -60,8 +60,9 @@ def _of_samples(report: dict) -> dict:
     return {k: v for k, v in report.items() if k not in RUN_KEYS}
 
 
-def test_local_ray_cluster_gives_the_local_figures_bit_for_bit(local):
+def test_local_ray_cluster_gives_the_local_figures_bit_for_bit(local, monkeypatch):
     _ray()
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")  # a local cluster all the same, not this one
     from rsplan.task import load_task
     from sim.sweep import run_sweep
 
@@ -122,10 +123,13 @@ def _verify_on_the_cluster(tmp: Path, port: int, env: dict):
     outs = {}
     for how, extra in (("local", []), ("ray", ["--address", f"127.0.0.1:{port}"])):
         outs[how] = tmp / f"verify-{how}"
+        outs[how].mkdir()
+        (outs[how] / "paper-3dof.mcap").write_text("an older run's recording")  # replaced with the set
         got = subprocess.run([sys.executable, "-m", "sim", "verify", str(suite), "--out", str(outs[how]), *extra],
                              capture_output=True, text=True, env=env, timeout=300)
         assert got.returncode == 0, got.stdout + got.stderr
     rows = {h: json.loads((o / "verify.json").read_text())["rows"] for h, o in outs.items()}
+    assert not any((o / "paper-3dof.mcap").exists() for o in outs.values())
     assert len(rows["ray"]) == 4
     for a, b in zip(rows["local"], rows["ray"]):
         assert Path(b["report"]).parent == outs["ray"]

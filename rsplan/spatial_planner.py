@@ -1,0 +1,350 @@
+"""The spatial planner (issue 14, items 4-5): the representation-space method of the planar core
+on a 3-D grid of end-effector positions.
+
+Stages, each timed in ``timings_s``:
+
+1. model: the spatial chain from the compiled MJCF (rsplan.spatial); a model whose hinges are
+   all about z is planar and refused (its tasks use the planar keys).
+2. spaces: the grid (a cube of ``cells``^3 around the arm's reach), the membership (exact shell
+   test for a spherical-wrist arm with a held attitude, certified sampling otherwise;
+   rsplan.spatial_spaces.reach_for), the rotation ball of angle ``base_rotation_deg`` around the
+   start attitude and the PGRS over the ball's samples at which the start and the goal are
+   themselves reachable (Eq. 20-21). The PGRS is built at the goal's end-effector attitude.
+3. search: A* on the PGRS cells, 26-connected, Euclidean cost and heuristic, from the start's
+   cell to the goal's.
+4. segments: the fewest straight segments along the cell path (greedy: from each point the
+   farthest cell of the path whose line is certified), each certified in the continuous PGRS:
+   points every quarter cell along it, with the attitude the slerp gives there, reachable at
+   every practical base attitude (exact per point with the shell test; for sampled membership,
+   the points' cells are PGRS cells, each holding a certificate configuration).
+5. integration: rsplan.spatial_path with the quintic per segment, joint rates by the
+   generalized Jacobian; a dynamic singularity refuses the path.
+6. decision: the paper planner returns that path; the attitude-aware one keeps it when its
+   predicted base rotation stays within the limit (and the roll, pitch, yaw bounds), else, for an
+   arm with a null space, integrates it again with the reaction null-space term
+   (``min_base_rotation``), and refuses when that does not keep it either.
+"""
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import rotation
+from . import spatial_spaces as ss
+from .errors import ModelError, TaskError
+from .spatial import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
+from .spatial_path import SpatialTrajectory, integrate, segments_through
+from .spatial_reach import in_shell, wrist_centre
+from .spatial_task import SpatialTask
+from .trajectory import SingularityError
+
+REASON_OK = "realizable"
+REASON_START = "start outside the spatial PGRS"
+REASON_GOAL = "goal outside the spatial PGRS"
+REASON_EMPTY = "empty practical set"
+REASON_NO_PATH = "no connected path in the spatial PGRS"
+REASON_SINGULAR = "dynamic singularity on the path"
+REASON_ATTITUDE = "no path found that keeps the base limit"
+ORIENTATION_TOL = 1e-6  # rad: a held attitude this close to the start's is constant
+
+
+@dataclass(frozen=True)
+class SpatialPlan:
+    """The planner's result. ``pgrs`` (nx, ny, nz) bool; ``cell_path`` (k, 3) grid indices;
+    ``waypoints`` (m, 3) m and ``waypoint_quats`` (m, 4) or None; ``trajectory`` when realizable
+    (or, for the paper planner, whenever integrated)."""
+
+    task: SpatialTask
+    chain: SpatialChain
+    realizable: bool
+    reason: str
+    detail: str = ""
+    grid: ss.Grid3 | None = None
+    spaces_method: str = ""
+    pgrs: np.ndarray | None = None
+    practical_quats: np.ndarray | None = None
+    dropped: int = 0
+    start_position: np.ndarray | None = None
+    start_ee_quat: np.ndarray | None = None
+    cell_path: np.ndarray | None = None
+    waypoints: np.ndarray | None = None
+    waypoint_quats: np.ndarray | None = None
+    trajectory: SpatialTrajectory | None = None
+    redundancy: str = "pinv"
+    timings_s: dict = field(default_factory=dict)
+
+    def predicted(self) -> dict | None:
+        """The report's ``predicted`` block, or None without a trajectory."""
+        if self.trajectory is None:
+            return None
+        return attitude_figures(self.trajectory.quat)
+
+
+def rpy_deg(q) -> np.ndarray:
+    """(..., 3) roll, pitch, yaw of wxyz quaternions, deg: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.degrees(np.stack([roll, pitch, yaw], axis=-1))
+
+
+def attitude_figures(quats) -> dict:
+    """``base_rotation_deg_max`` (from the first attitude), ``final_base_rotation_deg`` and
+    ``base_attitude_rpy_deg`` {min, max} of base attitudes (k, 4)."""
+    from .spatial_path import rotation_angle_deg
+
+    rot = rotation_angle_deg(quats, quats[0])
+    rpy = rpy_deg(quats)
+    return {"base_rotation_deg_max": float(rot.max()), "final_base_rotation_deg": float(rot[-1]),
+            "base_attitude_rpy_deg": {"min": [float(x) for x in rpy.min(axis=0)],
+                                      "max": [float(x) for x in rpy.max(axis=0)]}}
+
+
+def limit_problems(task: SpatialTask, figures: dict, tol_deg: float = 0.0) -> list[str]:
+    """The base-limit figures of ``figures`` (attitude_figures') that exceed the task's limits."""
+    out = []
+    lim = math.degrees(task.rotation_limit) + tol_deg
+    if figures["base_rotation_deg_max"] > lim:
+        out.append(f"base rotation {figures['base_rotation_deg_max']:.4f} deg > limit {lim:.4f} deg")
+    rpy = figures["base_attitude_rpy_deg"]
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        if axis in task.axis_limits:
+            lo, hi = (math.degrees(x) for x in task.axis_limits[axis])
+            if rpy["min"][i] < lo - tol_deg or rpy["max"][i] > hi + tol_deg:
+                out.append(f"base {axis} [{rpy['min'][i]:.4f}, {rpy['max'][i]:.4f}] deg outside "
+                           f"[{lo:.4f}, {hi:.4f}] deg")
+    return out
+
+
+def load_chain(task: SpatialTask) -> SpatialChain:
+    """The task's spatial chain; a planar model, or one whose joints do not match, is refused."""
+    from .model import chain_from_mjmodel, load_mjmodel
+
+    model = load_mjmodel(task.model_path)
+    try:
+        chain_from_mjmodel(model)
+    except ModelError:
+        pass
+    else:
+        raise TaskError(f"{task.source}: model: {task.model_path.name} is a planar chain (every hinge about z); "
+                        "a spatial task ([goal] position_m) needs a spatial model; give the planar keys "
+                        "([goal] pose, [limits] base_attitude_deg) for this one")
+    try:
+        chain = spatial_chain_from_mjmodel(model)
+    except ModelError as exc:
+        raise TaskError(f"{task.source}: model: {exc}") from None
+    if len(task.start_joints) != chain.n:
+        raise TaskError(f"{task.source}: start.joints_deg: {len(task.start_joints)} values for a model of "
+                        f"{chain.n} joints")
+    return chain
+
+
+def _ee_quat(chain, theta, quat) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return rotation.from_xyzw(Rotation.from_matrix(frames(chain, theta, quat).ee_rot).as_quat())
+
+
+def _cell_of(grid: ss.Grid3, p) -> tuple | None:
+    lo = np.asarray(grid.centre) - np.asarray(grid.size) / 2.0
+    idx = np.floor((np.asarray(p, dtype=float) - lo) / grid.cell_size).astype(int)
+    if np.any(idx < 0) or np.any(idx >= np.asarray(grid.shape)):
+        return None
+    return tuple(int(i) for i in idx)
+
+
+NEIGHBOURS = [(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1) if (i, j, k) != (0, 0, 0)]
+
+
+def astar3(free: np.ndarray, start: tuple, goal: tuple, cell_size) -> np.ndarray | None:
+    """A* on the True cells of ``free`` (nx, ny, nz), 26-connected, Euclidean cost and
+    heuristic (in metres, cells of ``cell_size``); the cell path (k, 3) or None."""
+    cs = np.asarray(cell_size, dtype=float)
+    steps = [(d, float(np.linalg.norm(np.asarray(d) * cs))) for d in NEIGHBOURS]
+    g_goal = np.asarray(goal)
+    shape = free.shape
+
+    def h(c):
+        return float(np.linalg.norm((np.asarray(c) - g_goal) * cs))
+
+    best = {start: 0.0}
+    parent = {start: None}
+    heap = [(h(start), 0.0, start)]
+    closed = set()
+    while heap:
+        _, g, c = heapq.heappop(heap)
+        if c in closed:
+            continue
+        if c == goal:
+            path = [c]
+            while parent[path[-1]] is not None:
+                path.append(parent[path[-1]])
+            return np.array(path[::-1])
+        closed.add(c)
+        for d, w in steps:
+            nb = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
+            if not (0 <= nb[0] < shape[0] and 0 <= nb[1] < shape[1] and 0 <= nb[2] < shape[2]) or not free[nb]:
+                continue
+            ng = g + w
+            if ng < best.get(nb, math.inf):
+                best[nb] = ng
+                parent[nb] = c
+                heapq.heappush(heap, (ng + h(nb), ng, nb))
+    return None
+
+
+def _slerp(qa, qb, s) -> np.ndarray:
+    u = rotation.log(rotation.mul(qb, rotation.conj(qa)))
+    return rotation.mul(rotation.exp(np.asarray(s, dtype=float)[:, None] * u), qa)
+
+
+class _Certifier:
+    """Whether the straight line a -> b (attitudes qa -> qb by slerp, or free) lies in the
+    continuous PGRS (module docstring, stage 4)."""
+
+    def __init__(self, reach, grid: ss.Grid3, pgrs_flat: np.ndarray, quats):
+        self.reach, self.grid, self.pgrs, self.quats = reach, grid, pgrs_flat, quats
+        self.spacing = float(np.min(grid.cell_size)) / 4.0
+
+    def points(self, a, b):
+        k = max(8, int(math.ceil(np.linalg.norm(b - a) / self.spacing)) + 1)
+        s = np.linspace(0.0, 1.0, k)
+        return s, a + s[:, None] * (b - a)
+
+    def line(self, a, b, qa=None, qb=None) -> bool:
+        s, pts = self.points(a, b)
+        if isinstance(self.reach, ss.ShellReach):
+            R_ee = quat_to_mat(_slerp(qa, qb, s)) if qa is not None else self.reach.R_ee
+            W = wrist_centre(self.reach.shell, pts, R_ee @ self.reach.chain.site_rot.T) if qa is not None \
+                else self.reach.wrist_points(pts)
+            return all(bool(in_shell(self.reach.chain, self.reach.shell, W, quat_to_mat(q)).all()) for q in self.quats)
+        cells = self.grid.bin(pts)
+        lo = np.asarray(self.grid.centre) - np.asarray(self.grid.size) / 2.0
+        idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)
+        if np.any(idx < 0) or np.any(idx >= np.asarray(self.grid.shape)):
+            return False
+        del cells
+        return bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all())
+
+
+def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
+    """Plan ``task`` (the module docstring's stages)."""
+    say = progress or (lambda *a, **k: None)
+    times, t = {}, [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    say(f"planning: reading the spatial model {task.model_path.name}")
+    chain = load_chain(task)
+    f0 = frames(chain, task.start_joints, task.start_quat)
+    p_s, q_es = np.asarray(f0.ee_pos, dtype=float), _ee_quat(chain, task.start_joints, task.start_quat)
+    held = task.goal_quat is not None
+    q_eg = task.goal_quat if held else None
+    turn = float(np.linalg.norm(rotation.log(rotation.mul(q_eg, rotation.conj(q_es))))) if held else 0.0
+    lap("model")
+    base = dict(task=task, chain=chain, start_position=p_s, start_ee_quat=q_es, timings_s=times,
+                redundancy=task.redundancy)
+    say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
+    reach = ss.reach_for(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
+    if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
+        rpy = rpy_deg(q_es)
+        raise TaskError(f"{task.source}: goal.orientation_rpy_deg: this arm's reach is sampled for one end-effector "
+                        f"attitude, and the goal's turns it by {math.degrees(turn):.3f} deg from the start's; give "
+                        f"the start's [{rpy[0]:.4f}, {rpy[1]:.4f}, {rpy[2]:.4f}] or orientation = \"free\"")
+    grid = ss.workspace_grid(chain, task.start_quat, cells=task.cells)
+    ball = ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes, levels=task.ball_levels)
+    pts = np.stack([p_s, task.goal_position])
+    pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts)
+    if held and isinstance(reach, ss.ShellReach) and turn > ORIENTATION_TOL:
+        # the start is reachable with its own attitude, not necessarily with the goal's: Eq. 20's
+        # filter on the goal only, the start checked at its own attitude below
+        pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts[1:])
+    lap("spaces")
+    base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
+                dropped=dropped)
+    if not len(prac):
+        return SpatialPlan(realizable=False, reason=REASON_EMPTY, detail=(
+            f"none of the {len(ball.quats)} sampled base attitudes within {math.degrees(task.rotation_limit):g} deg "
+            "of the start reaches both the start and the goal"), **base)
+    cert = _Certifier(reach, grid, pgrs, prac)
+    start_ok = cert.line(p_s, p_s, q_es, q_es) if (held and isinstance(reach, ss.ShellReach)) else \
+        bool(pgrs[np.ravel_multi_index(_cell_of(grid, p_s), grid.shape)]) if _cell_of(grid, p_s) else False
+    gc = _cell_of(grid, task.goal_position)
+    goal_ok = gc is not None and bool(pgrs[np.ravel_multi_index(gc, grid.shape)])
+    if not start_ok:
+        return SpatialPlan(realizable=False, reason=REASON_START, **base)
+    if not goal_ok:
+        return SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
+            "the goal position is not reachable at every practical base attitude with the goal's end-effector "
+            f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base)
+    say("planning: A* on the spatial PGRS (26-connected)")
+    free = pgrs.reshape(grid.shape).copy()
+    sc = _cell_of(grid, p_s)
+    free[sc] = True  # the start's own cell (it is in PGRS as a point)
+    cells = astar3(free, sc, gc, grid.cell_size)
+    lap("search")
+    if cells is None:
+        return SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base)
+    centres = np.stack([grid.axis_centres(i)[cells[:, i]] for i in range(3)], axis=1)
+    route = np.concatenate([[p_s], centres[1:-1], [task.goal_position]]) if len(cells) > 1 else np.stack(
+        [p_s, task.goal_position])
+    waypoints, quats = _fewest_segments(cert, route, q_es, q_eg, held)
+    lap("segments")
+    base.update(cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
+    say("planning: integration by the generalized Jacobian")
+    segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
+    try:
+        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=task.redundancy)
+    except SingularityError as exc:
+        lap("integration")
+        return SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base)
+    lap("integration")
+    if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
+        return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
+    tried = [task.redundancy]
+    redundant = chain.n > (6 if held else 3)
+    if redundant and task.redundancy != "min_base_rotation":
+        say("planning: the reaction null space (min_base_rotation)")
+        try:
+            quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode="min_base_rotation")
+        except SingularityError:
+            quiet = None
+        lap("attitude")
+        tried.append("min_base_rotation")
+        if quiet is not None and not limit_problems(task, attitude_figures(quiet.quat)):
+            base["redundancy"] = "min_base_rotation"
+            return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
+    problems = limit_problems(task, attitude_figures(traj.quat))
+    return SpatialPlan(realizable=False, reason=REASON_ATTITUDE, trajectory=None, detail=(
+        f"the fewest-segment PGRS path, joint rates by {' and by '.join(tried)}: {'; '.join(problems)}; "
+        "not a proof that none exists"), **base)
+
+
+def _fewest_segments(cert: _Certifier, route, q_es, q_eg, held: bool):
+    """The fewest straight certified segments along ``route`` (k, 3): (waypoints, their
+    end-effector attitudes by the slerp over the route's length, or None)."""
+    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))])
+    total = lengths[-1] if lengths[-1] > 0 else 1.0
+
+    def att(i):
+        return _slerp(q_es, q_eg, np.array([lengths[i] / total]))[0] if held else None
+
+    keep = [0]
+    i = 0
+    while i < len(route) - 1:
+        j = len(route) - 1
+        while j > i + 1 and not cert.line(route[i], route[j], att(i), att(j)):
+            j -= 1
+        keep.append(j)
+        i = j
+    wp = route[keep]
+    return wp, (np.stack([att(k) for k in keep]) if held else None)
