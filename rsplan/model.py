@@ -253,7 +253,8 @@ def _hinges(model, bodies: list[int]):
         axis = np.asarray(model.jnt_axis[j], dtype=float)
         if abs(axis[0]) > 1e-9 or abs(axis[1]) > 1e-9:
             raise ModelError(f"joint {k} ('{jname}') has axis {axis.tolist()}; all hinge axes must be "
-                             "parallel to the base z axis")
+                             "parallel to the base z axis for a planar task (a spatial task gives [goal] "
+                             "position_m and [limits] base_rotation_deg instead)")
         joint_names.append(jname)
         signs.append(1.0 if axis[2] > 0 else -1.0)
         if model.jnt_limited[j]:

@@ -97,3 +97,19 @@ def from_xyzw(q) -> np.ndarray:
     """(x, y, z, w) -> (w, x, y, z)."""
     q = np.asarray(q, dtype=float)
     return np.concatenate([q[..., 3:4], q[..., :3]], axis=-1)
+
+
+def rpy_deg(q) -> np.ndarray:
+    """(..., 3) roll, pitch, yaw of wxyz quaternions, deg: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.degrees(np.stack([roll, pitch, yaw], axis=-1))
+
+
+def from_rpy_deg(rpy) -> np.ndarray:
+    """wxyz of R = Rz(yaw) Ry(pitch) Rx(roll) from [roll, pitch, yaw] deg (the inverse of :func:`rpy_deg`)."""
+    r, p, y = np.radians(np.asarray(rpy, dtype=float))
+    return mul(exp([0.0, 0.0, y]), mul(exp([0.0, p, 0.0]), exp([r, 0.0, 0.0])))

@@ -84,23 +84,13 @@ class SpatialPlan:
         return attitude_figures(self.trajectory.quat)
 
 
-def rpy_deg(q) -> np.ndarray:
-    """(..., 3) roll, pitch, yaw of wxyz quaternions, deg: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.degrees(np.stack([roll, pitch, yaw], axis=-1))
-
-
 def attitude_figures(quats) -> dict:
     """``base_rotation_deg_max`` (from the first attitude), ``final_base_rotation_deg`` and
     ``base_attitude_rpy_deg`` {min, max} of base attitudes (k, 4)."""
     from .spatial_path import rotation_angle_deg
 
     rot = rotation_angle_deg(quats, quats[0])
-    rpy = rpy_deg(quats)
+    rpy = rotation.rpy_deg(quats)
     return {"base_rotation_deg_max": float(rot.max()), "final_base_rotation_deg": float(rot[-1]),
             "base_attitude_rpy_deg": {"min": [float(x) for x in rpy.min(axis=0)],
                                       "max": [float(x) for x in rpy.max(axis=0)]}}
@@ -254,26 +244,13 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     base = dict(task=task, chain=chain, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=task.redundancy)
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
-    reach = ss.reach_for(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
-    if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
-        rpy = rpy_deg(q_es)
-        raise TaskError(f"{task.source}: goal.orientation_rpy_deg: this arm's reach is sampled for one end-effector "
-                        f"attitude, and the goal's turns it by {math.degrees(turn):.3f} deg from the start's; give "
-                        f"the start's [{rpy[0]:.4f}, {rpy[1]:.4f}, {rpy[2]:.4f}] or orientation = \"free\"")
-    grid = ss.workspace_grid(chain, task.start_quat, cells=task.cells)
-    ball = ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes, levels=task.ball_levels)
-    pts = np.stack([p_s, task.goal_position])
-    pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts)
-    if held and isinstance(reach, ss.ShellReach) and turn > ORIENTATION_TOL:
-        # the start is reachable with its own attitude, not necessarily with the goal's: Eq. 20's
-        # filter on the goal only, the start checked at its own attitude below
-        pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts[1:])
+    reach, grid, pgrs, prac, dropped, n_ball = _spaces_stage(task, chain, p_s, q_es, q_eg, turn)
     lap("spaces")
     base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
                 dropped=dropped)
     if not len(prac):
         return SpatialPlan(realizable=False, reason=REASON_EMPTY, detail=(
-            f"none of the {len(ball.quats)} sampled base attitudes within {math.degrees(task.rotation_limit):g} deg "
+            f"none of the {n_ball} sampled base attitudes within {math.degrees(task.rotation_limit):g} deg "
             "of the start reaches both the start and the goal"), **base)
     cert = _Certifier(reach, grid, pgrs, prac)
     start_ok = cert.line(p_s, p_s, q_es, q_es) if (held and isinstance(reach, ss.ShellReach)) else \
@@ -301,6 +278,31 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     lap("segments")
     base.update(cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
     say("planning: integration by the generalized Jacobian")
+    return _decide(task, chain, held, waypoints, quats, base, lap, say)
+
+
+def _spaces_stage(task: SpatialTask, chain, p_s, q_es, q_eg, turn: float):
+    """Stage 2: (membership, grid, PGRS (total,), practical quats, dropped, ball samples)."""
+    held = q_eg is not None
+    reach = ss.reach_for(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
+    if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
+        rpy = rotation.rpy_deg(q_es)
+        raise TaskError(f"{task.source}: goal.orientation_rpy_deg: this arm's reach is sampled for one end-effector "
+                        f"attitude, and the goal's turns it by {math.degrees(turn):.3f} deg from the start's; give "
+                        f"the start's [{rpy[0]:.4f}, {rpy[1]:.4f}, {rpy[2]:.4f}] or orientation = \"free\"")
+    grid = ss.workspace_grid(chain, task.start_quat, cells=task.cells)
+    ball = ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes, levels=task.ball_levels)
+    pts = np.stack([p_s, task.goal_position])
+    if held and isinstance(reach, ss.ShellReach) and turn > ORIENTATION_TOL:
+        # the start is reachable with its own attitude, not necessarily with the goal's: Eq. 20's
+        # filter on the goal only, the start checked at its own attitude afterwards
+        pts = pts[1:]
+    pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts)
+    return reach, grid, pgrs, prac, dropped, len(ball.quats)
+
+
+def _decide(task: SpatialTask, chain, held: bool, waypoints, quats, base: dict, lap, say) -> SpatialPlan:
+    """Stages 5-6: the path integrated, and the planner's decision on its base rotation."""
     segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
     try:
         traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=task.redundancy)
@@ -311,8 +313,8 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
         return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
     tried = [task.redundancy]
-    redundant = chain.n > (6 if held else 3)
-    if redundant and task.redundancy != "min_base_rotation":
+    task_dim = 6 if held else 3  # the rows of the Jacobian used: a null space needs more joints
+    if chain.n > task_dim and task.redundancy != "min_base_rotation":
         say("planning: the reaction null space (min_base_rotation)")
         try:
             quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode="min_base_rotation")

@@ -53,7 +53,7 @@ import numpy as np
 
 from . import rotation
 from .errors import TaskError
-from .task import INTEGRATORS, _model_file, _name, _Reader, file_problem, sim_setting_problems
+from .task import INTEGRATORS, Reader, file_problem, model_file, sim_setting_problems, task_name
 
 PLANNERS = ("attitude", "paper")
 REDUNDANCY = ("pinv", "min_base_rotation")
@@ -126,7 +126,7 @@ class SpatialTask:
     expect: dict = field(default_factory=dict)
 
 
-class _SpatialReader(_Reader):
+class _SpatialReader(Reader):
     def check_keys(self, table: dict, section: str):
         allowed = _SCHEMA[section]
         for key in table:
@@ -138,24 +138,15 @@ class _SpatialReader(_Reader):
                 self.fail(f"{section}.{key}" if section else key, "missing")
 
 
-def rpy_quat(rpy_deg) -> np.ndarray:
-    """wxyz of R = Rz(yaw) Ry(pitch) Rx(roll), from [roll, pitch, yaw] deg."""
-    r, p, y = (math.radians(float(a)) for a in rpy_deg)
-    qx = rotation.exp([r, 0.0, 0.0])
-    qy = rotation.exp([0.0, p, 0.0])
-    qz = rotation.exp([0.0, 0.0, y])
-    return rotation.mul(qz, rotation.mul(qy, qx))
-
-
-def _rpy(r: _Reader, table: dict, section: str, key: str) -> np.ndarray:
+def _rpy(r: Reader, table: dict, section: str, key: str) -> np.ndarray:
     v = r.vector(table, section, key, 3)
     if not (-180.0 <= v[0] <= 180.0 and -90.0 <= v[1] <= 90.0 and -180.0 <= v[2] <= 180.0):
         r.fail(f"{section}.{key}", f"expected [roll, pitch, yaw] deg with roll and yaw in [-180, 180] and pitch "
                                    f"in [-90, 90], got {v}")
-    return rpy_quat(v)
+    return rotation.from_rpy_deg(v)
 
 
-def _quat(r: _Reader, table: dict, section: str, key: str) -> np.ndarray:
+def _quat(r: Reader, table: dict, section: str, key: str) -> np.ndarray:
     q = np.array(r.vector(table, section, key, 4))
     norm = float(np.linalg.norm(q))
     if abs(norm - 1.0) > UNIT_TOL:
@@ -163,14 +154,14 @@ def _quat(r: _Reader, table: dict, section: str, key: str) -> np.ndarray:
     return q / norm
 
 
-def _bounds(r: _Reader, limits: dict, key: str):
+def _bounds(r: Reader, limits: dict, key: str):
     v = r.vector(limits, "limits", key, 2)
     if not -180.0 <= v[0] < v[1] <= 180.0:
         r.fail(f"limits.{key}", f"expected [lo, hi] with -180 <= lo < hi <= 180, got {v}")
     return (math.radians(v[0]), math.radians(v[1]))
 
 
-def _count(r: _Reader, table: dict, section: str, key: str, default: int, lo: int, hi: int) -> int:
+def _count(r: Reader, table: dict, section: str, key: str, default: int, lo: int, hi: int) -> int:
     if key not in table:
         return default
     v = table[key]
@@ -179,7 +170,7 @@ def _count(r: _Reader, table: dict, section: str, key: str, default: int, lo: in
     return int(v)
 
 
-def _choice(r: _Reader, table: dict, section: str, key: str, options, default: str) -> str:
+def _choice(r: Reader, table: dict, section: str, key: str, options, default: str) -> str:
     v = table.get(key, default)
     if v not in options:
         r.fail(f"{section}.{key}" if section else key, f"expected one of {', '.join(options)}, got {v!r}")
@@ -195,8 +186,8 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         except tomllib.TOMLDecodeError as exc:
             raise TaskError(f"{origin}: not valid TOML: {exc}") from None
     r.check_keys(data, "")
-    name = _name(r, data["name"])
-    model_path = _model_file(r, "model", data["model"], base_dir)
+    name = task_name(r, data["name"])
+    model_path = model_file(r, "model", data["model"], base_dir)
     planner = _choice(r, data, "", "planner", PLANNERS, "attitude")
     start = r.table(data, "start", required=True)
     joints = np.radians(r.vector(start, "start", "joints_deg"))
@@ -269,3 +260,19 @@ def load_spatial_task(path) -> SpatialTask:
     except (OSError, UnicodeDecodeError) as exc:
         raise TaskError(f"{path}: cannot read: {exc}") from None
     return parse_spatial_task(text, str(path), path.resolve().parent)
+
+
+def load_any_task(path):
+    """A task file as rsplan.task.Task (planar) or :class:`SpatialTask` (its [goal] has position_m)."""
+    from .task import load_task
+
+    path = Path(path)
+    why = file_problem(path)
+    if why is None:
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8").removeprefix("\ufeff"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+            data = None  # load_task says what is wrong, in its words
+        if isinstance(data, dict) and is_spatial(data):
+            return load_spatial_task(path)
+    return load_task(path)

@@ -581,6 +581,10 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         raise TaskError(f"{origin}: not valid TOML: {exc}") from None
     except RecursionError:
         raise TaskError(f"{origin}: not valid TOML here: arrays or tables nested too deeply") from None
+    goal = data.get("goal")
+    if isinstance(goal, dict) and "position_m" in goal:
+        raise TaskError(f"{origin}: goal.position_m: a spatial task (rsplan.spatial_task); rsplan plan, run and "
+                        "verify take it, this command does not")
     r.check_keys(data, "")
     top = _top(r, data, base_dir)
     ends = _ends(r, data)
@@ -609,3 +613,9 @@ def load_task(path: str | Path) -> Task:
     except (OSError, UnicodeDecodeError) as exc:
         raise TaskError(f"{path}: cannot read: {exc}") from None
     return parse_task(text, str(path), path.resolve().parent)
+
+
+# The reading rules the spatial task parser (rsplan.spatial_task) shares with this one.
+Reader = _Reader
+model_file = _model_file
+task_name = _name

@@ -217,3 +217,9 @@ def initial_qpos(plant: Plant, data, theta0, psi0: float) -> np.ndarray:
     else:
         q[bq[0:2]] -= com[:2]
     return q
+
+
+# What sim.spatial_exec builds a spatial plant with (the same actuators, sensors and base dofs).
+add_actuators_and_sensors = _add_actuators_and_sensors
+base_dofs = _base_dofs
+sensor_slices = _sensor_slices

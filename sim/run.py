@@ -134,6 +134,25 @@ def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, 
             worker.close()
 
 
+def _run_spatial(args, task, planner) -> int:
+    """``rsplan run`` of a spatial task (sim.spatial_run): the report, no recordings yet."""
+    from .cli import spatial_planner
+    from .spatial_run import run_spatial, summary
+
+    spatial_planner(task, planner)  # a planner a spatial task does not have: one line, before any work
+    args.status(f"planning: {task.name}, spatial, {planner_words(planner or task.planner)} planner")
+    try:
+        report = run_spatial(task, args.out, planner=planner, progress=args.status)
+    finally:
+        args.status.close()
+    print(summary(report))
+    print(f"  verdict: {(report['verdict'] or '').upper()}")
+    print(f"  report: {report['report']}")
+    if report["verdict"] == UNREALIZABLE:
+        return EXIT_UNREALIZABLE
+    return EXIT_FAIL if report["verdict"] == FAIL else EXIT_OK
+
+
 def _start_rrd_worker():
     """Start the Rerun writer early (see sim.rrd_worker.RrdWorker); None when it cannot start."""
     try:
@@ -183,6 +202,10 @@ def cmd_run(args) -> int:
     task = load_task_arg(args.task)
     planner = getattr(args, "planner", None)
     status = args.status
+    from .cli import is_spatial_task
+
+    if is_spatial_task(task):
+        return _run_spatial(args, task, planner)
 
     def echo(text):
         status.close()

@@ -21,13 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
+from rsplan import rotation
 from rsplan.spatial import SpatialChain
 from rsplan.spatial_path import SpatialTrajectory, rotation_angle_deg
 from rsplan.task import sim_setting_problems
 
 from .control import control_table, set_gains
 from .errors import SimError
-from .plant import INTEGRATOR_CODES, PREFIX, Plant, _add_actuators_and_sensors, _base_dofs, _sensor_slices
+from .plant import INTEGRATOR_CODES, PREFIX, Plant, add_actuators_and_sensors, base_dofs, sensor_slices
 
 SAMPLE_INTERVAL_S = 0.01
 
@@ -59,10 +60,10 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
     spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
     spec.option.timestep = float(timestep_s)
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    _add_actuators_and_sensors(spec, pc)
+    add_actuators_and_sensors(spec, pc)
     model = spec.compile()
     base = model.body(pc.body_names[0]).id
-    base_qpos, base_dof = _base_dofs(model, base)
+    base_qpos, base_dof = base_dofs(model, base)
     if len(base_dof) != 6:
         raise SimError(f"{path}: the base {pc.body_names[0]!r} has no free joint")
     jids = [model.joint(j).id for j in pc.joint_names]
@@ -72,7 +73,7 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
                  joint_dof=np.array([model.jnt_dofadr[j] for j in jids]),
                  base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),
                  actuators=np.array([model.actuator(f"{PREFIX}{j}").id for j in pc.joint_names]),
-                 sensors=_sensor_slices(model, pc), total_mass=float(model.body_subtreemass[base]))
+                 sensors=sensor_slices(model, pc), total_mass=float(model.body_subtreemass[base]))
 
 
 def start_state(plant: Plant, d, theta, quat) -> np.ndarray:
@@ -109,7 +110,7 @@ class SpatialRun:
         predicted_rotation_deg_max: the plan's, over the same steps.
       diff_deg_max: the peak angle between the measured and the predicted base attitude.
       base_rpy_deg: {"min": [r, p, y], "max": [...]} the base's roll, pitch, yaw over every
-        step (:func:`rpy_deg`).
+        step (rsplan.rotation.rpy_deg).
       linear_momentum_max, angular_momentum_max: peak |P| (kg m/s) and |L| (kg m^2/s) at the samples.
       ee_position_error_m_max: peak |p_e - p_e planned| at the samples, m.
       final_rotation_deg: the base's rotation at the end; steps, timestep_s, wall_s.
@@ -138,16 +139,6 @@ class SpatialRun:
                 "ee_position_error_m_max": self.ee_position_error_m_max,
                 "final_base_rotation_deg": self.final_rotation_deg, "steps": self.steps,
                 "timestep_s": self.timestep_s, "wall_s": self.wall_s}
-
-
-def rpy_deg(q) -> np.ndarray:
-    """(..., 3) roll, pitch, yaw of wxyz quaternions, deg: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.degrees(np.stack([roll, pitch, yaw], axis=-1))
 
 
 def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
@@ -179,7 +170,7 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     _, q_pred = traj.state(np.minimum(t, traj.duration_s))
     rot = rotation_angle_deg(quat, quat[0])
     diff = rotation_angle_deg(quat, q_pred)
-    rpy = rpy_deg(quat)
+    rpy = rotation.rpy_deg(quat)
     every = max(1, int(round(SAMPLE_INTERVAL_S / dt)))
     keep = np.arange(0, nsteps, every)  # sensors of the state before each kept step
     s = sens[0][keep]

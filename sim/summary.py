@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 from rsplan.examples import paper_task
-from rsplan.task import load_task
 
 
 def load_task_arg(task_path):
     """The task named on the command line, or the embedded paper example when none is."""
-    return paper_task() if task_path is None else load_task(task_path)
+    from rsplan.spatial_task import load_any_task
+
+    return paper_task() if task_path is None else load_any_task(task_path)
 
 
 PLANNER_WORDS = {"attitude": "attitude-aware", "paper": "the paper's", "hold": "base-holding"}
