@@ -13,8 +13,8 @@ are v = sigma_dot (p_b - p_a) and omega = sigma_dot u. The joint rates are (rspl
 - ``redundancy = "min_base_rotation"`` (7 joints with a held orientation, or any arm with a
   free one): the minimum-norm rates corrected in the null space N = I - J^+ J so that the base
   turns as little as the null space allows, theta_dot = theta_dot_0 - N (J_b N)^+ J_b theta_dot_0
-  (the reaction null space's least-squares form: J theta_dot is unchanged, |J_b theta_dot| is
-  the smallest over theta_dot_0 + range N);
+  (the reaction null space's least-squares form, damped: J theta_dot is unchanged, and
+  |J_b theta_dot| is as small as range N allows without unbounded rates, :func:`_null_correct`);
 
 and the base attitude follows dq/dt = 1/2 [0, J_b theta_dot] q (wxyz, inertial frame).
 (theta, q) is integrated by DOP853 (rtol 1e-10); a smallest singular value of the used Jacobian
@@ -97,11 +97,20 @@ def segments_through(points, quats, duration_s: float, interval_s: float) -> tup
     return tuple(segs)
 
 
+NULL_DAMPING = 0.05  # damping of the null-space step, relative to the largest singular value of J_b N
+
+
 def _null_correct(J, Jb, td0):
-    """theta_dot_0 - N (J_b N)^+ J_b theta_dot_0, N = I - J^+ J."""
+    """theta_dot_0 - N (J_b N)^+_mu J_b theta_dot_0, N = I - J^+ J, with the damped inverse
+    A^T (A A^T + mu^2 I)^-1, mu = NULL_DAMPING sigma_max(A): where J_b N loses rank (the base
+    could be held still only by ever faster joints) the step stays bounded instead of blowing up."""
     N = np.eye(J.shape[1]) - np.linalg.pinv(J) @ J
-    JbN = Jb @ N
-    return td0 - N @ (np.linalg.pinv(JbN, rcond=1e-9) @ (Jb @ td0))
+    A = Jb @ N
+    smax = float(np.linalg.norm(A, 2))
+    if smax == 0.0:
+        return td0
+    mu2 = (NULL_DAMPING * smax) ** 2
+    return td0 - N @ (A.T @ np.linalg.solve(A @ A.T + mu2 * np.eye(A.shape[0]), Jb @ td0))
 
 
 def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv"):

@@ -49,7 +49,7 @@ REASON_EMPTY = "empty practical set"
 REASON_NO_PATH = "no connected path in the spatial PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
 REASON_ATTITUDE = "no path found that keeps the base limit"
-ORIENTATION_TOL = 1e-6  # rad: a held attitude this close to the start's is constant
+ORIENTATION_TOL = math.radians(0.01)  # a goal attitude this close to the start's is the same one (membership)
 
 
 @dataclass(frozen=True)
