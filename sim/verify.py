@@ -84,12 +84,12 @@ def _load_suite(files) -> tuple[dict, list[dict]]:
     """(path -> Task for the files that load, error rows for those that do not); refuses two
     tasks with one name (their reports would overwrite each other) before anything runs."""
     from rsplan.errors import RsplanError
-    from rsplan.task import load_task
+    from rsplan.spatial_task import load_any_task
 
     tasks, errors, names = {}, [], {}
     for path in files:
         try:
-            task = load_task(path)
+            task = load_any_task(path)  # planar, or spatial (rsplan.spatial_task)
         except RsplanError as exc:
             errors.append(_error_row(path.name, "-", " ".join(str(exc).split())))
             continue
@@ -105,6 +105,31 @@ def _error_row(task: str, planner: str, message: str) -> dict:
     return {"task": task, "planner": planner, "expected": "-", "verdict": "error", "reason": message,
             "predicted_peak_deg": None, "measured_peak_deg": None, "path_length_m": None, "segments": 0,
             "planning_s": 0.0, "problems": [message], "path": None, "report": None}
+
+
+def _spatial_row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
+    """:func:`_row` for a spatial task (sim.spatial_run): its peaks are the base's rotation angle,
+    deg; its path length the end-effector's segments."""
+    from rsplan.errors import RsplanError
+
+    from .run import run_name
+    from .spatial_run import run_spatial
+
+    try:
+        report = run_spatial(task, out_dir, planner=planner)
+    except RsplanError as exc:
+        return _error_row(path.name, planner, " ".join(str(exc).split()))
+    report.pop("report", None)
+    segs = (report.get("path") or {}).get("segments") or []
+    peak = lambda b: None if not b else b["base_rotation_deg_max"]  # noqa: E731
+    return {
+        "task": path.name, "planner": planner, "expected": task.expect.get("verdict" + suffix, "-"),
+        "verdict": report["verdict"], "reason": report["reason"], "predicted_peak_deg": peak(report.get("predicted")),
+        "measured_peak_deg": peak(report.get("measured")),
+        "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None, "segments": len(segs),
+        "planning_s": sum(report["timings_s"].values()), "problems": check_one(report, task.expect, suffix),
+        "path": "spatial", "report": str(Path(out_dir) / f"{run_name(task, planner)}.json"),
+    }
 
 
 def _row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> dict:
@@ -161,10 +186,15 @@ def _task_rows(path: Path, task, runs, out_dir) -> list[dict]:
     process, sharing the stages every planner computes alike (rsplan.planner.SharedStages)."""
     from rsplan.planner import SharedStages
 
+    from rsplan.spatial_task import SpatialTask
+
     shared = SharedStages()
     rows = []
     for planner, suffix in runs:
         try:
+            if isinstance(task, SpatialTask):
+                rows.append(_spatial_row(path, task, planner, suffix, out_dir))
+                continue
             rows.append(_row(path, task, planner, suffix, out_dir, shared))
         except Exception as exc:  # a bug in one run: its row says so, the task's other runs still run
             rows.append(_error_row(path.name, planner, f"the run failed: {type(exc).__name__}: {exc}"))
@@ -358,7 +388,7 @@ def _f(x, fmt):
 
 
 PATH_WORDS = {"shortest PGRS path": "shortest", "rerouted by the attitude-aware search": "rerouted",
-              "joint path holding the base (hold planner)": "held"}
+              "joint path holding the base (hold planner)": "held", "spatial": "spatial"}
 
 
 def header(width: int = 28) -> str:
