@@ -130,6 +130,39 @@ def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode:
     return td, jac.Jb @ td, sigma
 
 
+def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv") -> np.ndarray:
+    """(k, n) theta_dot at k states at once (:func:`joint_rates`' rule, batched over the states)."""
+    jac = spatial_jacobians(chain, theta, quat)
+    J = jac.Jg if held else jac.Jg[..., :3, :]
+    xd = np.concatenate([v, omega], axis=-1) if held else np.asarray(v, dtype=float)
+    if J.shape[-2] == J.shape[-1]:
+        return np.linalg.solve(J, xd[..., None])[..., 0]
+    Jp = np.linalg.pinv(J)
+    td = (Jp @ xd[..., None])[..., 0]
+    if mode == "min_base_rotation":
+        N = np.eye(J.shape[-1]) - Jp @ J
+        A = jac.Jb @ N
+        smax = np.linalg.norm(A, ord=2, axis=(-2, -1))
+        mu2 = (NULL_DAMPING * smax) ** 2
+        G = A @ np.swapaxes(A, -1, -2) + mu2[..., None, None] * np.eye(A.shape[-2])
+        r = np.linalg.solve(G, (jac.Jb @ td[..., None]))
+        step = (N @ (np.swapaxes(A, -1, -2) @ r))[..., 0]
+        td = np.where((smax > 0)[..., None], td - step, td)
+    return td
+
+
+def _rates_at(segments, t):
+    """(v (k, 3), omega (k, 3)) of ``segments`` at times ``t`` (k,) (each time on its segment)."""
+    starts = np.array([s.t0 for s in segments])
+    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+    v, w = np.empty((len(t), 3)), np.empty((len(t), 3))
+    for i, seg in enumerate(segments):
+        sel = which == i
+        if np.any(sel):
+            v[sel], w[sel] = seg.rates(np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s))
+    return v, w
+
+
 @dataclass(frozen=True)
 class SpatialTrajectory:
     """The integrated path. ``t`` (k,) s on each segment's interval grid; ``theta`` (k, n) rad,
@@ -175,13 +208,8 @@ class SpatialTrajectory:
         rsplan.trajectory.Trajectory.evaluate that sim's controller reads."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         theta, quat = self.state(t)
-        starts = np.array([s.t0 for s in self.segments])
-        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
-        td = np.empty_like(theta)
-        for k in range(len(t)):
-            seg = self.segments[which[k]]
-            v, w = seg.rates(np.clip(t[k], seg.t0, seg.t0 + seg.profile.duration_s))
-            td[k] = joint_rates(self.chain, theta[k], quat[k], v, w, held=self.held, mode=self.mode)[0]
+        v, w = _rates_at(self.segments, t)
+        td = joint_rates_batch(self.chain, theta, quat, v, w, held=self.held, mode=self.mode)
         return theta, td, np.radians(rotation_angle_deg(quat, self.quat[0]))
 
 
@@ -223,13 +251,8 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
     t = np.concatenate(ts)
     Y = np.concatenate(ys)
     theta, quat = Y[:, :n], Y[:, n:] / np.linalg.norm(Y[:, n:], axis=1)[:, None]
-    starts = np.array([s.t0 for s in segments])
-    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
-    td = np.empty_like(theta)
-    for k in range(len(t)):
-        seg = segments[which[k]]
-        v, w = seg.rates(t[k])
-        td[k] = joint_rates(chain, theta[k], quat[k], v, w, held=held, mode=mode)[0]
+    v, w = _rates_at(segments, t)
+    td = joint_rates_batch(chain, theta, quat, v, w, held=held, mode=mode)
     ee = frames(chain, theta, quat).ee_pos
     return SpatialTrajectory(chain=chain, segments=tuple(segments), held=held, mode=mode, t=t, theta=theta,
                              theta_dot=td, quat=quat, ee_pos=ee, solutions=tuple(sols))

@@ -49,6 +49,7 @@ REASON_EMPTY = "empty practical set"
 REASON_NO_PATH = "no connected path in the spatial PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
 REASON_ATTITUDE = "no path found that keeps the base limit"
+REASON_JOINT_LIMIT = "a joint leaves its range on the path"  # the planar core's words (rsplan.outcome)
 ORIENTATION_TOL = math.radians(0.01)  # a goal attitude this close to the start's is the same one (membership)
 
 
@@ -281,6 +282,17 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     return _decide(task, chain, held, waypoints, quats, base, lap, say)
 
 
+def _joint_range_problem(chain: SpatialChain, traj: SpatialTrajectory) -> str | None:
+    """Where the path takes a joint past its MJCF range (the joint stop MuJoCo would enforce), in words."""
+    lo, hi = chain.joint_ranges[:, 0], chain.joint_ranges[:, 1]
+    bad = (traj.theta < lo) | (traj.theta > hi)
+    if not bad.any():
+        return None
+    k, j = np.argwhere(bad)[0]
+    return (f"joint {chain.joint_names[j]!r} reaches {math.degrees(traj.theta[k, j]):.2f} deg at t = {traj.t[k]:.2f} s, "
+            f"outside [{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg")
+
+
 def _spaces_stage(task: SpatialTask, chain, p_s, q_es, q_eg, turn: float):
     """Stage 2: (membership, grid, PGRS (total,), practical quats, dropped, ball samples)."""
     held = q_eg is not None
@@ -310,6 +322,9 @@ def _decide(task: SpatialTask, chain, held: bool, waypoints, quats, base: dict, 
         lap("integration")
         return SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base)
     lap("integration")
+    stop = _joint_range_problem(chain, traj)
+    if stop is not None:
+        return SpatialPlan(realizable=False, reason=REASON_JOINT_LIMIT, detail=stop, **base)
     if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
         return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
     tried = [task.redundancy]
@@ -322,7 +337,8 @@ def _decide(task: SpatialTask, chain, held: bool, waypoints, quats, base: dict, 
             quiet = None
         lap("attitude")
         tried.append("min_base_rotation")
-        if quiet is not None and not limit_problems(task, attitude_figures(quiet.quat)):
+        if (quiet is not None and not limit_problems(task, attitude_figures(quiet.quat))
+                and _joint_range_problem(chain, quiet) is None):
             base["redundancy"] = "min_base_rotation"
             return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
     problems = limit_problems(task, attitude_figures(traj.quat))

@@ -40,12 +40,12 @@ class TaskFile(pytest.File):
 
     def collect(self):
         from rsplan.errors import RsplanError
-        from rsplan.task import load_task
+        from rsplan.spatial_task import load_any_task
 
         from .verify import PLANNERS
 
         try:
-            task = load_task(self.path)
+            task = load_any_task(self.path)  # planar or spatial
         except RsplanError as exc:
             yield TaskItem.from_parent(self, name="load", task=None, planner="", suffix="", error=str(exc))
             return
@@ -65,15 +65,20 @@ class TaskItem(pytest.Item):
 
     def runtest(self):
         from rsplan.errors import RsplanError
+        from rsplan.spatial_task import SpatialTask
 
         from .run import run_task
+        from .spatial_run import run_spatial
         from .verify import check_one
 
         if self.error:
             raise TaskFailed([self.error])
         with tempfile.TemporaryDirectory(prefix="rsplan-task-") as out:
             try:
-                report = run_task(self.task, Path(out), planner=self.planner, record=False)
+                if isinstance(self.task, SpatialTask):
+                    report = run_spatial(self.task, Path(out), planner=self.planner)
+                else:
+                    report = run_task(self.task, Path(out), planner=self.planner, record=False)
             except RsplanError as exc:
                 raise TaskFailed([" ".join(str(exc).split())]) from None
         problems = check_one(report, self.task.expect, self.suffix)

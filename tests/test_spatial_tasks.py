@@ -1,0 +1,145 @@
+"""Spatial task files (rsplan.spatial_task), the spatial planner (rsplan.spatial_planner) and
+``rsplan plan`` / ``rsplan run`` of a spatial task (sim.spatial_run): keys, one-line errors, the
+suite's outcomes, and the run's report against MuJoCo."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rsplan import rotation
+from rsplan.errors import TaskError
+from rsplan.spatial_task import load_any_task, parse_spatial_task
+
+ROOT = Path(__file__).resolve().parents[1]
+SUITE = ROOT / "tasks" / "spatial"
+REACH = (SUITE / "spatial_6dof_reach.toml").read_text().replace('model = "../../mjcf/', f'model = "{ROOT}/mjcf/')
+
+
+def _parse(text, origin="s.toml"):
+    return parse_spatial_task(text, origin, ROOT)
+
+
+def test_the_keys_parse_into_radians_and_unit_quaternions():
+    t = _parse(REACH.replace("base_attitude_rpy_deg = [0.0, 0.0, 0.0]", "base_attitude_rpy_deg = [10.0, -20.0, 30.0]")
+               + "\n")
+    assert np.allclose(rotation.rpy_deg(t.start_quat), [10.0, -20.0, 30.0])
+    assert math.isclose(t.rotation_limit, math.radians(2.0)) and t.cells == 32 and t.planner == "attitude"
+    assert np.allclose(np.degrees(t.start_joints), [20.0, 40.0, -70.0, 30.0, 25.0, 15.0])
+    q = _parse(REACH.replace("base_attitude_rpy_deg = [0.0, 0.0, 0.0]", "base_attitude_quat = [0.0, 0.0, 0.0, 1.0]"))
+    assert np.allclose(q.start_quat, [0, 0, 0, 1])
+    free = _parse(REACH.replace("orientation_rpy_deg = [-59.903, 25.3567, 95.6401]", 'orientation = "free"'))
+    assert free.goal_quat is None
+    axes = _parse(REACH.replace("base_rotation_deg = 2.0", "base_rotation_deg = 2.0\nyaw_deg = [-1.0, 1.0]"))
+    assert axes.axis_limits == {"yaw": (math.radians(-1.0), math.radians(1.0))}
+
+
+def test_rpy_round_trips():
+    rng = np.random.default_rng(4)
+    rpy = np.column_stack([rng.uniform(-179, 179, 50), rng.uniform(-89, 89, 50), rng.uniform(-179, 179, 50)])
+    for r in rpy:
+        assert np.allclose(rotation.rpy_deg(rotation.from_rpy_deg(r)), r, atol=1e-9)
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("base_rotation_deg = 2.0", "base_rotation_deg = 0.0", "limits.base_rotation_deg"),
+    ("base_rotation_deg = 2.0", "base_rotation_deg = -1.0", "limits.base_rotation_deg"),
+    ("orientation_rpy_deg = [-59.903, 25.3567, 95.6401]", "orientation_rpy_deg = [1.0, 2.0]", "goal.orientation_rpy_deg"),
+    ("orientation_rpy_deg = [-59.903, 25.3567, 95.6401]", 'orientation = "fixed"', "goal.orientation"),
+    ("base_attitude_rpy_deg = [0.0, 0.0, 0.0]", "base_attitude_quat = [1.0, 0.1, 0.0, 0.0]", "start.base_attitude_quat"),
+    ("base_attitude_rpy_deg = [0.0, 0.0, 0.0]", "base_attitude_quat = [1.0, 0.0, 0.0]", "start.base_attitude_quat"),
+    ("position_m = [0.60, 0.32, 2.85]", "position_m = [0.60, 0.32]", "goal.position_m"),
+    ("base_rotation_deg = 2.0", "base_rotation_deg = 2.0\nroll_deg = [1.0, -1.0]", "limits.roll_deg"),
+    ("cells = 32", "cells = 32\nsize = 4", "grid.size"),
+    ("[timing]", "[timing]\nredundancy = \"hold\"", "timing.redundancy"),
+])
+def test_bad_spatial_keys_are_one_line_naming_the_key(old, new, key):
+    assert old in REACH
+    with pytest.raises(TaskError) as e:
+        _parse(REACH.replace(old, new, 1), "bad.toml")
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(f"bad.toml: {key}:"), msg
+
+
+@pytest.mark.parametrize("model, words", [
+    ("ffsm_3dof.xml", "is a planar chain"),
+    ("spatial_7dof.xml", "7 joints"),
+])
+def test_a_spatial_task_on_a_model_it_does_not_fit_is_one_line_exit_2(tmp_path, capsys, model, words):
+    from sim.cli import main
+
+    path = tmp_path / "t.toml"
+    path.write_text(REACH.replace("spatial_6dof.xml", model))
+    assert main(["plan", str(path), "--json", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rsplan: error: ") and words in err[0], err
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_a_planar_task_on_a_spatial_model_says_which_keys_to_give(tmp_path, capsys):
+    from sim.cli import main
+
+    path = tmp_path / "p.toml"
+    path.write_text((ROOT / "tasks" / "paper_3dof.toml").read_text().replace(
+        'model = "../mjcf/ffsm_3dof.xml"', f'model = "{ROOT}/mjcf/spatial_6dof.xml"'))
+    assert main(["plan", str(path), "--json", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "a spatial task gives [goal] position_m" in err[0], err
+
+
+def test_the_planar_loader_names_a_spatial_file_and_sweep_refuses_one(tmp_path, capsys):
+    from rsplan.task import load_task
+    from sim.cli import main
+
+    with pytest.raises(TaskError, match="goal.position_m: a spatial task"):
+        load_task(SUITE / "spatial_6dof_reach.toml")
+    assert main(["sweep", str(SUITE / "spatial_6dof_reach.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert "a spatial task" in capsys.readouterr().err
+    assert main(["run", str(SUITE / "spatial_6dof_reach.toml"), "--planner", "hold", "--out", str(tmp_path)]) == 2
+    assert "planned by attitude or paper" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, planner, reason", [
+    ("spatial_6dof_goal_outside_pgrs", "attitude", "goal outside the spatial PGRS"),
+    ("spatial_6dof_singular", "attitude", "dynamic singularity on the path"),
+    ("spatial_6dof_tight_limit", "paper", "realizable"),
+])
+def test_the_suite_tasks_plan_as_their_files_say(name, planner, reason):
+    import dataclasses
+
+    from rsplan.spatial_planner import plan_spatial
+
+    task = dataclasses.replace(load_any_task(SUITE / f"{name}.toml"), planner=planner)
+    p = plan_spatial(task)
+    assert p.reason == reason, p.detail
+    if reason == "realizable":  # the plain path leaves the 1 deg limit: the paper planner returns it
+        assert p.predicted()["base_rotation_deg_max"] > math.degrees(task.rotation_limit)
+
+
+def test_the_tight_task_is_kept_by_the_null_space_and_mujoco_agrees(tmp_path):
+    from sim.spatial_run import run_spatial
+
+    task = load_any_task(SUITE / "spatial_6dof_tight_limit.toml")
+    r = run_spatial(task, tmp_path)
+    assert r["verdict"] == "pass" and r["path"]["redundancy"] == "min_base_rotation"
+    m, p = r["measured"], r["predicted"]
+    assert m["base_rotation_deg_max"] < 1.0 and abs(m["base_rotation_deg_max"] - p["base_rotation_deg_max"]) < 1e-3
+    assert m["base_rotation_diff_from_predicted_deg_max"] < 1e-3
+    assert m["linear_momentum_max"] < 1e-6 and m["angular_momentum_max"] < 1e-6 and m["ee_position_error_m_max"] < 1e-4
+    assert set(m["base_attitude_rpy_deg"]) == {"min", "max"} and len(m["base_attitude_rpy_deg"]["max"]) == 3
+    on_disk = json.loads((tmp_path / "spatial-6dof-tight-limit.json").read_text())
+    assert on_disk["kind"] == "spatial" and on_disk["measured"] == json.loads(json.dumps(m))
+
+
+def test_rsplan_run_of_the_reach_passes_and_writes_its_report(tmp_path, capsys):
+    from sim.cli import main
+
+    assert main(["run", str(SUITE / "spatial_6dof_reach.toml"), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "verdict: PASS" in out and "measured - predicted" in out
+    r = json.loads((tmp_path / "spatial-6dof-reach.json").read_text())
+    assert r["verdict"] == "pass" and r["spaces"]["method"] == "exact" and r["spaces"]["pgrs_cells"] > 0
+    assert r["measured"]["base_rotation_deg_max"] > 0.5  # the base turns, and stays within 2 deg
