@@ -41,6 +41,8 @@ def cmd_plan(args) -> int:
         raise RsplanError("--json: an empty path; name a file, or leave --json out for logs/<name>.plan.json")
     task = load_task_arg(args.task)
     out = Path(args.json) if args.json else Path("logs") / f"{run.run_name(task, args.planner)}.plan.json"
+    from .spatial_run import is_spatial_task
+
     if is_spatial_task(task):
         return _plan_spatial(args, task, out)
     if args.planner:
@@ -64,28 +66,11 @@ def cmd_plan(args) -> int:
     return EXIT_OK if p.realizable else EXIT_UNREALIZABLE
 
 
-def is_spatial_task(task) -> bool:
-    from rsplan.spatial_task import SpatialTask
-
-    return isinstance(task, SpatialTask)
-
-
-def spatial_planner(task, planner):
-    """``task`` with ``planner`` (a spatial task has the attitude-aware and the paper planner)."""
-    import dataclasses
-
-    from rsplan.spatial_task import PLANNERS as SPATIAL
-
-    if planner is not None and planner not in SPATIAL:
-        raise RsplanError(f"--planner {planner}: a spatial task is planned by {' or '.join(SPATIAL)}")
-    return task if planner is None else dataclasses.replace(task, planner=planner)
-
-
 def _plan_spatial(args, task, out: Path) -> int:
     from rsplan.jsonio import write_json_atomic
     from rsplan.spatial_planner import plan_spatial
 
-    from .spatial_run import plan_report, summary
+    from .spatial_run import plan_report, spatial_planner, summary
 
     task = spatial_planner(task, args.planner)
     check_report_path(out, "--json" if args.json else "logs/")

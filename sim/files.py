@@ -142,3 +142,11 @@ def _unlink(path: Path) -> None:
         path.unlink()
     except (FileNotFoundError, IsADirectoryError, PermissionError):
         pass
+
+
+def run_name(task, planner: str | None = None) -> str:
+    """The stem of a run's files: the task's name with the task's own planner (``planner`` None
+    or the same), ``<name>.<planner>`` with another (``--planner paper`` on a task of the
+    default planner: ``logs/<name>.paper.json``, ``.mcap``, ``.rrd``), so that the runs of two
+    planners keep apart and every run without an override keeps the names it always had."""
+    return task.name if planner in (None, task.planner) else f"{task.name}.{planner}"

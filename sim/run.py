@@ -28,7 +28,7 @@ from pathlib import Path
 from rsplan.jsonio import json_text
 from rsplan.task import PLANNERS
 
-from .files import RunFiles
+from .files import RunFiles, run_name
 from .rrd_worker import RrdWorker
 from .summary import load_task_arg, plan_summary, planner_words, run_summary
 from .verdict import FAIL, UNREALIZABLE, judge, precheck
@@ -47,14 +47,6 @@ def build(subparsers):
                         "(the base held along a joint path)")
     p.set_defaults(func=cmd_run, imports=("rsplan.planner", "rsplan.report", "sim.execute", "sim.measure",
                                           "sim.record"))
-
-
-def run_name(task, planner: str | None = None) -> str:
-    """The stem of a run's files: the task's name with the task's own planner (``planner`` None
-    or the same), ``<name>.<planner>`` with another (``--planner paper`` on a task of the
-    default planner: ``logs/<name>.paper.json``, ``.mcap``, ``.rrd``), so that the runs of two
-    planners keep apart and every run without an override keeps the names it always had."""
-    return task.name if planner in (None, task.planner) else f"{task.name}.{planner}"
 
 
 class SimProgress:
@@ -136,8 +128,7 @@ def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, 
 
 def _run_spatial(args, task, planner) -> int:
     """``rsplan run`` of a spatial task (sim.spatial_run): the report, no recordings yet."""
-    from .cli import spatial_planner
-    from .spatial_run import run_spatial, summary
+    from .spatial_run import run_spatial, spatial_planner, summary
 
     spatial_planner(task, planner)  # a planner a spatial task does not have: one line, before any work
     args.status(f"planning: {task.name}, spatial, {planner_words(planner or task.planner)} planner")
@@ -202,7 +193,7 @@ def cmd_run(args) -> int:
     task = load_task_arg(args.task)
     planner = getattr(args, "planner", None)
     status = args.status
-    from .cli import is_spatial_task
+    from .spatial_run import is_spatial_task
 
     if is_spatial_task(task):
         return _run_spatial(args, task, planner)

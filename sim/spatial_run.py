@@ -21,8 +21,26 @@ from pathlib import Path
 import numpy as np
 
 from rsplan import rotation
+from rsplan.errors import TaskError
 
 FAIL, PASS, UNREALIZABLE = "fail", "pass", "unrealizable"
+
+
+def is_spatial_task(task) -> bool:
+    from rsplan.spatial_task import SpatialTask
+
+    return isinstance(task, SpatialTask)
+
+
+def spatial_planner(task, planner):
+    """``task`` with ``planner`` (a spatial task has the attitude-aware and the paper planner)."""
+    import dataclasses
+
+    from rsplan.spatial_task import PLANNERS as SPATIAL
+
+    if planner is not None and planner not in SPATIAL:
+        raise TaskError(f"--planner {planner}: a spatial task is planned by {' or '.join(SPATIAL)}")
+    return task if planner is None else dataclasses.replace(task, planner=planner)
 
 
 def _deg(v):
@@ -79,8 +97,7 @@ def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, sim
     from rsplan.jsonio import json_text
     from rsplan.spatial_planner import plan_spatial
 
-    from .files import RunFiles
-    from .run import run_name
+    from .files import RunFiles, run_name
     from .spatial_exec import execute
 
     name = run_name(task, planner) if simulate else f"{run_name(task, planner)}.plan"

@@ -308,7 +308,7 @@ def _write_worst(files: SweepFiles, task, campaign, worst):
 
 def cmd_sweep(args) -> int:
     task = load_task_arg(args.task)
-    from .cli import is_spatial_task
+    from .spatial_run import is_spatial_task
 
     if is_spatial_task(task):
         raise TaskError(f"{task.source}: goal.position_m: a spatial task; rsplan sweep takes planar tasks only "
