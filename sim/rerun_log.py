@@ -367,3 +367,6 @@ def report_markdown(report: dict) -> str:
         lines += [f"| {c.get('figure', '')} | {_fmt(c.get('value'))} | {c.get('limit', '')} | "
                   f"{'yes' if c.get('ok') else '**no**'} |" for c in checks]
     return "\n".join(lines) + f"\n\n```json\n{report_json(report)}```\n"
+
+
+geom_archetype = _geom_archetype  # also the spatial recording's (sim.spatial_rrd)

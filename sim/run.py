@@ -30,7 +30,7 @@ from rsplan.task import PLANNERS
 
 from .files import RunFiles, run_name
 from .rrd_worker import RrdWorker
-from .summary import load_task_arg, plan_summary, planner_words, run_summary
+from .summary import load_task_arg, plan_summary, planner_words, run_summary, view_command
 from .verdict import FAIL, UNREALIZABLE, judge, precheck
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
@@ -133,12 +133,14 @@ def _run_spatial(args, task, planner) -> int:
     spatial_planner(task, planner)  # a planner a spatial task does not have: one line, before any work
     args.status(f"planning: {task.name}, spatial, {planner_words(planner or task.planner)} planner")
     try:
-        report = run_spatial(task, args.out, planner=planner, progress=args.status)
+        report = run_spatial(task, args.out, planner=planner, progress=args.status, record=not args.no_record)
     finally:
         args.status.close()
     print(summary(report))
     print(f"  verdict: {(report['verdict'] or '').upper()}")
     print(f"  report: {report['report']}")
+    if (report.get("logs") or {}).get("rrd"):
+        print(f"  view: {view_command(report['logs']['rrd'])}")
     if report["verdict"] == UNREALIZABLE:
         return EXIT_UNREALIZABLE
     return EXIT_FAIL if report["verdict"] == FAIL else EXIT_OK

@@ -333,3 +333,6 @@ def prepare(plan, result, report: dict, *, rate_hz: float = DEFAULT_RATE_HZ,
         ee_rs=np.asarray(result.ee_pose, dtype=float)[idx], waypoints=waypoints, pgrs_points=pts,
         pgrs_total=total, pgrs_every=every, pgrs_cell=cell, joint_names=_joint_names(plan, n),
         limits_deg=limits_deg, practical_deg=practical, series=series)
+
+
+scene_from_model = _scene_from_model  # also the spatial recording's (sim.spatial_rrd)

@@ -129,6 +129,17 @@ class SpatialRun:
     wall_s: float
     t_s: np.ndarray
     rotation_deg: np.ndarray
+    # at the samples (every SAMPLE_INTERVAL_S): times (k,), the bodies' world poses (k, nb, 3) and
+    # (k, nb, 4) wxyz, base first; the end-effector measured and planned (k, 3); the base's
+    # rotation measured and predicted (k,) and roll, pitch, yaw (k, 3), deg. For the recording.
+    sample_t: np.ndarray | None = None
+    body_pos: np.ndarray | None = None
+    body_quat: np.ndarray | None = None
+    ee_pos: np.ndarray | None = None
+    planned_ee: np.ndarray | None = None
+    sample_rotation_deg: np.ndarray | None = None
+    sample_predicted_deg: np.ndarray | None = None
+    sample_rpy_deg: np.ndarray | None = None
 
     def report(self) -> dict:
         return {"base_rotation_deg_max": self.rotation_deg_max,
@@ -179,8 +190,14 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     ang = np.linalg.norm(s[:, sl["angmom"]], axis=1)
     planned = _planned_ee(traj, t[keep])
     ee_err = np.linalg.norm(s[:, sl["ee_pos"]] - planned, axis=1)
-    return SpatialRun(rotation_deg_max=float(rot.max()),
-                      predicted_rotation_deg_max=float(rotation_angle_deg(q_pred, q_pred[0]).max()),
+    body_pos = np.stack([s[:, x] for x in sl["body_pos"]], axis=1)
+    body_quat = np.stack([s[:, x] for x in sl["body_quat"]], axis=1)
+    pred_rot = rotation_angle_deg(q_pred, q_pred[0])
+    return SpatialRun(sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
+                      planned_ee=planned, sample_rotation_deg=rot[keep], sample_predicted_deg=pred_rot[keep],
+                      sample_rpy_deg=rpy[keep],
+                      rotation_deg_max=float(rot.max()),
+                      predicted_rotation_deg_max=float(pred_rot.max()),
                       diff_deg_max=float(diff.max()),
                       base_rpy_deg={"min": rpy.min(axis=0).tolist(), "max": rpy.max(axis=0).tolist()},
                       linear_momentum_max=float(lin.max()), angular_momentum_max=float(ang.max()),

@@ -10,7 +10,8 @@ The report (``OUT/<name>.json``, ``<name>.<planner>.json`` for ``--planner``, or
 ``final_base_rotation_deg`` and ``base_attitude_rpy_deg`` {min, max} (deg); ``measured`` also
 ``base_rotation_diff_from_predicted_deg_max`` (the angle between the measured and the predicted
 base attitude), ``linear_momentum_max`` (kg m/s), ``angular_momentum_max`` (kg m^2/s) and
-``ee_position_error_m_max``. Recordings (Rerun, MCAP) of spatial runs are not written yet.
+``ee_position_error_m_max``. ``rsplan run`` also writes the Rerun recording ``<name>.rrd``
+(sim.spatial_rrd; ``--no-record``: not); no MCAP for spatial runs yet.
 """
 from __future__ import annotations
 
@@ -92,8 +93,10 @@ def judge(p, measured: dict) -> list[str]:
     return out
 
 
-def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, simulate: bool = True) -> dict:
-    """Plan (and with ``simulate``, execute and judge) a spatial task; write and return its report."""
+def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, simulate: bool = True,
+                record: bool = False) -> dict:
+    """Plan (and with ``simulate``, execute and judge) a spatial task; write and return its report
+    (``record``: and the Rerun recording ``<name>.rrd``, sim.spatial_rrd), as one set of files."""
     from rsplan.jsonio import json_text
     from rsplan.spatial_planner import plan_spatial
 
@@ -123,6 +126,14 @@ def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, sim
         report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
                       sim={"integrator": task.sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,
                            "wall_s": r.wall_s, "real_time_factor": r.steps * r.timestep_s / r.wall_s})
+    if record and report["measured"] is not None:
+        from .spatial_exec import build_spatial_plant
+        from .spatial_rrd import write_spatial_rrd
+
+        if progress is not None:
+            progress("recording: the Rerun file")
+        report["logs"] = {"rrd": str(files.finals["rrd"])}
+        write_spatial_rrd(files.temp("rrd"), p, r, build_spatial_plant(task.model_path, p.chain), report)
     with open(files.temp("json"), "w", encoding="utf-8") as fh:
         fh.write(json_text(report))
     files.commit()

@@ -143,3 +143,20 @@ def test_rsplan_run_of_the_reach_passes_and_writes_its_report(tmp_path, capsys):
     r = json.loads((tmp_path / "spatial-6dof-reach.json").read_text())
     assert r["verdict"] == "pass" and r["spaces"]["method"] == "exact" and r["spaces"]["pgrs_cells"] > 0
     assert r["measured"]["base_rotation_deg_max"] > 0.5  # the base turns, and stays within 2 deg
+    assert r["logs"]["rrd"] == str(tmp_path / "spatial-6dof-reach.rrd")
+    from rerun.chunk import RrdReader
+
+    chunks = RrdReader(r["logs"]["rrd"]).stream().to_chunks()
+    paths = {c.entity_path for c in chunks}
+    for e in ("/world/bodies/base", "/world/bodies/hand", "/world/path", "/world/ee", "/world/pgrs",
+              "/plots/base_rotation_deg/measured", "/plots/base_rotation_deg/predicted",
+              "/plots/base_rotation_deg/limit", "/plots/base_rpy_deg/roll", "/plots/base_rpy_deg/yaw", "/run/report"):
+        assert e in paths, e
+    assert any(e.startswith("/world/bodies/forearm/geoms/") for e in paths)  # the MJCF's geometry
+    measured = []
+    for c in chunks:
+        if c.entity_path == "/plots/base_rotation_deg/measured" and not c.is_static:
+            rb = c.to_record_batch()
+            col = next(n for n in rb.schema.names if n.endswith("scalars"))
+            measured += [v[0] for v in rb.column(col).to_pylist()]
+    assert len(measured) == 1000 and abs(max(measured) - r["measured"]["base_rotation_deg_max"]) < 1e-3
