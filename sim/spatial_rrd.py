@@ -36,12 +36,25 @@ def _series(rr, rec, path, times, values, name, color):
     rec.send_columns(path, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
 
+def blueprint():
+    """The 3-D view beside one plot per unit (the rotation angle with its limit; roll, pitch, yaw)
+    and the report."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Spatial3DView(origin="/world", name="arm, path and spatial PGRS (m)"),
+        rrb.Vertical(rrb.TimeSeriesView(origin="/plots/base_rotation_deg", name="base rotation from the start (deg)"),
+                     rrb.TimeSeriesView(origin="/plots/base_rpy_deg", name="base roll, pitch, yaw (deg)"),
+                     rrb.TextDocumentView(origin="/run/report", name="report")),
+        column_shares=[3, 2]), rrb.TimePanel(state="collapsed"), collapse_panels=True)
+
+
 def write_spatial_rrd(path: Path, plan, run, plant, report: dict) -> None:
     """Write the recording of spatial ``run`` (sim.spatial_exec.SpatialRun) of ``plan`` to ``path``."""
     import rerun as rr
 
     rec = rr.RecordingStream("rsplan", send_properties=True)
-    rec.save(str(path))
+    rec.save(str(path), default_blueprint=blueprint())
     try:
         _log(rr, rec, plan, run, plant, report)
         rec.flush()
@@ -74,7 +87,7 @@ def _log(rr, rec, plan, run, plant, report):
         idx = np.flatnonzero(plan.pgrs.ravel())
         idx = idx[::max(1, math.ceil(len(idx) / PGRS_POINTS_MAX))]
         pts = plan.grid.centres()[idx]
-        rec.log("/world/pgrs", rr.Points3D(pts, radii=[float(np.min(plan.grid.cell_size)) * 0.15],
+        rec.log("/world/pgrs", rr.Points3D(pts, radii=[float(np.min(plan.grid.cell_size)) * 0.06],
                                            colors=[(90, 160, 230, 90)]), static=True)
     lim = math.degrees(plan.task.rotation_limit)
     _series(rr, rec, "/plots/base_rotation_deg/measured", times, run.sample_rotation_deg, "measured (MuJoCo)",
