@@ -39,30 +39,38 @@ PROTO_PACKAGE = "rsplan"
 TOPICS = ("/tf", "/scene/robot", "/scene/path", "/pgrs", "/base_attitude", "/momentum", "/joints",
           "/tracking")
 
+# The planar run's rsplan.* messages: name -> fields (units in the names; "*": repeated).
+TELEMETRY = {
+    "BaseAttitude": ["measured_deg", "predicted_deg", "diff_from_predicted_deg", "tilt_deg",
+                     "limit_lo_deg", "limit_hi_deg", "practical_lo_deg", "practical_hi_deg"],
+    "Momentum": ["linear_x_kg_m_s", "linear_y_kg_m_s", "linear_z_kg_m_s", "linear_norm_kg_m_s",
+                 "angular_x_kg_m2_s", "angular_y_kg_m2_s", "angular_z_kg_m2_s", "angular_norm_kg_m2_s",
+                 "com_drift_m"],
+    "Joints": ["*angle_deg", "*rate_deg_s", "*ref_angle_deg", "*ref_rate_deg_s", "*torque_nm"],
+    "TrackingErrors": ["*joint_error_deg", "ee_position_error_m", "ee_attitude_error_deg",
+                       "base_attitude_diff_deg"],
+}
+
 _telemetry = None
 
 
 def _telemetry_classes():
-    """rsplan.* message classes, built at run time from a FileDescriptorProto (no protoc step)."""
+    """rsplan.* message classes of the planar run (:func:`message_classes`)."""
     global _telemetry
-    if _telemetry is not None:
-        return _telemetry
+    if _telemetry is None:
+        _telemetry = message_classes("rsplan/telemetry.proto", TELEMETRY)
+    return _telemetry
+
+
+def message_classes(file_name: str, specs: dict) -> dict:
+    """rsplan.* message classes, built at run time from a FileDescriptorProto (no protoc step):
+    ``specs`` maps a message name to its fields, doubles ("*name": repeated), each message with
+    a google.protobuf.Timestamp ``timestamp`` first."""
     from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
 
     F = descriptor_pb2.FieldDescriptorProto
-    fp = descriptor_pb2.FileDescriptorProto(name="rsplan/telemetry.proto", package=PROTO_PACKAGE,
-                                            syntax="proto3")
+    fp = descriptor_pb2.FileDescriptorProto(name=file_name, package=PROTO_PACKAGE, syntax="proto3")
     fp.dependency.append("google/protobuf/timestamp.proto")
-    specs = {
-        "BaseAttitude": ["measured_deg", "predicted_deg", "diff_from_predicted_deg", "tilt_deg",
-                         "limit_lo_deg", "limit_hi_deg", "practical_lo_deg", "practical_hi_deg"],
-        "Momentum": ["linear_x_kg_m_s", "linear_y_kg_m_s", "linear_z_kg_m_s", "linear_norm_kg_m_s",
-                     "angular_x_kg_m2_s", "angular_y_kg_m2_s", "angular_z_kg_m2_s", "angular_norm_kg_m2_s",
-                     "com_drift_m"],
-        "Joints": ["*angle_deg", "*rate_deg_s", "*ref_angle_deg", "*ref_rate_deg_s", "*torque_nm"],
-        "TrackingErrors": ["*joint_error_deg", "ee_position_error_m", "ee_attitude_error_deg",
-                           "base_attitude_diff_deg"],
-    }
     for name, fields in specs.items():
         m = fp.message_type.add(name=name)
         m.field.add(name="timestamp", number=1, type=F.TYPE_MESSAGE, label=F.LABEL_OPTIONAL,
@@ -76,9 +84,10 @@ def _telemetry_classes():
     timestamp_pb2.DESCRIPTOR.CopyToProto(ts)
     pool.Add(ts)
     pool.Add(fp)
-    _telemetry = {name: message_factory.GetMessageClass(pool.FindMessageTypeByName(f"{PROTO_PACKAGE}.{name}"))
-                  for name in specs}
-    return _telemetry
+    return {name: message_factory.GetMessageClass(pool.FindMessageTypeByName(f"{PROTO_PACKAGE}.{name}"))
+            for name in specs}
+
+
 
 
 def _file_descriptor_set(cls) -> bytes:
@@ -490,3 +499,9 @@ def _run_summary(report: dict) -> dict[str, str]:
         out["failures"] = "; ".join(str(f) for f in fails)
     return out
 
+
+# What the spatial recording (sim.spatial_mcap) shares with this one.
+scene_robot = _scene_robot
+registrar = _registrar
+foxglove_classes = _foxglove
+pose_tf = _pose_tf

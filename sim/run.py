@@ -139,6 +139,9 @@ def _run_spatial(args, task, planner) -> int:
     print(summary(report))
     print(f"  verdict: {(report['verdict'] or '').upper()}")
     print(f"  report: {report['report']}")
+    for key in ("mcap", "rrd"):
+        if (report.get("logs") or {}).get(key):
+            print(f"  {key}: {report['logs'][key]}")
     if (report.get("logs") or {}).get("rrd"):
         print(f"  view: {view_command(report['logs']['rrd'])}")
     if report["verdict"] == UNREALIZABLE:

@@ -131,7 +131,8 @@ class SpatialRun:
     rotation_deg: np.ndarray
     # at the samples (every SAMPLE_INTERVAL_S): times (k,), the bodies' world poses (k, nb, 3) and
     # (k, nb, 4) wxyz, base first; the end-effector measured and planned (k, 3); the base's
-    # rotation measured and predicted (k,) and roll, pitch, yaw (k, 3), deg. For the recording.
+    # rotation measured and predicted (k,), roll, pitch, yaw (k, 3) and measured - predicted (k,),
+    # deg. For the recordings.
     sample_t: np.ndarray | None = None
     body_pos: np.ndarray | None = None
     body_quat: np.ndarray | None = None
@@ -140,6 +141,7 @@ class SpatialRun:
     sample_rotation_deg: np.ndarray | None = None
     sample_predicted_deg: np.ndarray | None = None
     sample_rpy_deg: np.ndarray | None = None
+    sample_diff_deg: np.ndarray | None = None
 
     def report(self) -> dict:
         return {"base_rotation_deg_max": self.rotation_deg_max,
@@ -195,7 +197,7 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     pred_rot = rotation_angle_deg(q_pred, q_pred[0])
     return SpatialRun(sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
                       planned_ee=planned, sample_rotation_deg=rot[keep], sample_predicted_deg=pred_rot[keep],
-                      sample_rpy_deg=rpy[keep],
+                      sample_rpy_deg=rpy[keep], sample_diff_deg=diff[keep],
                       rotation_deg_max=float(rot.max()),
                       predicted_rotation_deg_max=float(pred_rot.max()),
                       diff_deg_max=float(diff.max()),

@@ -13,7 +13,7 @@ What it holds, over the ``sim_time`` timeline (the run's samples, every 10 ms):
   bounds the task gives (``roll_min``, ``roll_max``, ...);
 - ``/run/report``: the report's JSON as text.
 
-No MCAP for spatial runs yet.
+The MCAP of the same run: sim.spatial_mcap.
 """
 from __future__ import annotations
 

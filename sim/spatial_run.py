@@ -10,8 +10,8 @@ The report (``OUT/<name>.json``, ``<name>.<planner>.json`` for ``--planner``, or
 ``final_base_rotation_deg`` and ``base_attitude_rpy_deg`` {min, max} (deg); ``measured`` also
 ``base_rotation_diff_from_predicted_deg_max`` (the angle between the measured and the predicted
 base attitude), ``linear_momentum_max`` (kg m/s), ``angular_momentum_max`` (kg m^2/s) and
-``ee_position_error_m_max``. ``rsplan run`` also writes the Rerun recording ``<name>.rrd``
-(sim.spatial_rrd; ``--no-record``: not); no MCAP for spatial runs yet.
+``ee_position_error_m_max``. ``rsplan run`` also writes the recordings ``<name>.rrd``
+(sim.spatial_rrd) and ``<name>.mcap`` (sim.spatial_mcap); ``--no-record``: not.
 """
 from __future__ import annotations
 
@@ -96,7 +96,7 @@ def judge(p, measured: dict) -> list[str]:
 def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, simulate: bool = True,
                 record: bool = False) -> dict:
     """Plan (and with ``simulate``, execute and judge) a spatial task; write and return its report
-    (``record``: and the Rerun recording ``<name>.rrd``, sim.spatial_rrd), as one set of files."""
+    (``record``: and the recordings ``<name>.rrd`` and ``.mcap``), as one set of files."""
     from rsplan.jsonio import json_text
     from rsplan.spatial_planner import plan_spatial
 
@@ -130,10 +130,14 @@ def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, sim
         from .spatial_exec import build_spatial_plant
         from .spatial_rrd import write_spatial_rrd
 
+        from .spatial_mcap import write_spatial_mcap
+
         if progress is not None:
-            progress("recording: the Rerun file")
-        report["logs"] = {"rrd": str(files.finals["rrd"])}
-        write_spatial_rrd(files.temp("rrd"), p, r, build_spatial_plant(task.model_path, p.chain), report)
+            progress("recording: the Rerun and MCAP files")
+        report["logs"] = {"mcap": str(files.finals["mcap"]), "rrd": str(files.finals["rrd"])}
+        plant = build_spatial_plant(task.model_path, p.chain)
+        write_spatial_rrd(files.temp("rrd"), p, r, plant, report)
+        write_spatial_mcap(files.temp("mcap"), p, r, plant, report)
     with open(files.temp("json"), "w", encoding="utf-8") as fh:
         fh.write(json_text(report))
     files.commit()

@@ -160,3 +160,25 @@ def test_rsplan_run_of_the_reach_passes_and_writes_its_report(tmp_path, capsys):
             col = next(n for n in rb.schema.names if n.endswith("scalars"))
             measured += [v[0] for v in rb.column(col).to_pylist()]
     assert len(measured) == 1000 and abs(max(measured) - r["measured"]["base_rotation_deg_max"]) < 1e-3
+    _check_mcap(Path(r["logs"]["mcap"]), r)
+
+
+def _check_mcap(path: Path, report: dict):
+    from collections import Counter
+
+    from mcap.reader import make_reader
+
+    from sim.mcap_log import message_classes
+    from sim.spatial_mcap import SPATIAL, TOPICS
+
+    Base = message_classes("rsplan/spatial.proto", SPATIAL)["SpatialBase"]
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        msgs = [(ch.topic, schema.name, m.data) for schema, ch, m in reader.iter_messages()]
+    counts = Counter(t for t, _, _ in msgs)
+    assert set(counts) == set(TOPICS) and counts["/tf"] == counts["/base"] == 1000
+    assert {n for t, n, _ in msgs if t == "/tf"} == {"foxglove.FrameTransforms"}
+    base = [Base.FromString(d) for t, _, d in msgs if t == "/base"]
+    assert abs(max(b.rotation_measured_deg for b in base) - report["measured"]["base_rotation_deg_max"]) < 1e-3
+    assert max(b.rotation_diff_from_predicted_deg for b in base) < 1e-3
+    assert all(b.rotation_limit_deg == 2.0 for b in base)
