@@ -143,7 +143,7 @@ def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool,
         N = np.eye(J.shape[-1]) - Jp @ J
         A = jac.Jb @ N
         smax = np.linalg.norm(A, ord=2, axis=(-2, -1))
-        mu2 = (NULL_DAMPING * smax) ** 2
+        mu2 = np.where(smax > 0, (NULL_DAMPING * smax) ** 2, 1.0)  # (1.0: any, where the step is masked off)
         G = A @ np.swapaxes(A, -1, -2) + mu2[..., None, None] * np.eye(A.shape[-2])
         r = np.linalg.solve(G, (jac.Jb @ td[..., None]))
         step = (N @ (np.swapaxes(A, -1, -2) @ r))[..., 0]

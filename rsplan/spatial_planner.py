@@ -45,7 +45,6 @@ from .trajectory import SingularityError
 REASON_OK = "realizable"
 REASON_START = "start outside the spatial PGRS"
 REASON_GOAL = "goal outside the spatial PGRS"
-REASON_EMPTY = "empty practical set"
 REASON_NO_PATH = "no connected path in the spatial PGRS"
 REASON_SINGULAR = "dynamic singularity on the path"
 REASON_ATTITUDE = "no path found that keeps the base limit"
@@ -208,6 +207,15 @@ class _Certifier:
         s = np.linspace(0.0, 1.0, k)
         return s, a + s[:, None] * (b - a)
 
+    def point(self, p, q=None) -> bool:
+        """Whether the position ``p`` (attitude ``q``, or the rule's) is in the continuous PGRS:
+        exact with the shell test, its cell otherwise; False outside the grid."""
+        if _cell_of(self.grid, p) is None:
+            return False
+        if isinstance(self.reach, ss.ShellReach):
+            return self.line(p, p, q, q)
+        return bool(self.pgrs[np.ravel_multi_index(_cell_of(self.grid, p), self.grid.shape)])
+
     def line(self, a, b, qa=None, qb=None) -> bool:
         s, pts = self.points(a, b)
         if isinstance(self.reach, ss.ShellReach):
@@ -241,6 +249,12 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     held = task.goal_quat is not None
     q_eg = task.goal_quat if held else None
     turn = float(np.linalg.norm(rotation.log(rotation.mul(q_eg, rotation.conj(q_es))))) if held else 0.0
+    if task.redundancy == "min_base_rotation" and chain.n <= (6 if held else 3):
+        raise TaskError(f"{task.source}: timing.redundancy: min_base_rotation needs joints to spare; this "
+                        f"{chain.n}-joint arm has none with the end-effector's attitude "
+                        f"{'held' if held else 'free'}" + (" (orientation = \"free\" leaves three)" if held else ""))
+    if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL:  # a micron, 0.01 deg
+        raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     lap("model")
     base = dict(task=task, chain=chain, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=task.redundancy)
@@ -249,15 +263,13 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     lap("spaces")
     base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
                 dropped=dropped)
-    if not len(prac):
-        return SpatialPlan(realizable=False, reason=REASON_EMPTY, detail=(
-            f"none of the {n_ball} sampled base attitudes within {math.degrees(task.rotation_limit):g} deg "
-            "of the start reaches both the start and the goal"), **base)
+    if not len(prac):  # the start is reachable at its own attitude (the ball's centre): the goal is not
+        return SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
+            f"the goal is reachable at none of the {n_ball} sampled base attitudes within "
+            f"{math.degrees(task.rotation_limit):g} deg of the start (Eq. 20 leaves no practical set)"), **base)
     cert = _Certifier(reach, grid, pgrs, prac)
-    start_ok = cert.line(p_s, p_s, q_es, q_es) if (held and isinstance(reach, ss.ShellReach)) else \
-        bool(pgrs[np.ravel_multi_index(_cell_of(grid, p_s), grid.shape)]) if _cell_of(grid, p_s) else False
+    start_ok, goal_ok = cert.point(p_s, q_es if held else None), cert.point(task.goal_position, q_eg)
     gc = _cell_of(grid, task.goal_position)
-    goal_ok = gc is not None and bool(pgrs[np.ravel_multi_index(gc, grid.shape)])
     if not start_ok:
         return SpatialPlan(realizable=False, reason=REASON_START, **base)
     if not goal_ok:
@@ -267,7 +279,7 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     say("planning: A* on the spatial PGRS (26-connected)")
     free = pgrs.reshape(grid.shape).copy()
     sc = _cell_of(grid, p_s)
-    free[sc] = True  # the start's own cell (it is in PGRS as a point)
+    free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
     cells = astar3(free, sc, gc, grid.cell_size)
     lap("search")
     if cells is None:
@@ -277,6 +289,9 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
         [p_s, task.goal_position])
     waypoints, quats = _fewest_segments(cert, route, q_es, q_eg, held)
     lap("segments")
+    if waypoints is None:
+        return SpatialPlan(realizable=False, reason=REASON_NO_PATH, cell_path=cells, detail=(
+            "a step between neighbouring cells of the A* path is not certified in the continuous PGRS"), **base)
     base.update(cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
     say("planning: integration by the generalized Jacobian")
     return _decide(task, chain, held, waypoints, quats, base, lap, say)
@@ -336,32 +351,42 @@ def _decide(task: SpatialTask, chain, held: bool, waypoints, quats, base: dict, 
         except SingularityError:
             quiet = None
         lap("attitude")
-        tried.append("min_base_rotation")
-        if (quiet is not None and not limit_problems(task, attitude_figures(quiet.quat))
-                and _joint_range_problem(chain, quiet) is None):
-            base["redundancy"] = "min_base_rotation"
-            return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
-    problems = limit_problems(task, attitude_figures(traj.quat))
+        if quiet is None:
+            second = "min_base_rotation: a dynamic singularity on the path"
+        else:
+            why = limit_problems(task, attitude_figures(quiet.quat)) or [_joint_range_problem(chain, quiet)]
+            if why == [None]:
+                base["redundancy"] = "min_base_rotation"
+                return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
+            second = "min_base_rotation: " + "; ".join(why)
+        tried.append(second)
+    tried[0] = f"{tried[0]}: " + "; ".join(limit_problems(task, attitude_figures(traj.quat)))
     return SpatialPlan(realizable=False, reason=REASON_ATTITUDE, trajectory=None, detail=(
-        f"the fewest-segment PGRS path, joint rates by {' and by '.join(tried)}: {'; '.join(problems)}; "
-        "not a proof that none exists"), **base)
+        f"the fewest-segment PGRS path, joint rates by {'; then by '.join(tried)}; not a proof that none exists"),
+        **base)
 
 
 def _fewest_segments(cert: _Certifier, route, q_es, q_eg, held: bool):
     """The fewest straight certified segments along ``route`` (k, 3): (waypoints, their
-    end-effector attitudes by the slerp over the route's length, or None)."""
+    end-effector attitudes by the slerp over the route's length, or None), or (None, None) when
+    a step of the route itself is not certified."""
     lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))])
-    total = lengths[-1] if lengths[-1] > 0 else 1.0
+    last = len(route) - 1
 
     def att(i):
-        return _slerp(q_es, q_eg, np.array([lengths[i] / total]))[0] if held else None
+        if not held:
+            return None
+        frac = lengths[i] / lengths[-1] if lengths[-1] > 0 else float(i == last)  # a pure turn: at the end
+        return _slerp(q_es, q_eg, np.array([frac]))[0]
 
     keep = [0]
     i = 0
-    while i < len(route) - 1:
-        j = len(route) - 1
-        while j > i + 1 and not cert.line(route[i], route[j], att(i), att(j)):
+    while i < last:
+        j = last
+        while j > i and not cert.line(route[i], route[j], att(i), att(j)):
             j -= 1
+        if j == i:
+            return None, None
         keep.append(j)
         i = j
     wp = route[keep]

@@ -5,7 +5,7 @@ Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions
 
     name = "spatial-6dof-reach"
     model = "../mjcf/spatial_6dof.xml"
-    planner = "attitude"               # or "paper": the plain path, joint rates by J_g^+ only
+    planner = "attitude"               # or "paper": the plain path, no attitude-aware retry
 
     [start]
     joints_deg = [...]                 # n values
@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import rotation
+from . import budget, rotation
 from .errors import TaskError
 from .task import INTEGRATORS, Reader, file_problem, model_file, sim_setting_problems, task_name
 
@@ -170,6 +170,13 @@ def _count(r: Reader, table: dict, section: str, key: str, default: int, lo: int
     return int(v)
 
 
+def _nonnegative(r: Reader, table: dict, key: str, default: float) -> float:
+    v = r.number(table, "sim", key, default=default)
+    if v < 0:
+        r.fail(f"sim.{key}", f"expected a number >= 0, got {v}")
+    return v
+
+
 def _choice(r: Reader, table: dict, section: str, key: str, options, default: str) -> str:
     v = table.get(key, default)
     if v not in options:
@@ -223,20 +230,27 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
     timing = r.table(data, "timing")
     duration = r.number(timing, "timing", "segment_duration_s", positive=True, default=10.0)
     interval = r.number(timing, "timing", "interval_s", positive=True, default=0.05)
+    samples = budget.samples_per_segment(duration, interval)
+    if samples > budget.MAX_SAMPLES:
+        r.fail("timing.interval_s", budget.over("trajectory samples of one segment (segment_duration_s / interval_s)",
+                                                samples, budget.MAX_SAMPLES))
     steps = round(duration / interval)
     if steps < 3 or abs(steps * interval - duration) > 1e-9 * duration:
         r.fail("timing.segment_duration_s", f"{duration} s is not a whole number (>= 3) of intervals {interval} s")
     st = r.table(data, "sim")
     sim = SpatialSim(integrator=_choice(r, st, "sim", "integrator", INTEGRATORS, "RK4"),
                      timestep_s=r.number(st, "sim", "timestep_s", positive=True, default=0.001),
-                     kp=r.number(st, "sim", "kp", positive=True, default=100.0),
-                     kd=r.number(st, "sim", "kd", positive=True, default=20.0),
+                     kp=_nonnegative(r, st, "kp", 100.0), kd=_nonnegative(r, st, "kd", 20.0),
                      linear_momentum_tol=r.number(st, "sim", "linear_momentum_tol", positive=True, default=1e-6),
                      angular_momentum_tol=r.number(st, "sim", "angular_momentum_tol", positive=True, default=1e-6),
                      ee_position_tol_m=r.number(st, "sim", "ee_position_tol_m", positive=True, default=1e-4),
                      rotation_tol_deg=r.number(st, "sim", "rotation_tol_deg", positive=True, default=1e-3))
     for key, msg in sim_setting_problems(integrator=sim.integrator, timestep_s=sim.timestep_s):
         r.fail(f"sim.{key}", msg)
+    steps_per_segment = budget.physics_steps(duration, sim.timestep_s)
+    if steps_per_segment > budget.MAX_PHYSICS_STEPS:
+        r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
+                                             steps_per_segment, budget.MAX_PHYSICS_STEPS))
     expect = r.table(data, "expect")
     return SpatialTask(
         name=name, model_path=model_path, source=origin, text=text, start_joints=joints, start_quat=q0,

@@ -127,7 +127,7 @@ def run_task(task, out_dir, *, planner: str | None = None, record: bool = True, 
 
 
 def _run_spatial(args, task, planner) -> int:
-    """``rsplan run`` of a spatial task (sim.spatial_run): the report, no recordings yet."""
+    """``rsplan run`` of a spatial task (sim.spatial_run): the report and the recordings."""
     from .spatial_run import run_spatial, spatial_planner, summary
 
     spatial_planner(task, planner)  # a planner a spatial task does not have: one line, before any work

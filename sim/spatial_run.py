@@ -108,39 +108,42 @@ def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, sim
     files.check()
     if planner is not None:
         task = dataclasses.replace(task, planner=planner)
-    p = plan_spatial(task, progress=progress)
-    report = plan_report(p)
-    report.update(measured=None, verdict=UNREALIZABLE if not p.realizable else None, failures=[], sim=None)
-    if simulate and p.trajectory is not None:
-        if progress is not None:
-            progress(f"simulating: {p.trajectory.duration_s:g} s in MuJoCo, {task.sim.integrator} at "
-                     f"{task.sim.timestep_s * 1e3:g} ms")
-        r = execute(task.model_path, p.trajectory, integrator=task.sim.integrator, timestep_s=task.sim.timestep_s,
-                    kp=task.sim.kp, kd=task.sim.kd)
-        quat_figs = {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
-                     "base_attitude_rpy_deg": r.base_rpy_deg}
-        measured = {**quat_figs, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
-                    "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
-                    "ee_position_error_m_max": r.ee_position_error_m_max}
-        failures = judge(p, measured)
-        report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
-                      sim={"integrator": task.sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,
-                           "wall_s": r.wall_s, "real_time_factor": r.steps * r.timestep_s / r.wall_s})
-    if record and report["measured"] is not None:
-        from .spatial_exec import build_spatial_plant
-        from .spatial_rrd import write_spatial_rrd
+    try:
+        p = plan_spatial(task, progress=progress)
+        report = plan_report(p)
+        report.update(measured=None, verdict=UNREALIZABLE if not p.realizable else None, failures=[], sim=None)
+        if simulate and p.trajectory is not None:
+            if progress is not None:
+                progress(f"simulating: {p.trajectory.duration_s:g} s in MuJoCo, {task.sim.integrator} at "
+                         f"{task.sim.timestep_s * 1e3:g} ms")
+            r = execute(task.model_path, p.trajectory, integrator=task.sim.integrator, timestep_s=task.sim.timestep_s,
+                        kp=task.sim.kp, kd=task.sim.kd)
+            quat_figs = {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
+                         "base_attitude_rpy_deg": r.base_rpy_deg}
+            measured = {**quat_figs, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
+                        "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
+                        "ee_position_error_m_max": r.ee_position_error_m_max}
+            failures = judge(p, measured)
+            report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
+                          sim={"integrator": task.sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,
+                               "wall_s": r.wall_s, "real_time_factor": r.steps * r.timestep_s / r.wall_s})
+        if record and report["measured"] is not None:
+            from .spatial_exec import build_spatial_plant
+            from .spatial_mcap import write_spatial_mcap
+            from .spatial_rrd import write_spatial_rrd
 
-        from .spatial_mcap import write_spatial_mcap
-
-        if progress is not None:
-            progress("recording: the Rerun and MCAP files")
-        report["logs"] = {"mcap": str(files.finals["mcap"]), "rrd": str(files.finals["rrd"])}
-        plant = build_spatial_plant(task.model_path, p.chain)
-        write_spatial_rrd(files.temp("rrd"), p, r, plant, report)
-        write_spatial_mcap(files.temp("mcap"), p, r, plant, report)
-    with open(files.temp("json"), "w", encoding="utf-8") as fh:
-        fh.write(json_text(report))
-    files.commit()
+            if progress is not None:
+                progress("recording: the Rerun and MCAP files")
+            report["logs"] = {"mcap": str(files.finals["mcap"]), "rrd": str(files.finals["rrd"])}
+            plant = build_spatial_plant(task.model_path, p.chain)
+            write_spatial_rrd(files.temp("rrd"), p, r, plant, report)
+            write_spatial_mcap(files.temp("mcap"), p, r, plant, report)
+        with open(files.temp("json"), "w", encoding="utf-8") as fh:
+            fh.write(json_text(report))
+        files.commit()
+    except BaseException:
+        files.discard()  # nothing half-written stays (the previous set of this name is kept)
+        raise
     report["report"] = str(files.finals["json"])
     return report
 

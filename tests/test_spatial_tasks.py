@@ -55,6 +55,8 @@ def test_rpy_round_trips():
     ("base_rotation_deg = 2.0", "base_rotation_deg = 2.0\nroll_deg = [1.0, -1.0]", "limits.roll_deg"),
     ("cells = 32", "cells = 32\nsize = 4", "grid.size"),
     ("[timing]", "[timing]\nredundancy = \"hold\"", "timing.redundancy"),
+    ("segment_duration_s = 10.0", "segment_duration_s = 1e7", "timing.interval_s"),
+    ("[timing]", "[sim]\ntimestep_s = 1e-7\n[timing]", "sim.timestep_s"),
 ])
 def test_bad_spatial_keys_are_one_line_naming_the_key(old, new, key):
     assert old in REACH
@@ -88,6 +90,32 @@ def test_a_planar_task_on_a_spatial_model_says_which_keys_to_give(tmp_path, caps
     assert main(["plan", str(path), "--json", str(tmp_path / "p.json")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "a spatial task gives [goal] position_m" in err[0], err
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("position_m = [0.60, 0.32, 2.85]", "position_m = [0.48328951, 0.40389645, 2.77192545]", "nothing to plan"),
+    ("[timing]", "[timing]\nredundancy = \"min_base_rotation\"", "needs joints to spare"),
+])
+def test_plans_that_cannot_be_made_are_one_line_exit_2(tmp_path, capsys, old, new, words):
+    from sim.cli import main
+
+    path = tmp_path / "t.toml"
+    path.write_text(REACH.replace(old, new, 1))
+    assert main(["plan", str(path), "--json", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0], err
+
+
+def test_a_pure_turn_is_planned_and_followed():
+    """The goal at the start's position, its attitude turned 5 deg about z: one segment, a turn."""
+    from rsplan.spatial_planner import plan_spatial
+
+    text = REACH.replace("position_m = [0.60, 0.32, 2.85]", "position_m = [0.48328951, 0.40389645, 2.77192545]")
+    text = text.replace("orientation_rpy_deg = [-59.903, 25.3567, 95.6401]", "orientation_rpy_deg = [-59.903, 25.3567, 100.6401]")
+    p = plan_spatial(_parse(text))
+    assert p.realizable, (p.reason, p.detail)
+    assert len(p.waypoints) == 2 and np.allclose(rotation.rpy_deg(p.waypoint_quats[-1]), [-59.903, 25.3567, 100.6401])
+    assert np.abs(p.trajectory.ee_pos - p.start_position).max() < 1e-8
 
 
 def test_the_planar_loader_names_a_spatial_file_and_sweep_refuses_one(tmp_path, capsys):
