@@ -26,6 +26,7 @@ Stages, each timed in ``timings_s``:
 """
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 import time
@@ -308,6 +309,20 @@ def _joint_range_problem(chain: SpatialChain, traj: SpatialTrajectory) -> str | 
             f"outside [{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg")
 
 
+def within_axis_limits(task: SpatialTask, ball: ss.RotationBall) -> ss.RotationBall:
+    """The ball's samples whose roll, pitch and yaw lie within the task's bounds (the practical
+    set is the ball intersected with them, as the planar range is with the deflection limit)."""
+    if not task.axis_limits:
+        return ball
+    rpy = np.radians(rotation.rpy_deg(ball.quats))
+    keep = np.ones(len(ball.quats), dtype=bool)
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        if axis in task.axis_limits:
+            lo, hi = task.axis_limits[axis]
+            keep &= (rpy[:, i] >= lo) & (rpy[:, i] <= hi)
+    return dataclasses.replace(ball, quats=ball.quats[keep])
+
+
 def _spaces_stage(task: SpatialTask, chain, p_s, q_es, q_eg, turn: float):
     """Stage 2: (membership, grid, PGRS (total,), practical quats, dropped, ball samples)."""
     held = q_eg is not None
@@ -318,7 +333,8 @@ def _spaces_stage(task: SpatialTask, chain, p_s, q_es, q_eg, turn: float):
                         f"attitude, and the goal's turns it by {math.degrees(turn):.3f} deg from the start's; give "
                         f"the start's [{rpy[0]:.4f}, {rpy[1]:.4f}, {rpy[2]:.4f}] or orientation = \"free\"")
     grid = ss.workspace_grid(chain, task.start_quat, cells=task.cells)
-    ball = ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes, levels=task.ball_levels)
+    ball = within_axis_limits(task, ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes,
+                                                      levels=task.ball_levels))
     pts = np.stack([p_s, task.goal_position])
     if held and isinstance(reach, ss.ShellReach) and turn > ORIENTATION_TOL:
         # the start is reachable with its own attitude, not necessarily with the goal's: Eq. 20's

@@ -210,3 +210,18 @@ def _check_mcap(path: Path, report: dict):
     assert abs(max(b.rotation_measured_deg for b in base) - report["measured"]["base_rotation_deg_max"]) < 1e-3
     assert max(b.rotation_diff_from_predicted_deg for b in base) < 1e-3
     assert all(b.rotation_limit_deg == 2.0 for b in base)
+
+
+def test_axis_bounds_narrow_the_practical_set():
+    """A yaw bound keeps only the ball's samples within it (the practical set, Eq. 20), and the
+    start attitude, inside it, stays."""
+    from rsplan import spatial_spaces as ss
+    from rsplan.spatial_planner import within_axis_limits
+
+    t = _parse(REACH.replace("base_rotation_deg = 2.0", "base_rotation_deg = 2.0\nyaw_deg = [-0.5, 0.5]"))
+    ball = ss.rotation_ball(t.start_quat, t.rotation_limit, axes=t.ball_axes, levels=t.ball_levels)
+    kept = within_axis_limits(t, ball)
+    yaw = rotation.rpy_deg(kept.quats)[:, 2]
+    assert 1 < len(kept.quats) < len(ball.quats) and np.all(np.abs(yaw) <= 0.5)
+    assert np.abs(rotation.rpy_deg(ball.quats)[:, 2]).max() > 1.0  # the ball itself reaches past the bound
+    assert np.allclose(kept.quats[0], t.start_quat)
