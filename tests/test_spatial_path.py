@@ -89,3 +89,37 @@ def test_mujoco_measures_the_predicted_base_rotation(name, mode):
     assert r.linear_momentum_max < 1e-6 and r.angular_momentum_max < 1e-6
     assert r.ee_position_error_m_max < 1e-4
     assert r.steps == 2000
+
+
+# --- the joint-rate rules at random states (hypothesis) ----------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(["spatial_6dof", "spatial_7dof"]),
+       held=st.booleans())
+def test_joint_rates_give_the_task_rates_and_the_null_space_turns_the_base_less(seed, name, held):
+    chain, theta0, quat0, _, _ = _arm(name)
+    rng = np.random.default_rng(seed)
+    theta = theta0 + rng.uniform(-0.5, 0.5, chain.n)
+    quat = rotation.mul(rotation.exp(rng.uniform(-0.3, 0.3, 3)), quat0)
+    v, w = rng.normal(size=3) * 0.05, rng.normal(size=3) * 0.05
+    jac = sp.spatial_jacobians(chain, theta, quat)
+    J = jac.Jg if held else jac.Jg[:3]
+    if np.linalg.svd(J, compute_uv=False)[-1] < 1e-3:
+        return  # near a singularity the rule is not asked to hold
+    target = np.concatenate([v, w]) if held else v
+    plain, w0, _ = P.joint_rates(chain, theta, quat, v, w, held=held)
+    assert np.allclose(J @ plain, target, atol=1e-10)  # J_g theta_dot = [v; omega] (or v)
+    assert np.allclose(w0, jac.Jb @ plain)
+    batch = P.joint_rates_batch(chain, theta[None], quat[None], v[None], w[None], held=held)[0]
+    assert np.allclose(batch, plain, rtol=1e-12, atol=1e-14)
+    if chain.n > J.shape[0]:  # joints to spare: the null-space step keeps J theta_dot, turns the base less
+        quiet, wq, _ = P.joint_rates(chain, theta, quat, v, w, held=held, mode="min_base_rotation")
+        assert np.allclose(J @ quiet, target, atol=1e-9)
+        assert np.linalg.norm(wq) <= np.linalg.norm(w0) + 1e-12
+        qb = P.joint_rates_batch(chain, theta[None], quat[None], v[None], w[None], held=held,
+                                 mode="min_base_rotation")[0]
+        assert np.allclose(qb, quiet, rtol=1e-9, atol=1e-12)
