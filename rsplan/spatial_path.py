@@ -151,10 +151,15 @@ def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool,
     return td
 
 
+def segment_of(segments, t) -> np.ndarray:
+    """(k,) the index of the segment each of the times ``t`` (k,) falls on (the last one past its end)."""
+    starts = np.array([s.t0 for s in segments])
+    return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+
+
 def _rates_at(segments, t):
     """(v (k, 3), omega (k, 3)) of ``segments`` at times ``t`` (k,) (each time on its segment)."""
-    starts = np.array([s.t0 for s in segments])
-    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+    which = segment_of(segments, t)
     v, w = np.empty((len(t), 3)), np.empty((len(t), 3))
     for i, seg in enumerate(segments):
         sel = which == i
@@ -193,8 +198,7 @@ class SpatialTrajectory:
     def state(self, t):
         """(theta (k, n), quat (k, 4)) at times ``t`` from the dense solutions."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        starts = np.array([s.t0 for s in self.segments])
-        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        which = segment_of(self.segments, t)
         theta, quat = np.empty((len(t), self.chain.n)), np.empty((len(t), 4))
         for i, (seg, sol) in enumerate(zip(self.segments, self.solutions)):
             sel = which == i

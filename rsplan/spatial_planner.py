@@ -224,12 +224,10 @@ class _Certifier:
             W = wrist_centre(self.reach.shell, pts, R_ee @ self.reach.chain.site_rot.T) if qa is not None \
                 else self.reach.wrist_points(pts)
             return all(bool(in_shell(self.reach.chain, self.reach.shell, W, quat_to_mat(q)).all()) for q in self.quats)
-        cells = self.grid.bin(pts)
         lo = np.asarray(self.grid.centre) - np.asarray(self.grid.size) / 2.0
-        idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)
+        idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)  # Eq. 26, as _cell_of, all points at once
         if np.any(idx < 0) or np.any(idx >= np.asarray(self.grid.shape)):
             return False
-        del cells
         return bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all())
 
 

@@ -127,15 +127,7 @@ class SpatialTask:
 
 
 class _SpatialReader(Reader):
-    def check_keys(self, table: dict, section: str):
-        allowed = _SCHEMA[section]
-        for key in table:
-            if key not in allowed:
-                full = f"{section}.{key}" if section else key
-                self.fail(full, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
-        for key in sorted(_REQUIRED.get(section, ())):
-            if key not in table:
-                self.fail(f"{section}.{key}" if section else key, "missing")
+    schema, required = _SCHEMA, _REQUIRED
 
 
 def _rpy(r: Reader, table: dict, section: str, key: str) -> np.ndarray:

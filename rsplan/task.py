@@ -182,6 +182,8 @@ _REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints
 
 
 class _Reader:
+    schema, required = _SCHEMA, _REQUIRED  # the keys each section allows and needs
+
     def __init__(self, origin: str):
         self.origin = origin
 
@@ -226,12 +228,12 @@ class _Reader:
         return out
 
     def check_keys(self, table: dict, section: str):
-        allowed = _SCHEMA[section]
+        allowed = self.schema[section]
         for key in table:
             if key not in allowed:
                 full = f"{section}.{key}" if section else key
                 self.fail(full, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
-        for key in sorted(_REQUIRED.get(section, ())):
+        for key in sorted(self.required.get(section, ())):
             if key not in table:
                 full = f"{section}.{key}" if section else key
                 self.fail(full, "missing")

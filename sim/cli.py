@@ -34,28 +34,35 @@ def check_report_path(path: Path, what: str) -> None:
 
 def cmd_plan(args) -> int:
     from rsplan.jsonio import write_json_atomic
-    from rsplan.planner import plan
-    from rsplan.report import plan_report
+
+    from .spatial_run import is_spatial_task
 
     if args.json is not None and not args.json.strip():
         raise RsplanError("--json: an empty path; name a file, or leave --json out for logs/<name>.plan.json")
     task = load_task_arg(args.task)
     out = Path(args.json) if args.json else Path("logs") / f"{run.run_name(task, args.planner)}.plan.json"
-    from .spatial_run import is_spatial_task
+    if is_spatial_task(task):  # rsplan.spatial_planner, sim.spatial_run
+        from rsplan.spatial_planner import plan_spatial as plan
 
-    if is_spatial_task(task):
-        return _plan_spatial(args, task, out)
-    if args.planner:
+        from .spatial_run import plan_report, spatial_planner
+        from .spatial_run import summary as summary_of
+
+        task, kind = spatial_planner(task, args.planner), "spatial, "
+    else:
         import dataclasses
 
-        task = dataclasses.replace(task, planner=args.planner)
+        from rsplan.planner import plan
+        from rsplan.report import plan_report
+
+        summary_of, kind = plan_summary, ""
+        task = dataclasses.replace(task, planner=args.planner) if args.planner else task
     check_report_path(out, "--json" if args.json else "logs/")
-    args.status(f"planning: {task.name}, {planner_words(task.planner)} planner")
+    args.status(f"planning: {task.name}, {kind}{planner_words(task.planner)} planner")
     p = plan(task, progress=args.status)
     report = plan_report(p)
     write_json_atomic(out, report)
     args.status.close()
-    print(plan_summary(report))
+    print(summary_of(report))
     print(f"  verdict: {'REALIZABLE' if p.realizable else 'NOT REALIZABLE'}")
     print(f"  report: {out}")
     if p.realizable:
@@ -63,25 +70,6 @@ def cmd_plan(args) -> int:
 
         print("  next: rsplan run" + ("" if args.task is None else f" {shlex.quote(args.task)}")
               + (f" --planner {args.planner}" if args.planner else "") + "  (simulates it; writes the recordings)")
-    return EXIT_OK if p.realizable else EXIT_UNREALIZABLE
-
-
-def _plan_spatial(args, task, out: Path) -> int:
-    from rsplan.jsonio import write_json_atomic
-    from rsplan.spatial_planner import plan_spatial
-
-    from .spatial_run import plan_report, spatial_planner, summary
-
-    task = spatial_planner(task, args.planner)
-    check_report_path(out, "--json" if args.json else "logs/")
-    args.status(f"planning: {task.name}, spatial, {planner_words(task.planner)} planner")
-    p = plan_spatial(task, progress=args.status)
-    report = plan_report(p)
-    write_json_atomic(out, report)
-    args.status.close()
-    print(summary(report))
-    print(f"  verdict: {'REALIZABLE' if p.realizable else 'NOT REALIZABLE'}")
-    print(f"  report: {out}")
     return EXIT_OK if p.realizable else EXIT_UNREALIZABLE
 
 

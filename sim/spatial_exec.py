@@ -23,7 +23,7 @@ import numpy as np
 
 from rsplan import rotation
 from rsplan.spatial import SpatialChain
-from rsplan.spatial_path import SpatialTrajectory, rotation_angle_deg
+from rsplan.spatial_path import SpatialTrajectory, rotation_angle_deg, segment_of
 from rsplan.task import sim_setting_problems
 
 from .control import control_table, set_gains
@@ -209,8 +209,7 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
 
 def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:
     out = np.empty((len(t), 3))
-    starts = np.array([s.t0 for s in traj.segments])
-    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(traj.segments) - 1)
+    which = segment_of(traj.segments, t)
     for i, seg in enumerate(traj.segments):
         sel = which == i
         if np.any(sel):
