@@ -133,6 +133,7 @@ def test_the_planar_loader_names_a_spatial_file_and_sweep_refuses_one(tmp_path, 
 @pytest.mark.parametrize("name, planner, reason", [
     ("spatial_6dof_goal_outside_pgrs", "attitude", "goal outside the spatial PGRS"),
     ("spatial_6dof_singular", "attitude", "dynamic singularity on the path"),
+    ("spatial_7dof_singular", "attitude", "dynamic singularity on the path"),
     ("spatial_6dof_tight_limit", "paper", "realizable"),
 ])
 def test_the_suite_tasks_plan_as_their_files_say(name, planner, reason):
