@@ -28,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 from rsplan import spatial as sp  # noqa: E402
 from rsplan import spatial_spaces as ss  # noqa: E402
+from rsplan.chains import spatial_kind_of  # noqa: E402
 from rsplan.model import load_mjmodel  # noqa: E402
 
 CONFIGS = {"spatial_6dof": {"samples": None, "axes": 192, "levels": 6},
@@ -55,7 +56,7 @@ def _timed(fn, repeat):
 def _one(name, cfg, args) -> dict:
     chain, quat, p0, R_ee = _start(name)
     grid = ss.workspace_grid(chain, quat, cells=args.cells)
-    reach = ss.reach_for(chain, R_ee, samples=cfg["samples"] or 1)
+    reach = spatial_kind_of(chain).reach(chain, R_ee, samples=cfg["samples"] or 1)
     ball = ss.rotation_ball(quat, np.radians(args.angle_deg), axes=cfg["axes"], levels=cfg["levels"])
     full = ss.so3_samples()
     goal = p0 + np.array([0.3, -0.2, 0.2])

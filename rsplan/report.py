@@ -133,6 +133,7 @@ def plan_report(p: Plan) -> dict:
         "planner": p.task.planner,
         "planner_choice": planner_choice(p),
         "redundancy": p.kin.redundancy if p.kin.kind.redundant else None,
+        "chain_kind": p.kin.kind.name,
         "model": str(p.task.model_path),
         "model_conversions": [] if p.robot is None else list(p.robot.conversions),
         "robot": None if p.robot is None else {"base_body": p.robot.base, "end_effector_site": p.robot.site},

@@ -3,11 +3,13 @@ on a 3-D grid of end-effector positions.
 
 Stages, each timed in ``timings_s``:
 
-1. model: the spatial chain from the compiled MJCF (rsplan.spatial); a model whose hinges are
-   all about z is planar and refused (its tasks use the planar keys).
+1. model: the spatial chain from the compiled MJCF (rsplan.spatial) and its kind
+   (rsplan.chains.spatial_kind_of), which the later stages ask how many joints are spare, which
+   membership test applies and how the rates are resolved; a model whose hinges are all about z
+   is planar and refused (its tasks use the planar keys).
 2. spaces: the grid (a cube of ``cells``^3 around the arm's reach), the membership (exact shell
-   test for a spherical-wrist arm with a held attitude, certified sampling otherwise;
-   rsplan.spatial_spaces.reach_for), the rotation ball of angle ``base_rotation_deg`` around the
+   test for a spherical-wrist arm with a held attitude, certified sampling otherwise: the
+   kind's, rsplan.chains.SpatialKind.reach), the rotation ball of angle ``base_rotation_deg`` around the
    start attitude and the PGRS over the ball's samples at which the start and the goal are
    themselves reachable (Eq. 20-21). The PGRS is built at the goal's end-effector attitude.
 3. search: A* on the PGRS cells, 26-connected, Euclidean cost and heuristic, from the start's
@@ -21,7 +23,7 @@ Stages, each timed in ``timings_s``:
    generalized Jacobian; a dynamic singularity refuses the path.
 6. decision: the paper planner returns that path; the attitude-aware one keeps it when its
    predicted base rotation stays within the limit (and the roll, pitch, yaw bounds), else, for an
-   arm with a null space, integrates it again with the reaction null-space term
+   arm with joints to spare (the kind's ``attitude_modes``), integrates it again with the reaction null-space term
    (``min_base_rotation``), and refuses when that does not keep it either.
 """
 from __future__ import annotations
@@ -36,6 +38,7 @@ import numpy as np
 
 from . import rotation
 from . import spatial_spaces as ss
+from .chains import SpatialKind, spatial_kind_of
 from .errors import ModelError, TaskError
 from .spatial import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
 from .spatial_path import SpatialTrajectory, integrate, segments_through
@@ -61,6 +64,7 @@ class SpatialPlan:
 
     task: SpatialTask
     chain: SpatialChain
+    kind: SpatialKind
     realizable: bool
     reason: str
     detail: str = ""
@@ -248,17 +252,17 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     held = task.goal_quat is not None
     q_eg = task.goal_quat if held else None
     turn = float(np.linalg.norm(rotation.log(rotation.mul(q_eg, rotation.conj(q_es))))) if held else 0.0
-    if task.redundancy == "min_base_rotation" and chain.n <= (6 if held else 3):
-        raise TaskError(f"{task.source}: timing.redundancy: min_base_rotation needs joints to spare; this "
-                        f"{chain.n}-joint arm has none with the end-effector's attitude "
-                        f"{'held' if held else 'free'}" + (" (orientation = \"free\" leaves three)" if held else ""))
+    kind = spatial_kind_of(chain)
+    problem = kind.null_space_problem(chain.n, held, task.redundancy)
+    if problem:
+        raise TaskError(f"{task.source}: timing.redundancy: {problem}")
     if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL:  # a micron, 0.01 deg
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     lap("model")
-    base = dict(task=task, chain=chain, start_position=p_s, start_ee_quat=q_es, timings_s=times,
+    base = dict(task=task, chain=chain, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=task.redundancy)
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
-    reach, grid, pgrs, prac, dropped, n_ball = _spaces_stage(task, chain, p_s, q_es, q_eg, turn)
+    reach, grid, pgrs, prac, dropped, n_ball = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
     lap("spaces")
     base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
                 dropped=dropped)
@@ -321,10 +325,10 @@ def within_axis_limits(task: SpatialTask, ball: ss.RotationBall) -> ss.RotationB
     return dataclasses.replace(ball, quats=ball.quats[keep])
 
 
-def _spaces_stage(task: SpatialTask, chain, p_s, q_es, q_eg, turn: float):
+def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, turn: float):
     """Stage 2: (membership, grid, PGRS (total,), practical quats, dropped, ball samples)."""
     held = q_eg is not None
-    reach = ss.reach_for(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
+    reach = kind.reach(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
     if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
         rpy = rotation.rpy_deg(q_es)
         raise TaskError(f"{task.source}: goal.orientation_rpy_deg: this arm's reach is sampled for one end-effector "
@@ -357,23 +361,21 @@ def _decide(task: SpatialTask, chain, held: bool, waypoints, quats, base: dict, 
     if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
         return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
     tried = [task.redundancy]
-    task_dim = 6 if held else 3  # the rows of the Jacobian used: a null space needs more joints
-    if chain.n > task_dim and task.redundancy != "min_base_rotation":
-        say("planning: the reaction null space (min_base_rotation)")
+    for mode in base["kind"].attitude_modes(chain.n, held, task.redundancy):  # joints to spare: the null space
+        say(f"planning: the reaction null space ({mode})")
         try:
-            quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode="min_base_rotation")
+            quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=mode)
         except SingularityError:
             quiet = None
         lap("attitude")
         if quiet is None:
-            second = "min_base_rotation: a dynamic singularity on the path"
-        else:
-            why = limit_problems(task, attitude_figures(quiet.quat)) or [_joint_range_problem(chain, quiet)]
-            if why == [None]:
-                base["redundancy"] = "min_base_rotation"
-                return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
-            second = "min_base_rotation: " + "; ".join(why)
-        tried.append(second)
+            tried.append(f"{mode}: a dynamic singularity on the path")
+            continue
+        why = limit_problems(task, attitude_figures(quiet.quat)) or [_joint_range_problem(chain, quiet)]
+        if why == [None]:
+            base["redundancy"] = mode
+            return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
+        tried.append(f"{mode}: " + "; ".join(why))
     tried[0] = f"{tried[0]}: " + "; ".join(limit_problems(task, attitude_figures(traj.quat)))
     return SpatialPlan(realizable=False, reason=REASON_ATTITUDE, trajectory=None, detail=(
         f"the fewest-segment PGRS path, joint rates by {'; then by '.join(tried)}; not a proof that none exists"),

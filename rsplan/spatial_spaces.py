@@ -9,8 +9,8 @@ the task's rule (a fixed attitude in the inertial frame, or ``"free"``: any atti
   which the start and the goal positions are themselves reachable (their own admissible sets,
   as Eq. 20 intersects intervals in the plane).
 
-Membership (one object per model and rule, chosen once by :func:`reach_for`, asked the same
-questions by every stage):
+Membership (one object per model and rule, chosen once by the chain's kind,
+rsplan.chains.SpatialKind.reach, asked the same questions by every stage):
 
 - :class:`ShellReach`, exact at each cell centre: a spherical-wrist 6R arm with a fixed attitude
   (rsplan.spatial_reach: the wrist point of the pose tested against the shell of revolution of
@@ -383,19 +383,6 @@ def sampled_reach(chain: SpatialChain, orientation, samples: int, *, seed: int =
     L = spatial_vm(chain).vectors
     P = L[0] + sum(Rs[k] @ L[k] for k in range(1, n_arm + 1))
     return SampledReach(chain=chain, R_ee=R_ee, theta_arm=theta, P_arm=P, R_arm=Rs[-1])
-
-
-def reach_for(chain: SpatialChain, orientation, *, samples: int = 200_000, seed: int = 0):
-    """The membership kind of a model and rule, chosen once: :class:`ShellReach` (exact) when
-    the attitude is fixed and the chain has the spherical-wrist shell, :class:`SampledReach`
-    (certified) otherwise."""
-    R_ee = orientation_matrix(orientation)
-    if R_ee is not None:
-        try:
-            return ShellReach(chain=chain, shell=shell_of(chain), R_ee=R_ee)
-        except ModelError:
-            pass
-    return sampled_reach(chain, orientation, samples, seed=seed)
 
 
 # ---- the spaces --------------------------------------------------------------------------------

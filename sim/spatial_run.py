@@ -59,6 +59,10 @@ def plan_report(p) -> dict:
     return {
         "name": t.name, "kind": "spatial", "realizable": p.realizable, "reason": p.reason, "detail": p.detail,
         "planner": t.planner, "model": str(t.model_path), "task_source": t.source,
+        "chain_kind": p.kind.name,
+        "chain": {"joints": p.chain.n, "spare_joints": p.kind.spare_joints(p.chain.n, t.goal_quat is not None),
+                  "singular_margin_rule": p.kind.margin_rule(p.chain.n),
+                  "joint_limits_rule": p.kind.limits_rule(p.chain.n)},
         "start": {"joints_deg": _deg(t.start_joints), "base_attitude_quat": [float(x) for x in t.start_quat],
                   "base_attitude_rpy_deg": [float(x) for x in rotation.rpy_deg(t.start_quat)],
                   "ee_position_m": [float(x) for x in p.start_position],

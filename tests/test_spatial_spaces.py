@@ -13,6 +13,7 @@ from rsplan import rotation
 from rsplan import spatial as sp
 from rsplan import spatial_reach as sr
 from rsplan import spatial_spaces as ss
+from rsplan.chains import spatial_kind_of
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -99,7 +100,7 @@ def _mat_quat(R):
 
 def test_outside_the_shell_no_ik_attempt_reaches_and_inside_it_does(six):
     rng = np.random.default_rng(3)
-    reach = ss.reach_for(six, rotation.exp([0.3, -0.2, 0.1]))
+    reach = spatial_kind_of(six).reach(six, rotation.exp([0.3, -0.2, 0.1]))
     grid = ss.workspace_grid(six, cells=12)
     q = rotation.IDENTITY
     c = grid.centres()
@@ -117,7 +118,7 @@ def test_outside_the_shell_no_ik_attempt_reaches_and_inside_it_does(six):
 
 def test_certificates_reproduce_the_exact_cells(six):
     R_ee = sp.quat_to_mat(rotation.exp([0.0, 0.4, 0.2]))
-    reach = ss.reach_for(six, R_ee)
+    reach = spatial_kind_of(six).reach(six, R_ee)
     assert reach.method == "exact"
     grid = ss.workspace_grid(six, cells=16)
     q = rotation.exp([0.05, 0.02, -0.04])
@@ -135,7 +136,7 @@ def test_certificates_reproduce_the_exact_cells(six):
 def test_exact_and_sampled_6dof_agree(six):
     R_ee = np.eye(3)
     grid = ss.workspace_grid(six, cells=16)
-    exact = ss.reach_for(six, R_ee).crs(grid, rotation.IDENTITY)
+    exact = spatial_kind_of(six).reach(six, R_ee).crs(grid, rotation.IDENTITY)
     sampled = ss.sampled_reach(six, R_ee, 8000).crs(grid, rotation.IDENTITY)
     # the sampled set holds cells containing a reachable point, the exact one cells whose centre
     # is reachable: they differ on the boundary only
@@ -190,7 +191,7 @@ def _check_eq24(s: ss.Spaces3):
 
 
 def test_eq24_inclusions_exact_6dof(six):
-    reach = ss.reach_for(six, rotation.exp([0.0, 0.5, 0.0]))
+    reach = spatial_kind_of(six).reach(six, rotation.exp([0.0, 0.5, 0.0]))
     grid = ss.workspace_grid(six, cells=20)
     ball = ss.rotation_ball(rotation.IDENTITY, np.radians(10), axes=32, levels=2)
     s = ss.spatial_spaces(reach, grid, ball, full=ss.so3_samples(axes=16, levels=3))
@@ -202,7 +203,7 @@ def test_eq24_inclusions_exact_6dof(six):
 
 def test_eq24_and_certificates_sampled_7dof(seven):
     R_ee = np.eye(3)
-    reach = ss.reach_for(seven, R_ee, samples=4000)
+    reach = spatial_kind_of(seven).reach(seven, R_ee, samples=4000)
     assert reach.method == "certified"
     grid = ss.workspace_grid(seven, cells=12)
     ball = ss.rotation_ball(rotation.IDENTITY, np.radians(10), axes=8, levels=1)
@@ -215,7 +216,7 @@ def test_eq24_and_certificates_sampled_7dof(seven):
 
 
 def test_the_practical_set_drops_attitudes_where_the_goal_is_out(six):
-    reach = ss.reach_for(six, np.eye(3))
+    reach = spatial_kind_of(six).reach(six, np.eye(3))
     grid = ss.workspace_grid(six, cells=12)
     ball = ss.rotation_ball(rotation.IDENTITY, np.radians(20), axes=16, levels=2)
     c = grid.centres()
@@ -234,3 +235,32 @@ def test_the_7dof_miss_rate_is_measured(seven):
     print(f"\n7-DOF CRS on 16^3: {mr.cells} cells from {mr.samples} samples, {mr.dense_cells} from {mr.dense}; "
           f"missed {mr.missed} ({mr.rate:.2%})")
     assert 0 < mr.cells and mr.dense_cells >= mr.cells and 0.0 <= mr.rate < 0.5
+
+
+def test_each_spatial_chain_has_its_kind_and_the_kind_answers_for_it(six, seven):
+    from rsplan.chains import CLOSED_FORM_3, SPATIAL_SAMPLED, SPATIAL_SHELL, kind_of_chain
+    from rsplan.model import load_chain
+    from rsplan.spatial_path import joint_rates
+
+    assert kind_of_chain(six) is SPATIAL_SHELL and kind_of_chain(seven) is SPATIAL_SAMPLED
+    assert kind_of_chain(load_chain(ROOT / "mjcf" / "ffsm_3dof.xml")) is CLOSED_FORM_3
+    # joints to spare: J_g's null space at a regular configuration, measured by its rank
+    rng = np.random.default_rng(5)
+    for chain, kind in ((six, SPATIAL_SHELL), (seven, SPATIAL_SAMPLED)):
+        theta, quat = _random(rng, chain.n, 1)
+        Jg = sp.spatial_jacobians(chain, theta[0], quat[0]).Jg
+        for held, J in ((True, Jg), (False, Jg[:3])):
+            assert kind.spare_joints(chain.n, held) == chain.n - np.linalg.matrix_rank(J)
+            assert (kind.null_space_problem(chain.n, held, "min_base_rotation") is None) == (
+                kind.spare_joints(chain.n, held) > 0)
+            assert kind.attitude_modes(chain.n, held, "pinv") == (
+                ("min_base_rotation",) if kind.spare_joints(chain.n, held) > 0 else ())
+        v, w = rng.normal(size=3), rng.normal(size=3)
+        a, b = kind.rates(chain, theta[0], quat[0], v, w, held=True), joint_rates(chain, theta[0], quat[0], v, w,
+                                                                                    held=True)
+        assert np.array_equal(a[0], b[0])
+    assert "orientation = \"free\" leaves three" in SPATIAL_SHELL.null_space_problem(6, True, "min_base_rotation")
+    # the membership each kind gives: exact for the spherical wrist with a held attitude, else certified
+    assert SPATIAL_SHELL.reach(six, np.eye(3)).method == "exact"
+    assert SPATIAL_SHELL.reach(six, "free", samples=500).method == "certified"
+    assert SPATIAL_SAMPLED.reach(seven, np.eye(3), samples=500).method == "certified"

@@ -4,7 +4,9 @@ breaks one fails here instead of in a review:
 - imports run one way: no circle between project modules (function-local imports included, so a
   circle cannot hide behind one), rsplan never imports sim, and no module imports a private
   (underscored) name of another;
-- the joint count is compared with 3 in one place only, the chain kinds (rsplan/chains.py);
+- the joint count is compared with 3 in one place only, the chain kinds (rsplan/chains.py), and
+  the spatial pipeline never compares it with a number (its kind, rsplan.chains.SpatialKind,
+  says how many joints are spare);
 - no function is longer than 80 lines unless its docstring says why ("Long because").
 """
 from __future__ import annotations
@@ -117,9 +119,31 @@ def _compares_joint_count_with_3(node: ast.Compare) -> bool:
             return True
         return isinstance(e, ast.BinOp) and (count(e.left) or count(e.right))
 
-    three = any(isinstance(e, ast.Constant) and e.value == 3 for e in parts) or any(
-        isinstance(e, ast.BinOp) and isinstance(e.right, ast.Constant) and e.right.value == 3 for e in parts)
-    return three and any(count(e) for e in parts)
+    def three(e):  # 3, n - 3, or (6 if held else 3)
+        if isinstance(e, ast.Constant) and e.value == 3:
+            return True
+        if isinstance(e, ast.IfExp):
+            return three(e.body) or three(e.orelse)
+        return isinstance(e, ast.BinOp) and isinstance(e.right, ast.Constant) and e.right.value == 3
+
+    return any(three(e) for e in parts) and any(count(e) for e in parts)
+
+
+def _compares_joint_count_with_a_number(node: ast.Compare) -> bool:
+    def count(e):
+        if isinstance(e, ast.Name) and e.id == "n" or isinstance(e, ast.Attribute) and e.attr == "n":
+            return True
+        return isinstance(e, ast.BinOp) and (count(e.left) or count(e.right))
+
+    def number(e):
+        if isinstance(e, ast.Constant) and type(e.value) is int:
+            return True
+        if isinstance(e, ast.IfExp):
+            return number(e.body) or number(e.orelse)
+        return isinstance(e, ast.BinOp) and (number(e.left) or number(e.right))
+
+    parts = [node.left, *node.comparators]
+    return any(count(e) for e in parts) and any(number(e) for e in parts)
 
 
 def test_the_joint_count_is_tested_in_the_chain_kinds_only():
@@ -133,6 +157,31 @@ def test_the_joint_count_is_tested_in_the_chain_kinds_only():
     tree = ast.parse(MODULES["rsplan.chains"].read_text(encoding="utf-8"))
     kind_of = next(f for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name == "kind_of")
     assert all(kind_of.lineno <= line <= kind_of.end_lineno for line in found["rsplan.chains"])
+
+
+SPATIAL_PIPELINE = ("rsplan.spatial_planner", "rsplan.spatial_path", "rsplan.spatial_spaces", "sim.spatial_run",
+                    "sim.spatial_exec")
+
+
+def test_the_spatial_pipeline_asks_its_chain_kind_not_the_joint_count():
+    found = {}
+    for m in SPATIAL_PIPELINE:
+        tree = ast.parse(MODULES[m].read_text(encoding="utf-8"))
+        hits = [ast.unparse(n) for n in ast.walk(tree)
+                if isinstance(n, ast.Compare) and _compares_joint_count_with_a_number(n)]
+        if hits:
+            found[m] = hits
+    assert found == {}
+
+
+def test_the_checks_catch_what_they_are_for():
+    def cmp(src):
+        return ast.parse(src).body[0].value
+
+    assert _compares_joint_count_with_3(cmp("chain.n <= (6 if held else 3)"))
+    assert _compares_joint_count_with_3(cmp("n - 3 > 0")) and not _compares_joint_count_with_3(cmp("n > 4"))
+    assert _compares_joint_count_with_a_number(cmp("chain.n > task_dim + 1"))
+    assert not _compares_joint_count_with_a_number(cmp("chain.n > kind.rows"))
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
