@@ -81,6 +81,7 @@ class SpatialPlan:
     trajectory: SpatialTrajectory | None = None
     redundancy: str = "pinv"
     timings_s: dict = field(default_factory=dict)
+    stages_reused: tuple = ()
 
     def predicted(self) -> dict | None:
         """The report's ``predicted`` block, or None without a trajectory."""
@@ -235,9 +236,45 @@ class _Certifier:
         return bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all())
 
 
-def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
-    """Plan ``task`` (the module docstring's stages)."""
+SHARED_STAGES = ("model", "spaces", "search", "segments", "integration")  # alike for every planner
+
+
+@dataclass(frozen=True)
+class _Path:
+    """Stages 1-5, which every planner of a task computes alike: a refusal (``early``), or the
+    integrated fewest-segment path (``segs``, ``traj``) with the plan's fields so far (``base``)."""
+
+    early: SpatialPlan | None
+    base: dict
+    held: bool = False
+    segs: tuple = ()
+    traj: SpatialTrajectory | None = None
+
+
+def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
+    """Plan ``task`` (the module docstring's stages). ``shared``: a rsplan.planner.SharedStages
+    holding this task's stages 1-5 from a plan with another planner, reused instead of computed
+    again (the plan is the same; its ``timings_s`` then hold only stage 6, its ``stages_reused``
+    name the rest)."""
     say = progress or (lambda *a, **k: None)
+    memo = None if shared is None else shared.bind(task)
+    got = _path_stages(task, say) if memo is None else memo.get("spatial_path", lambda: _path_stages(task, say))
+    reused = SHARED_STAGES if memo is not None and "spatial_path" in memo.reused else ()
+    times, t = ({} if reused else dict(got.base["timings_s"])), [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    if got.early is not None:
+        return dataclasses.replace(got.early, task=task, timings_s=times, stages_reused=reused)
+    base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
+    return _decide(task, base["chain"], got.held, got.segs, got.traj, base, lap, say)
+
+
+def _path_stages(task: SpatialTask, say) -> _Path:
+    """Stages 1-5 of the module docstring."""
     times, t = {}, [time.perf_counter()]
 
     def lap(name):
@@ -267,18 +304,18 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
                 dropped=dropped)
     if not len(prac):  # the start is reachable at its own attitude (the ball's centre): the goal is not
-        return SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
+        return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
             f"the goal is reachable at none of the {n_ball} sampled base attitudes within "
-            f"{math.degrees(task.rotation_limit):g} deg of the start (Eq. 20 leaves no practical set)"), **base)
+            f"{math.degrees(task.rotation_limit):g} deg of the start (Eq. 20 leaves no practical set)"), **base), base)
     cert = _Certifier(reach, grid, pgrs, prac)
     start_ok, goal_ok = cert.point(p_s, q_es if held else None), cert.point(task.goal_position, q_eg)
     gc = _cell_of(grid, task.goal_position)
     if not start_ok:
-        return SpatialPlan(realizable=False, reason=REASON_START, **base)
+        return _Path(SpatialPlan(realizable=False, reason=REASON_START, **base), base)
     if not goal_ok:
-        return SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
+        return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
             "the goal position is not reachable at every practical base attitude with the goal's end-effector "
-            f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base)
+            f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base), base)
     say("planning: A* on the spatial PGRS (26-connected)")
     free = pgrs.reshape(grid.shape).copy()
     sc = _cell_of(grid, p_s)
@@ -286,18 +323,28 @@ def plan_spatial(task: SpatialTask, *, progress=None) -> SpatialPlan:
     cells = astar3(free, sc, gc, grid.cell_size)
     lap("search")
     if cells is None:
-        return SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base)
+        return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base), base)
     centres = np.stack([grid.axis_centres(i)[cells[:, i]] for i in range(3)], axis=1)
     route = np.concatenate([[p_s], centres[1:-1], [task.goal_position]]) if len(cells) > 1 else np.stack(
         [p_s, task.goal_position])
     waypoints, quats = _fewest_segments(cert, route, q_es, q_eg, held)
     lap("segments")
     if waypoints is None:
-        return SpatialPlan(realizable=False, reason=REASON_NO_PATH, cell_path=cells, detail=(
-            "a step between neighbouring cells of the A* path is not certified in the continuous PGRS"), **base)
+        return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, cell_path=cells, detail=(
+            "a step between neighbouring cells of the A* path is not certified in the continuous PGRS"), **base), base)
     base.update(cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
     say("planning: integration by the generalized Jacobian")
-    return _decide(task, chain, held, waypoints, quats, base, lap, say)
+    segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
+    try:
+        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=task.redundancy)
+    except SingularityError as exc:
+        lap("integration")
+        return _Path(SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base), base)
+    lap("integration")
+    stop = _joint_range_problem(chain, traj)
+    if stop is not None:
+        return _Path(SpatialPlan(realizable=False, reason=REASON_JOINT_LIMIT, detail=stop, **base), base)
+    return _Path(None, base, held, segs, traj)
 
 
 def _joint_range_problem(chain: SpatialChain, traj: SpatialTrajectory) -> str | None:
@@ -346,18 +393,8 @@ def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, 
     return reach, grid, pgrs, prac, dropped, len(ball.quats)
 
 
-def _decide(task: SpatialTask, chain, held: bool, waypoints, quats, base: dict, lap, say) -> SpatialPlan:
-    """Stages 5-6: the path integrated, and the planner's decision on its base rotation."""
-    segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
-    try:
-        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=task.redundancy)
-    except SingularityError as exc:
-        lap("integration")
-        return SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base)
-    lap("integration")
-    stop = _joint_range_problem(chain, traj)
-    if stop is not None:
-        return SpatialPlan(realizable=False, reason=REASON_JOINT_LIMIT, detail=stop, **base)
+def _decide(task: SpatialTask, chain, held: bool, segs, traj: SpatialTrajectory, base: dict, lap, say) -> SpatialPlan:
+    """Stage 6: the planner's decision on the integrated path's base rotation."""
     if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
         return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
     tried = [task.redundancy]

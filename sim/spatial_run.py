@@ -78,6 +78,7 @@ def plan_report(p) -> dict:
             "practical_base_attitudes": int(len(p.practical_quats)), "dropped_by_eq20": int(p.dropped),
             "ball": {"axes": t.ball_axes, "levels": t.ball_levels, "angle_deg": math.degrees(t.rotation_limit)}},
         "path": path, "predicted": p.predicted(), "timings_s": {k: float(v) for k, v in p.timings_s.items()},
+        "stages_reused": list(p.stages_reused),
     }
 
 
@@ -98,7 +99,7 @@ def judge(p, measured: dict) -> list[str]:
 
 
 def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, simulate: bool = True,
-                record: bool = False) -> dict:
+                record: bool = False, shared=None) -> dict:
     """Plan (and with ``simulate``, execute and judge) a spatial task; write and return its report
     (``record``: and the recordings ``<name>.rrd`` and ``.mcap``), as one set of files."""
     from rsplan.jsonio import json_text
@@ -113,7 +114,7 @@ def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, sim
     if planner is not None:
         task = dataclasses.replace(task, planner=planner)
     try:
-        p = plan_spatial(task, progress=progress)
+        p = plan_spatial(task, progress=progress, shared=shared)
         report = plan_report(p)
         report.update(measured=None, verdict=UNREALIZABLE if not p.realizable else None, failures=[], sim=None)
         if simulate and p.trajectory is not None:

@@ -107,16 +107,17 @@ def _error_row(task: str, planner: str, message: str) -> dict:
             "planning_s": 0.0, "problems": [message], "path": None, "report": None}
 
 
-def _spatial_row(path: Path, task, planner: str, suffix: str, out_dir) -> dict:
+def _spatial_row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> dict:
     """:func:`_row` for a spatial task (sim.spatial_run): its peaks are the base's rotation angle,
-    deg; its path length the end-effector's segments."""
+    deg; its path length the end-effector's segments; ``shared`` the task's stages 1-5 from its
+    other planner's run (rsplan.spatial_planner.plan_spatial)."""
     from rsplan.errors import RsplanError
 
     from .run import run_name
     from .spatial_run import run_spatial
 
     try:
-        report = run_spatial(task, out_dir, planner=planner)
+        report = run_spatial(task, out_dir, planner=planner, shared=shared)
     except RsplanError as exc:
         return _error_row(path.name, planner, " ".join(str(exc).split()))
     report.pop("report", None)
@@ -193,7 +194,7 @@ def _task_rows(path: Path, task, runs, out_dir) -> list[dict]:
     for planner, suffix in runs:
         try:
             if isinstance(task, SpatialTask):
-                rows.append(_spatial_row(path, task, planner, suffix, out_dir))
+                rows.append(_spatial_row(path, task, planner, suffix, out_dir, shared))
                 continue
             rows.append(_row(path, task, planner, suffix, out_dir, shared))
         except Exception as exc:  # a bug in one run: its row says so, the task's other runs still run

@@ -51,3 +51,31 @@ def test_another_task_cannot_use_them():
         plan(load_task(ROOT / "tasks" / "tight_limit.toml"), shared=shared)
     with pytest.raises(ValueError, match="not the task"):  # equal, but another load: not the same objects
         plan(load_task(ROOT / "tasks" / "paper_3dof.toml"), shared=shared)
+
+
+@pytest.mark.parametrize("name", ["spatial_6dof_tight_limit", "spatial_6dof_goal_outside_pgrs"])
+def test_a_spatial_tasks_planners_share_stages_1_to_5_and_plan_as_alone(name):
+    """The paper planner refuses the tight task's path, the attitude-aware one keeps it by the null
+    space: different plans from the same stages 1-5; a refusal before them is shared too."""
+    from rsplan.spatial_planner import SHARED_STAGES, plan_spatial
+    from rsplan.spatial_task import load_spatial_task
+    from sim.spatial_run import plan_report as spatial_report
+
+    def untimed(p):
+        r = spatial_report(p)
+        r.pop("timings_s"), r.pop("stages_reused")
+        return json.dumps(r, sort_keys=True, default=str)
+
+    task = load_spatial_task(ROOT / "tasks" / "spatial" / f"{name}.toml")
+    shared = SharedStages()
+    together = [plan_spatial(dataclasses.replace(task, planner=pl), shared=shared) for pl in ("paper", "attitude")]
+    alone = [plan_spatial(dataclasses.replace(task, planner=pl)) for pl in ("paper", "attitude")]
+    for a, b in zip(together, alone):
+        assert untimed(a) == untimed(b)
+    assert together[0].stages_reused == () and together[1].stages_reused == SHARED_STAGES
+    assert "spaces" in together[0].timings_s and "spaces" not in together[1].timings_s
+    if name.endswith("tight_limit"):
+        assert together[0].redundancy == "pinv" and together[1].redundancy == "min_base_rotation"
+        assert "attitude" in together[1].timings_s  # the null-space integration is its own
+    with pytest.raises(ValueError, match="not the task"):
+        plan_spatial(load_spatial_task(ROOT / "tasks" / "spatial" / f"{name}.toml"), shared=shared)
