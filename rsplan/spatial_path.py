@@ -130,21 +130,40 @@ def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode:
     return td, jac.Jb @ td, sigma
 
 
+def right_inverse(J):
+    """(J^+ (k, n, m), N = I - J^+ J (k, n, n)) of the wide J (k, m, n), m < n, by the QR
+    decomposition of J^T = Q R: J^+ = Q R^-T and N = I - Q Q^T, without squaring J's condition
+    number (and three times faster here than the SVD of np.linalg.pinv). Where R is singular
+    (J loses rank) the states are done by np.linalg.pinv instead."""
+    Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
+    diag = np.abs(np.diagonal(R, axis1=-2, axis2=-1))
+    bad = ~(diag.min(axis=-1) > 1e-12 * np.maximum(diag.max(axis=-1), 1e-300))
+    Rs = np.where(bad[..., None, None], np.eye(R.shape[-1]), R)  # any regular matrix where bad
+    Jp = np.swapaxes(np.linalg.solve(Rs, np.swapaxes(Q, -1, -2)), -1, -2)  # Q R^-T = (R^-1 Q^T)^T
+    N = np.eye(J.shape[-1]) - Q @ np.swapaxes(Q, -1, -2)
+    if np.any(bad):
+        Jp[bad] = np.linalg.pinv(J[bad])
+        N[bad] = np.eye(J.shape[-1]) - Jp[bad] @ J[bad]
+    return Jp, N
+
+
 def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv") -> np.ndarray:
-    """(k, n) theta_dot at k states at once (:func:`joint_rates`' rule, batched over the states)."""
+    """(k, n) theta_dot at k states at once (:func:`joint_rates`' rule, batched over the states;
+    the pseudo-inverse by QR, :func:`right_inverse`)."""
     jac = spatial_jacobians(chain, theta, quat)
     J = jac.Jg if held else jac.Jg[..., :3, :]
     xd = np.concatenate([v, omega], axis=-1) if held else np.asarray(v, dtype=float)
     if J.shape[-2] == J.shape[-1]:
         return np.linalg.solve(J, xd[..., None])[..., 0]
-    Jp = np.linalg.pinv(J)
+    Jp, N = right_inverse(J.reshape((-1,) + J.shape[-2:]))
+    Jp, N = Jp.reshape(J.shape[:-2] + Jp.shape[-2:]), N.reshape(J.shape[:-2] + N.shape[-2:])
     td = (Jp @ xd[..., None])[..., 0]
     if mode == "min_base_rotation":
-        N = np.eye(J.shape[-1]) - Jp @ J
         A = jac.Jb @ N
-        smax = np.linalg.norm(A, ord=2, axis=(-2, -1))
+        AAt = A @ np.swapaxes(A, -1, -2)
+        smax = np.sqrt(np.maximum(np.linalg.eigvalsh(AAt)[..., -1], 0.0))  # sigma_max(A), from the 3x3 A A^T
         mu2 = np.where(smax > 0, (NULL_DAMPING * smax) ** 2, 1.0)  # (1.0: any, where the step is masked off)
-        G = A @ np.swapaxes(A, -1, -2) + mu2[..., None, None] * np.eye(A.shape[-2])
+        G = AAt + mu2[..., None, None] * np.eye(A.shape[-2])
         r = np.linalg.solve(G, (jac.Jb @ td[..., None]))
         step = (N @ (np.swapaxes(A, -1, -2) @ r))[..., 0]
         td = np.where((smax > 0)[..., None], td - step, td)

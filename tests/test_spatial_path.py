@@ -123,3 +123,18 @@ def test_joint_rates_give_the_task_rates_and_the_null_space_turns_the_base_less(
         qb = P.joint_rates_batch(chain, theta[None], quat[None], v[None], w[None], held=held,
                                  mode="min_base_rotation")[0]
         assert np.allclose(qb, quiet, rtol=1e-9, atol=1e-12)
+
+
+def test_the_batched_pseudo_inverse_by_qr_is_pinvs_also_where_j_loses_rank():
+    from rsplan.spatial_path import right_inverse
+
+    rng = np.random.default_rng(11)
+    J = rng.normal(size=(6, 6, 7))
+    J[1, 2] = 0.0  # rank 5
+    J[3, 4] = 2.0 * J[3, 0]  # rank 5, no zero row
+    J[5] *= 1e-7  # tiny but regular
+    Jp, N = right_inverse(J)
+    ref = np.linalg.pinv(J)
+    assert np.allclose(Jp, ref, rtol=1e-7, atol=1e-9 * np.abs(ref).max())
+    assert np.allclose(N, np.eye(7) - ref @ J, atol=1e-9)
+    assert np.allclose(J @ N, 0.0, atol=1e-9)
