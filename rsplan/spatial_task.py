@@ -35,6 +35,15 @@ Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions
     [sim]                              # as for a planar task
     integrator = "RK4"
     timestep_s = 0.001
+    controller_model = "..."           # optional: the MJCF the controller is computed on (default: model)
+    start_joints_offset_deg = [...]    # optional: added to the executed start (the plan keeps the task's)
+
+    [sim.perturb]                      # optional: the executed model edited as a sweep sample's
+    "mass_rel.link2" = 0.03            # (rsplan.task's [sim.perturb]; a centroid takes x, y, z)
+
+    [sweep]                            # optional: a Monte Carlo campaign (rsplan.sweep_spec; a
+    samples = 100                      # centroid draws x, y, z; start_base_attitude_offset_deg,
+                                       # one planar angle, is refused)
 
     [expect]                           # for suites
     verdict = "pass"
@@ -53,21 +62,22 @@ import numpy as np
 
 from . import budget, rotation
 from .errors import TaskError
-from .task import INTEGRATORS, Reader, file_problem, model_file, sim_setting_problems, task_name
+from .sweep_spec import SweepSpec, parse_sweep
+from .task import INTEGRATORS, Reader, file_problem, model_file, sim_perturb, sim_setting_problems, task_name
 
 PLANNERS = ("attitude", "paper")
 REDUNDANCY = ("pinv", "min_base_rotation")
 UNIT_TOL = 1e-6  # how far from 1 a quaternion's norm may be
 
 _SCHEMA = {
-    "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect"},
+    "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect", "sweep"},
     "start": {"joints_deg", "base_attitude_rpy_deg", "base_attitude_quat"},
     "goal": {"position_m", "orientation_rpy_deg", "orientation"},
     "limits": {"base_rotation_deg", "roll_deg", "pitch_deg", "yaw_deg"},
     "grid": {"cells", "ball_axes", "ball_levels", "samples"},
     "timing": {"segment_duration_s", "interval_s", "redundancy"},
     "sim": {"integrator", "timestep_s", "kp", "kd", "linear_momentum_tol", "angular_momentum_tol",
-            "ee_position_tol_m", "rotation_tol_deg"},
+            "ee_position_tol_m", "rotation_tol_deg", "controller_model", "perturb", "start_joints_offset_deg"},
     "expect": {"verdict", "reason", "verdict_paper", "reason_paper", "failures", "failures_paper"},
 }
 _REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints_deg"},
@@ -90,6 +100,9 @@ class SpatialSim:
     angular_momentum_tol: float = 1e-6
     ee_position_tol_m: float = 1e-4
     rotation_tol_deg: float = 1e-3  # measured - predicted base rotation
+    controller_model: Path | None = None  # the MJCF the controller is computed on; None: the task's model
+    perturb: tuple = ()  # the executed model's changes, (label, values) pairs (rsplan.task.sim_perturb)
+    start_joints_offset_deg: tuple | None = None  # added to the executed start's joints
 
 
 @dataclass(frozen=True)
@@ -124,6 +137,7 @@ class SpatialTask:
     redundancy: str = "pinv"
     sim: SpatialSim = field(default_factory=SpatialSim)
     expect: dict = field(default_factory=dict)
+    sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (`rsplan sweep`, sim.spatial_sweep)
 
 
 class _SpatialReader(Reader):
@@ -174,6 +188,33 @@ def _choice(r: Reader, table: dict, section: str, key: str, options, default: st
     if v not in options:
         r.fail(f"{section}.{key}" if section else key, f"expected one of {', '.join(options)}, got {v!r}")
     return v
+
+
+def _sim(r: Reader, st: dict, n: int, base_dir: Path) -> SpatialSim:
+    """``[sim]``: settings, tolerances, and what a sweep sample's replay sets (the controller's
+    model, the model's changes, the start joints' offsets)."""
+    return SpatialSim(integrator=_choice(r, st, "sim", "integrator", INTEGRATORS, "RK4"),
+                      timestep_s=r.number(st, "sim", "timestep_s", positive=True, default=0.001),
+                      kp=_nonnegative(r, st, "kp", 100.0), kd=_nonnegative(r, st, "kd", 20.0),
+                      linear_momentum_tol=r.number(st, "sim", "linear_momentum_tol", positive=True, default=1e-6),
+                      angular_momentum_tol=r.number(st, "sim", "angular_momentum_tol", positive=True, default=1e-6),
+                      ee_position_tol_m=r.number(st, "sim", "ee_position_tol_m", positive=True, default=1e-4),
+                      rotation_tol_deg=r.number(st, "sim", "rotation_tol_deg", positive=True, default=1e-3),
+                      controller_model=(model_file(r, "sim.controller_model", st["controller_model"], base_dir)
+                                        if "controller_model" in st else None),
+                      perturb=sim_perturb(r, st, centroid_axes=3),
+                      start_joints_offset_deg=(tuple(r.vector(st, "sim", "start_joints_offset_deg", n))
+                                               if "start_joints_offset_deg" in st else None))
+
+
+def _sweep(r: Reader, data: dict, origin: str) -> SweepSpec | None:
+    """``[sweep]`` (rsplan.sweep_spec), without the planar base's one-angle start offset."""
+    sweep = parse_sweep(data.get("sweep"), origin)
+    for q in (sweep.perturb if sweep is not None else ()):
+        if q.key == "start_base_attitude_offset_deg":
+            r.fail("sweep.perturb.start_base_attitude_offset_deg", "one angle offsets a planar base; a spatial "
+                   "task's sweep does not take it (the start joints' offsets and the model's do)")
+    return sweep
 
 
 def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None = None) -> SpatialTask:
@@ -229,14 +270,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
     steps = round(duration / interval)
     if steps < 3 or abs(steps * interval - duration) > 1e-9 * duration:
         r.fail("timing.segment_duration_s", f"{duration} s is not a whole number (>= 3) of intervals {interval} s")
-    st = r.table(data, "sim")
-    sim = SpatialSim(integrator=_choice(r, st, "sim", "integrator", INTEGRATORS, "RK4"),
-                     timestep_s=r.number(st, "sim", "timestep_s", positive=True, default=0.001),
-                     kp=_nonnegative(r, st, "kp", 100.0), kd=_nonnegative(r, st, "kd", 20.0),
-                     linear_momentum_tol=r.number(st, "sim", "linear_momentum_tol", positive=True, default=1e-6),
-                     angular_momentum_tol=r.number(st, "sim", "angular_momentum_tol", positive=True, default=1e-6),
-                     ee_position_tol_m=r.number(st, "sim", "ee_position_tol_m", positive=True, default=1e-4),
-                     rotation_tol_deg=r.number(st, "sim", "rotation_tol_deg", positive=True, default=1e-3))
+    sim = _sim(r, r.table(data, "sim"), len(joints), base_dir)
     for key, msg in sim_setting_problems(integrator=sim.integrator, timestep_s=sim.timestep_s):
         r.fail(f"sim.{key}", msg)
     steps_per_segment = budget.physics_steps(duration, sim.timestep_s)
@@ -244,6 +278,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
                                              steps_per_segment, budget.MAX_PHYSICS_STEPS))
     expect = r.table(data, "expect")
+    sweep = _sweep(r, data, origin)
     return SpatialTask(
         name=name, model_path=model_path, source=origin, text=text, start_joints=joints, start_quat=q0,
         goal_position=position, goal_quat=goal_quat, rotation_limit=math.radians(a), axis_limits=axes,
@@ -252,7 +287,8 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         ball_levels=_count(r, grid, "grid", "ball_levels", 4, 1, 64),
         samples=_count(r, grid, "grid", "samples", 40_000, 1000, 2_000_000),
         segment_duration_s=duration, interval_s=interval,
-        redundancy=_choice(r, timing, "timing", "redundancy", REDUNDANCY, "pinv"), sim=sim, expect=dict(expect))
+        redundancy=_choice(r, timing, "timing", "redundancy", REDUNDANCY, "pinv"), sim=sim, expect=dict(expect),
+        sweep=sweep)
 
 
 def load_spatial_task(path) -> SpatialTask:

@@ -19,11 +19,13 @@ What varies (:data:`BODY_KEYS` take ``body = "<name>"``; one table or a list of 
 - ``mass_rel``: m (1 + x); ``mass_kg``: m + x.
 - ``inertia_rel``: each principal moment I_k (1 + x), one draw for all three (the body keeps its
   shape); ``inertia_kgm2``: I_k + x.
-- ``centroid_m``: the centroid moved by (x, y) in the body frame, m: two draws. The chain is
-  planar; a z offset would tip it out of its plane.
+- ``centroid_m``: the centroid moved by (x, y) in the body frame, m: two draws (a planar chain:
+  a z offset would tip it out of its plane); by (x, y, z), three draws, for a spatial chain
+  (rsplan.spatial_task).
 - ``payload_kg``: a point mass x at the end-effector site (x >= 0).
 - ``start_joints_offset_deg``: each joint's start angle offset (one draw per joint);
-  ``start_base_attitude_offset_deg``: the base's start attitude offset. The plan is made from the
+  ``start_base_attitude_offset_deg``: the base's start attitude offset (a planar chain's only:
+  one angle). The plan is made from the
   nominal start; only the executed start moves.
 
 How it varies (one of): ``uniform = [lo, hi]``, ``normal_sd = s`` (with ``mean``, default 0) or
@@ -227,7 +229,7 @@ def _lowest(p: Perturbation, value: float) -> float:
     return value * (1.0 + lo) if p.key.endswith("_rel") else value + lo
 
 
-def check_against_model(spec: SweepSpec, model, n_joints: int) -> None:
+def check_against_model(spec: SweepSpec, model, n_joints: int, centroid_axes: int = 2) -> None:
     """Refuse perturbations of bodies the compiled ``model`` does not have, laws that can make a
     mass or a principal moment of inertia zero or negative, and fixed start offsets of the wrong
     length (``n_joints``); TaskError with one line naming the file and the key."""
@@ -245,14 +247,15 @@ def check_against_model(spec: SweepSpec, model, n_joints: int) -> None:
                 if not low > 0:
                     _fail(spec.origin, key, f"{p.label}: {_law_words(p.law)} can make its {POSITIVE[p.key]} "
                           f"{low:.4g} (<= 0); narrow the law (it is refused, not clipped)")
-        want = {"centroid_m": 2, "start_joints_offset_deg": n_joints}.get(p.key, 1)
+        want = {"centroid_m": centroid_axes, "start_joints_offset_deg": n_joints}.get(p.key, 1)
         if p.law.kind == "fixed" and len(p.law.params) not in (1, want):
             _fail(spec.origin, key, f"fixed: expected 1 or {want} values, got {len(p.law.params)}")
 
 
-def draws(spec: SweepSpec, index: int, n_joints: int) -> dict[str, np.ndarray]:
-    """Sample ``index``'s values, label -> (k,) array: k = 2 for a centroid, ``n_joints`` for the
-    start joints, else 1. Drawn in the fixed order of ``spec.perturb``."""
+def draws(spec: SweepSpec, index: int, n_joints: int, centroid_axes: int = 2) -> dict[str, np.ndarray]:
+    """Sample ``index``'s values, label -> (k,) array: k = ``centroid_axes`` for a centroid (2
+    planar, 3 spatial), ``n_joints`` for the start joints, else 1. Drawn in the fixed order of
+    ``spec.perturb``."""
     rng = spec.rng(index)
-    sizes = {"centroid_m": 2, "start_joints_offset_deg": n_joints}
+    sizes = {"centroid_m": centroid_axes, "start_joints_offset_deg": n_joints}
     return {p.label: p.law.draw(rng, sizes.get(p.key, 1)) for p in spec.perturb}

@@ -503,13 +503,14 @@ def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
                if "start_joints_offset_deg" in st else None)
     psi_off = (r.number(st, "sim", "start_base_attitude_offset_deg")
                if "start_base_attitude_offset_deg" in st else None)
-    return SimSpec(integrator=integ, model=sim_model, controller_model=ctrl_model, perturb=_sim_perturb(r, st),
+    return SimSpec(integrator=integ, model=sim_model, controller_model=ctrl_model, perturb=sim_perturb(r, st),
                    start_joints_offset_deg=offsets, start_base_attitude_offset_deg=psi_off, **values)
 
 
-def _sim_perturb(r: _Reader, st: dict) -> tuple[tuple[str, tuple[float, ...]], ...]:
+def sim_perturb(r: "Reader", st: dict, centroid_axes: int = 2) -> tuple[tuple[str, tuple[float, ...]], ...]:
     """``[sim.perturb]``: label -> value(s), e.g. ``"mass_rel.link2" = [0.03]``, ``payload_kg = 0.5``;
-    sorted into PERTURB_KEYS order (the order ``rsplan sweep`` applies them in)."""
+    sorted into PERTURB_KEYS order (the order ``rsplan sweep`` applies them in). A centroid takes
+    ``centroid_axes`` values (2 planar, 3 spatial)."""
     table = st.get("perturb", {})
     if not isinstance(table, dict):
         r.fail("sim.perturb", f"expected a table [sim.perturb], got {type(table).__name__}")
@@ -522,7 +523,7 @@ def _sim_perturb(r: _Reader, st: dict) -> tuple[tuple[str, tuple[float, ...]], .
         if not ((key in BODY_KEYS and body) or (key == "payload_kg" and not body)):
             r.fail(full, "unknown key (expected payload_kg or <key>.<body> with <key> one of: "
                    f"{', '.join(BODY_KEYS)})")
-        vals = r.vector({full: v if isinstance(v, list) else [v]}, "", full, 2 if key == "centroid_m" else 1)
+        vals = r.vector({full: v if isinstance(v, list) else [v]}, "", full, centroid_axes if key == "centroid_m" else 1)
         if key == "payload_kg" and vals[0] < 0:
             r.fail(full, f"expected a payload >= 0 kg, got {vals[0]:g}")
         out.append((PERTURB_KEYS.index(key), label, tuple(vals)))

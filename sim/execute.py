@@ -236,7 +236,7 @@ def perturbed_plant(plant: Plant, changes) -> Plant:
     """``plant`` with a copy of its compiled model changed by ``changes``, (label, values) pairs
     (rsplan.task.SimSpec.perturb; a sweep sample's draws): ``mass_rel.<body>`` m (1 + x),
     ``mass_kg`` m + x, ``inertia_rel`` / ``inertia_kgm2`` each principal moment, ``centroid_m`` x
-    and y of the centroid, applied in the given order, then ``payload_kg`` merged into the
+    and y (and z, for a spatial chain) of the centroid, applied in the given order, then ``payload_kg`` merged into the
     end-effector's body as a point mass, then ``mj_setConst``. Edited compiled, not through MJCF,
     because MjSpec.to_xml keeps 6 significant digits. SimError for an unknown body or a mass or
     moment made <= 0."""
@@ -262,7 +262,7 @@ def perturbed_plant(plant: Plant, changes) -> Plant:
         elif key == "inertia_kgm2":
             m.body_inertia[bid] += x[0]
         elif key == "centroid_m":
-            m.body_ipos[bid, :2] += x
+            m.body_ipos[bid, :len(x)] += x  # x, y (a planar chain) or x, y, z (a spatial one)
         if not (m.body_mass[bid] > 0 and np.all(m.body_inertia[bid] > 0)):
             raise SimError(f"{plant.path}: sim.perturb.{label}: makes the mass or a principal moment of {body!r} <= 0")
     if payload > 0:

@@ -154,28 +154,59 @@ class SpatialRun:
                 "timestep_s": self.timestep_s, "wall_s": self.wall_s}
 
 
+def executed_start(traj: SpatialTrajectory, joint_offsets_deg=None) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, base quaternion) an execution starts from: the plan's start, the joints moved by
+    ``joint_offsets_deg`` (a sweep sample's draws, or ``[sim] start_joints_offset_deg``)."""
+    theta = np.array(traj.theta[0], dtype=float)
+    if joint_offsets_deg is not None:
+        theta = theta + np.radians(np.asarray(joint_offsets_deg, dtype=float))
+    return theta, np.array(traj.quat[0], dtype=float)
+
+
 def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
-            kp: float = 100.0, kd: float = 20.0) -> SpatialRun:
-    """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring)."""
+            kp: float = 100.0, kd: float = 20.0, controller_path=None, changes=(),
+            joint_offsets_deg=None) -> SpatialRun:
+    """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring).
+
+    ``controller_path``: the MJCF the controller (feedforward, gains) is computed on (default:
+    ``path``); ``changes``: edits of the executed model, sim.execute.perturbed_plant's (label,
+    values) pairs; ``joint_offsets_deg``: added to the executed start's joints. With all three,
+    the execution is a sweep sample's (sim.spatial_sweep), bit for bit."""
     import time
 
     import mujoco
     import mujoco.rollout
 
+    from .execute import perturbed_plant
+
     t_wall = time.perf_counter()
-    plant = build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s)
+    ctl = build_spatial_plant(controller_path or path, traj.chain, integrator=integrator, timestep_s=timestep_s)
     dt = float(timestep_s)
     nsteps = max(1, int(math.ceil(traj.duration_s / dt - 1e-9)))
-    table = control_table(plant, traj, dt, nsteps, kp, kd)
+    table = control_table(ctl, traj, dt, nsteps, kp, kd)
+    same = controller_path is None or Path(controller_path).resolve() == Path(path).resolve()
+    plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s)
     set_gains(plant, table.Kp, table.Kd)
+    if changes:
+        plant = perturbed_plant(plant, tuple(changes))
     m = plant.model
     d = mujoco.MjData(m)
-    state0 = start_state(plant, d, traj.theta[0], traj.quat[0])
+    state0 = start_state(plant, d, *executed_start(traj, joint_offsets_deg))
     out, sens = mujoco.rollout.rollout(m, d, state0[None], table.ctrl[None],
                                        control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=nsteps)
     states = np.vstack([state0[None], out[0]])  # (nsteps + 1, nstate): the start, then after each step
     if not np.all(np.isfinite(states)):
         raise SimError("the simulation diverged (NaN or infinite state)")
+    return measure_run(plant, traj, states, sens[0], dt, t_wall)
+
+
+def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, t_wall: float | None = None) -> SpatialRun:
+    """What a run of ``traj`` shows: ``states`` (nsteps + 1, nstate) MuJoCo's full physics states
+    from the start, ``sens`` (nsteps, nsensordata) the sensors of the state before each step;
+    ``t_wall`` the run's start (perf_counter) for its wall time, or None (0)."""
+    import time
+
+    nsteps = len(states) - 1
     t = np.arange(nsteps + 1) * dt
     bq = 1 + plant.base_qpos[3:7]  # FULLPHYSICS state: time, then qpos
     quat = states[:, bq]
@@ -186,7 +217,7 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     rpy = rotation.rpy_deg(quat)
     every = max(1, int(round(SAMPLE_INTERVAL_S / dt)))
     keep = np.arange(0, nsteps, every)  # sensors of the state before each kept step
-    s = sens[0][keep]
+    s = sens[keep]
     sl = plant.sensors
     lin = np.linalg.norm(s[:, sl["linvel"]], axis=1) * plant.total_mass
     ang = np.linalg.norm(s[:, sl["angmom"]], axis=1)
@@ -204,7 +235,8 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
                       base_rpy_deg={"min": rpy.min(axis=0).tolist(), "max": rpy.max(axis=0).tolist()},
                       linear_momentum_max=float(lin.max()), angular_momentum_max=float(ang.max()),
                       ee_position_error_m_max=float(ee_err.max()), final_rotation_deg=float(rot[-1]),
-                      steps=nsteps, timestep_s=dt, wall_s=time.perf_counter() - t_wall, t_s=t, rotation_deg=rot)
+                      steps=nsteps, timestep_s=dt, wall_s=0.0 if t_wall is None else time.perf_counter() - t_wall,
+                      t_s=t, rotation_deg=rot)
 
 
 def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:

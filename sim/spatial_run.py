@@ -82,6 +82,15 @@ def plan_report(p) -> dict:
     }
 
 
+def measured_of(r) -> dict:
+    """The report's ``measured`` block of a sim.spatial_exec.SpatialRun (``rsplan run`` and each
+    sample of ``rsplan sweep``)."""
+    return {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
+            "base_attitude_rpy_deg": r.base_rpy_deg, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
+            "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
+            "ee_position_error_m_max": r.ee_position_error_m_max}
+
+
 def judge(p, measured: dict) -> list[str]:
     """The failures of a measured run (empty: pass): the base limits, measured = predicted, momentum,
     the end-effector's error (the task's [sim] tolerances)."""
@@ -121,17 +130,19 @@ def run_spatial(task, out_dir, *, planner: str | None = None, progress=None, sim
             if progress is not None:
                 progress(f"simulating: {p.trajectory.duration_s:g} s in MuJoCo, {task.sim.integrator} at "
                          f"{task.sim.timestep_s * 1e3:g} ms")
-            r = execute(task.model_path, p.trajectory, integrator=task.sim.integrator, timestep_s=task.sim.timestep_s,
-                        kp=task.sim.kp, kd=task.sim.kd)
-            quat_figs = {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
-                         "base_attitude_rpy_deg": r.base_rpy_deg}
-            measured = {**quat_figs, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
-                        "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
-                        "ee_position_error_m_max": r.ee_position_error_m_max}
+            sim = task.sim
+            r = execute(task.model_path, p.trajectory, integrator=sim.integrator, timestep_s=sim.timestep_s,
+                        kp=sim.kp, kd=sim.kd, controller_path=sim.controller_model, changes=sim.perturb,
+                        joint_offsets_deg=sim.start_joints_offset_deg)
+            measured = measured_of(r)
             failures = judge(p, measured)
             report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
-                          sim={"integrator": task.sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,
-                               "wall_s": r.wall_s, "real_time_factor": r.steps * r.timestep_s / r.wall_s})
+                          sim={"integrator": sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,
+                               "wall_s": r.wall_s, "real_time_factor": r.steps * r.timestep_s / r.wall_s,
+                               "controller_model": None if sim.controller_model is None else str(sim.controller_model),
+                               "perturb": {label: list(v) for label, v in sim.perturb},
+                               "start_joints_offset_deg": (None if sim.start_joints_offset_deg is None
+                                                           else list(sim.start_joints_offset_deg))})
         if record and report["measured"] is not None:
             from .spatial_exec import build_spatial_plant
             from .spatial_mcap import write_spatial_mcap

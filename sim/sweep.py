@@ -30,7 +30,7 @@ from rsplan.errors import RsplanError, TaskError
 from rsplan.sweep_spec import MAX_SAMPLES, check_against_model
 
 from .summary import load_task_arg
-from .sweep_files import FIGURES, SweepFiles, figures_of, stats, wilson, worst_task_text, worst_xml, write_table
+from .sweep_files import SweepFiles, stats, wilson, worst_task_text, worst_xml, write_table
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
 
@@ -81,28 +81,29 @@ class Progress:
         self.status(f"sweep: {done}/{self.n} samples, {rate:.2f} samples/s, about {left:.0f} s left", done / self.n)
 
 
-def _worse(a, b) -> bool:
-    """Whether outcome ``a`` is worse than ``b``: diverged, then failed, then the larger peak |Psi0|."""
-    def key(o):
-        return (o.diverged, not o.passed, figures_of(o.figures)["peak_base_attitude_deg"] if o.figures else 0.0)
-    return b is None or key(a) > key(b)
-
-
 class Tally:
     """What the summary needs of the samples so far: counts, the worst, N floats per figure (the
-    quantiles need them; nothing else of a sample stays in memory)."""
+    quantiles need them; nothing else of a sample stays in memory). ``campaign`` names the
+    figures and the one that ranks the samples (sim.sweep_batch.Campaign, sim.spatial_sweep)."""
 
-    def __init__(self):
+    def __init__(self, campaign):
+        self.figures, self.peak, self.figures_of = campaign.figures, campaign.peak, campaign.figures_of
         self.passed = self.diverged = self.done = 0
-        self.worst, self.columns = None, {k: [] for k in FIGURES}
+        self.worst, self.columns = None, {k: [] for k in self.figures}
+
+    def worse(self, a, b) -> bool:
+        """Whether outcome ``a`` is worse than ``b``: diverged, then failed, then the larger peak."""
+        def key(o):
+            return (o.diverged, not o.passed, self.figures_of(o.figures)[self.peak] if o.figures else 0.0)
+        return b is None or key(a) > key(b)
 
     def add(self, o, figs: dict) -> None:
         self.done += 1
         self.passed += o.passed
         self.diverged += o.diverged
-        for k in FIGURES:
+        for k in self.figures:
             self.columns[k].append(figs[k])
-        if _worse(o, self.worst):
+        if self.worse(o, self.worst):
             self.worst = o
 
 
@@ -146,7 +147,7 @@ def _consume(batches, campaign, partial, overlay, tally: Tally, progress) -> Non
 
     for outcomes in batches:
         for o in outcomes:
-            figs = figures_of(o.figures)
+            figs = campaign.figures_of(o.figures)
             row = _points(campaign, o, overlay.stride) if o.index < OVERLAY_SAMPLES else None
             partial.write(o, figs, row)
             if row is not None:
@@ -156,7 +157,7 @@ def _consume(batches, campaign, partial, overlay, tally: Tally, progress) -> Non
         progress(tally.done)
 
 
-def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0, backend="local") -> dict:
+def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0, backend="local", kind="planar") -> dict:
     """The ``.sweep.json`` report. ``workers``, ``wall_s``, ``samples_per_s`` (of this process's
     samples), ``resumed_from`` and ``files`` are of the run; the rest is of the samples alone."""
     lo, hi = wilson(tally.passed, spec.samples)
@@ -169,7 +170,8 @@ def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0, backend="
         "verdict": "pass" if rate >= spec.require_pass_rate else "fail",
         "perturb": [{"key": p.key, "body": p.body, "law": p.law.kind, "params": list(p.law.params)}
                     for p in spec.perturb],
-        "figures": {k: {"unit": u, **stats(tally.columns[k])} for k, u in FIGURES.items()},
+        "kind": kind, "peak_figure": tally.peak,
+        "figures": {k: {"unit": u, **stats(tally.columns[k])} for k, u in tally.figures.items()},
         "worst": {"sample": worst.index, "passed": worst.passed, "values": worst.values,
                   "failures": list(worst.failures)},
         "model": "plan and controller on the nominal model; physics on each sample's perturbed model",
@@ -183,8 +185,6 @@ RUN_KEYS = ("backend", "workers", "wall_s", "samples_per_s", "resumed_from", "fi
 def _open(task, campaign, files, spec, resume: bool):
     """The unfinished-sweep files (fresh, or resumed: its samples replayed into a Tally) and the
     overlay; (partial, overlay, tally)."""
-    import numpy as np
-
     from .sweep_resume import Partial, fingerprint
     from .sweep_rrd import OVERLAY_SAMPLES, Overlay, stride_of, thin
 
@@ -192,12 +192,11 @@ def _open(task, campaign, files, spec, resume: bool):
     partial = Partial(files, fingerprint(task, spec), len(thin(campaign.t_s, stride)), OVERLAY_SAMPLES)
     done = partial.resume(spec.samples, str(files.out_dir)) if resume else partial.fresh() or ()
     files.adopt(".sweep.jsonl", partial.lines)
-    tref = np.minimum(campaign.t_s, float(campaign.plan.trajectory.duration_s))
-    overlay = Overlay(files.temp(".sweep.rrd"), task.name, campaign.t_s, np.degrees(task.limits),
-                      np.degrees(campaign.plan.trajectory.evaluate(tref)[2]), samples=spec.samples)
-    tally = Tally()
+    overlay = Overlay(files.temp(".sweep.rrd"), task.name, campaign.t_s, campaign.limits_deg, campaign.predicted_deg,
+                      samples=spec.samples, quantity=campaign.quantity)
+    tally = Tally(campaign)
     for o, row in done:
-        tally.add(o, figures_of(o.figures))
+        tally.add(o, campaign.figures_of(o.figures))
         if row is not None:
             overlay.add(o.index, o.passed, row)
     return partial, overlay, tally
@@ -216,6 +215,9 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
     or the one at ``address``); write the files and return the summary (with ``files``) or, for a
     task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
     from rsplan.planner import plan
+    from rsplan.spatial_planner import plan_spatial
+
+    from .spatial_run import is_spatial_task
 
     spec = _spec(task, samples, seed)
     backend = _backend(backend, address)
@@ -236,7 +238,7 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
         check_resumable(files.out_dir, files.final(STATE).name, fingerprint(task, spec), str(files.out_dir))
     say = progress or (lambda *a, **k: None)
     say(f"planning: {task.name}, once, on the nominal model")
-    p = plan(task, progress=progress)
+    p = plan_spatial(task, progress=progress) if is_spatial_task(task) else plan(task, progress=progress)
     if not p.realizable or p.trajectory is None:
         return {"verdict": "unrealizable", "reason": p.reason}
     if backend == "local":
@@ -251,17 +253,21 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
 
 def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backend: str) -> dict:
     """The campaign of plan ``p`` on ``runner_of(campaign)``'s backend, its files and its summary."""
+    from .spatial_run import is_spatial_task
+    from .spatial_sweep import SpatialCampaign
     from .sweep_batch import Campaign
 
     t0 = time.perf_counter()
-    campaign = Campaign(p, spec, workers if backend == "local" else 1)
-    check_against_model(spec, campaign.plant.model, campaign.plant.n)
+    spatial = is_spatial_task(task)
+    campaign = (SpatialCampaign if spatial else Campaign)(p, spec, workers if backend == "local" else 1)
+    check_against_model(spec, campaign.plant.model, campaign.plant.n, campaign.centroid_axes)
     partial, overlay, tally = _open(task, campaign, files, spec, resume)
     start = tally.done
     try:
         _stream(runner_of(campaign), campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
         partial.close()
-        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend)
+        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend,
+                         "spatial" if spatial else "planar")
         _finish(files, dataclasses.replace(task, sweep=spec), campaign, tally, overlay, report)
         partial.remove_side_files()
         return report
@@ -277,8 +283,6 @@ def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backe
 
 def _finish(files: SweepFiles, task, campaign, tally: Tally, overlay, report: dict) -> None:
     """Every file but the JSON lines (already written), then the commit."""
-    import numpy as np
-
     from . import sweep_plot
 
     worst = tally.worst
@@ -287,9 +291,9 @@ def _finish(files: SweepFiles, task, campaign, tally: Tally, overlay, report: di
     report["table"] = write_table(files, files.temps[".sweep.jsonl"], [q.label for q in task.sweep.perturb])
     _write_worst(files, task, campaign, worst)
     if sweep_plot.available():
-        sweep_plot.histogram_png(files.temp(".sweep.png"), tally.columns["peak_base_attitude_deg"],
-                                 tuple(np.degrees(task.limits)),
-                                 title=f"{task.name}: peak base attitude of {task.sweep.samples} samples")
+        sweep_plot.histogram_png(files.temp(".sweep.png"), tally.columns[campaign.peak], campaign.limits_deg,
+                                 title=f"{task.name}: peak {campaign.quantity} of {task.sweep.samples} samples",
+                                 symbol=campaign.symbol)
     names = list(files.temps) + [".sweep.json"]
     report["files"] = {s: str(files.final(s)) for s in names}
     overlay.finish(worst.index, None if worst.diverged else _points(campaign, worst, overlay.stride), report)
@@ -308,11 +312,6 @@ def _write_worst(files: SweepFiles, task, campaign, worst):
 
 def cmd_sweep(args) -> int:
     task = load_task_arg(args.task)
-    from .spatial_run import is_spatial_task
-
-    if is_spatial_task(task):
-        raise TaskError(f"{task.source}: goal.position_m: a spatial task; rsplan sweep takes planar tasks only "
-                        "(rsplan plan, run and verify take spatial ones)")
     status = args.status
     try:
         report = run_sweep(task, args.out, samples=args.samples, seed=args.seed, workers=args.workers,
@@ -323,11 +322,12 @@ def cmd_sweep(args) -> int:
         print(f"  verdict: NOT REALIZABLE ({report['reason']}); nothing to sweep")
         return EXIT_UNREALIZABLE
     lo, hi = report["pass_rate_wilson95"]
-    peak = report["figures"]["peak_base_attitude_deg"]
+    peak = report["figures"][report["peak_figure"]]
+    words = "peak |Psi0|" if report["kind"] == "planar" else "peak base rotation"
     print(f"{task.name}: {report['passed']}/{report['samples']} samples pass ({100 * report['pass_rate']:.1f} %, "
           f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %; required {100 * report['require_pass_rate']:.1f} %)")
     if peak["max"] is not None:
-        print(f"  peak |Psi0|: p50 {peak['p50']:.4f}, p99 {peak['p99']:.4f}, max {peak['max']:.4f} deg")
+        print(f"  {words}: p50 {peak['p50']:.4f}, p99 {peak['p99']:.4f}, max {peak['max']:.4f} deg")
     print(f"  verdict: {report['verdict'].upper()}")
     for suffix, path in report["files"].items():
         print(f"  {suffix.lstrip('.')}: {path}")

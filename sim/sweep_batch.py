@@ -35,6 +35,7 @@ from .execute import (DEFAULT_SAMPLE_INTERVAL_S, executed_start, perturbed_plant
 from .measure import measure
 from .plant import Plant, build_plant
 from .result import SimResult
+from .sweep_files import FIGURES, figures_of
 from .verdict import judge
 
 BATCH_BYTES = 256 * 2 ** 20  # rollout output of one batch (states + sensors), bytes
@@ -69,7 +70,19 @@ class Outcome:
 
 
 class Campaign:
-    """The nominal plan, plant and controller of a sweep, and one MjData per worker thread."""
+    """The nominal plan, plant and controller of a sweep, and one MjData per worker thread.
+
+    What sim.sweep asks of a campaign besides running samples (sim.spatial_sweep's answers for a
+    spatial plan): its ``figures`` (name -> unit) and ``figures_of`` a measured block, the ``peak``
+    figure that ranks samples and fills the histogram, its words (``quantity``, ``symbol``), the
+    ``centroid_axes`` a centroid draw has, the limits and the plan's prediction at ``t_s``."""
+
+    figures = FIGURES
+    peak = "peak_base_attitude_deg"
+    quantity = "base attitude"
+    symbol = "|Ψ0|"
+    centroid_axes = 2
+    figures_of = staticmethod(figures_of)
 
     def __init__(self, plan, spec: SweepSpec, workers: int):
         import mujoco
@@ -90,6 +103,17 @@ class Campaign:
         self.batch = int(max(1, min(4 * len(self.datas), BATCH_BYTES // max(1, per_sample))))
         steps = np.arange(self.nsteps + 1)
         self.t_s = steps[(steps % self.every == 0) | (steps == self.nsteps)] * self.dt  # the recorded times
+
+    @property
+    def limits_deg(self) -> tuple:
+        """The task's base-attitude limits (lo, hi), deg."""
+        return tuple(float(x) for x in np.degrees(self.plan.task.limits))
+
+    @property
+    def predicted_deg(self) -> np.ndarray:
+        """The plan's base attitude at the recorded times ``t_s``, deg."""
+        traj = self.plan.trajectory
+        return np.degrees(traj.evaluate(np.minimum(self.t_s, float(traj.duration_s)))[2])
 
     def __getstate__(self):
         """Pickled for another process (sim.sweep_ray): everything but the MjData, which are per

@@ -33,8 +33,8 @@ def _bins(v: np.ndarray) -> np.ndarray:
     return np.linspace(lo, hi, int(np.clip(round(math.sqrt(len(v))), 10, 60)) + 1)
 
 
-def histogram_png(path: Path, peaks_deg, limits_deg: tuple[float, float], *, title: str) -> None:
-    """Write the histogram of ``peaks_deg`` ((N,) peak |Psi0| of each sample, deg; NaN for a
+def histogram_png(path: Path, peaks_deg, limits_deg: tuple, *, title: str, symbol: str = "|Ψ0|") -> None:
+    """Write the histogram of ``peaks_deg`` ((N,) peak |Psi0|, or ``symbol``, of each sample, deg; NaN for a
     diverged sample, counted in the title, not drawn) with the magnitudes of the base limits
     ``limits_deg`` (lo, hi) as vertical lines. The axis spans the data; a limit more than three
     times the data's spread beyond the largest peak is named in the legend with its margin but
@@ -57,10 +57,10 @@ def histogram_png(path: Path, peaks_deg, limits_deg: tuple[float, float], *, tit
         if mag > top + 3 * span:  # drawn, it would squeeze the bars into a sliver
             ax.plot([], [], color=LIMIT, linestyle=":", label=f"{word}: off the axis, {mag - top:.3g} deg beyond the largest")
             continue
-        ax.axvline(mag, color=LIMIT, linestyle="--" if lim < 0 else "-", linewidth=1.5, label=f"{word}: |Ψ0| = {mag:g}")
+        ax.axvline(mag, color=LIMIT, linestyle="--" if lim < 0 else "-", linewidth=1.5, label=f"{word}: {symbol} = {mag:g}")
         lo, hi = min(lo, mag - 0.1 * span), max(hi, mag + 0.1 * span)
     ax.set_xlim(max(0.0, lo), hi)
-    ax.set_xlabel("peak |Ψ0| over the run (deg)")
+    ax.set_xlabel(f"peak {symbol} over the run (deg)")
     ax.set_ylabel("samples")
     lost = int(len(v) - len(finite))
     ax.set_title(title + (f" ({lost} diverged, not drawn)" if lost else ""), fontsize=10)

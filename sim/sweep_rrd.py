@@ -8,6 +8,8 @@ recording; these are the sweep's). Timeline ``sim_time`` (sim.rerun_log.TIMELINE
 - ``/sweep/base_attitude/worst``: the worst sample (sim.sweep), red and wider;
 - ``/sweep/base_attitude/predicted``: the plan's prediction on the nominal model, black;
 - ``/sweep/base_attitude/limit_lo``, ``limit_hi``: the task's limits, grey;
+- for a spatial sweep the same under ``/sweep/base_rotation`` (the base's rotation angle from its
+  start) with one ``limit``;
 - ``/sweep/report``: the ``.sweep.json`` report (``TextDocument``).
 
 The recording is streamed: each series is sent (``send_columns``) as its sample finishes and the
@@ -49,18 +51,23 @@ def thin(values, stride: int) -> np.ndarray:
 class Overlay:
     """One ``.rrd`` file of the sweep, open from the first sample to :meth:`finish`."""
 
-    def __init__(self, path: Path, name: str, t_s, limits_deg, predicted_deg, *, samples: int):
+    def __init__(self, path: Path, name: str, t_s, limits_deg, predicted_deg, *, samples: int,
+                 quantity: str = "base attitude"):
         """``t_s`` (m,) the recorded times of every sample (sim.sweep_batch.Campaign.t_s),
-        ``predicted_deg`` (m,) the plan's base attitude at those times, ``limits_deg`` (lo, hi)."""
+        ``predicted_deg`` (m,) the plan's base attitude at those times, ``limits_deg`` (lo, hi);
+        ``quantity``: what is drawn, "base attitude" (planar) under ``/sweep/base_attitude``, or
+        "base rotation" (spatial: the rotation angle from the start, one limit) under
+        ``/sweep/base_rotation``."""
         import rerun as rr
         import rerun.blueprint as rrb
 
         self.rr, self.stride = rr, stride_of(len(t_s))
+        self.root = "/sweep/" + quantity.replace(" ", "_")
         t = thin(t_s, self.stride)
         self.times = rr.TimeColumn(TIMELINE, duration=np.round(t * 1e9).astype("int64").astype("timedelta64[ns]"))
         shown = min(samples, OVERLAY_SAMPLES)
         view = rrb.TimeSeriesView(
-            origin=ROOT, name=f"Base attitude (deg): {shown} of {samples} samples (blue pass, orange fail), "
+            origin=self.root, name=f"{quantity.capitalize()} (deg): {shown} of {samples} samples (blue pass, orange fail), "
                               "worst red, plan black, limits grey", plot_legend=rrb.PlotLegend(visible=False))
         bp = rrb.Blueprint(rrb.Vertical(view, rrb.TextDocumentView(origin="/sweep/report", name="Report"),
                                         row_shares=[3.0, 1.0]),
@@ -69,9 +76,9 @@ class Overlay:
         self.rec = rr.RecordingStream("rsplan", send_properties=True)
         self.rec.save(str(path), default_blueprint=bp)
         self.rec.send_recording_name(f"{name} sweep")
-        self._series(f"{ROOT}/predicted", thin(predicted_deg, self.stride), "plan (nominal model)", PREDICTED, 2.0)
-        for side, lim in zip(("lo", "hi"), limits_deg):
-            self._series(f"{ROOT}/limit_{side}", np.full(len(t), float(lim)), f"limit {side}", LIMIT, 1.5)
+        self._series(f"{self.root}/predicted", thin(predicted_deg, self.stride), "plan (nominal model)", PREDICTED, 2.0)
+        for side, lim in zip(("lo", "hi") if len(limits_deg) == 2 else ("",), limits_deg):
+            self._series(f"{self.root}/limit" + (f"_{side}" if side else ""), np.full(len(t), float(lim)), f"limit {side}", LIMIT, 1.5)
 
     def _series(self, path: str, values_deg, name: str, color, width: float):
         rr = self.rr
@@ -83,13 +90,13 @@ class Overlay:
         sample (NaN points) is not drawn."""
         v = np.asarray(points_deg, float)
         if np.all(np.isfinite(v)):
-            self._series(f"{ROOT}/samples/{index}", v, f"sample {index}", PASS if passed else FAIL, 1.0)
+            self._series(f"{self.root}/samples/{index}", v, f"sample {index}", PASS if passed else FAIL, 1.0)
 
     def finish(self, worst_index: int, worst_points_deg, report: dict) -> None:
         """The worst sample, the report; the file written out and closed."""
         rr = self.rr
         if worst_points_deg is not None:
-            self._series(f"{ROOT}/worst", np.asarray(worst_points_deg, float), f"worst: sample {worst_index}",
+            self._series(f"{self.root}/worst", np.asarray(worst_points_deg, float), f"worst: sample {worst_index}",
                          WORST, 3.0)
         self.rec.log("/sweep/report", rr.TextDocument(f"```json\n{json.dumps(report, indent=2)}\n```",
                                                       media_type="text/markdown"), static=True)

@@ -118,14 +118,12 @@ def test_a_pure_turn_is_planned_and_followed():
     assert np.abs(p.trajectory.ee_pos - p.start_position).max() < 1e-8
 
 
-def test_the_planar_loader_names_a_spatial_file_and_sweep_refuses_one(tmp_path, capsys):
+def test_the_planar_loader_names_a_spatial_file_and_hold_is_refused(tmp_path, capsys):
     from rsplan.task import load_task
     from sim.cli import main
 
     with pytest.raises(TaskError, match="goal.position_m: a spatial task"):
         load_task(SUITE / "spatial_6dof_reach.toml")
-    assert main(["sweep", str(SUITE / "spatial_6dof_reach.toml"), "--out", str(tmp_path / "o")]) == 2
-    assert "a spatial task" in capsys.readouterr().err
     assert main(["run", str(SUITE / "spatial_6dof_reach.toml"), "--planner", "hold", "--out", str(tmp_path)]) == 2
     assert "planned by attitude or paper" in capsys.readouterr().err
 
