@@ -160,7 +160,7 @@ def test_the_joint_count_is_tested_in_the_chain_kinds_only():
 
 
 SPATIAL_PIPELINE = ("rsplan.spatial_planner", "rsplan.spatial_path", "rsplan.spatial_spaces", "sim.spatial_run",
-                    "sim.spatial_exec")
+                    "sim.spatial_exec", "sim.spatial_sweep")
 
 
 def test_the_spatial_pipeline_asks_its_chain_kind_not_the_joint_count():
