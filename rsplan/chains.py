@@ -246,8 +246,6 @@ SPATIAL_LIMITS_RULE = ("spatial: no cell is removed; theta along the path is the
 class SpatialKind(ChainKind):
     """A spatial chain (issue 14): the questions rsplan.spatial_planner asks of it."""
 
-    membership: str = ""  # "exact" or "certified": how CRS/PGRS membership is decided with a held attitude
-
     @staticmethod
     def task_rows(held: bool) -> int:
         """The rows of the generalized Jacobian a path uses: position and attitude (6) when the
@@ -284,19 +282,11 @@ class SpatialKind(ChainKind):
     def limits_rule(self, n):
         return SPATIAL_LIMITS_RULE
 
-    def rates(self, chain, theta, quat, v, omega, *, held: bool, mode: str = "pinv"):
-        """(theta_dot, base angular velocity, sigma_min) at one state (rsplan.spatial_path.joint_rates:
-        J_g^-1 where the used rows make it square, J_g^+ and the null-space step otherwise)."""
-        from .spatial_path import joint_rates
-
-        return joint_rates(chain, theta, quat, v, omega, held=held, mode=mode)
-
 
 class SpatialShell(SpatialKind):
     """A 6R arm with a spherical wrist: exact membership with a held attitude."""
 
-    name = "spatial, spherical wrist: exact"
-    membership = "exact"
+    name = "spatial, spherical wrist: exact with a held attitude"
 
     def reach(self, chain, orientation, samples=200_000):
         from . import spatial_spaces as ss
@@ -312,7 +302,6 @@ class SpatialSampled(SpatialKind):
     """Any other spatial chain: membership certified by sampled configurations."""
 
     name = "spatial: certified"
-    membership = "certified"
 
     def reach(self, chain, orientation, samples=200_000):
         from . import spatial_spaces as ss

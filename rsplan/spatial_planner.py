@@ -138,7 +138,24 @@ def load_chain(task: SpatialTask) -> SpatialChain:
     if len(task.start_joints) != chain.n:
         raise TaskError(f"{task.source}: start.joints_deg: {len(task.start_joints)} values for a model of "
                         f"{chain.n} joints")
+    if task.sim.controller_model is not None:
+        _check_controller_model(task, chain)
     return chain
+
+
+def _check_controller_model(task: SpatialTask, chain: SpatialChain) -> None:
+    """``[sim] controller_model`` must be a spatial chain of the model's bodies, joints and site."""
+    from .model import load_mjmodel
+
+    where = f"{task.source}: sim.controller_model: {task.sim.controller_model.name}"
+    try:
+        other = spatial_chain_from_mjmodel(load_mjmodel(task.sim.controller_model))
+    except ModelError as exc:
+        raise TaskError(f"{where}: {' '.join(str(exc).split())}") from None
+    for what in ("joint_names", "body_names", "site_name"):
+        if getattr(other, what) != getattr(chain, what):
+            raise TaskError(f"{where}: its {what.replace('_', ' ')} {getattr(other, what)} are not the model's "
+                            f"{getattr(chain, what)}")
 
 
 def _ee_quat(chain, theta, quat) -> np.ndarray:
@@ -254,13 +271,15 @@ class _Path:
 def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
     """Plan ``task`` (the module docstring's stages). ``shared``: a rsplan.planner.SharedStages
     holding this task's stages 1-5 from a plan with another planner, reused instead of computed
-    again (the plan is the same; its ``timings_s`` then hold only stage 6, its ``stages_reused``
-    name the rest)."""
+    again (the plan is the same; its ``stages_reused`` name the stages that ran there, and its
+    ``timings_s`` hold only what it computed itself: the null-space integration, ``attitude``,
+    where the attitude-aware decision ran one; the paper planner's decision is not timed)."""
     say = progress or (lambda *a, **k: None)
     memo = None if shared is None else shared.bind(task)
     got = _path_stages(task, say) if memo is None else memo.get("spatial_path", lambda: _path_stages(task, say))
-    reused = SHARED_STAGES if memo is not None and "spatial_path" in memo.reused else ()
-    times, t = ({} if reused else dict(got.base["timings_s"])), [time.perf_counter()]
+    ran = got.base["timings_s"]  # the stages 1-5 that ran (a refusal stops them early)
+    reused = tuple(x for x in SHARED_STAGES if x in ran) if memo is not None and "spatial_path" in memo.reused else ()
+    times, t = ({} if reused else dict(ran)), [time.perf_counter()]
 
     def lap(name):
         now = time.perf_counter()

@@ -56,13 +56,16 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
         raise SimError(f"{key}: {msg}")
     path = Path(path)
     pc = _PlantChain(tuple(chain.joint_names), tuple(chain.body_names), chain.site_name)
-    spec = mujoco.MjSpec.from_file(str(path))
-    spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
-    spec.option.timestep = float(timestep_s)
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    add_actuators_and_sensors(spec, pc)
-    model = spec.compile()
-    base = model.body(pc.body_names[0]).id
+    try:  # a model without the plan's bodies, joints or site: one line (rsplan.spatial_planner checks it first)
+        spec = mujoco.MjSpec.from_file(str(path))
+        spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
+        spec.option.timestep = float(timestep_s)
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        add_actuators_and_sensors(spec, pc)
+        model = spec.compile()
+        base = model.body(pc.body_names[0]).id
+    except Exception as exc:
+        raise SimError(f"{path}: not the plan's spatial chain ({' '.join(str(exc).split())})") from None
     base_qpos, base_dof = base_dofs(model, base)
     if len(base_dof) != 6:
         raise SimError(f"{path}: the base {pc.body_names[0]!r} has no free joint")

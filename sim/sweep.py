@@ -5,7 +5,8 @@
    checked against the model before any work (unknown bodies, laws that can make a mass
    negative: one line, exit 2).
 2. The plan, once, on the nominal model; the controller, once, on the nominal plant: what the
-   robot knows (sim.sweep_batch).
+   robot knows (sim.sweep_batch; for a spatial task, rsplan.spatial_planner and
+   sim.spatial_sweep).
 3. The samples in batches, each batch one ``mujoco.rollout`` call over one perturbed MjModel per
    sample on ``--workers`` threads (default: every core); with ``--backend ray``, chunks of
    samples as Ray tasks on a local cluster of ``--workers`` CPUs or on the cluster at

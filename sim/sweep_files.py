@@ -4,13 +4,15 @@
   block of ``rsplan run``, the failures), written as each batch finishes;
 - ``DIR/<name>.sweep.parquet`` (with pyarrow, the ``sweep`` extra) or ``.sweep.csv`` without it:
   one row per sample, its perturbation and its figures;
-- ``DIR/<name>.sweep.json``: pass rate with a Wilson 95 % interval, and for peak |Psi0|, the
-  end-effector error and the momenta: mean, p50, p95, p99, max;
+- ``DIR/<name>.sweep.json``: pass rate with a Wilson 95 % interval, and for each of the campaign's
+  figures (planar, :data:`FIGURES`: peak |Psi0|, the end-effector errors and the momenta;
+  spatial, sim.spatial_sweep.FIGURES: the peak base rotation, measured - predicted, the
+  end-effector error and the momenta): mean, p50, p95, p99, max;
 - ``DIR/<name>.worst.toml`` and ``.worst.xml``: the worst sample (see :func:`worst_task_text`),
   which ``rsplan sweep`` and ``rsplan run`` both replay bit for bit;
-- ``DIR/<name>.sweep.png``: the histogram of peak |Psi0| with the limits (sim.sweep_plot, with
-  matplotlib, the ``sweep`` extra) and ``DIR/<name>.sweep.rrd``: every sample's base attitude on
-  one plot (sim.sweep_rrd).
+- ``DIR/<name>.sweep.png``: the histogram of peak |Psi0| (spatial: of the peak base rotation) with
+  the limits (sim.sweep_plot, with matplotlib, the ``sweep`` extra) and ``DIR/<name>.sweep.rrd``:
+  every sample's base attitude (spatial: rotation angle) on one plot (sim.sweep_rrd).
 
 Every file is written under a temporary name beside its final one and renamed into place only
 when all are written (sim.files.temp_beside); a sweep that stops leaves nothing new but its

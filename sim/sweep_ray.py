@@ -1,6 +1,7 @@
 """``rsplan sweep --backend ray [--address ADDR]``: a sweep's samples as Ray tasks.
 
-The campaign (sim.sweep_batch.Campaign: the nominal plan, plant and control table) is put into
+The campaign (sim.sweep_batch.Campaign, or sim.spatial_sweep.SpatialCampaign for a spatial task:
+the nominal plan, plant and control table) is put into
 Ray's object store once; each Ray task (one CPU) runs a chunk of consecutive sample indices with
 ``Campaign.run`` on one thread and returns their outcomes. A sample's figures depend on nothing
 but the sample (its own draws, its own model, a rollout from zero warmstart), so a Ray sweep

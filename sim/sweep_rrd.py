@@ -78,7 +78,8 @@ class Overlay:
         self.rec.send_recording_name(f"{name} sweep")
         self._series(f"{self.root}/predicted", thin(predicted_deg, self.stride), "plan (nominal model)", PREDICTED, 2.0)
         for side, lim in zip(("lo", "hi") if len(limits_deg) == 2 else ("",), limits_deg):
-            self._series(f"{self.root}/limit" + (f"_{side}" if side else ""), np.full(len(t), float(lim)), f"limit {side}", LIMIT, 1.5)
+            self._series(f"{self.root}/limit" + (f"_{side}" if side else ""), np.full(len(t), float(lim)),
+                         f"limit {side}".strip(), LIMIT, 1.5)
 
     def _series(self, path: str, values_deg, name: str, color, width: float):
         rr = self.rr

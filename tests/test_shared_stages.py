@@ -72,7 +72,8 @@ def test_a_spatial_tasks_planners_share_stages_1_to_5_and_plan_as_alone(name):
     alone = [plan_spatial(dataclasses.replace(task, planner=pl)) for pl in ("paper", "attitude")]
     for a, b in zip(together, alone):
         assert untimed(a) == untimed(b)
-    assert together[0].stages_reused == () and together[1].stages_reused == SHARED_STAGES
+    assert together[0].stages_reused == ()
+    assert together[1].stages_reused == (SHARED_STAGES if name.endswith("tight_limit") else ("model", "spaces"))
     assert "spaces" in together[0].timings_s and "spaces" not in together[1].timings_s
     if name.endswith("tight_limit"):
         assert together[0].redundancy == "pinv" and together[1].redundancy == "min_base_rotation"

@@ -240,8 +240,6 @@ def test_the_7dof_miss_rate_is_measured(seven):
 def test_each_spatial_chain_has_its_kind_and_the_kind_answers_for_it(six, seven):
     from rsplan.chains import CLOSED_FORM_3, SPATIAL_SAMPLED, SPATIAL_SHELL, kind_of_chain
     from rsplan.model import load_chain
-    from rsplan.spatial_path import joint_rates
-
     assert kind_of_chain(six) is SPATIAL_SHELL and kind_of_chain(seven) is SPATIAL_SAMPLED
     assert kind_of_chain(load_chain(ROOT / "mjcf" / "ffsm_3dof.xml")) is CLOSED_FORM_3
     # joints to spare: J_g's null space at a regular configuration, measured by its rank
@@ -255,10 +253,6 @@ def test_each_spatial_chain_has_its_kind_and_the_kind_answers_for_it(six, seven)
                 kind.spare_joints(chain.n, held) > 0)
             assert kind.attitude_modes(chain.n, held, "pinv") == (
                 ("min_base_rotation",) if kind.spare_joints(chain.n, held) > 0 else ())
-        v, w = rng.normal(size=3), rng.normal(size=3)
-        a, b = kind.rates(chain, theta[0], quat[0], v, w, held=True), joint_rates(chain, theta[0], quat[0], v, w,
-                                                                                    held=True)
-        assert np.array_equal(a[0], b[0])
     assert "orientation = \"free\" leaves three" in SPATIAL_SHELL.null_space_problem(6, True, "min_base_rotation")
     # the membership each kind gives: exact for the spherical wrist with a held attitude, else certified
     assert SPATIAL_SHELL.reach(six, np.eye(3)).method == "exact"

@@ -112,6 +112,8 @@ def test_the_worst_sample_replays_alone_bit_for_bit(swept, tmp_path):
     ('centroid_m = {body = "forearm", normal_sd = 0.005}', 'centroid_m = {body = "forearm", fixed = [0.01, 0.0]}',
      "fixed: expected 1 or 3 values"),
     ('centroid_m = {body = "forearm"', 'centroid_m = {body = "elbow"', "no body named 'elbow'"),
+    ("[sim]\n", f'[sim]\ncontroller_model = "{ROOT}/mjcf/spatial_7dof.xml"\n',
+     "sim.controller_model: spatial_7dof.xml: its joint names"),
 ])
 def test_bad_spatial_sweeps_are_one_line_exit_2(tmp_path, capsys, old, new, words):
     task = tmp_path / "bad.toml"

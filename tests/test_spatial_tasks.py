@@ -169,7 +169,7 @@ def test_rsplan_run_of_the_reach_passes_and_writes_its_report(tmp_path, capsys):
     assert "verdict: PASS" in out and "measured - predicted" in out
     r = json.loads((tmp_path / "spatial-6dof-reach.json").read_text())
     assert r["verdict"] == "pass" and r["spaces"]["method"] == "exact" and r["spaces"]["pgrs_cells"] > 0
-    assert r["chain_kind"] == "spatial, spherical wrist: exact" and r["chain"]["spare_joints"] == 0
+    assert r["chain_kind"] == "spatial, spherical wrist: exact with a held attitude" and r["chain"]["spare_joints"] == 0
     assert r["measured"]["base_rotation_deg_max"] > 0.5  # the base turns, and stays within 2 deg
     assert r["logs"]["rrd"] == str(tmp_path / "spatial-6dof-reach.rrd")
     from rerun.chunk import RrdReader
