@@ -103,8 +103,25 @@ def test_existing_cluster_by_address_gives_the_local_figures_bit_for_bit(local):
         assert _of_samples(report) == json.loads(json.dumps(_of_samples(ref)))
         _same_files(ref_dir, out)
         _verify_on_the_cluster(ref_dir.parent, port, env)
+        _spatial_on_the_cluster(ref_dir.parent, port, env)
     finally:
         subprocess.run([ray_bin, "stop", "--force"], capture_output=True, env=env, timeout=120)
+
+
+def _spatial_on_the_cluster(tmp: Path, port: int, env: dict):
+    """A spatial sweep (sim.spatial_sweep) on the cluster: the local sweep's files, byte for byte."""
+    from test_spatial_sweep import TASK
+
+    task = tmp / "spatial.toml"
+    task.write_text(TASK.replace("samples = 4", "samples = 3"))
+    outs = {"local": tmp / "spatial-local", "ray": tmp / "spatial-ray"}
+    for how, extra in (("local", ["--workers", "1"]), ("ray", ["--address", f"127.0.0.1:{port}"])):
+        got = subprocess.run([sys.executable, "-m", "sim", "sweep", str(task), "--out", str(outs[how]), *extra],
+                             capture_output=True, text=True, env=env, timeout=300)
+        assert got.returncode == 0, got.stdout + got.stderr
+    assert json.loads((outs["ray"] / "s6-sweep.sweep.json").read_text())["kind"] == "spatial"
+    for suffix in (".sweep.jsonl", ".sweep.parquet", ".sweep.png", ".worst.toml", ".worst.xml"):
+        assert (outs["local"] / f"s6-sweep{suffix}").read_bytes() == (outs["ray"] / f"s6-sweep{suffix}").read_bytes()
 
 
 def _suite(folder: Path) -> Path:
