@@ -140,7 +140,23 @@ def load_chain(task: SpatialTask) -> SpatialChain:
                         f"{chain.n} joints")
     if task.sim.controller_model is not None:
         _check_controller_model(task, chain)
+    _check_perturbed_bodies(task, model, chain)
     return chain
+
+
+def _check_perturbed_bodies(task: SpatialTask, model, chain: SpatialChain) -> None:
+    """``[sim.perturb]`` and ``[sweep.perturb]`` name bodies of the model, and a sweep's laws keep
+    its masses positive: checked here, before any planning, rather than when the run starts."""
+    import mujoco
+
+    from .sweep_spec import check_against_model
+
+    for label, _ in task.sim.perturb:
+        body = label.partition(".")[2]
+        if body and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) <= 0:
+            raise TaskError(f"{task.source}: sim.perturb.{label}: no body named {body!r} in the model")
+    if task.sweep is not None:
+        check_against_model(task.sweep, model, chain.n, centroid_axes=3)
 
 
 def _check_controller_model(task: SpatialTask, chain: SpatialChain) -> None:

@@ -106,6 +106,15 @@ def test_the_worst_sample_replays_alone_bit_for_bit(swept, tmp_path):
     assert again[0]["measured"] == worst["measured"]
 
 
+def test_a_perturbation_of_an_unknown_body_is_refused_before_planning(tmp_path, capsys):
+    task = tmp_path / "bad.toml"
+    task.write_text(TASK.replace("[sim]\n", '[sim]\nperturb = {"mass_rel.elbow" = 0.1}\n'))
+    assert main(["run", str(task), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "sim.perturb.mass_rel.elbow: no body named 'elbow' in the model" in err.strip().splitlines()[-1]
+    assert "planning: spatial CRS" not in err  # refused in the model stage
+
+
 @pytest.mark.parametrize("old, new, words", [
     ("start_joints_offset_deg = {normal_sd = 0.05}", "start_base_attitude_offset_deg = {normal_sd = 0.05}",
      "sweep.perturb.start_base_attitude_offset_deg: one angle offsets a planar base"),
