@@ -39,7 +39,7 @@ from . import rotation
 from .errors import PlanningError
 from .spatial import SpatialChain, frames, spatial_jacobians
 from .timing import Profile, quintic
-from .trajectory import SingularityError
+from .trajectory import SingularityError, sample_times
 
 SINGULAR_SIGMA = 1e-3  # smallest singular value of the used Jacobian, m/rad or rad/rad: below it, singular
 RTOL, ATOL = 1e-10, 1e-12
@@ -262,10 +262,7 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
         sol = solve_ivp(rhs, (seg.t0, seg.t0 + te), y, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
         if not sol.success:
             raise PlanningError(f"integration of segment {idx + 1} failed: {sol.message}")
-        steps = int(round(te / interval_s))
-        tt = seg.t0 + np.linspace(0.0, te, steps + 1)
-        if idx > 0:
-            tt = tt[1:]
+        tt = sample_times(seg.t0, te, interval_s, first=idx == 0)
         ts.append(tt)
         ys.append(sol.sol(tt).T)
         sols.append(sol.sol)

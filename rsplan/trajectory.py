@@ -164,6 +164,15 @@ class Trajectory:
         return theta, theta_dot, psi0
 
 
+def sample_times(t0: float, duration_s: float, interval_s: float, *, first: bool) -> np.ndarray:
+    """The times a segment from ``t0`` is sampled at, ``interval_s`` apart (a whole number of
+    intervals in ``duration_s``), its start left out unless it is the ``first`` segment (the
+    previous one ends there)."""
+    steps = int(round(duration_s / interval_s))
+    tt = t0 + np.linspace(0.0, duration_s, steps + 1)
+    return tt if first else tt[1:]
+
+
 def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: float,
               *, rtol: float = RTOL, atol: float = ATOL) -> Trajectory:
     """Integrate theta and Psi0 along ``segments`` from (theta0, psi0_start).
@@ -194,10 +203,7 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
             raise JointLimitError(float(sol.t_events[k][0]), j, kin.chain.joint_names[j], bound, side)
         if not sol.success:
             raise PlanningError(f"integration of segment {idx + 1} failed: {sol.message}")
-        steps = int(round(te / interval_s))
-        tt = seg.t0 + np.linspace(0.0, te, steps + 1)
-        if idx > 0:
-            tt = tt[1:]
+        tt = sample_times(seg.t0, te, interval_s, first=idx == 0)
         yy = sol.sol(tt).T
         ts.append(tt)
         ths.append(yy[:, :n])

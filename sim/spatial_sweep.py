@@ -20,22 +20,21 @@ import math
 import numpy as np
 
 from rsplan.spatial_path import rotation_angle_deg
-from rsplan.sweep_spec import SweepSpec, draws
+from rsplan.sweep_spec import SweepSpec
 
-from .control import control_table, set_gains
-from .execute import perturbed_plant
 from .plant import Plant
 from .spatial_exec import SAMPLE_INTERVAL_S, build_spatial_plant, executed_start, measure_run, start_state
 from .spatial_run import judge, measured_of
-from .sweep_batch import BATCH_BYTES, Outcome, sample_changes
+from .sweep_batch import Outcome, RolloutCampaign
 
 FIGURES = {"base_rotation_deg_max": "deg", "base_rotation_diff_from_predicted_deg_max": "deg",
            "ee_position_error_m_max": "m", "linear_momentum_max": "kg m/s", "angular_momentum_max": "kg m^2/s"}
 
 
-class SpatialCampaign:
+class SpatialCampaign(RolloutCampaign):
     """The nominal spatial plan, plant and controller of a sweep, and one MjData per worker
-    thread: the interface of sim.sweep_batch.Campaign that sim.sweep and sim.sweep_ray use."""
+    thread (sim.sweep_batch.RolloutCampaign): the interface of sim.sweep_batch.Campaign that
+    sim.sweep and sim.sweep_ray use."""
 
     figures = FIGURES
     peak = "base_rotation_deg_max"  # the figure that ranks the samples and fills the histogram
@@ -44,39 +43,14 @@ class SpatialCampaign:
     centroid_axes = 3
 
     def __init__(self, plan, spec: SweepSpec, workers: int):
-        import mujoco
-
         task = plan.task
-        self.plan, self.spec = plan, spec
-        self.dt = float(task.sim.timestep_s)
+        plant = build_spatial_plant(task.model_path, plan.chain, integrator=task.sim.integrator,
+                                    timestep_s=float(task.sim.timestep_s))
+        self._prepare(plan, spec, plant, workers, SAMPLE_INTERVAL_S)
         traj = plan.trajectory
-        self.nsteps = max(1, int(math.ceil(float(traj.duration_s) / self.dt - 1e-9)))
-        self.every = max(1, int(round(SAMPLE_INTERVAL_S / self.dt)))
-        self.plant = build_spatial_plant(task.model_path, plan.chain, integrator=task.sim.integrator,
-                                         timestep_s=self.dt)
-        self.table = control_table(self.plant, traj, self.dt, self.nsteps, task.sim.kp, task.sim.kd)
-        set_gains(self.plant, self.table.Kp, self.table.Kd)  # copied into every sample's model
-        self.datas = [mujoco.MjData(self.plant.model) for _ in range(max(1, int(workers)))]
-        m = self.plant.model
-        self.nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        per_sample = self.nsteps * (self.nstate + m.nsensordata) * 8
-        self.batch = int(max(1, min(4 * len(self.datas), BATCH_BYTES // max(1, per_sample))))
-        steps = np.arange(self.nsteps + 1)
-        self.keep = (steps % self.every == 0) | (steps == self.nsteps)
-        self.t_s = steps[self.keep] * self.dt  # the recorded times
         self.limits_deg = (math.degrees(task.rotation_limit),)
         _, q = traj.state(np.minimum(self.t_s, traj.duration_s))
         self.predicted_deg = rotation_angle_deg(q, traj.quat[0])
-
-    def __getstate__(self):
-        """Pickled for another process (sim.sweep_ray): everything but the MjData."""
-        return {k: v for k, v in self.__dict__.items() if k != "datas"}
-
-    def __setstate__(self, state):
-        import mujoco
-
-        self.__dict__.update(state)
-        self.datas = [mujoco.MjData(self.plant.model)]
 
     @staticmethod
     def figures_of(measured: dict) -> dict:
@@ -85,26 +59,15 @@ class SpatialCampaign:
             return {k: math.nan for k in FIGURES}
         return {k: float(measured[k]) for k in FIGURES}
 
-    def sample_plant(self, index: int) -> tuple[Plant, dict]:
-        """Sample ``index``'s plant and its drawn values."""
-        values = draws(self.spec, index, self.plant.n, centroid_axes=self.centroid_axes)
-        return perturbed_plant(self.plant, sample_changes(self.spec, values)), values
-
     def start(self, plant: Plant, values: dict, d) -> np.ndarray:
         """The full physics state of the sample's start (sim.spatial_exec.executed_start)."""
         return start_state(plant, d, *executed_start(self.plan.trajectory, values.get("start_joints_offset_deg")))
 
     def run(self, indices) -> list[Outcome]:
         """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""
-        import mujoco
-        import mujoco.rollout
-
         plants = [self.sample_plant(i) for i in indices]
         state0 = np.stack([self.start(p, v, self.datas[0]) for p, v in plants])
-        out, sens = mujoco.rollout.rollout(
-            [p.model for p, _ in plants], self.datas, state0, self.table.ctrl[None],
-            control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=self.nsteps,
-            initial_warmstart=np.zeros((len(indices), self.plant.model.nv)))
+        out, sens = self.rollout([p.model for p, _ in plants], state0)
         return [self._outcome(i, plant, values, state0[k], out[k], sens[k])
                 for k, (i, (plant, values)) in enumerate(zip(indices, plants))]
 

@@ -69,51 +69,33 @@ class Outcome:
     base_attitude_rad: np.ndarray | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
-class Campaign:
-    """The nominal plan, plant and controller of a sweep, and one MjData per worker thread.
+class RolloutCampaign:
+    """What every campaign (:class:`Campaign`, sim.spatial_sweep.SpatialCampaign) sets up and does
+    alike: the control table and gains on the nominal plant, one MjData per worker thread, the
+    batch size, the recorded times, each sample's perturbed plant, one ``mujoco.rollout`` call per
+    batch, and the pickling for sim.sweep_ray. A subclass builds its nominal plant and calls
+    :meth:`_prepare`."""
 
-    What sim.sweep asks of a campaign besides running samples (sim.spatial_sweep's answers for a
-    spatial plan): its ``figures`` (name -> unit) and ``figures_of`` a measured block, the ``peak``
-    figure that ranks samples and fills the histogram, its words (``quantity``, ``symbol``), the
-    ``centroid_axes`` a centroid draw has, the limits and the plan's prediction at ``t_s``."""
-
-    figures = FIGURES
-    peak = "peak_base_attitude_deg"
-    quantity = "base attitude"
-    symbol = "|Ψ0|"
     centroid_axes = 2
-    figures_of = staticmethod(figures_of)
 
-    def __init__(self, plan, spec: SweepSpec, workers: int):
+    def _prepare(self, plan, spec: SweepSpec, plant: Plant, workers: int, sample_interval_s: float):
         import mujoco
 
         task = plan.task
-        self.plan, self.spec = plan, spec
+        self.plan, self.spec, self.plant = plan, spec, plant
         self.dt = float(task.sim.timestep_s)
         self.nsteps = max(1, int(math.ceil(float(plan.trajectory.duration_s) / self.dt - 1e-9)))
-        self.every = max(1, int(round(DEFAULT_SAMPLE_INTERVAL_S / self.dt)))
-        self.plant = build_plant(task.model_path, plan.kin.chain, integrator=task.sim.integrator,
-                                 timestep_s=self.dt, robot=task.robot)
-        self.table = control_table(self.plant, plan.trajectory, self.dt, self.nsteps, task.sim.kp, task.sim.kd)
-        set_gains(self.plant, self.table.Kp, self.table.Kd)  # copied into every sample's model
-        self.datas = [mujoco.MjData(self.plant.model) for _ in range(max(1, int(workers)))]
-        m = self.plant.model
+        self.every = max(1, int(round(sample_interval_s / self.dt)))
+        self.table = control_table(plant, plan.trajectory, self.dt, self.nsteps, task.sim.kp, task.sim.kd)
+        set_gains(plant, self.table.Kp, self.table.Kd)  # copied into every sample's model
+        self.datas = [mujoco.MjData(plant.model) for _ in range(max(1, int(workers)))]
+        m = plant.model
         self.nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         per_sample = self.nsteps * (self.nstate + m.nsensordata) * 8
         self.batch = int(max(1, min(4 * len(self.datas), BATCH_BYTES // max(1, per_sample))))
         steps = np.arange(self.nsteps + 1)
-        self.t_s = steps[(steps % self.every == 0) | (steps == self.nsteps)] * self.dt  # the recorded times
-
-    @property
-    def limits_deg(self) -> tuple:
-        """The task's base-attitude limits (lo, hi), deg."""
-        return tuple(float(x) for x in np.degrees(self.plan.task.limits))
-
-    @property
-    def predicted_deg(self) -> np.ndarray:
-        """The plan's base attitude at the recorded times ``t_s``, deg."""
-        traj = self.plan.trajectory
-        return np.degrees(traj.evaluate(np.minimum(self.t_s, float(traj.duration_s)))[2])
+        self.keep = (steps % self.every == 0) | (steps == self.nsteps)
+        self.t_s = steps[self.keep] * self.dt  # the recorded times
 
     def __getstate__(self):
         """Pickled for another process (sim.sweep_ray): everything but the MjData, which are per
@@ -128,8 +110,50 @@ class Campaign:
 
     def sample_plant(self, index: int) -> tuple[Plant, dict]:
         """Sample ``index``'s plant and its drawn values."""
-        values = draws(self.spec, index, self.plant.n)
+        values = draws(self.spec, index, self.plant.n, centroid_axes=self.centroid_axes)
         return perturbed_plant(self.plant, sample_changes(self.spec, values)), values
+
+    def rollout(self, models, state0) -> tuple[np.ndarray, np.ndarray]:
+        """(states (k, nsteps, nstate), sensors (k, nsteps, nsensordata)) of the samples' models
+        from their start states ``state0`` (k, nstate), the control table, zero warmstart."""
+        import mujoco
+        import mujoco.rollout
+
+        return mujoco.rollout.rollout(list(models), self.datas, state0, self.table.ctrl[None],
+                                      control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=self.nsteps,
+                                      initial_warmstart=np.zeros((len(state0), self.plant.model.nv)))
+
+
+class Campaign(RolloutCampaign):
+    """The nominal plan, plant and controller of a sweep, and one MjData per worker thread.
+
+    What sim.sweep asks of a campaign besides running samples (sim.spatial_sweep's answers for a
+    spatial plan): its ``figures`` (name -> unit) and ``figures_of`` a measured block, the ``peak``
+    figure that ranks samples and fills the histogram, its words (``quantity``, ``symbol``), the
+    ``centroid_axes`` a centroid draw has, the limits and the plan's prediction at ``t_s``."""
+
+    figures = FIGURES
+    peak = "peak_base_attitude_deg"
+    quantity = "base attitude"
+    symbol = "|Ψ0|"
+    figures_of = staticmethod(figures_of)
+
+    def __init__(self, plan, spec: SweepSpec, workers: int):
+        task = plan.task
+        plant = build_plant(task.model_path, plan.kin.chain, integrator=task.sim.integrator,
+                            timestep_s=float(task.sim.timestep_s), robot=task.robot)
+        self._prepare(plan, spec, plant, workers, DEFAULT_SAMPLE_INTERVAL_S)
+
+    @property
+    def limits_deg(self) -> tuple:
+        """The task's base-attitude limits (lo, hi), deg."""
+        return tuple(float(x) for x in np.degrees(self.plan.task.limits))
+
+    @property
+    def predicted_deg(self) -> np.ndarray:
+        """The plan's base attitude at the recorded times ``t_s``, deg."""
+        traj = self.plan.trajectory
+        return np.degrees(traj.evaluate(np.minimum(self.t_s, float(traj.duration_s)))[2])
 
     def start(self, plant: Plant, values: dict, d):
         """(full physics state, CoM) of the sample's start, as sim.execute starts a run."""
@@ -141,19 +165,13 @@ class Campaign:
 
     def run(self, indices) -> list[Outcome]:
         """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""
-        import mujoco
-        import mujoco.rollout
-
         plants, starts = [], []
         for i in indices:
             plant, values = self.sample_plant(i)
             plants.append((plant, values))
             starts.append(self.start(plant, values, self.datas[0]))
         state0 = np.stack([s for s, _ in starts])
-        out, sens = mujoco.rollout.rollout(
-            [p.model for p, _ in plants], self.datas, state0, self.table.ctrl[None],
-            control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=self.nsteps,
-            initial_warmstart=np.zeros((len(indices), self.plant.model.nv)))
+        out, sens = self.rollout([p.model for p, _ in plants], state0)
         return [self._outcome(i, plant, values, state0[k], com0, out[k], sens[k])
                 for k, (i, (plant, values), (_, com0)) in enumerate(zip(indices, plants, starts))]
 

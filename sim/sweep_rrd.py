@@ -30,7 +30,6 @@ from .rerun_log import TIMELINE
 
 OVERLAY_SAMPLES = 100
 MAX_POINTS = 1000
-ROOT = "/sweep/base_attitude"
 PASS, FAIL, WORST, PREDICTED, LIMIT = (31, 119, 180, 110), (255, 127, 14, 170), (214, 39, 40), (0, 0, 0), (127, 127, 127)
 
 
