@@ -2,10 +2,10 @@
 
 - ``closed-loop``: computed torque evaluated in Python at every step from the measured state
   (MuJoCo's M and qfrc_bias, base rows left free), tau held over the step, mj_step in a loop;
-- ``feedforward+PD`` (what sim.execute uses): the same free-base inverse dynamics precomputed
+- ``feedforward+PD`` (what sim.physics.execute uses): the same free-base inverse dynamics precomputed
   along the plan, PD inside the actuators (evaluated at every RK4 stage), mujoco.rollout.
 
-Both on the same plant (sim.plant), RK4 at 1 ms, kp = 100 /s^2, kd = 20 /s. Prints the joint
+Both on the same plant (sim.physics.plant), RK4 at 1 ms, kp = 100 /s^2, kd = 20 /s. Prints the joint
 tracking error, the base attitude's difference from the prediction and the wall time (best of
 ``--repeat``).
 
@@ -24,9 +24,9 @@ import numpy as np
 def closed_loop(p, kp=100.0, kd=20.0, dt=1e-3) -> dict:
     import mujoco
 
-    from sim.control import reference, set_gains
-    from rsplan.rotation import yaw_of
-    from sim.plant import build_plant, initial_qpos
+    from sim.physics.control import reference, set_gains
+    from rsplan.core.rotation import yaw_of
+    from sim.physics.plant import build_plant, initial_qpos
 
     wall0 = time.perf_counter()
     tr = p.trajectory
@@ -63,8 +63,8 @@ def closed_loop(p, kp=100.0, kd=20.0, dt=1e-3) -> dict:
 
 
 def feedforward_pd(p) -> dict:
-    from sim.execute import simulate
-    from sim.measure import measure
+    from sim.physics.execute import simulate
+    from sim.physics.measure import measure
 
     r = simulate(p, integrator="RK4", timestep_s=1e-3)
     m = measure(r)
@@ -77,8 +77,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
 
     p = plan(paper_task(), compute_spaces=False)
     print("| controller | joint error max (rad) | max diff from prediction (deg) | wall (s) | real-time factor |")

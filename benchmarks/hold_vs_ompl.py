@@ -52,11 +52,11 @@ from numba import njit
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan.chains import make_kinematics  # noqa: E402
-from rsplan.errors import TaskError  # noqa: E402
-from rsplan.kinematics import forward, generalized_jacobian, wrap_angle  # noqa: E402
-from rsplan.planner import load_task_model, plan  # noqa: E402
-from rsplan.task import parse_task  # noqa: E402
+from rsplan.planar.kinds import make_kinematics
+from rsplan.core.errors import TaskError
+from rsplan.planar.kinematics import forward, generalized_jacobian, wrap_angle
+from rsplan.planners.planar import load_task_model, plan
+from rsplan.tasks.planar import parse_task
 
 TASK = ROOT / "tasks" / "paper_3dof.toml"
 OUT = ROOT / "benchmarks" / "hold_vs_ompl.json"
@@ -108,7 +108,7 @@ def _phi(theta, psi0, beta, T):
 
 @njit(cache=True)
 def _jbm_dot(theta, u, beta, T, hA, hB, inertia):
-    """J_bm(theta) . u, with J_bm as rsplan.kinematics.generalized_jacobian writes it:
+    """J_bm(theta) . u, with J_bm as rsplan.planar.kinematics.generalized_jacobian writes it:
     h_l = I_l + c_l sum_k (hA_kl c_k - hB_kl s_k) + s_l sum_k (hA_kl s_k + hB_kl c_k),
     J_bm = -(h T) / sum(h)."""
     phi = _phi(theta, 0.0, beta, T)

@@ -1,7 +1,7 @@
 """Integrator choice, by measurement: RK4 vs implicitfast at 1 ms and 0.25 ms on the paper task.
 
-For each setting the paper plan is executed with :func:`sim.execute.simulate` (same controller,
-same plan) and the run's figures are taken from :func:`sim.measure.measure`: the largest linear
+For each setting the paper plan is executed with :func:`sim.physics.execute.simulate` (same controller,
+same plan) and the run's figures are taken from :func:`sim.physics.measure.measure`: the largest linear
 and angular momentum (conserved exactly by the physics, so any value is integration error), the
 largest difference between the measured and the predicted base attitude, the end-effector
 position error, and the wall time (best of ``--repeat`` runs) with its real-time factor.
@@ -25,8 +25,8 @@ SETTINGS = [("RK4", 1e-3), ("RK4", 2.5e-4), ("implicitfast", 1e-3), ("implicitfa
 
 
 def measure_setting(p, integrator: str, dt: float, repeat: int) -> dict:
-    from sim.execute import simulate
-    from sim.measure import measure
+    from sim.physics.execute import simulate
+    from sim.physics.measure import measure
 
     walls = []
     result = None
@@ -70,8 +70,8 @@ def main(argv=None) -> int:
 
     import mujoco
 
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
 
     p = plan(paper_task(), compute_spaces=False)
     rows = []

@@ -32,9 +32,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan import rotation  # noqa: E402
-from rsplan import spatial as sp  # noqa: E402
-from rsplan.spatial_motion import base_attitude_along  # noqa: E402
+from rsplan.core import rotation
+from rsplan.spatial import chain as sp
+from rsplan.spatial.motion import base_attitude_along
 
 MODELS = ("spatial_6dof.xml", "spatial_7dof.xml")
 

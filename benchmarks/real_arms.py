@@ -1,5 +1,5 @@
 """Benchmark: planning the real-arm tasks (issue 12) per stage, with the compiled kernels
-(rsplan.edge_kernel) and without them (RSPLAN_KERNEL=0: the numpy code they replace), side by
+(rsplan.planar.edge_kernel) and without them (RSPLAN_KERNEL=0: the numpy code they replace), side by
 side, each against the paper task planned in the same run.
 
     python benchmarks/real_arms.py [--repeat N] [--tasks a.toml b.toml ...]
@@ -25,8 +25,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan.planner import plan  # noqa: E402
-from rsplan.task import load_task  # noqa: E402
+from rsplan.planners.planar import plan
+from rsplan.tasks.planar import load_task
 
 TASKS = ["paper_3dof.toml", "light_4dof_reach.toml", "servicer_5dof_reach.toml", "servicer_5dof_hold.toml",
          "ffsm_4dof_limits.toml"]

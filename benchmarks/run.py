@@ -24,14 +24,14 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from rsplan.attitude import annulus  # noqa: E402
-from rsplan.examples import PAPER_MODEL, paper_task  # noqa: E402
-from rsplan.chains import make_kinematics  # noqa: E402
-from rsplan.model import chain_from_mjmodel, load_mjmodel  # noqa: E402
-from rsplan.planner import plan  # noqa: E402
-from rsplan.trajectory import timed_trajectory  # noqa: E402
-from rsplan.search import fewest_segments, psi_scale, search_leg  # noqa: E402
-from rsplan.spaces import cell_wrists, crs, crs_sampled, crs_stack_candidates, spaces, union_intersection  # noqa: E402
+from rsplan.planar.attitude import annulus
+from rsplan.tasks.examples import PAPER_MODEL, paper_task
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.chain import chain_from_mjmodel, load_mjmodel
+from rsplan.planners.planar import plan
+from rsplan.planar.trajectory import timed_trajectory
+from rsplan.planar.search import fewest_segments, psi_scale, search_leg
+from rsplan.planar.spaces import cell_wrists, crs, crs_sampled, crs_stack_candidates, spaces, union_intersection
 
 GOALS = {  # stage -> goal in seconds (issue 5), or real-time factor for the sim
     "crs_stack": 0.2,
@@ -118,7 +118,7 @@ def stages(repeat):
     out["timing_integration"], traj = timed(lambda: timed_trajectory(kin, p.waypoints, task.timing, task.start_joints, task.start_base_attitude), repeat)
     out["plan_total"], _ = timed(lambda: plan(task), repeat)
     try:
-        from sim.execute import simulate
+        from sim.physics.execute import simulate
 
         st, res = timed(lambda: simulate(p), repeat)
         st["sim_time_s"] = float(res.t[-1])
@@ -126,10 +126,10 @@ def stages(repeat):
         st["steps"] = int(res.steps)
         out["mujoco_run"] = st
         try:
-            from sim.record import record_run
+            from sim.recording.record import record_run
 
             with tempfile.TemporaryDirectory() as d:
-                from rsplan.report import plan_report
+                from rsplan.reports.planar import plan_report
 
                 report = plan_report(p)
                 out["recordings"], _ = timed(lambda: record_run(p, res, report, d), repeat)
@@ -200,7 +200,7 @@ def scaling(repeat, quick):
         st, _ = timed(lambda: spaces(task.grid, a, prac), max(1, repeat // 2))
         out["chain"].append({"links": n, **st})
     try:
-        from sim.execute import simulate
+        from sim.physics.execute import simulate
 
         for seg in (5.0, 20.0) + (() if quick else (80.0,)):
             t2 = dataclasses.replace(task, timing=dataclasses.replace(task.timing, segment_duration_s=seg))

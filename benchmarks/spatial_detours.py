@@ -25,17 +25,17 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan.spatial_path import integrate, segments_through  # noqa: E402
-from rsplan.spatial_planner import attitude_figures, plan_spatial  # noqa: E402
-from rsplan.spatial_task import load_spatial_task  # noqa: E402
-from rsplan.trajectory import SingularityError  # noqa: E402
+from rsplan.spatial.path import integrate, segments_through
+from rsplan.planners.spatial import attitude_figures, plan_spatial
+from rsplan.tasks.spatial import load_spatial_task
+from rsplan.planar.trajectory import SingularityError
 
 TASKS = ("spatial_6dof_reach.toml", "spatial_7dof_tight_limit.toml")
 SPREAD_M = 0.25
 
 
 def _slerp(qa, qb, s):
-    from rsplan import rotation
+    from rsplan.core import rotation
 
     return rotation.mul(rotation.exp(s * rotation.log(rotation.mul(qb, rotation.conj(qa)))), qa)
 

@@ -26,10 +26,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan import spatial as sp  # noqa: E402
-from rsplan import spatial_spaces as ss  # noqa: E402
-from rsplan.chains import spatial_kind_of  # noqa: E402
-from rsplan.model import load_mjmodel  # noqa: E402
+from rsplan.spatial import chain as sp
+from rsplan.spatial import spaces as ss
+from rsplan.planar.kinds import spatial_kind_of
+from rsplan.planar.chain import load_mjmodel
 
 CONFIGS = {"spatial_6dof": {"samples": None, "axes": 192, "levels": 6},
            "spatial_7dof": {"samples": 40_000, "axes": 16, "levels": 2}}

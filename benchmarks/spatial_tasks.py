@@ -28,9 +28,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan.spatial_planner import plan_spatial  # noqa: E402
-from rsplan.spatial_task import load_spatial_task  # noqa: E402
-from sim.spatial_exec import build_spatial_plant, execute  # noqa: E402
+from rsplan.planners.spatial import plan_spatial
+from rsplan.tasks.spatial import load_spatial_task
+from sim.physics.spatial import build_spatial_plant, execute
 
 STAGES = ("model", "spaces", "search", "segments", "integration", "attitude")
 
@@ -38,7 +38,7 @@ STAGES = ("model", "spaces", "search", "segments", "integration", "attitude")
 def _step_us(task, steps: int = 3000) -> float:
     import mujoco
 
-    from rsplan.spatial import load_spatial_chain
+    from rsplan.spatial.chain import load_spatial_chain
 
     plant = build_spatial_plant(task.model_path, load_spatial_chain(task.model_path))
     m, d = plant.model, mujoco.MjData(plant.model)

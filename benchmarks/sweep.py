@@ -34,8 +34,8 @@ TASK = ROOT / "tasks" / "sweeps" / "paper_3dof_sweep.toml"
 
 def _child(task_path: str, samples: int, workers: int, out: str, backend: str = "local") -> None:
     sys.path.insert(0, str(ROOT))
-    from rsplan.task import load_task
-    from sim.sweep import run_sweep
+    from rsplan.tasks.planar import load_task
+    from sim.campaign.sweep import run_sweep
 
     task = load_task(task_path)
     t0 = time.perf_counter()
@@ -64,10 +64,10 @@ def _step_floor(repeats: int = 5, steps: int = 5000) -> dict:
     import mujoco
     import mujoco.rollout
 
-    from rsplan.planner import plan
-    from rsplan.task import load_task
-    from sim.sweep import _spec
-    from sim.sweep_batch import Campaign
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import load_task
+    from sim.campaign.sweep import _spec
+    from sim.campaign.batch import Campaign
 
     task = load_task(TASK)
     c = Campaign(plan(task), _spec(task, 1, None), 1)
@@ -86,9 +86,9 @@ def _step_floor(repeats: int = 5, steps: int = 5000) -> dict:
 
 def _single_rate(repeats: int = 3) -> dict:
     sys.path.insert(0, str(ROOT))
-    from rsplan.planner import plan
-    from rsplan.task import load_task
-    from sim.execute import simulate
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import load_task
+    from sim.physics.execute import simulate
 
     p = plan(load_task(TASK))
     times = []

@@ -1,4 +1,4 @@
-"""Print where each model's base-preserving distribution is bracket-generating (rsplan.brackets).
+"""Print where each model's base-preserving distribution is bracket-generating (rsplan.hold.brackets).
 
     python docs/bracket_map.py [--out docs/bracket_map.md]
 
@@ -20,10 +20,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rsplan import brackets as B  # noqa: E402
-from rsplan.chains import make_kinematics  # noqa: E402
-from rsplan.planner import load_task_model  # noqa: E402
-from rsplan.task import load_task  # noqa: E402
+from rsplan.hold import brackets as B
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planners.planar import load_task_model
+from rsplan.tasks.planar import load_task
 
 TASKS = ["paper_3dof.toml", "ffsm_4dof_reach.toml", "ffsm_6dof_reach.toml", "light_4dof_reach.toml",
          "servicer_5dof_reach.toml"]
@@ -76,7 +76,7 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "docs" / "bracket_map.md"))
     args = ap.parse_args()
     text = ["# Where holding the base can reach every configuration", "",
-            "Printed by `python docs/bracket_map.py` (rsplan.brackets).", ""] + model_table() + [""] + paper_map()
+            "Printed by `python docs/bracket_map.py` (rsplan.hold.brackets).", ""] + model_table() + [""] + paper_map()
     out = "\n".join(text) + "\n"
     print(out)
     Path(args.out).write_text(out, encoding="utf-8")

@@ -5,7 +5,7 @@
 
 Runs ``rsplan run`` on the embedded paper example (the current code, the files a user gets) and
 starts ``rerun RUN.rrd POSE.rbl --screenshot-to OUT``. POSE.rbl is the recording's own default
-blueprint (``sim.rerun_log.blueprint``) with only the time panel changed, so that playback is
+blueprint (``sim.recording.rrd.blueprint``) with only the time panel changed, so that playback is
 running when the viewer takes its picture (a picture of t = 0 shows the robot at rest).
 ``--mcap`` shows the run's MCAP instead, converted as ``rsplan view`` converts it (log times as
 durations), with Rerun's own default layout.
@@ -61,10 +61,10 @@ def record_paper_run(work: Path):
     own report) for the posed blueprint."""
     import json
 
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
-    from sim.execute import simulate
-    from sim.rundata import prepare
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
+    from sim.physics.execute import simulate
+    from sim.recording.rundata import prepare
 
     paths = rsplan_run(work)
     p = plan(paper_task())
@@ -74,7 +74,8 @@ def record_paper_run(work: Path):
 def viewer_inputs(args, work: Path) -> list[str]:
     import rerun.blueprint as rrb
 
-    from sim import rerun_log, view
+    from sim.recording import rrd as rerun_log
+    from sim.cli import view
 
     paths, data = record_paper_run(work)
     if args.mcap:

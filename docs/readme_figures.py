@@ -20,16 +20,16 @@ from scipy.interpolate import CubicSpline
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rsplan.attitude import Annulus  # noqa: E402
-from rsplan.drift import a5_sweep  # noqa: E402
-from rsplan.grid import GridSpec  # noqa: E402
-from rsplan.planner import plan  # noqa: E402
-from rsplan.spaces import spaces  # noqa: E402
-from rsplan.task import load_task  # noqa: E402
-from rsplan.timing import a5_nonnegative_range  # noqa: E402
-from rsplan.trajectory import segment_distance  # noqa: E402
-from sim.execute import simulate  # noqa: E402
-from sim.run import run_task  # noqa: E402
+from rsplan.planar.attitude import Annulus
+from rsplan.planar.drift import a5_sweep
+from rsplan.core.grid import GridSpec
+from rsplan.planners.planar import plan
+from rsplan.planar.spaces import spaces
+from rsplan.tasks.planar import load_task
+from rsplan.timing.quintic import a5_nonnegative_range
+from rsplan.planar.trajectory import segment_distance
+from sim.physics.execute import simulate
+from sim.runner import run_task
 
 TASKS = ROOT / "tasks"
 
@@ -89,7 +89,7 @@ def _path_parameter(p, t):
 
 
 def a5_spread():
-    """Psi0 at equal arc length across a5: in prediction (rsplan.drift.a5_sweep) and in MuJoCo."""
+    """Psi0 at equal arc length across a5: in prediction (rsplan.planar.drift.a5_sweep) and in MuJoCo."""
     import dataclasses
 
     base = plan(load_task(TASKS / "paper_3dof.toml"), with_cross_check=False)

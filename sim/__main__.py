@@ -2,10 +2,10 @@
 
 The imports behind the CLI (numpy, scipy) take a noticeable fraction of a second; a Ctrl-C or a
 SIGTERM while they run would otherwise end the process with a traceback from whatever module was
-being imported. Until :func:`sim.cli.main` takes over (and turns both into one line and its own
+being imported. Until :func:`sim.cli.main.main` takes over (and turns both into one line and its own
 clean-up), they end the process at once with one line: nothing has been written yet.
 
-The command's first line (sim.console.announce: what it is about to do) is printed before those
+The command's first line (sim.cli.console.announce: what it is about to do) is printed before those
 imports, so that it comes within a fraction of a second of the start.
 """
 import os
@@ -19,14 +19,14 @@ def _quit(signum, frame):  # pragma: no cover - timing-dependent
 
 
 def main():
-    # _quit stays until sim.cli.main installs the command's own handlers, just before the
+    # _quit stays until sim.cli.main.main installs the command's own handlers, just before the
     # command runs (restoring the old ones here left argparse's set-up unguarded).
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, _quit)
-    from sim.console import announce
+    from sim.cli.console import announce
 
     announce()
-    from sim.cli import main as cli_main
+    from sim.cli.main import main as cli_main
 
     sys.exit(cli_main(status=True))
 

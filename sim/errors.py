@@ -1,7 +1,7 @@
 """The sim package's error type: one readable line at the CLI (exit code 2), like rsplan's."""
 from __future__ import annotations
 
-from rsplan.errors import RsplanError
+from rsplan.core.errors import RsplanError
 
 
 class SimError(RsplanError):

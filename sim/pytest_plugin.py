@@ -2,9 +2,9 @@
 
 ``pytest tasks/`` collects every ``*.toml`` with an ``[expect]`` table and makes one item per
 planner it has expectations for (``verdict`` for the attitude-aware planner, ``verdict_paper``
-for the paper's, ``verdict_hold`` for the base-holding one: sim.verify.PLANNERS), named
+for the paper's, ``verdict_hold`` for the base-holding one: sim.campaign.verify.PLANNERS), named
 ``<file>::attitude``, ``<file>::paper`` and ``<file>::hold``. Each item plans, simulates
-in MuJoCo and judges the run exactly as ``rsplan verify`` does (:func:`sim.verify.check_one`),
+in MuJoCo and judges the run exactly as ``rsplan verify`` does (:func:`sim.campaign.verify.check_one`),
 without recordings, in a temporary folder. A failing item's message is the verify problem
 (the verdict, reason or failure that differs) followed by the run's failures, each naming its
 figure, value and limit. So ``-k``, ``-x``, ``--junitxml`` and pytest-xdist work as for any
@@ -39,10 +39,10 @@ class TaskFile(pytest.File):
     """A task file: one item per planner with an expectation."""
 
     def collect(self):
-        from rsplan.errors import RsplanError
-        from rsplan.spatial_task import load_any_task
+        from rsplan.core.errors import RsplanError
+        from rsplan.tasks.spatial import load_any_task
 
-        from .verify import PLANNERS
+        from sim.campaign.verify import PLANNERS
 
         try:
             task = load_any_task(self.path)  # planar or spatial
@@ -64,12 +64,12 @@ class TaskItem(pytest.Item):
         self.task, self.planner, self.suffix, self.error = task, planner, suffix, error
 
     def runtest(self):
-        from rsplan.errors import RsplanError
-        from rsplan.spatial_task import SpatialTask
+        from rsplan.core.errors import RsplanError
+        from rsplan.tasks.spatial import SpatialTask
 
-        from .run import run_task
-        from .spatial_run import run_spatial
-        from .verify import check_one
+        from sim.runner import run_task
+        from sim.spatial_runner import run_spatial
+        from sim.campaign.verify import check_one
 
         if self.error:
             raise TaskFailed([self.error])

@@ -1,10 +1,10 @@
-"""A SimResult from real MuJoCo physics (sim.execute.simulate on the paper plan), for the
+"""A SimResult from real MuJoCo physics (sim.physics.execute.simulate on the paper plan), for the
 recorder tests, and the report a run would write beside it."""
 from __future__ import annotations
 
 import numpy as np
 
-from sim.execute import simulate
+from sim.physics.execute import simulate
 
 
 def simulate_plan(p):
@@ -14,7 +14,7 @@ def simulate_plan(p):
 
 def report_for(p, result) -> dict:
     """The plan report plus the ``measured`` block a run adds (its base-attitude extremes)."""
-    from rsplan.report import plan_report
+    from rsplan.reports.planar import plan_report
 
     rep = plan_report(p)
     rep["measured"] = {"base_attitude_deg": {"min": float(np.degrees(result.base_attitude.min())),

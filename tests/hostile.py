@@ -398,7 +398,7 @@ def _cli(repo: Path = ROOT) -> list[str]:
     """The rsplan command of ``repo`` (its entry point, or the CLI module of a tree without one)."""
     if (Path(repo) / "sim" / "__main__.py").is_file():
         return [sys.executable, "-m", "sim"]
-    return [sys.executable, "-c", "import sys; from sim.cli import main; sys.exit(main())"]
+    return [sys.executable, "-c", "import sys; from sim.cli.main import main; sys.exit(main())"]
 
 
 def _snapshot(d: Path) -> set[str]:
@@ -495,7 +495,7 @@ def run_case_here(case: Case, folder: Path, *, timeout: float = 60.0) -> Outcome
     import contextlib
     import io
 
-    from sim.cli import main
+    from sim.cli.main import main
 
     assert case.signal_after is None, case.name
     folder.mkdir(parents=True, exist_ok=True)

@@ -222,8 +222,8 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
 
 @functools.lru_cache(maxsize=None)
 def paper_kin():
-    from rsplan.chains import make_kinematics
-    from rsplan.model import load_chain
+    from rsplan.planar.kinds import make_kinematics
+    from rsplan.planar.chain import load_chain
 
     return make_kinematics(load_chain(PAPER_MJCF))
 
@@ -231,7 +231,7 @@ def paper_kin():
 @functools.lru_cache(maxsize=None)
 def paper_plan():
     """The embedded paper example, planned once per test session (spaces included)."""
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
 
     return plan(paper_task())

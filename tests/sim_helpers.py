@@ -16,15 +16,15 @@ PAPER_TASK = ROOT / "tasks" / "paper_3dof.toml"
 
 @functools.cache
 def paper_plan():
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
 
     return plan(paper_task(), compute_spaces=False)
 
 
 @functools.cache
 def paper_run():
-    from sim.execute import simulate
+    from sim.physics.execute import simulate
 
     return simulate(paper_plan())
 

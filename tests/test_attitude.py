@@ -11,11 +11,11 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from rs_helpers import compile_xml, paper_kin, random_chain
-from rsplan.attitude import (Annulus, annulus, base_attitude_ranges, in_crs, intersect_intervals,
-                             normalize_intervals, pgrs_margin, practical_range, segment_in_pgrs)
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import forward
-from rsplan.model import chain_from_mjmodel
+from rsplan.planar.attitude import (Annulus, annulus, base_attitude_ranges, in_crs, intersect_intervals,
+    normalize_intervals, pgrs_margin, practical_range, segment_in_pgrs)
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import forward
+from rsplan.planar.chain import chain_from_mjmodel
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 DEG = math.pi / 180

@@ -1,4 +1,4 @@
-"""Issue 6 §2: the attitude-aware planner (rsplan.attitude_search and the planner's "attitude"
+"""Issue 6 §2: the attitude-aware planner (rsplan.planar.attitude_search and the planner's "attitude"
 mode) keeps the predicted base attitude inside the practical range along the whole path.
 
 Every path the planner returns is checked independently here: its waypoints are re-integrated
@@ -20,14 +20,14 @@ import math
 import numpy as np
 import pytest
 
-from rsplan.attitude import annulus, pgrs_margin
-from rsplan.attitude_search import SIGMA_FLOOR, regular, attitude_astar, integrate_straight
-from rsplan.kinematics import forward, jacobians
-from rsplan.planner import REASON_ATTITUDE, REASON_NO_PATH, REASON_OK, REASON_SINGULAR, plan
-from rsplan.report import plan_report
-from rsplan.task import load_task
-from rsplan.timing import quintic
-from rsplan.trajectory import Segment, integrate
+from rsplan.planar.attitude import annulus, pgrs_margin
+from rsplan.planar.attitude_search import SIGMA_FLOOR, regular, attitude_astar, integrate_straight
+from rsplan.planar.kinematics import forward, jacobians
+from rsplan.planners.planar import REASON_ATTITUDE, REASON_NO_PATH, REASON_OK, REASON_SINGULAR, plan
+from rsplan.reports.planar import plan_report
+from rsplan.tasks.planar import load_task
+from rsplan.timing.quintic import quintic
+from rsplan.planar.trajectory import Segment, integrate
 
 from rs_helpers import ROOT
 

@@ -1,4 +1,4 @@
-"""The base-preserving distribution (rsplan.brackets) against finite differences and an
+"""The base-preserving distribution (rsplan.hold.brackets) against finite differences and an
 integrated loop: J_bm's derivative, the brackets of the kernel fields, and what a small loop
 inside ker J_bm does (it moves the joints by eps^2 [X, Y] and turns the base by nothing)."""
 from __future__ import annotations
@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rsplan import brackets as B
-from rsplan.chains import make_kinematics
-from rsplan.planner import load_task_model
-from rsplan.task import load_task
+from rsplan.hold import brackets as B
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planners.planar import load_task_model
+from rsplan.tasks.planar import load_task
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 

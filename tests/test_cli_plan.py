@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from rs_helpers import PAPER_MJCF, PAPER_TASK, write
-from sim.cli import main
+from sim.cli.main import main
 
 DEG = math.pi / 180
 PAPER_TEXT = PAPER_TASK.read_text().replace('"../mjcf/ffsm_3dof.xml"', f'"{PAPER_MJCF}"')
@@ -95,7 +95,7 @@ def test_console_script_bad_input(tmp_path):
     import time
 
     exe = shutil.which("rsplan", path=str(Path(sys.executable).parent))
-    cmd = [exe] if exe else [sys.executable, "-m", "sim.cli"]
+    cmd = [exe] if exe else [sys.executable, "-m", "sim.cli.main"]
     task = write(tmp_path, "bad.toml", _edit("base_attitude_deg = 0.0", "base_attitude_deg = nan"))
     t0 = time.perf_counter()
     proc = subprocess.Popen([*cmd, "plan", str(task), "--json", str(tmp_path / "r.json")], cwd=tmp_path,
@@ -116,11 +116,11 @@ HEAVY = ("numpy", "scipy", "mujoco", "numba", "toppra")
 
 
 def test_the_first_line_comes_before_the_heavy_imports():
-    """sim.__main__ prints the first line (sim.console.announce) before it imports anything
+    """sim.__main__ prints the first line (sim.cli.console.announce) before it imports anything
     that imports numpy, SciPy, MuJoCo, numba or toppra: those take seconds."""
     code = (
         "import sys\n"
-        "import sim.console as c\n"
+        "import sim.cli.console as c\n"
         "seen = []\n"
         "real = c.announce\n"
         "def spy(argv=None, stream=None):\n"
@@ -140,7 +140,7 @@ def test_the_first_line_comes_before_the_heavy_imports():
 
 
 def test_first_line_names_the_command_and_its_task():
-    from sim.console import first_line
+    from sim.cli.console import first_line
 
     assert first_line(["plan"]) == "  rsplan plan: the embedded paper example; loading numpy, SciPy, MuJoCo, numba ..."
     assert first_line(["run", "--out", "x", "--planner", "paper", "t.toml"]).startswith("  rsplan run: t.toml; loading")

@@ -2,7 +2,7 @@
 that gives each cell its configuration, the cells it removes, and the margin the planned path
 keeps.
 
-Oracles: rsplan.kinematics.jacobians (tested against MuJoCo in test_kinematics.py), MuJoCo's
+Oracles: rsplan.planar.kinematics.jacobians (tested against MuJoCo in test_kinematics.py), MuJoCo's
 own Jacobians (tests/rs_helpers.MjOracle), numpy's SVD, the forward map, and a numerical IK
 (scipy least squares) that knows nothing of the elbow formula.
 """
@@ -16,14 +16,14 @@ import pytest
 from scipy.optimize import least_squares
 
 from rs_helpers import PAPER_MJCF, ROOT, MjOracle, compile_xml, paper_kin, random_chain, wrap
-from rsplan.constraints import pose_sigma_min, segment_in_free, sigma_min_of
-from rsplan.errors import TaskError
-from rsplan.grid import GridSpec
-from rsplan.ik import elbow_of, ik3
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import forward, generalized_jacobian, jacobians, smallest_singular_value
-from rsplan.model import chain_from_mjmodel
-from rsplan.task import load_task, parse_task
+from rsplan.planar.constraints import pose_sigma_min, segment_in_free, sigma_min_of
+from rsplan.core.errors import TaskError
+from rsplan.core.grid import GridSpec
+from rsplan.planar.ik import elbow_of, ik3
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import forward, generalized_jacobian, jacobians, smallest_singular_value
+from rsplan.planar.chain import chain_from_mjmodel
+from rsplan.tasks.planar import load_task, parse_task
 
 TASKS = ROOT / "tasks"
 
@@ -125,7 +125,7 @@ def _numeric_configs(kin, pose, psi0, rng, tries=12):
 
 def _own_elbow(kin, th, psi0):
     """Sign of the turn from VM link 1 to VM link 2, from their inertial directions."""
-    from rsplan.kinematics import link_angles
+    from rsplan.planar.kinematics import link_angles
 
     phi = link_angles(kin, th, psi0)
     v = kin.vm.vectors
@@ -146,8 +146,8 @@ def _margin_cut(kin, grid, free, attitudes, sigma, theta0):
 @functools.lru_cache(maxsize=None)
 def _coarse_margin(sigma):
     """The paper model on a coarse grid: PGRS over [-10, 10] deg and the margin applied."""
-    from rsplan.attitude import annulus
-    from rsplan.spaces import spaces
+    from rsplan.planar.attitude import annulus
+    from rsplan.planar.spaces import spaces
 
     kin = paper_kin()
     grid = GridSpec(size=(16.0, 16.0, 7.0), cells=(24, 24, 16), base_step=math.radians(5.0))
@@ -230,7 +230,7 @@ def test_task_key(tmp_path):
 
 
 def test_start_below_the_margin_is_refused(tmp_path):
-    from rsplan.planner import REASON_START_SIGMA, plan
+    from rsplan.planners.planar import REASON_START_SIGMA, plan
 
     s0 = float(sigma_min_of(paper_kin(), np.radians([30.0, 90.0, -30.0]), 0.0))
     p = plan(parse_task(_text(f"[constraints]\nmin_singular_value = {s0 * 1.01!r}\n"), "<t>", tmp_path),
@@ -244,8 +244,8 @@ def _margin_plan(planner: str, sigma: float = 0.1):
     """singular_margin.toml on a 40^3 grid (the suite runs it on the paper's 80^3)."""
     import dataclasses
 
-    from rsplan.planner import plan
-    from rsplan.task import ConstraintSpec
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import ConstraintSpec
 
     t = load_task(TASKS / "singular_margin.toml")
     grid = GridSpec(size=t.grid.size, cells=(40, 40, 40), base_step=t.grid.base_step)
@@ -259,8 +259,8 @@ def test_paper_planner_keeps_the_margin_along_the_path():
     singular surface; with it the planner routes around the singular region, and the sigma_min
     of every trajectory sample (numpy's SVD of J_g; MuJoCo's own Jacobians at the worst ones)
     stays above 0.1."""
-    from rsplan.planner import REASON_SINGULAR
-    from rsplan.report import plan_report
+    from rsplan.planners.planar import REASON_SINGULAR
+    from rsplan.reports.planar import plan_report
 
     p0 = _margin_plan("paper", 0.0)
     assert not p0.realizable and p0.reason == REASON_SINGULAR
@@ -278,8 +278,8 @@ def test_paper_planner_keeps_the_margin_along_the_path():
         o.set_state(tr.theta[i], tr.psi0[i])
         assert np.linalg.svd(o.generalized_jacobian()[0], compute_uv=False)[-1] == pytest.approx(sv[i], abs=1e-9)
     # Each straight segment stays in the cells the margin kept.
-    from rsplan.attitude import annulus
-    from rsplan.spaces import spaces
+    from rsplan.planar.attitude import annulus
+    from rsplan.planar.spaces import spaces
 
     grid = p.task.grid
     sp = spaces(grid, annulus(p.kin), p.practical)

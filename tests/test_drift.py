@@ -1,12 +1,12 @@
-"""Issue 6 §1: the timing law a5 cannot steer the base (rsplan.drift).
+"""Issue 6 §1: the timing law a5 cannot steer the base (rsplan.planar.drift).
 
 With zero momentum the system is driftless, so Psi0 at a given point of a fixed task-space path
 does not depend on how fast the path is travelled. These tests measure that three ways:
 
-- rsplan.drift.a5_sweep (the code under test) at equal arc length;
+- rsplan.planar.drift.a5_sweep (the code under test) at equal arc length;
 - an independent fixed-step RK4 in *time* (theta_dot = Jg^-1 xi_dot(t)), once on nodes of equal
   arc length and once on nodes of equal time, to show that the timing really changed;
-- MuJoCo physics (sim.execute.simulate) for a5 in {min, 0, max}, compared at equal arc length
+- MuJoCo physics (sim.physics.execute.simulate) for a5 in {min, 0, max}, compared at equal arc length
   and at equal time.
 
 Measured on the paper path (with the via point), a5 over its whole admissible range:
@@ -27,11 +27,11 @@ import pytest
 from numpy.polynomial import polynomial as P
 from scipy.interpolate import CubicSpline
 
-from rsplan.drift import a5_sweep, eq41_search
-from rsplan.kinematics import jacobians
-from rsplan.planner import plan
-from rsplan.task import load_task
-from rsplan.timing import a5_nonnegative_range, quintic
+from rsplan.planar.drift import a5_sweep, eq41_search
+from rsplan.planar.kinematics import jacobians
+from rsplan.planners.planar import plan
+from rsplan.tasks.planar import load_task
+from rsplan.timing.quintic import a5_nonnegative_range, quintic
 
 from rs_helpers import ROOT
 
@@ -260,7 +260,7 @@ def _path_parameter(p, t):
 
 @pytest.fixture(scope="module")
 def mujoco_sweep():
-    from sim.execute import simulate
+    from sim.physics.execute import simulate
 
     base = paper_plan("paper_3dof")
     lo, hi = _common_a5_range(base)

@@ -1,6 +1,6 @@
-"""rsplan.dynamics (the free-floating joint-space dynamics derived from the chain alone, Routh's
+"""rsplan.planar.dynamics (the free-floating joint-space dynamics derived from the chain alone, Routh's
 reduction at zero momentum) against MuJoCo's: the sim's reduced dynamics from MuJoCo's mass
-matrix and bias forces (sim.control.reduced_dynamics), on the paper's model, the light-base URDF
+matrix and bias forces (sim.physics.control.reduced_dynamics), on the paper's model, the light-base URDF
 and random chains (off-axis centroids, rotated frames, hinge axes -z)."""
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from rs_helpers import ROOT, compile_xml, random_chain
-from rsplan.chains import make_kinematics
-from rsplan.dynamics import bias, inverse_dynamics, mass_matrix
-from rsplan.model import chain_from_mjmodel
-from rsplan.robot import RobotSpec, load_robot
-from sim.control import reduced_dynamics
-from sim.plant import build_plant
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.dynamics import bias, inverse_dynamics, mass_matrix
+from rsplan.planar.chain import chain_from_mjmodel
+from rsplan.model.robot import RobotSpec, load_robot
+from sim.physics.control import reduced_dynamics
+from sim.physics.plant import build_plant
 
 MJCF = ROOT / "mjcf"
 

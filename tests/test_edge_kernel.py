@@ -1,5 +1,5 @@
-"""The compiled edge kernel (rsplan.edge_kernel) computes what the numpy edges of the
-attitude-aware search compute (rsplan.attitude_search._edges), on random chains of 3 to 6 joints
+"""The compiled edge kernel (rsplan.planar.edge_kernel) computes what the numpy edges of the
+attitude-aware search compute (rsplan.planar.attitude_search._edges), on random chains of 3 to 6 joints
 (off-axis centroids, rotated frames, -z axes), with and without joint ranges, for each
 resolution of a redundant chain, at random states: the same neighbours, the same states to 1e-9.
 """
@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from rs_helpers import compile_xml, random_chain
-from rsplan import edge_kernel
-from rsplan.attitude_search import SIGMA_FLOOR, _edges, compiled_edges, start_side
-from rsplan.chains import make_kinematics
-from rsplan.grid import GridSpec
-from rsplan.kinematics import forward
-from rsplan.model import chain_from_mjmodel
-from rsplan.search import OFFSETS
+from rsplan.planar import edge_kernel
+from rsplan.planar.attitude_search import SIGMA_FLOOR, _edges, compiled_edges, start_side
+from rsplan.planar.kinds import make_kinematics
+from rsplan.core.grid import GridSpec
+from rsplan.planar.kinematics import forward
+from rsplan.planar.chain import chain_from_mjmodel
+from rsplan.planar.search import OFFSETS
 
 pytestmark = pytest.mark.skipif(not edge_kernel.available(), reason="numba is not installed")
 
@@ -54,7 +54,7 @@ def test_kernel_matches_numpy(n, mode, ranged):
             continue
         # Start the state exactly at its cell's centre, as the search's states are.
         th = th + kin.kind.correct(
-            np.asarray(__import__("rsplan.kinematics", fromlist=["theta_jacobian"]).theta_jacobian(kin, th, ps)),
+            np.asarray(__import__("rsplan.planar.kinematics", fromlist=["theta_jacobian"]).theta_jacobian(kin, th, ps)),
             grid.centre_of(cell) - forward(kin, th, ps))
         det = start_side(kin, th, ps)
         lo, hi = ps - 0.5, ps + 0.5

@@ -1,4 +1,4 @@
-"""sim.execute: the paper plan executed in MuJoCo with a free base (issue 3, "What the paper
+"""sim.physics.execute: the paper plan executed in MuJoCo with a free base (issue 3, "What the paper
 example must show"), the base provably free, and refusals of bad settings and models.
 
 Expected values come from physics (MuJoCo's sensors, momentum recomputed from the bodies'
@@ -12,11 +12,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from rsplan.errors import ModelError
+from rsplan.core.errors import ModelError
 from sim.errors import DivergenceError, SimError
-from sim.execute import simulate
-from rsplan.rotation import yaw_of
-from sim.measure import measure
+from sim.physics.execute import simulate
+from rsplan.core.rotation import yaw_of
+from sim.physics.measure import measure
 from sim_helpers import PAPER_MJCF, model_variant, paper_plan, paper_run
 
 DEG = math.pi / 180.0
@@ -225,7 +225,7 @@ def test_a_tendon_from_the_world_to_the_base_is_refused(tmp_path):
      ()),
 ])
 def test_tendons_between_the_robots_own_parts_are_internal(tmp_path, tendon, edits):
-    from sim.plant import build_plant
+    from sim.physics.plant import build_plant
 
     plant = build_plant(_with_tendon(tmp_path, tendon, *edits), paper_plan().kin.chain, integrator="RK4",
                         timestep_s=1e-3)

@@ -1,4 +1,4 @@
-"""The hold planner (rsplan.hold, rsplan.hold_plan): base-holding joint paths, a final base
+"""The hold planner (rsplan.hold.paths, rsplan.hold.stage): base-holding joint paths, a final base
 attitude as a goal, what is a proof and what a search result, and the bad input it refuses.
 
 The predicted base attitude is checked against an independent integration (DOP853 over the
@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rsplan.brackets import jbm
-from rsplan.errors import TaskError
-from rsplan.kinematics import forward
-from rsplan.outcome import REASON_FINAL_ATTITUDE, REASON_OK
-from rsplan.planner import plan
-from rsplan.report import PATH_HELD, plan_report
-from rsplan.task import load_task, parse_task
+from rsplan.hold.brackets import jbm
+from rsplan.core.errors import TaskError
+from rsplan.planar.kinematics import forward
+from rsplan.core.outcome import REASON_FINAL_ATTITUDE, REASON_OK
+from rsplan.planners.planar import plan
+from rsplan.reports.planar import PATH_HELD, plan_report
+from rsplan.tasks.planar import load_task, parse_task
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ROOT / "tasks"
@@ -80,9 +80,9 @@ def test_reorientation_ends_at_the_goal_base_attitude():
 
 
 def test_reorientation_in_mujoco():
-    from sim.execute import simulate
-    from sim.measure import measure
-    from sim.verdict import judge
+    from sim.physics.execute import simulate
+    from sim.physics.measure import measure
+    from sim.physics.verdict import judge
 
     p = planned("paper_3dof_reorient")
     m = measure(simulate(p))
@@ -145,8 +145,8 @@ def test_hold_planner_by_name_and_band_tolerance_in_the_report():
 def test_a_model_whose_base_cannot_be_turned_refuses_a_goal_attitude(monkeypatch):
     # If J_bm . d theta were exact (curl 0 on every sample), the final base attitude would be a
     # function of the joint angles: the planner says so instead of searching.
-    import rsplan.hold_plan as hp
-    from rsplan.brackets import bracket_map
+    import rsplan.hold.stage as hp
+    from rsplan.hold.brackets import bracket_map
 
     def flat(kin):
         m = bracket_map(kin)

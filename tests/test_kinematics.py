@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from rs_helpers import MjOracle, paper_kin, random_chain, wrap
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import angular_momentum_inertia, centroids, forward, jacobians
-from rsplan.model import chain_from_mjmodel
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import angular_momentum_inertia, centroids, forward, jacobians
+from rsplan.planar.chain import chain_from_mjmodel
 
 SEEDS = range(24)  # alternately free and planar bases, n = 2..5
 

@@ -18,13 +18,12 @@ from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
 from rs_helpers import ROOT, compile_xml, random_chain, wrap
-from rsplan.attitude import annulus, in_crs
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import forward
-from rsplan.limits import (margin_to_limits, ranges_of, reachable_within_limits,
-                           representative, within)
-from rsplan.model import chain_from_mjmodel, load_chain
-from rsplan.task import load_task
+from rsplan.planar.attitude import annulus, in_crs
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import forward
+from rsplan.planar.limits import margin_to_limits, ranges_of, reachable_within_limits, representative, within
+from rsplan.planar.chain import chain_from_mjmodel, load_chain
+from rsplan.tasks.planar import load_task
 
 MJCF = ROOT / "mjcf"
 TASKS = ROOT / "tasks"
@@ -179,7 +178,7 @@ def test_membership_with_limits_is_within_membership_without(n, seed, width, shr
 
 
 def _wrist_minus_base(an, poses, ps):
-    from rsplan.attitude import wrist
+    from rsplan.planar.attitude import wrist
 
     wx, wy = wrist(an, poses)
     g = ps + an.gamma0
@@ -190,7 +189,7 @@ def _wrist_minus_base(an, poses, ps):
 
 @functools.lru_cache(maxsize=None)
 def _plans():
-    from rsplan.planner import plan
+    from rsplan.planners.planar import plan
 
     t = load_task(TASKS / "limits_detour.toml")
     t = dataclasses.replace(t, planner="paper")
@@ -218,9 +217,9 @@ def test_domain_cells_hold_a_configuration_within_limits():
     """Kept cells: the start's-branch configuration at the centre is within the ranges at every
     practical attitude; removed cells: at some attitude it is not (recomputed with a numerical
     IK whose two solutions are told apart by the turn between VM links 1 and 2)."""
-    from rsplan.grid import GridSpec
-    from rsplan.kinematics import link_angles
-    from rsplan.spaces import spaces
+    from rsplan.core.grid import GridSpec
+    from rsplan.planar.kinematics import link_angles
+    from rsplan.planar.spaces import spaces
 
     kin = make_kinematics(load_chain(MJCF / "ffsm_3dof_limited.xml"))
     grid = GridSpec(size=(16.0, 16.0, 7.0), cells=(20, 20, 16), base_step=math.radians(10.0))
@@ -253,8 +252,8 @@ def test_domain_cells_hold_a_configuration_within_limits():
 def test_integration_stops_where_a_joint_reaches_its_range_end():
     """The unlimited path integrated on the limited chain stops exactly where the unlimited
     trajectory crosses the range end, and says which joint, which end and when."""
-    from rsplan.trajectory import timed_trajectory
-    from rsplan.trajectory import JointLimitError
+    from rsplan.planar.trajectory import timed_trajectory
+    from rsplan.planar.trajectory import JointLimitError
 
     limited, free = _plans()
     R = np.radians([[-170, 170], [-150, 150], [-150, 150]])
@@ -285,9 +284,9 @@ def test_mujoco_measures_the_margin_and_enforces_the_limits():
     the planned one. The unlimited model's plan executed on the limited model drives a joint
     into its range end: MuJoCo's joint-limit constraint holds it there, the joint no longer
     follows the plan, and the verdict fails."""
-    from sim.execute import simulate
-    from sim.measure import measure
-    from sim.verdict import judge
+    from sim.physics.execute import simulate
+    from sim.physics.measure import measure
+    from sim.physics.verdict import judge
 
     limited, free = _plans()
     r = simulate(limited)

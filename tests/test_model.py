@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from rs_helpers import PAPER_MJCF, MjOracle, compile_xml, random_chain, wrap, write
-from rsplan.errors import ModelError
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import forward
-from rsplan.model import chain_from_mjmodel, load_chain, virtual_manipulator
+from rsplan.core.errors import ModelError
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import forward
+from rsplan.planar.chain import chain_from_mjmodel, load_chain, virtual_manipulator
 
 
 def test_paper_vm():
@@ -117,7 +117,7 @@ REFUSALS = {
 
 
 def test_a_base_with_another_name_is_the_one_body_at_the_top(tmp_path):
-    """Without a body named 'base', the base is the tree's one top-level body (rsplan.robot)."""
+    """Without a body named 'base', the base is the tree's one top-level body (rsplan.model.robot)."""
     ch = load_chain(write(tmp_path, "hub.xml", chain_xml(base_name="hub")))
     assert ch.body_names[0] == "hub" and ch.n == 2
 

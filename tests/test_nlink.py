@@ -16,10 +16,10 @@ import pytest
 from scipy.optimize import least_squares
 
 from rs_helpers import ROOT, compile_xml, random_chain, wrap
-from rsplan.attitude import annulus, in_crs, pgrs_margin, wrist
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import forward
-from rsplan.model import chain_from_mjmodel, load_chain
+from rsplan.planar.attitude import annulus, in_crs, pgrs_margin, wrist
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import forward
+from rsplan.planar.chain import chain_from_mjmodel, load_chain
 
 MJCF = ROOT / "mjcf"
 NS = range(2, 9)
@@ -32,7 +32,7 @@ def _kin(n, seed, **kw):
 
 
 def _distance(kin, poses, psi0):
-    """|W - B(Psi0)| from the VM vectors directly (not from rsplan.attitude's constants)."""
+    """|W - B(Psi0)| from the VM vectors directly (not from rsplan.planar.attitude's constants)."""
     vm = kin.vm
     poses = np.asarray(poses, float)
     phi_n = poses[..., 2] - kin.chain.ee_offset
@@ -185,7 +185,7 @@ def test_pgrs_margin_against_sampled_attitudes(n):
     step = (hi - lo) / 2000 * an.L0
     assert np.all(m <= brute + 1e-9)
     assert np.all(brute - m <= step + 1e-9)
-    # The wrist of rsplan.attitude is the one computed here.
+    # The wrist of rsplan.planar.attitude is the one computed here.
     wx, wy = wrist(an, poses)
     c0 = np.cos(lo + an.gamma0)
     np.testing.assert_allclose(np.hypot(wx - an.L0 * c0, wy - an.L0 * np.sin(lo + an.gamma0)),
@@ -207,10 +207,10 @@ def _task_text(model, start, goal, *, limits=(-10.0, 10.0), duration=4.0, extra=
 def test_random_short_paths_measured_drift_agrees_with_prediction(name, seed, tmp_path):
     """Random short paths on the redundant models: MuJoCo's base attitude (free base) follows
     the planner's Psi0(t) (Eq. 53 with the J_g pseudo-inverse), and momentum stays zero."""
-    from rsplan.planner import plan
-    from rsplan.task import parse_task
-    from sim.execute import simulate
-    from sim.measure import measure
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import parse_task
+    from sim.physics.execute import simulate
+    from sim.physics.measure import measure
 
     want = MODELS[name]
     kin = make_kinematics(load_chain(MJCF / name))

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from rs_helpers import paper_plan
-from rsplan.examples import paper_task
-from rsplan.planner import plan
+from rsplan.tasks.examples import paper_task
+from rsplan.planners.planar import plan
 
 DEG = math.pi / 180
 

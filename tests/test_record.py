@@ -19,17 +19,17 @@ from _record_fixture import report_for, simulate_plan  # noqa: E402
 
 import mcap.reader as mcap_reader  # noqa: E402
 
-from sim.rundata import DEFAULT_RATE_HZ  # noqa: E402
+from sim.recording.rundata import DEFAULT_RATE_HZ
 
 NUMERIC = ("/base_attitude", "/momentum", "/joints", "/tracking")
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
 
-    from sim.record import record_run
+    from sim.recording.record import record_run
 
     p = plan(paper_task())
     result = simulate_plan(p)
@@ -371,8 +371,8 @@ def _only_finals(out: Path):
 
 
 def test_failed_rrd_write_leaves_no_file(run, tmp_path, monkeypatch):
-    import sim.rerun_log as rl
-    from sim.record import record_run
+    import sim.recording.rrd as rl
+    from sim.recording.record import record_run
 
     calls = {"n": 0}
     real = rl._series
@@ -395,7 +395,7 @@ def test_failed_rrd_write_leaves_no_file(run, tmp_path, monkeypatch):
 def test_interrupted_mcap_write_leaves_no_file_and_keeps_an_old_one(run, tmp_path, monkeypatch):
     import mcap.writer
 
-    from sim.record import record_run
+    from sim.recording.record import record_run
 
     name = run["plan"].task.name
     old = tmp_path / f"{name}.mcap"
@@ -412,7 +412,7 @@ def test_interrupted_mcap_write_leaves_no_file_and_keeps_an_old_one(run, tmp_pat
 
 
 def test_decimation_keeps_the_extremes(run):
-    from sim.rundata import sample_indices
+    from sim.recording.rundata import sample_indices
 
     res = run["result"]
     idx, stride = sample_indices(res, 25.0)
@@ -426,7 +426,7 @@ def test_decimation_keeps_the_extremes(run):
 # --------------------------------------------------------------------------------- view
 
 def test_view_without_display_says_so_and_exits_0(run, monkeypatch, capsys):
-    from sim.cli import main
+    from sim.cli.main import main
 
     monkeypatch.setattr(sys, "platform", "linux")
     monkeypatch.delenv("DISPLAY", raising=False)
@@ -439,8 +439,8 @@ def test_view_without_display_says_so_and_exits_0(run, monkeypatch, capsys):
 def test_view_opens_the_viewer_on_rrd_and_mcap(run, monkeypatch):
     """An .rrd opens as it is; an .mcap is converted first with its log times as durations
     (simulation time), so Rerun's timeline does not read 1970-01-01."""
-    import sim.view as view
-    from sim.cli import main
+    import sim.cli.view as view
+    from sim.cli.main import main
 
     seen = []
 
@@ -468,7 +468,7 @@ def test_view_converted_mcap_has_a_duration_timeline(run, tmp_path):
     import pyarrow as pa
     from rerun.chunk import RrdReader
 
-    from sim.view import mcap_as_rrd
+    from sim.cli.view import mcap_as_rrd
 
     out = mcap_as_rrd(run["paths"]["mcap"], tmp_path)
     for c in RrdReader(out).stream().to_chunks():
@@ -481,7 +481,7 @@ def test_view_converted_mcap_has_a_duration_timeline(run, tmp_path):
 
 
 def test_view_bad_input_exits_2(tmp_path, capsys):
-    from sim.cli import main
+    from sim.cli.main import main
 
     assert main(["view", str(tmp_path / "missing.rrd")]) == 2
     (tmp_path / "x.txt").write_text("x")
@@ -493,8 +493,8 @@ def test_view_bad_input_exits_2(tmp_path, capsys):
 def test_rrd_written_by_the_worker_process_is_the_same_file(run, tmp_path):
     """`rsplan run` writes the .rrd in a helper process that imported Rerun while the task was
     planned and simulated: the result must verify and hold the same entities and samples."""
-    from sim.record import record_run
-    from sim.rrd_worker import RrdWorker
+    from sim.recording.record import record_run
+    from sim.recording.rrd_worker import RrdWorker
 
     worker = RrdWorker()
     try:
@@ -514,8 +514,8 @@ def test_rrd_written_by_the_worker_process_is_the_same_file(run, tmp_path):
 
 
 def test_failed_worker_write_leaves_no_file(run, tmp_path):
-    from sim.record import record_run
-    from sim.rrd_worker import RrdWorker
+    from sim.recording.record import record_run
+    from sim.recording.rrd_worker import RrdWorker
 
     worker = RrdWorker()
     try:

@@ -9,14 +9,14 @@ import math
 import numpy as np
 import pytest
 
-import rsplan.redundancy as red
+import rsplan.planar.redundancy as red
 from rs_helpers import ROOT, compile_xml, random_chain
-from rsplan.errors import TaskError
-from rsplan.chains import make_kinematics
-from rsplan.kinematics import forward, jacobians
-from rsplan.model import chain_from_mjmodel, load_chain
-from rsplan.redundancy import joint_rates
-from rsplan.task import load_task, parse_task
+from rsplan.core.errors import TaskError
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.kinematics import forward, jacobians
+from rsplan.planar.chain import chain_from_mjmodel, load_chain
+from rsplan.planar.redundancy import joint_rates
+from rsplan.tasks.planar import load_task, parse_task
 
 MJCF = ROOT / "mjcf"
 TASKS = ROOT / "tasks"
@@ -120,7 +120,7 @@ def test_trajectory_uses_the_tasks_resolution_everywhere():
     theta, Psi0_dot is J_bm theta_dot, and the end-effector follows the path."""
     import dataclasses
 
-    from rsplan.planner import plan
+    from rsplan.planners.planar import plan
 
     t = load_task(TASKS / "ffsm_4dof_min_base_rotation.toml")
     t = dataclasses.replace(t, timing=dataclasses.replace(t.timing, segment_duration_s=4.0))
@@ -149,8 +149,8 @@ def test_mujoco_measures_the_base_rotation_saved(name, theta0, sim, tmp_path):
     """Peak base deflection measured in MuJoCo (free base): the null-space term cuts it by more
     than 90 % against the pseudo-inverse on the same straight path, and MuJoCo agrees with
     each prediction."""
-    from rsplan.planner import plan
-    from sim.execute import simulate
+    from rsplan.planners.planar import plan
+    from sim.physics.execute import simulate
 
     kin = make_kinematics(load_chain(MJCF / name))
     start = forward(kin, np.radians(theta0), 0.0)

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hostile
-from sim.cli import main
+from sim.cli.main import main
 
 @pytest.fixture(scope="session")
 def older_runs(tmp_path_factory):
@@ -141,8 +141,8 @@ def test_any_task_file_gets_a_clean_answer(tmp_path_factory, text, capsys):
 
 def test_the_fuzzed_files_are_mostly_refused_and_sometimes_planned():
     """The strategy reaches both sides: files that parse and plan, and files refused for a key."""
-    from rsplan.errors import TaskError
-    from rsplan.task import parse_task
+    from rsplan.core.errors import TaskError
+    from rsplan.tasks.planar import parse_task
 
     ok = bad = 0
 
@@ -169,8 +169,8 @@ def test_every_key_with_every_edge_value_is_a_task_or_one_task_error(section, ke
     """Each key of the schema set to each edge value: the parser returns a Task or raises its one
     error type with one line naming the key; nothing else escapes (a division by zero, a
     recursion, an overflow would)."""
-    from rsplan.errors import TaskError
-    from rsplan.task import Task, parse_task
+    from rsplan.core.errors import TaskError
+    from rsplan.tasks.planar import Task, parse_task
 
     for value in EDGES:
         data = {k: dict(v) if isinstance(v, dict) else v for k, v in BASE.items()}

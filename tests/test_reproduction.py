@@ -4,9 +4,9 @@ See the README's reproduction table for the reasons.
 """
 import numpy as np
 
-from rsplan.attitude import Annulus
-from rsplan.grid import GridSpec
-from rsplan.spaces import spaces
+from rsplan.planar.attitude import Annulus
+from rsplan.core.grid import GridSpec
+from rsplan.planar.spaces import spaces
 
 
 def _case_b_area_ratio(n=1201, arcs=181):

@@ -1,4 +1,4 @@
-"""Models as users have them (rsplan.robot): MJCF or URDF, with the task's [robot] names.
+"""Models as users have them (rsplan.model.robot): MJCF or URDF, with the task's [robot] names.
 
 A URDF is read by MuJoCo's importer and made a free-floating planar system (free joint on the
 base, zero gravity, contacts off), each change listed; its chain must be the one an equivalent
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from rs_helpers import ROOT
-from rsplan.chains import make_kinematics
-from rsplan.errors import ModelError, TaskError
-from rsplan.model import chain_from_mjmodel
-from rsplan.robot import EE_SITE, RobotSpec, load_robot, urdf_speed_limits
-from rsplan.task import parse_task
+from rsplan.planar.kinds import make_kinematics
+from rsplan.core.errors import ModelError, TaskError
+from rsplan.planar.chain import chain_from_mjmodel
+from rsplan.model.robot import EE_SITE, RobotSpec, load_robot, urdf_speed_limits
+from rsplan.tasks.planar import parse_task
 
 URDF = ROOT / "mjcf" / "light_4dof.urdf"
 TIP = RobotSpec(end_effector="link4", end_effector_offset_m=(0.5, 0.0, 0.0))
@@ -123,9 +123,9 @@ def test_bad_robot_tables_are_one_line(tmp_path, table, key, words):
 def test_planner_plant_and_recording_read_the_same_converted_model(tmp_path):
     """A URDF task is planned, executed in MuJoCo (the plant converts the file the same way:
     its chain must match the plan's) and its report lists the conversions."""
-    from rsplan.planner import plan
-    from rsplan.report import plan_report
-    from sim.plant import build_plant
+    from rsplan.planners.planar import plan
+    from rsplan.reports.planar import plan_report
+    from sim.physics.plant import build_plant
 
     text = TASK + '[robot]\nend_effector = "link4"\nend_effector_offset_m = [0.5, 0.0, 0.0]\n'
     text = text.replace("[-0.966, -0.065, 173.0]", "[1.2, 1.0, 40.0]")

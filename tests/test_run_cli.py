@@ -1,6 +1,6 @@
 """``rsplan run``: exit codes, the JSON report's blocks, the gate failing, and bad input.
 
-Runs the CLI in-process (sim.cli.main) on task files written to tmp_path.
+Runs the CLI in-process (sim.cli.main.main) on task files written to tmp_path.
 """
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.cli import main
-from sim.measure import measure
+from sim.cli.main import main
+from sim.physics.measure import measure
 from sim_helpers import model_variant, paper_run, perturbed_base_mass, write_task
 
 MEASURED_KEYS = {"base_attitude_deg", "tilt_deg_max", "diff_from_predicted_deg_max", "linear_momentum_max",

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from rs_helpers import paper_kin
-from rsplan.attitude import annulus, pgrs_margin, segment_in_pgrs
-from rsplan.grid import GridSpec
-from rsplan.kinematics import forward
-from rsplan.search import astar, fewest_segments, octile, psi_scale, search_leg
-from rsplan.spaces import spaces
+from rsplan.planar.attitude import annulus, pgrs_margin, segment_in_pgrs
+from rsplan.core.grid import GridSpec
+from rsplan.planar.kinematics import forward
+from rsplan.planar.search import astar, fewest_segments, octile, psi_scale, search_leg
+from rsplan.planar.spaces import spaces
 
 DEG = math.pi / 180
 OFFS = [o for o in itertools.product((-1, 0, 1), repeat=3) if o != (0, 0, 0)]

@@ -1,4 +1,4 @@
-"""rsplan.planner.SharedStages: a task's planners share the stages they compute alike, and the
+"""rsplan.planners.planar.SharedStages: a task's planners share the stages they compute alike, and the
 plans are those of planning each alone (rsplan verify runs a task's planners in turn)."""
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from rsplan.planner import SharedStages, plan
-from rsplan.report import plan_report
-from rsplan.task import load_task
+from rsplan.planners.planar import SharedStages, plan
+from rsplan.reports.planar import plan_report
+from rsplan.tasks.planar import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,9 +57,9 @@ def test_another_task_cannot_use_them():
 def test_a_spatial_tasks_planners_share_stages_1_to_5_and_plan_as_alone(name):
     """The paper planner refuses the tight task's path, the attitude-aware one keeps it by the null
     space: different plans from the same stages 1-5; a refusal before them is shared too."""
-    from rsplan.spatial_planner import SHARED_STAGES, plan_spatial
-    from rsplan.spatial_task import load_spatial_task
-    from sim.spatial_run import plan_report as spatial_report
+    from rsplan.planners.spatial import SHARED_STAGES, plan_spatial
+    from rsplan.tasks.spatial import load_spatial_task
+    from sim.spatial_runner import plan_report as spatial_report
 
     def untimed(p):
         r = spatial_report(p)

@@ -12,12 +12,11 @@ from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
 from rs_helpers import MjOracle, compile_xml, paper_kin, random_chain
-from rsplan.attitude import Annulus, annulus, pgrs_margin
-from rsplan.grid import GridSpec
-from rsplan.chains import make_kinematics
-from rsplan.model import chain_from_mjmodel
-from rsplan.spaces import (bin_poses, cell_wrists, crs, crs_any_pose, crs_sampled, crs_stack, frs,
-                           spaces)
+from rsplan.planar.attitude import Annulus, annulus, pgrs_margin
+from rsplan.core.grid import GridSpec
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.chain import chain_from_mjmodel
+from rsplan.planar.spaces import bin_poses, cell_wrists, crs, crs_any_pose, crs_sampled, crs_stack, frs, spaces
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 DEG = math.pi / 180
@@ -382,7 +381,7 @@ def test_frs_against_joint_sampling_and_ik(name, xml):
 def test_blocked_crs_stack_equals_crs_attitude_by_attitude():
     """crs_stack computes block by block over cells (cache-friendly); it must equal crs() per
     attitude bit for bit, also with blocks that split the candidate cells unevenly."""
-    from rsplan.spaces import crs_stack_candidates
+    from rsplan.planar.spaces import crs_stack_candidates
 
     kin = paper_kin()
     an = annulus(kin)

@@ -1,4 +1,4 @@
-"""rsplan.spatial against MuJoCo: the spatial chain, its Virtual Manipulator, and the
+"""rsplan.spatial.chain against MuJoCo: the spatial chain, its Virtual Manipulator, and the
 zero-momentum Jacobians J_g (6 x n) and J_b (3 x n), on the two spatial models and on random
 spatial chains (random hinge axes, rotated body frames, off-axis centroids and tilted principal
 axes), at random joint angles and base attitudes.
@@ -19,9 +19,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rsplan import rotation
-from rsplan import spatial as sp
-from rsplan.errors import ModelError
+from rsplan.core import rotation
+from rsplan.spatial import chain as sp
+from rsplan.core.errors import ModelError
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = {"spatial_6dof": 6, "spatial_7dof": 7}
@@ -118,7 +118,7 @@ def test_jacobians_match_mujoco_on_the_models(name):
 
 
 def _zero_momentum_qvel(model, data, chain, theta_dot):
-    """The free joint's qvel for joint rates theta_dot, from rsplan.spatial's J_b and J_b_v."""
+    """The free joint's qvel for joint rates theta_dot, from rsplan.spatial.chain's J_b and J_b_v."""
     quat = data.qpos[3:7].copy()
     J = sp.spatial_jacobians(chain, data.qpos[7:], quat)
     omega, v_c0 = J.Jb @ theta_dot, J.Jb_v @ theta_dot
@@ -313,7 +313,7 @@ def test_loader_refuses_what_is_not_a_free_floating_hinge_chain(xml, message):
 
 
 def test_the_planar_loader_still_refuses_the_spatial_models():
-    from rsplan.model import chain_from_mjmodel
+    from rsplan.planar.chain import chain_from_mjmodel
 
     model, _, _ = _load("spatial_6dof")
     with pytest.raises(ModelError):
@@ -327,7 +327,7 @@ def test_base_attitude_along_a_path_matches_mujoco(name):
     """MuJoCo runs 0.3 s at constant joint rates with the base free; the predicted base attitude
     at the end of the same straight joint path agrees to 1e-7 rad, and a path with a detour to
     the same end point turns the base differently (the coupling is not integrable)."""
-    from rsplan.spatial_motion import base_attitude_along, rotation_angle_deg
+    from rsplan.spatial.motion import base_attitude_along, rotation_angle_deg
 
     model, data, chain = _load(name)
     model.opt.timestep = 1e-4
@@ -349,7 +349,7 @@ def test_base_attitude_along_a_path_matches_mujoco(name):
 
 
 def test_base_attitude_along_refuses_bad_input():
-    from rsplan.spatial_motion import base_attitude_along
+    from rsplan.spatial.motion import base_attitude_along
 
     _, _, chain = _load("spatial_6dof")
     with pytest.raises(ValueError, match="waypoints"):

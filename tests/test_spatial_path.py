@@ -1,4 +1,4 @@
-"""Spatial Cartesian paths (rsplan.spatial_path) and their execution in MuJoCo (sim.spatial_exec):
+"""Spatial Cartesian paths (rsplan.spatial.path) and their execution in MuJoCo (sim.physics.spatial):
 the end-effector follows the planned line and attitude, the base turns as the generalized
 Jacobian predicts, and MuJoCo, with joint torques only, measures the same base quaternion."""
 from __future__ import annotations
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from rsplan import rotation
-from rsplan import spatial as sp
-from rsplan import spatial_path as P
-from rsplan.model import load_mjmodel
-from rsplan.trajectory import SingularityError
+from rsplan.core import rotation
+from rsplan.spatial import chain as sp
+from rsplan.spatial import path as P
+from rsplan.planar.chain import load_mjmodel
+from rsplan.planar.trajectory import SingularityError
 
 ROOT = Path(__file__).resolve().parents[1]
 STEP = np.array([0.15, -0.1, 0.1])  # m, the end-effector's move from the keyframe
@@ -79,7 +79,7 @@ def test_a_line_out_of_reach_stops_at_a_dynamic_singularity():
 
 @pytest.mark.parametrize("name, mode", [("spatial_6dof", "pinv"), ("spatial_7dof", "min_base_rotation")])
 def test_mujoco_measures_the_predicted_base_rotation(name, mode):
-    from sim.spatial_exec import execute
+    from sim.physics.spatial import execute
 
     _, tr, _ = _path(name, mode=mode)
     r = execute(ROOT / "mjcf" / f"{name}.xml", tr)
@@ -126,7 +126,7 @@ def test_joint_rates_give_the_task_rates_and_the_null_space_turns_the_base_less(
 
 
 def test_the_batched_pseudo_inverse_by_qr_is_pinvs_also_where_j_loses_rank():
-    from rsplan.spatial_path import right_inverse
+    from rsplan.spatial.path import right_inverse
 
     rng = np.random.default_rng(11)
     J = rng.normal(size=(6, 6, 7))

@@ -1,4 +1,4 @@
-"""Spatial representation spaces (rsplan.spatial_spaces, rsplan.spatial_reach): the exact
+"""Spatial representation spaces (rsplan.spatial.spaces, rsplan.spatial.reach): the exact
 wrist-shell test of the 6-DOF arm against sampled forward kinematics and a numerical IK, the
 closed-form wrist, the rotation ball's covering radius, Eq. 24's inclusions, certificates, and
 the certified (7-DOF) spaces' miss rate against denser sampling (printed, not hard-coded)."""
@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rsplan import rotation
-from rsplan import spatial as sp
-from rsplan import spatial_reach as sr
-from rsplan import spatial_spaces as ss
-from rsplan.chains import spatial_kind_of
+from rsplan.core import rotation
+from rsplan.spatial import chain as sp
+from rsplan.spatial import reach as sr
+from rsplan.spatial import spaces as ss
+from rsplan.planar.kinds import spatial_kind_of
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -238,8 +238,8 @@ def test_the_7dof_miss_rate_is_measured(seven):
 
 
 def test_each_spatial_chain_has_its_kind_and_the_kind_answers_for_it(six, seven):
-    from rsplan.chains import CLOSED_FORM_3, SPATIAL_SAMPLED, SPATIAL_SHELL, kind_of_chain
-    from rsplan.model import load_chain
+    from rsplan.planar.kinds import CLOSED_FORM_3, SPATIAL_SAMPLED, SPATIAL_SHELL, kind_of_chain
+    from rsplan.planar.chain import load_chain
     assert kind_of_chain(six) is SPATIAL_SHELL and kind_of_chain(seven) is SPATIAL_SAMPLED
     assert kind_of_chain(load_chain(ROOT / "mjcf" / "ffsm_3dof.xml")) is CLOSED_FORM_3
     # joints to spare: J_g's null space at a regular configuration, measured by its rank

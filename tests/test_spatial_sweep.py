@@ -1,4 +1,4 @@
-"""``rsplan sweep`` of a spatial task (sim.spatial_sweep): one plan and controller on the nominal
+"""``rsplan sweep`` of a spatial task (sim.campaign.spatial): one plan and controller on the nominal
 6-DOF model, each sample's physics on its own perturbed model, measured and judged as
 ``rsplan run`` does, the same bits whatever the worker count, and the worst sample replayed."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.cli import main
+from sim.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = f"""

@@ -1,5 +1,5 @@
-"""Spatial task files (rsplan.spatial_task), the spatial planner (rsplan.spatial_planner) and
-``rsplan plan`` / ``rsplan run`` of a spatial task (sim.spatial_run): keys, one-line errors, the
+"""Spatial task files (rsplan.tasks.spatial), the spatial planner (rsplan.planners.spatial) and
+``rsplan plan`` / ``rsplan run`` of a spatial task (sim.spatial_runner): keys, one-line errors, the
 suite's outcomes, and the run's report against MuJoCo."""
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rsplan import rotation
-from rsplan.errors import TaskError
-from rsplan.spatial_task import load_any_task, parse_spatial_task
+from rsplan.core import rotation
+from rsplan.core.errors import TaskError
+from rsplan.tasks.spatial import load_any_task, parse_spatial_task
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITE = ROOT / "tasks" / "spatial"
@@ -71,7 +71,7 @@ def test_bad_spatial_keys_are_one_line_naming_the_key(old, new, key):
     ("spatial_7dof.xml", "7 joints"),
 ])
 def test_a_spatial_task_on_a_model_it_does_not_fit_is_one_line_exit_2(tmp_path, capsys, model, words):
-    from sim.cli import main
+    from sim.cli.main import main
 
     path = tmp_path / "t.toml"
     path.write_text(REACH.replace("spatial_6dof.xml", model))
@@ -82,7 +82,7 @@ def test_a_spatial_task_on_a_model_it_does_not_fit_is_one_line_exit_2(tmp_path, 
 
 
 def test_a_planar_task_on_a_spatial_model_says_which_keys_to_give(tmp_path, capsys):
-    from sim.cli import main
+    from sim.cli.main import main
 
     path = tmp_path / "p.toml"
     path.write_text((ROOT / "tasks" / "paper_3dof.toml").read_text().replace(
@@ -97,7 +97,7 @@ def test_a_planar_task_on_a_spatial_model_says_which_keys_to_give(tmp_path, caps
     ("[timing]", "[timing]\nredundancy = \"min_base_rotation\"", "needs joints to spare"),
 ])
 def test_plans_that_cannot_be_made_are_one_line_exit_2(tmp_path, capsys, old, new, words):
-    from sim.cli import main
+    from sim.cli.main import main
 
     path = tmp_path / "t.toml"
     path.write_text(REACH.replace(old, new, 1))
@@ -108,7 +108,7 @@ def test_plans_that_cannot_be_made_are_one_line_exit_2(tmp_path, capsys, old, ne
 
 def test_a_pure_turn_is_planned_and_followed():
     """The goal at the start's position, its attitude turned 5 deg about z: one segment, a turn."""
-    from rsplan.spatial_planner import plan_spatial
+    from rsplan.planners.spatial import plan_spatial
 
     text = REACH.replace("position_m = [0.60, 0.32, 2.85]", "position_m = [0.48328951, 0.40389645, 2.77192545]")
     text = text.replace("orientation_rpy_deg = [-59.903, 25.3567, 95.6401]", "orientation_rpy_deg = [-59.903, 25.3567, 100.6401]")
@@ -119,8 +119,8 @@ def test_a_pure_turn_is_planned_and_followed():
 
 
 def test_the_planar_loader_names_a_spatial_file_and_hold_is_refused(tmp_path, capsys):
-    from rsplan.task import load_task
-    from sim.cli import main
+    from rsplan.tasks.planar import load_task
+    from sim.cli.main import main
 
     with pytest.raises(TaskError, match="goal.position_m: a spatial task"):
         load_task(SUITE / "spatial_6dof_reach.toml")
@@ -137,7 +137,7 @@ def test_the_planar_loader_names_a_spatial_file_and_hold_is_refused(tmp_path, ca
 def test_the_suite_tasks_plan_as_their_files_say(name, planner, reason):
     import dataclasses
 
-    from rsplan.spatial_planner import plan_spatial
+    from rsplan.planners.spatial import plan_spatial
 
     task = dataclasses.replace(load_any_task(SUITE / f"{name}.toml"), planner=planner)
     p = plan_spatial(task)
@@ -147,7 +147,7 @@ def test_the_suite_tasks_plan_as_their_files_say(name, planner, reason):
 
 
 def test_the_tight_task_is_kept_by_the_null_space_and_mujoco_agrees(tmp_path):
-    from sim.spatial_run import run_spatial
+    from sim.spatial_runner import run_spatial
 
     task = load_any_task(SUITE / "spatial_6dof_tight_limit.toml")
     r = run_spatial(task, tmp_path)
@@ -162,7 +162,7 @@ def test_the_tight_task_is_kept_by_the_null_space_and_mujoco_agrees(tmp_path):
 
 
 def test_rsplan_run_of_the_reach_passes_and_writes_its_report(tmp_path, capsys):
-    from sim.cli import main
+    from sim.cli.main import main
 
     assert main(["run", str(SUITE / "spatial_6dof_reach.toml"), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -196,8 +196,8 @@ def _check_mcap(path: Path, report: dict):
 
     from mcap.reader import make_reader
 
-    from sim.mcap_log import message_classes
-    from sim.spatial_mcap import SPATIAL, TOPICS
+    from sim.recording.mcapfile import message_classes
+    from sim.recording.spatial_mcap import SPATIAL, TOPICS
 
     Base = message_classes("rsplan/spatial.proto", SPATIAL)["SpatialBase"]
     with open(path, "rb") as fh:
@@ -215,8 +215,8 @@ def _check_mcap(path: Path, report: dict):
 def test_axis_bounds_narrow_the_practical_set():
     """A yaw bound keeps only the ball's samples within it (the practical set, Eq. 20), and the
     start attitude, inside it, stays."""
-    from rsplan import spatial_spaces as ss
-    from rsplan.spatial_planner import within_axis_limits
+    from rsplan.spatial import spaces as ss
+    from rsplan.planners.spatial import within_axis_limits
 
     t = _parse(REACH.replace("base_rotation_deg = 2.0", "base_rotation_deg = 2.0\nyaw_deg = [-0.5, 0.5]"))
     ball = ss.rotation_ball(t.start_quat, t.rotation_limit, axes=t.ball_axes, levels=t.ball_levels)

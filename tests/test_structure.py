@@ -4,8 +4,8 @@ breaks one fails here instead of in a review:
 - imports run one way: no circle between project modules (function-local imports included, so a
   circle cannot hide behind one), rsplan never imports sim, and no module imports a private
   (underscored) name of another;
-- the joint count is compared with 3 in one place only, the chain kinds (rsplan/chains.py), and
-  the spatial pipeline never compares it with a number (its kind, rsplan.chains.SpatialKind,
+- the joint count is compared with 3 in one place only, the chain kinds (rsplan/planar/kinds.py), and
+  the spatial pipeline never compares it with a number (its kind, rsplan.planar.kinds.SpatialKind,
   says how many joints are spare);
 - no function is longer than 80 lines unless its docstring says why ("Long because").
 """
@@ -22,8 +22,12 @@ MAX_LINES = 80
 
 
 def _modules() -> dict[str, Path]:
-    return {f"{pkg}.{p.stem}" if p.stem != "__init__" else pkg: p
-            for pkg in PACKAGES for p in sorted((ROOT / pkg).glob("*.py"))}
+    out = {}
+    for pkg in PACKAGES:
+        for p in sorted((ROOT / pkg).rglob("*.py")):
+            parts = p.relative_to(ROOT).with_suffix("").parts
+            out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = p
+    return out
 
 
 MODULES = _modules()
@@ -42,7 +46,7 @@ def _runtime_nodes(tree):
 def _imports(name: str, path: Path) -> list[tuple[str, list[str], int]]:
     """(imported project module, names taken from it, line) for every import that runs."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    pkg = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
+    pkg = name if path.stem == "__init__" else name.rsplit(".", 1)[0]  # the package a relative import starts in
     out = []
     for node in _runtime_nodes(tree):
         if isinstance(node, ast.ImportFrom):
@@ -92,8 +96,8 @@ def _cycle() -> list[str] | None:
 
 
 def test_the_checker_sees_the_packages():
-    assert {"rsplan.planner", "rsplan.chains", "sim.execute", "sim.record"} <= set(MODULES)
-    assert "rsplan.kinematics" in GRAPH["rsplan.chains"] and "rsplan.chains" in GRAPH["rsplan.planner"]
+    assert {"rsplan.planners.planar", "rsplan.planar.kinds", "sim.physics.execute", "sim.recording.record"} <= set(MODULES)
+    assert "rsplan.planar.kinematics" in GRAPH["rsplan.planar.kinds"] and "rsplan.planar.kinds" in GRAPH["rsplan.planners.planar"]
 
 
 def test_no_import_circle():
@@ -153,14 +157,14 @@ def test_the_joint_count_is_tested_in_the_chain_kinds_only():
         hits = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Compare) and _compares_joint_count_with_3(n)]
         if hits:
             found[m] = hits
-    assert set(found) == {"rsplan.chains"}, found
-    tree = ast.parse(MODULES["rsplan.chains"].read_text(encoding="utf-8"))
+    assert set(found) == {"rsplan.planar.kinds"}, found
+    tree = ast.parse(MODULES["rsplan.planar.kinds"].read_text(encoding="utf-8"))
     kind_of = next(f for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name == "kind_of")
-    assert all(kind_of.lineno <= line <= kind_of.end_lineno for line in found["rsplan.chains"])
+    assert all(kind_of.lineno <= line <= kind_of.end_lineno for line in found["rsplan.planar.kinds"])
 
 
-SPATIAL_PIPELINE = ("rsplan.spatial_planner", "rsplan.spatial_path", "rsplan.spatial_spaces", "sim.spatial_run",
-                    "sim.spatial_exec", "sim.spatial_sweep")
+SPATIAL_PIPELINE = ("rsplan.planners.spatial", "rsplan.spatial.path", "rsplan.spatial.spaces", "sim.spatial_runner",
+                    "sim.physics.spatial", "sim.campaign.spatial")
 
 
 def test_the_spatial_pipeline_asks_its_chain_kind_not_the_joint_count():

@@ -1,4 +1,4 @@
-"""rsplan sweep: the [sweep] table (rsplan.sweep_spec) and the batched campaign (sim.sweep)."""
+"""rsplan sweep: the [sweep] table (rsplan.tasks.sweep) and the batched campaign (sim.campaign.sweep)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,9 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rsplan.errors import TaskError
-from rsplan.sweep_spec import check_against_model, draws, parse_sweep
-from rsplan.task import parse_task
+from rsplan.core.errors import TaskError
+from rsplan.tasks.sweep import check_against_model, draws, parse_sweep
+from rsplan.tasks.planar import parse_task
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = (ROOT / "tasks" / "paper_3dof.toml").read_text()
@@ -73,7 +73,7 @@ def test_perturbations_the_model_refuses(perturb, words):
     assert words in str(e.value) and str(e.value).startswith("m.toml: sweep.perturb.")
 
 
-# --- the campaign (sim.sweep): short paper task, 8 samples -------------------------------------------
+# --- the campaign (sim.campaign.sweep): short paper task, 8 samples -------------------------------------------
 
 SWEEP = ('\n[sweep]\nsamples = 8\nseed = 11\nrequire_pass_rate = {rate}\n[sweep.perturb]\n'
          'mass_rel = [{{body = "link2", uniform = [-0.05, 0.05]}}, {{body = "link3", uniform = [-0.05, 0.05]}}]\n'
@@ -92,8 +92,8 @@ def _short(tmp_path, rate=0.5, name="short.toml", sweep=SWEEP):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    from rsplan.task import load_task
-    from sim.sweep import run_sweep
+    from rsplan.tasks.planar import load_task
+    from sim.campaign.sweep import run_sweep
 
     tmp = tmp_path_factory.mktemp("sweep")
     task = load_task(_short(tmp))
@@ -136,8 +136,8 @@ def test_summary_and_files(runs):
 
 
 def test_worst_sample_replays_alone_with_the_same_figures(runs, tmp_path):
-    from rsplan.task import load_task
-    from sim.sweep import run_sweep
+    from rsplan.tasks.planar import load_task
+    from sim.campaign.sweep import run_sweep
 
     tmp, task, reports = runs
     worst = reports[1]["worst"]["sample"]
@@ -155,7 +155,7 @@ def test_rsplan_run_of_the_worst_file_gives_the_sweep_figures_bit_for_bit(runs, 
     import json
     import tomllib
 
-    from sim.cli import main
+    from sim.cli.main import main
 
     tmp, task, reports = runs
     worst = reports[1]["worst"]["sample"]
@@ -190,13 +190,13 @@ def test_bad_sim_replay_keys_are_one_line_naming_the_key(sim, key):
 
 
 def test_an_unperturbed_sample_is_rsplan_run(runs):
-    """The sweep's own stepping and measuring against sim.execute.simulate: bit for bit."""
+    """The sweep's own stepping and measuring against sim.physics.execute.simulate: bit for bit."""
     import dataclasses
 
-    from rsplan.planner import plan
-    from sim.execute import simulate
-    from sim.measure import measure
-    from sim.sweep_batch import Campaign
+    from rsplan.planners.planar import plan
+    from sim.physics.execute import simulate
+    from sim.physics.measure import measure
+    from sim.campaign.batch import Campaign
 
     _, task, _ = runs
     p = plan(task)
@@ -207,8 +207,8 @@ def test_an_unperturbed_sample_is_rsplan_run(runs):
 def test_payload_merge_keeps_the_system_mass_and_centre(runs):
     import mujoco
 
-    from rsplan.planner import plan
-    from sim.sweep_batch import Campaign, perturbed_model
+    from rsplan.planners.planar import plan
+    from sim.campaign.batch import Campaign, perturbed_model
 
     _, task, _ = runs
     c = Campaign(plan(task), task.sweep, 1)
@@ -231,7 +231,7 @@ def dataclasses_replace_payload(spec):
 
 @pytest.mark.parametrize("rate, code", [(0.0, 0), (1.0, 1)])
 def test_exit_code_from_require_pass_rate(tmp_path, rate, code, capsys):
-    from sim.cli import main
+    from sim.cli.main import main
 
     sweep = SWEEP.replace("samples = 8", "samples = 2").replace("ee_position_tol_m = 0.05", "ee_position_tol_m = 1e-9")
     assert main(["sweep", str(_short(tmp_path, rate, sweep=sweep)), "--out", str(tmp_path / "o")]) == code
@@ -245,7 +245,7 @@ def test_exit_code_from_require_pass_rate(tmp_path, rate, code, capsys):
     ("\n[sweep.perturb]\nmass_kg = {body = 'link1', normal_sd = 1}\n", [], "refused, not clipped"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args, words):
-    from sim.cli import main
+    from sim.cli.main import main
 
     out = tmp_path / "o"
     assert main(["sweep", str(_short(tmp_path, sweep=sweep)), "--out", str(out), *args]) == 2
@@ -254,10 +254,10 @@ def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args
     assert not out.exists() or not list(out.iterdir())
 
 
-# --- the histogram (sim.sweep_plot) and the Rerun overlay (sim.sweep_rrd) ---------------------------
+# --- the histogram (sim.campaign.plot) and the Rerun overlay (sim.campaign.rrd) ---------------------------
 
 def test_histogram_png_is_written_with_the_set_and_is_deterministic(runs, tmp_path):
-    from sim.sweep_plot import histogram_png
+    from sim.campaign.plot import histogram_png
 
     tmp, _, reports = runs
     one, two = ((tmp / f"w{w}" / "paper-3dof.sweep.png").read_bytes() for w in (1, 2))
@@ -300,13 +300,13 @@ def test_rerun_overlay_has_every_sample_the_worst_the_plan_and_the_limits(runs):
     assert json.loads((tmp / "w2" / "paper-3dof.sweep.json").read_text())["files"][".sweep.rrd"].endswith(".sweep.rrd")
 
 
-# --- --resume (sim.sweep_resume) ---------------------------------------------------------------------
+# --- --resume (sim.campaign.resume) ---------------------------------------------------------------------
 
 def test_resume_after_an_interruption_gives_the_same_files_bit_for_bit(runs, tmp_path, capsys):
     import json
 
-    from sim.cli import main
-    from sim.sweep import RUN_KEYS, run_sweep
+    from sim.cli.main import main
+    from sim.campaign.sweep import RUN_KEYS, run_sweep
 
     tmp, task, reports = runs
     out = tmp_path / "r"
@@ -341,7 +341,7 @@ def test_resume_after_an_interruption_gives_the_same_files_bit_for_bit(runs, tmp
 
 
 def test_resume_without_an_unfinished_sweep_is_one_line_exit_2(tmp_path, capsys):
-    from sim.cli import main
+    from sim.cli.main import main
 
     out = tmp_path / "o"
     assert main(["sweep", str(_short(tmp_path)), "--out", str(out), "--resume"]) == 2

@@ -1,4 +1,4 @@
-"""rsplan sweep --backend ray (sim.sweep_ray): the same figures, bit for bit, as the local backend,
+"""rsplan sweep --backend ray (sim.campaign.on_ray): the same figures, bit for bit, as the local backend,
 on a local Ray cluster and on an existing one reached by --address; bad addresses are one line."""
 from __future__ import annotations
 
@@ -37,8 +37,8 @@ def _ray():
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
     """The task and its sweep on the local backend, one thread: the reference."""
-    from rsplan.task import load_task
-    from sim.sweep import run_sweep
+    from rsplan.tasks.planar import load_task
+    from sim.campaign.sweep import run_sweep
 
     tmp = tmp_path_factory.mktemp("ray")
     path = _short(tmp)
@@ -55,7 +55,7 @@ def _same_files(a: Path, b: Path):
 
 
 def _of_samples(report: dict) -> dict:
-    from sim.sweep import RUN_KEYS
+    from sim.campaign.sweep import RUN_KEYS
 
     return {k: v for k, v in report.items() if k not in RUN_KEYS}
 
@@ -63,8 +63,8 @@ def _of_samples(report: dict) -> dict:
 def test_local_ray_cluster_gives_the_local_figures_bit_for_bit(local, monkeypatch):
     _ray()
     monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")  # a local cluster all the same, not this one
-    from rsplan.task import load_task
-    from sim.sweep import run_sweep
+    from rsplan.tasks.planar import load_task
+    from sim.campaign.sweep import run_sweep
 
     path, ref_dir, ref = local
     out = ref_dir.parent / "ray"
@@ -109,7 +109,7 @@ def test_existing_cluster_by_address_gives_the_local_figures_bit_for_bit(local):
 
 
 def _spatial_on_the_cluster(tmp: Path, port: int, env: dict):
-    """A spatial sweep (sim.spatial_sweep) on the cluster: the local sweep's files, byte for byte."""
+    """A spatial sweep (sim.campaign.spatial) on the cluster: the local sweep's files, byte for byte."""
     from test_spatial_sweep import TASK
 
     task = tmp / "spatial.toml"
@@ -164,7 +164,7 @@ def _verify_on_the_cluster(tmp: Path, port: int, env: dict):
 ])
 def test_bad_ray_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, args, words):
     _ray()
-    from sim.cli import main
+    from sim.cli.main import main
 
     out = tmp_path / "o"
     args = [a.format(port=_free_port()) for a in args]
@@ -175,7 +175,7 @@ def test_bad_ray_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, args, w
 
 
 def test_without_ray_installed_the_ray_backend_is_one_line(tmp_path, capsys, monkeypatch):
-    from sim.cli import main
+    from sim.cli.main import main
 
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
     assert main(["sweep", str(_short(tmp_path)), "--backend", "ray", "--out", str(tmp_path / "o")]) == 2
@@ -189,7 +189,7 @@ def test_without_ray_installed_the_ray_backend_is_one_line(tmp_path, capsys, mon
 ])
 def test_bad_verify_ray_input_is_one_line_exit_2(tmp_path, capsys, args, words):
     _ray()
-    from sim.cli import main
+    from sim.cli.main import main
 
     args = [a.format(port=_free_port()) for a in args]
     assert main(["verify", str(ROOT / "tasks"), "--out", str(tmp_path / "o"), *args]) == 2

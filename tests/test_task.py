@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from rs_helpers import PAPER_MJCF, PAPER_TASK, write
-from rsplan.errors import TaskError
-from rsplan.examples import EMBEDDED, PAPER_MODEL, paper_task
-from rsplan.grid import GridSpec
-from rsplan.task import load_task, parse_task
+from rsplan.core.errors import TaskError
+from rsplan.tasks.examples import EMBEDDED, PAPER_MODEL, paper_task
+from rsplan.core.grid import GridSpec
+from rsplan.tasks.planar import load_task, parse_task
 
 DEG = math.pi / 180
 

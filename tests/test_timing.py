@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rsplan.timing import a5_nonnegative_range, quintic
+from rsplan.timing.quintic import a5_nonnegative_range, quintic
 
 TE, DT = 20.0, 0.05
 S = 400

@@ -1,4 +1,4 @@
-"""The timing law "limits" (rsplan.toppra_timing, issue 12 §2): the joint path timed as fast as
+"""The timing law "limits" (rsplan.planar.toppra, issue 12 §2): the joint path timed as fast as
 the joint speed, acceleration and torque limits allow, on the light-base URDF.
 
 - Driftless: the base attitude along the path does not depend on the law. Predicted Psi0 at the
@@ -54,8 +54,8 @@ interval_s = 0.02
 
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
-    from rsplan.planner import plan
-    from rsplan.task import parse_task
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import parse_task
 
     d = tmp_path_factory.mktemp("law")
     return {law: plan(parse_task(task_text(law), "<t>", d), with_cross_check=False) for law in ("quintic", "limits")}
@@ -63,7 +63,7 @@ def plans(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def runs(plans):
-    from sim.execute import simulate
+    from sim.physics.execute import simulate
 
     return {law: simulate(p) for law, p in plans.items()}
 
@@ -119,8 +119,8 @@ def test_same_base_attitude_measured(plans, runs):
 
 
 def test_limits_hold_and_bind(plans, runs):
-    from sim.measure import measure
-    from sim.verdict import judge
+    from sim.physics.measure import measure
+    from sim.physics.verdict import judge
 
     p = plans["limits"]
     tl = p.timing_limits
@@ -146,8 +146,8 @@ def test_limits_hold_and_bind(plans, runs):
 
 def test_quintic_too_fast_for_a_limit_fails_the_run(plans, runs):
     """The quintic's 6 s segments against a 5 deg/s speed limit: the run fails, and says which joint."""
-    from sim.measure import measure
-    from sim.verdict import judge
+    from sim.physics.measure import measure
+    from sim.physics.verdict import judge
 
     p = plans["quintic"]
     slow = dataclasses.replace(p.timing_limits, speed=np.full(4, math.radians(5.0)))
@@ -157,8 +157,8 @@ def test_quintic_too_fast_for_a_limit_fails_the_run(plans, runs):
 
 
 def test_report_keys(tmp_path):
-    from sim.run import run_task
-    from rsplan.task import parse_task
+    from sim.runner import run_task
+    from rsplan.tasks.planar import parse_task
 
     task = parse_task(task_text("limits"), "<t>", tmp_path)
     report = run_task(task, tmp_path / "out", record=False)
@@ -175,8 +175,8 @@ def test_report_keys(tmp_path):
 
 
 def test_task_limits_override_the_model(tmp_path):
-    from rsplan.planner import plan
-    from rsplan.task import parse_task
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import parse_task
 
     t = parse_task(task_text("limits", "joint_speed_deg_s = [10.0, 10.0, 20.0, 20.0]\n"), "<t>", tmp_path)
     p = plan(t, with_cross_check=False)
@@ -191,18 +191,18 @@ def test_task_limits_override_the_model(tmp_path):
     ('joint_accel_deg_s2 = [10.0, 10.0]\n', "timing.joint_accel_deg_s2: expected one value or 4 (one per joint), got 2"),
 ])
 def test_bad_limits(tmp_path, extra, message):
-    from rsplan.errors import TaskError
-    from rsplan.planner import plan
-    from rsplan.task import parse_task
+    from rsplan.core.errors import TaskError
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import parse_task
 
     with pytest.raises(TaskError, match=message.replace("(", r"\(").replace(")", r"\)")):
         plan(parse_task(task_text("limits", extra), "<t>", tmp_path), with_cross_check=False)
 
 
 def test_unknown_law_and_missing_limits(tmp_path):
-    from rsplan.errors import TaskError
-    from rsplan.planner import plan
-    from rsplan.task import load_task, parse_task
+    from rsplan.core.errors import TaskError
+    from rsplan.planners.planar import plan
+    from rsplan.tasks.planar import load_task, parse_task
 
     with pytest.raises(TaskError, match="timing.law: expected one of quintic, limits, got 'fast'"):
         parse_task(task_text("fast"), "<t>", tmp_path)
@@ -216,11 +216,11 @@ def test_unknown_law_and_missing_limits(tmp_path):
 def test_a_short_segment_is_timed(tmp_path):
     """A 0.1 mm and a pure 0.05 deg turn: TOPP-RA's path parameter is scaled by the joint travel
     (over sigma in [0, 1] alone its solver found no parametrization)."""
-    from rsplan.planner import load_task_model
-    from rsplan.chains import make_kinematics
-    from rsplan.kinematics import forward
-    from rsplan.task import parse_task
-    from rsplan.toppra_timing import joint_limits, limits_trajectory
+    from rsplan.planners.planar import load_task_model
+    from rsplan.planar.kinds import make_kinematics
+    from rsplan.planar.kinematics import forward
+    from rsplan.tasks.planar import parse_task
+    from rsplan.planar.toppra import joint_limits, limits_trajectory
 
     task = parse_task(task_text("limits"), "<t>", tmp_path)
     chain, robot = load_task_model(task)
@@ -242,8 +242,8 @@ def test_torque_limits_from_actuators(tmp_path):
     is not a torque; the smaller where both are limited; velocity="0" in a URDF is no limit."""
     import mujoco
 
-    from rsplan.robot import urdf_speed_limits
-    from rsplan.toppra_timing import _model_torques
+    from rsplan.model.robot import urdf_speed_limits
+    from rsplan.planar.toppra import _model_torques
 
     xml = """<mujoco><worldbody><body name="base"><freejoint/><inertial pos="0 0 0" mass="10" diaginertia="1 1 1"/>
       <body name="l1"><joint name="j1" type="hinge" axis="0 0 1"/><inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/>

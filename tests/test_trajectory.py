@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from rs_helpers import PAPER_MJCF, MjOracle, compile_xml, paper_kin
-from rsplan.errors import PlanningError
-from rsplan.kinematics import forward, jacobians
-from rsplan.timing import quintic
-from rsplan.trajectory import (ATOL, RTOL, SINGULAR_SIGMA, Segment, SingularityError, final_pose_error,
-                               integrate)
+from rsplan.core.errors import PlanningError
+from rsplan.planar.kinematics import forward, jacobians
+from rsplan.timing.quintic import quintic
+from rsplan.planar.trajectory import (ATOL, RTOL, SINGULAR_SIGMA, Segment, SingularityError, final_pose_error,
+    integrate)
 
 DEG = math.pi / 180
 THETA0 = np.radians([30.0, 90.0, -30.0])

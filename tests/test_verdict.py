@@ -1,4 +1,4 @@
-"""sim.verdict: the paper run passes; every limit can fail, and says by how much.
+"""sim.physics.verdict: the paper run passes; every limit can fail, and says by how much.
 
 The figures judged come from real runs (the paper run, a run with an external base torque); the
 limits are changed around them.
@@ -12,10 +12,10 @@ import re
 import numpy as np
 import pytest
 
-from rsplan.task import SimSpec
-from sim.execute import simulate
-from sim.measure import measure
-from sim.verdict import FAIL, PASS, UNREALIZABLE, Tolerances, judge, precheck
+from rsplan.tasks.planar import SimSpec
+from sim.physics.execute import simulate
+from sim.physics.measure import measure
+from sim.physics.verdict import FAIL, PASS, UNREALIZABLE, Tolerances, judge, precheck
 from sim_helpers import paper_plan, paper_run
 
 DEG = math.pi / 180.0

@@ -1,5 +1,5 @@
 """Issue 6 §3: ``rsplan verify [DIR]`` runs a task suite in MuJoCo and checks each task's
-expected outcome (sim.verify).
+expected outcome (sim.campaign.verify).
 
 The whole suite under tasks/ is run once per module (about 20 s); its verdicts are checked
 against the task files read here with tomllib, and each pass is re-judged from the measured
@@ -15,8 +15,8 @@ import tomllib
 
 import pytest
 
-from sim.cli import main
-from sim.verify import check_one
+from sim.cli.main import main
+from sim.campaign.verify import check_one
 
 from rs_helpers import ROOT
 

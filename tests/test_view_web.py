@@ -37,15 +37,15 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _record_fixture import report_for, simulate_plan  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-PATH_YELLOW = (250, 210, 30)  # sim.rerun_log's colour of the planned path
+PATH_YELLOW = (250, 210, 30)  # sim.recording.rrd's colour of the planned path
 
 
 @pytest.fixture(scope="module")
 def rrd(tmp_path_factory):
-    from rsplan.examples import paper_task
-    from rsplan.planner import plan
+    from rsplan.tasks.examples import paper_task
+    from rsplan.planners.planar import plan
 
-    from sim.record import record_run
+    from sim.recording.record import record_run
 
     p = plan(paper_task())
     result = simulate_plan(p)

@@ -1,0 +1,53 @@
+"""The work a run may ask for, estimated before anything is allocated.
+
+Every input inside its documented bounds must get an answer in bounded time and memory. The
+work of a run grows with a few products of its inputs; each has a budget, checked as soon as
+the inputs that decide it are known (most when the task file is read, the rest when the path
+is known), and a task past one is refused with one line naming the key and the budget:
+
+====================  =========================================  ===========  ==============
+work                  estimate                                   budget       the paper task
+====================  =========================================  ===========  ==============
+CRS tests             grid cells x base attitudes (Eq. 16-22)    2e9          2.1e8
+trajectory samples    segments x (segment_duration / interval)   200 000      801
+physics steps         path duration / [sim] timestep_s           2 000 000    40 000
+via poses             [path] via (consecutive repeats merged)    64           1
+joints                hinges of the chain (rsplan.planar.chain)         8            3
+====================  =========================================  ===========  ==============
+
+On this 2-core machine the budgets keep a run under about a minute and 2 GB (measured in the
+README's Reliability section); the attitude-aware search has its own state budget
+(rsplan.planar.attitude_search.MAX_EXPANSIONS).
+"""
+from __future__ import annotations
+
+import math
+
+MAX_CRS_TESTS = 2_000_000_000
+MAX_SAMPLES = 200_000
+MAX_PHYSICS_STEPS = 2_000_000
+MAX_VIA = 64
+MAX_JOINTS = 8
+
+
+def attitude_samples(base_step_rad: float) -> int:
+    """How many base attitudes MRS, GRS and PGRS are sampled at (at most: the whole circle, its
+    two ends, and the practical range's two ends)."""
+    return int(math.ceil(2 * math.pi / base_step_rad)) + 3
+
+
+def crs_tests(cells: int, base_step_rad: float) -> float:
+    return float(cells) * attitude_samples(base_step_rad)
+
+
+def samples_per_segment(duration_s: float, interval_s: float) -> float:
+    return duration_s / interval_s + 1
+
+
+def physics_steps(duration_s: float, timestep_s: float) -> float:
+    return duration_s / timestep_s
+
+
+def over(what: str, value: float, budget: float) -> str:
+    """The refusal's words: the estimate and the budget."""
+    return f"{what} {value:.3g} is over the budget of {budget:.3g}"

@@ -1,0 +1,80 @@
+"""What could push a free-floating system from outside: the model check of planner and sim.
+
+A free-floating manipulator conserves its momentum (Eq. 50-51), which the whole method rests on
+and which the sim checks physically. A model in which something outside the system can act on
+it is not one: gravity, fluid forces (density, viscosity, wind), equality constraints,
+damping, stiffness, friction loss, armature or a range on the base joints, tendons attached to
+the world or running over a base joint, and collidable world geoms with contacts enabled.
+:func:`check_free_floating` refuses each with one line; ``rsplan plan`` and ``rsplan run`` both
+call it, so a model is not planned for that cannot be executed.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from rsplan.core.errors import ModelError
+
+
+def check_free_floating(model, path, base_name: str = "base") -> None:
+    """Raise ModelError (one line naming ``path``) when something outside the system can act on
+    the compiled ``model`` (see the module docstring); ``base_name`` is the base body."""
+    import mujoco
+
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_name)
+    base_joints = range(model.body_jntadr[base], model.body_jntadr[base] + model.body_jntnum[base])
+    base_dofs = [d for d in range(model.nv) if int(model.dof_jntid[d]) in base_joints]
+
+    g = np.asarray(model.opt.gravity, dtype=float)
+    if np.any(g != 0.0):
+        raise ModelError(f"{path}: gravity is {g.tolist()} m/s^2; a free-floating manipulator needs zero "
+                       "gravity (<option gravity=\"0 0 0\"/>)")
+    if model.opt.density != 0.0 or model.opt.viscosity != 0.0 or np.any(np.asarray(model.opt.wind) != 0.0):
+        raise ModelError(f"{path}: fluid forces are on (density {model.opt.density}, viscosity "
+                       f"{model.opt.viscosity}, wind {np.asarray(model.opt.wind).tolist()}); they would act on "
+                       "the base from outside")
+    if model.neq > 0:
+        raise ModelError(f"{path}: the model has {model.neq} equality constraint(s); none may act on a "
+                       "free-floating system")
+    for what, arr in (("damping", model.dof_damping), ("armature", model.dof_armature),
+                      ("friction loss", model.dof_frictionloss)):
+        bad = [d for d in base_dofs if arr[d] != 0.0]
+        if bad:
+            raise ModelError(f"{path}: the base joint has {what} {float(arr[bad[0]])}; it would act on the "
+                           "base from outside")
+    for j in base_joints:
+        if model.jnt_stiffness[j] != 0.0:
+            raise ModelError(f"{path}: the base joint has stiffness {float(model.jnt_stiffness[j])}; "
+                           "it would pull the base from outside")
+        if model.jnt_limited[j]:
+            raise ModelError(f"{path}: the base joint '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}'"
+                           " has a range; a limit would push the base from outside")
+    _check_tendons(model, path, base_dofs)
+    contacts_on = not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    if contacts_on:
+        for gid in range(model.ngeom):
+            if model.geom_bodyid[gid] == 0 and (model.geom_contype[gid] or model.geom_conaffinity[gid]):
+                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, gid) or f"#{gid}"
+                raise ModelError(f"{path}: world geom '{name}' can collide with the robot while contacts are "
+                               "enabled; contacts with the world are external forces")
+
+
+def _check_tendons(model, path, base_dofs: list[int]):
+    """Refuse tendons that reach outside the system: a spatial tendon through a site or a
+    wrapping geom on the world body, or a fixed tendon over a base joint. Either can pull the
+    base from outside (a spring, damping, a limit or an actuator on it); tendons between the
+    robot's own bodies are internal and allowed."""
+    import mujoco
+
+    W = mujoco.mjtWrap
+    base_joints = {int(model.dof_jntid[d]) for d in base_dofs}
+    for t in range(model.ntendon):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_TENDON, t) or f"#{t}"
+        for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+            kind, obj = int(model.wrap_type[w]), int(model.wrap_objid[w])
+            if kind == W.mjWRAP_SITE and model.site_bodyid[obj] == 0 or (
+                    kind in (W.mjWRAP_SPHERE, W.mjWRAP_CYLINDER) and model.geom_bodyid[obj] == 0):
+                raise ModelError(f"{path}: tendon '{name}' is attached to the world; it would pull the base "
+                               "from outside")
+            if kind == W.mjWRAP_JOINT and obj in base_joints:
+                raise ModelError(f"{path}: tendon '{name}' runs over the base joint; it would act on the base "
+                               "from outside")

@@ -1,0 +1,325 @@
+"""Representation spaces on the grid: CRS(Psi0), FRS, MRS, GRS and PGRS (Eq. 16-22, 29-34).
+
+Default membership is exact at each cell centre (closed form, see :mod:`rsplan.planar.attitude`).
+Two other rasterizations are kept as named cross-checks:
+
+- :func:`crs_any_pose`: the paper's rule, "a cell belongs when it contains any reachable pose";
+  exact in x, y for each Psi_e, with Psi_e sub-sampled inside the cell.
+- :func:`crs_sampled`: the paper's Step 3, sampling joint space on a uniform grid and binning
+  the poses into cells with Eq. 26.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rsplan.planar.attitude import Annulus, annulus_radii, wrist
+from rsplan.core.grid import GridSpec
+from rsplan.planar.kinematics import Kinematics, forward
+
+
+@dataclass(frozen=True)
+class CellWrists:
+    """The wrist point of every in-band cell centre, flattened, with the thresholds of in_crs.
+
+    A cell is in CRS(Psi0) iff lo_thr <= Wx cos(Psi0 + gamma0) + Wy sin(Psi0 + gamma0) <= hi_thr,
+    which is r_in^2 <= |W - B(Psi0)|^2 <= r_out^2 rearranged (one dot product a cell an attitude).
+    """
+
+    flat: np.ndarray  # (m,) flat cell indices, candidates only
+    wx: np.ndarray
+    wy: np.ndarray
+    lo_thr: np.ndarray
+    hi_thr: np.ndarray
+
+
+def cell_wrists(grid: GridSpec, an: Annulus) -> CellWrists:
+    """Wrist points of the in-band cells that can be in some CRS (|W| within L0 of the annulus)."""
+    nx, ny, npsi = grid.shape
+    xs, ys, ps = (grid.axis_centres(i) for i in range(3))
+    # W = p - R(Psi_e - delta) l^_n: separable in (x, y) and Psi_e.
+    lx, ly = wrist(an, np.stack([np.zeros_like(ps), np.zeros_like(ps), ps], axis=-1))
+    WX = xs[:, None, None] + lx[None, None, :]
+    WY = ys[None, :, None] + ly[None, None, :]
+    WX, WY = np.broadcast_arrays(WX, WY)
+    rw2 = WX * WX + WY * WY
+    band = np.broadcast_to(grid.band()[None, None, :], (nx, ny, npsi))
+    lo_r = max(an.r_in - an.L0, 0.0)
+    cand = band & (rw2 <= (an.r_out + an.L0) ** 2) & (rw2 >= lo_r ** 2)
+    flat = np.flatnonzero(cand)
+    wx = WX.ravel()[flat]
+    wy = WY.ravel()[flat]
+    K = wx * wx + wy * wy + an.L0 ** 2
+    if an.L0 > 0:
+        lo_thr = (K - an.r_out ** 2) / (2.0 * an.L0)
+        hi_thr = (K - an.r_in ** 2) / (2.0 * an.L0)
+    else:  # no base offset: membership does not depend on Psi0
+        inside = (K >= an.r_in ** 2) & (K <= an.r_out ** 2)
+        lo_thr = np.where(inside, -np.inf, np.inf)
+        hi_thr = np.where(inside, np.inf, -np.inf)
+    return CellWrists(flat=flat, wx=wx, wy=wy, lo_thr=lo_thr, hi_thr=hi_thr)
+
+
+def _crs_candidates(cw: CellWrists, an: Annulus, psi0: float) -> np.ndarray:
+    g = psi0 + an.gamma0
+    dot = cw.wx * np.cos(g) + cw.wy * np.sin(g)
+    return (dot >= cw.lo_thr) & (dot <= cw.hi_thr)
+
+
+def _scatter(grid: GridSpec, cw: CellWrists, values: np.ndarray) -> np.ndarray:
+    out = np.zeros(grid.total, dtype=bool)
+    out[cw.flat] = values
+    return out.reshape(grid.shape)
+
+
+def crs(grid: GridSpec, an: Annulus, psi0: float, cw: CellWrists | None = None) -> np.ndarray:
+    """CRS(Psi0) (Eq. 30) as a boolean grid (nx, ny, npsi): exact at each cell centre."""
+    cw = cw or cell_wrists(grid, an)
+    return _scatter(grid, cw, _crs_candidates(cw, an, psi0))
+
+
+STACK_CHUNK = 16384  # candidate cells per block: four float64 arrays of it stay in L2 cache
+
+
+def crs_stack_candidates(cw: CellWrists, an: Annulus, psi0s, *, chunk: int = STACK_CHUNK) -> np.ndarray:
+    """(len(psi0s), m) CRS(Psi0) of every candidate cell for every attitude.
+
+    The test of :func:`crs`, bit for bit, computed block by block over the cells (each block
+    through every attitude while it is in cache): twice as fast as one attitude at a time over
+    all cells, which is memory-bound.
+    """
+    psi0s = np.asarray(psi0s, dtype=float)
+    g = psi0s + an.gamma0
+    cs, sn = np.cos(g), np.sin(g)
+    m = len(cw.wx)
+    out = np.empty((len(psi0s), m), dtype=bool)
+    for a in range(0, m, chunk):
+        wx, wy = cw.wx[a:a + chunk], cw.wy[a:a + chunk]
+        lo, hi = cw.lo_thr[a:a + chunk], cw.hi_thr[a:a + chunk]
+        dot = np.empty_like(wx)
+        below = np.empty(len(wx), dtype=bool)
+        for k in range(len(psi0s)):
+            np.multiply(wx, cs[k], out=dot)
+            dot += wy * sn[k]
+            row = out[k, a:a + chunk]
+            np.greater_equal(dot, lo, out=row)
+            np.less_equal(dot, hi, out=below)
+            row &= below
+    return out
+
+
+def crs_stack(grid: GridSpec, an: Annulus, psi0s, cw: CellWrists | None = None) -> np.ndarray:
+    """(len(psi0s), nx, ny, npsi) boolean CRS for each base attitude."""
+    cw = cw or cell_wrists(grid, an)
+    cand = crs_stack_candidates(cw, an, psi0s)
+    out = np.zeros((len(cand), grid.total), dtype=bool)
+    out[:, cw.flat] = cand
+    return out.reshape((len(cand),) + grid.shape)
+
+
+@dataclass(frozen=True)
+class Spaces:
+    """MRS, GRS and PGRS on the grid (Eq. 16, 18, 21), as unions/intersections of CRS.
+
+    Attributes:
+      mrs, grs, pgrs: boolean grids (nx, ny, npsi).
+      full_attitudes: the Psi0 samples of [-pi, pi] used for MRS and GRS, rad.
+      practical_attitudes: the Psi0 samples of the practical range used for PGRS, rad.
+    """
+
+    mrs: np.ndarray
+    grs: np.ndarray
+    pgrs: np.ndarray
+    full_attitudes: np.ndarray
+    practical_attitudes: np.ndarray
+
+
+def spread_order(k: int) -> np.ndarray:
+    """0..k-1 reordered so that each next index is far from those already taken (ends first,
+    then midpoints, ...): intersections and unions over attitudes settle after a few of them."""
+    if k <= 2:
+        return np.arange(k)
+    order, seen = [0, k - 1], {0, k - 1}
+    step = k - 1
+    while len(order) < k:
+        step = max(step // 2, 1)
+        for i in range(step, k, step):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+    return np.array(order)
+
+
+def union_intersection(cw: CellWrists, an: Annulus, psi0s, *, union: bool = True,
+                       intersection: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(union, intersection) of CRS over psi0s, on the candidate cells of ``cw``.
+
+    Each cell is tested with exactly the expression of :func:`crs`, but only while its answer
+    can still change: the intersection drops a cell at its first miss and the union stops
+    testing a cell at its first hit. Attitudes are visited in :func:`spread_order`, so both
+    sets settle after a few attitudes; the result equals the plain loop bit for bit.
+    """
+    m = len(cw.flat)
+    psi0s = np.asarray(psi0s, dtype=float)
+    want_union, want_inter = union, intersection
+    union = np.zeros(m, dtype=bool)
+    inter = np.zeros(m, dtype=bool)
+    all_idx = np.arange(m)
+    empty = all_idx[:0]
+    i_idx = all_idx if want_inter else empty
+    u_idx = all_idx if want_union else empty
+    i_wx, i_wy, i_lo, i_hi = (a[i_idx] if not want_inter else a for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
+    u_wx, u_wy, u_lo, u_hi = (a[u_idx] if not want_union else a for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
+    for k in spread_order(len(psi0s)):
+        g = float(psi0s[k]) + an.gamma0
+        c, s_ = np.cos(g), np.sin(g)
+        if len(i_idx):
+            dot = i_wx * c + i_wy * s_
+            keep = (dot >= i_lo) & (dot <= i_hi)
+            if not keep.all():
+                i_idx, i_wx, i_wy, i_lo, i_hi = (a[keep] for a in (i_idx, i_wx, i_wy, i_lo, i_hi))
+        if len(u_idx):
+            dot = u_wx * c + u_wy * s_
+            hit = (dot >= u_lo) & (dot <= u_hi)
+            if hit.any():
+                union[u_idx[hit]] = True
+                miss = ~hit
+                u_idx, u_wx, u_wy, u_lo, u_hi = (a[miss] for a in (u_idx, u_wx, u_wy, u_lo, u_hi))
+    if len(psi0s) and want_inter:
+        inter[i_idx] = True
+    return union, inter
+
+
+def spaces(grid: GridSpec, an: Annulus, practical: tuple[float, float] | None) -> Spaces:
+    """MRS and GRS over Psi0 in [-180 deg, 180 deg], PGRS over the practical range (Eq. 16-22)."""
+    cw = cell_wrists(grid, an)
+    full = grid.base_attitudes(-np.pi, np.pi)
+    if practical is None:
+        prac = np.zeros(0)
+        pgrs = np.zeros(grid.shape, dtype=bool)
+    else:
+        prac = grid.base_attitudes(*practical)
+        _, pg_c = union_intersection(cw, an, prac, union=False)
+        pgrs = _scatter(grid, cw, pg_c)
+        # The practical range's ends need not be multiples of base_step; sample MRS and GRS
+        # at them too, so that Eq. 24 (GRS <= PGRS <= CRS(Psi0) <= MRS) holds on the grid.
+        full = np.union1d(full, prac)
+    mrs_c, grs_c = union_intersection(cw, an, full)
+    return Spaces(mrs=_scatter(grid, cw, mrs_c), grs=_scatter(grid, cw, grs_c), pgrs=pgrs,
+                  full_attitudes=full, practical_attitudes=prac)
+
+
+def frs(grid: GridSpec, kin: Kinematics, base_position, base_attitude: float) -> np.ndarray:
+    """FRS (Eq. 29): the real (unscaled) manipulator on a base fixed at ``base_position``
+    (the base centroid, m) and ``base_attitude`` (rad); exact at each cell centre."""
+    chain = kin.chain
+    L = chain.link_vectors
+    r_in, r_out = annulus_radii(np.hypot(L[1:-1, 0], L[1:-1, 1]))
+    c = grid.centres()
+    phi_n = c[..., 2] - chain.ee_offset
+    cn, sn = np.cos(phi_n), np.sin(phi_n)
+    ln = L[-1]
+    c0, s0 = np.cos(base_attitude), np.sin(base_attitude)
+    bx = base_position[0] + c0 * L[0, 0] - s0 * L[0, 1]
+    by = base_position[1] + s0 * L[0, 0] + c0 * L[0, 1]
+    dx = c[..., 0] - (cn * ln[0] - sn * ln[1]) - bx
+    dy = c[..., 1] - (sn * ln[0] + cn * ln[1]) - by
+    d2 = dx * dx + dy * dy
+    band = grid.band()[None, None, :]
+    return band & (d2 >= r_in ** 2) & (d2 <= r_out ** 2)
+
+
+def crs_any_pose(grid: GridSpec, an: Annulus, psi0: float, *, psi_subsamples: int = 9) -> np.ndarray:
+    """The paper's rasterization: a cell belongs to CRS(Psi0) when it contains a reachable pose.
+
+    For each Psi_e the reachable (x, y) set is the annulus r_in <= |p - C| <= r_out around
+    C = B(Psi0) + R(Psi_e - delta) l^_n; a cell's rectangle meets it iff the nearest point of the
+    rectangle is within r_out of C and the farthest is at least r_in away. That test is exact; Psi_e
+    is sampled at ``psi_subsamples`` evenly spaced values across the cell (ends included), so the
+    result can only miss cells whose reachable poses all fall between those samples.
+    Cells whose centre is outside the [-pi, pi] band belong to no RS, as for :func:`crs`.
+    """
+    nx, ny, npsi = grid.shape
+    g = grid.cell_size
+    xs, ys, ps = (grid.axis_centres(i) for i in range(3))
+    out = np.zeros(grid.shape, dtype=bool)
+    bx = an.L0 * np.cos(psi0 + an.gamma0)
+    by = an.L0 * np.sin(psi0 + an.gamma0)
+    x0 = (xs - g[0] / 2)[:, None]
+    x1 = (xs + g[0] / 2)[:, None]
+    y0 = (ys - g[1] / 2)[None, :]
+    y1 = (ys + g[1] / 2)[None, :]
+    offs = np.linspace(-g[2] / 2, g[2] / 2, psi_subsamples)
+    band = grid.band()
+    for k in range(npsi):
+        if not band[k]:
+            continue
+        hit = np.zeros((nx, ny), dtype=bool)
+        for o in offs:
+            phi_n = ps[k] + o - an.ee_offset
+            lx = np.cos(phi_n) * an.last[0] - np.sin(phi_n) * an.last[1]
+            ly = np.sin(phi_n) * an.last[0] + np.cos(phi_n) * an.last[1]
+            cx, cy = bx + lx, by + ly
+            ndx = np.maximum(np.maximum(x0 - cx, 0.0), cx - x1)
+            ndy = np.maximum(np.maximum(y0 - cy, 0.0), cy - y1)
+            fdx = np.maximum(np.abs(x0 - cx), np.abs(x1 - cx))
+            fdy = np.maximum(np.abs(y0 - cy), np.abs(y1 - cy))
+            near2 = ndx * ndx + ndy * ndy
+            far2 = fdx * fdx + fdy * fdy
+            hit |= (near2 <= an.r_out ** 2) & (far2 >= an.r_in ** 2)
+        out[:, :, k] = hit
+    return out
+
+
+def bin_poses(grid: GridSpec, poses) -> np.ndarray:
+    """Boolean grid of the cells holding any of ``poses`` (M, 3) (Eq. 26); poses outside the
+    cuboid or outside the [-pi, pi] band of cell centres are dropped."""
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    half = np.asarray(grid.size, dtype=float) / 2.0
+    inside = np.all((poses >= -half) & (poses <= half), axis=1)
+    idx = np.floor((poses[inside] + half) / grid.cell_size).astype(np.int64)
+    idx = np.minimum(idx, np.asarray(grid.shape) - 1)
+    out = np.zeros(grid.shape, dtype=bool)
+    out[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    out &= grid.band()[None, None, :]
+    return out
+
+
+def crs_sampled(grid: GridSpec, kin: Kinematics, psi0: float, samples_per_joint: int,
+                *, chunk: int = 1 << 20) -> np.ndarray:
+    """The paper's Step 3: sample each joint uniformly on [-pi, pi), bin the poses (Eq. 26).
+
+    ``samples_per_joint ** n`` poses are evaluated, in chunks to bound memory.
+    """
+    n = kin.n
+    axis = -np.pi + (np.arange(samples_per_joint) + 0.5) * (2 * np.pi / samples_per_joint)
+    total = samples_per_joint ** n
+    out = np.zeros(grid.shape, dtype=bool)
+    for start in range(0, total, chunk):
+        ids = np.arange(start, min(total, start + chunk))
+        theta = np.empty((len(ids), n))
+        rem = ids
+        for j in range(n - 1, -1, -1):
+            theta[:, j] = axis[rem % samples_per_joint]
+            rem = rem // samples_per_joint
+        poses = forward(kin, theta, np.full(len(ids), psi0))
+        out |= bin_poses(grid, poses)
+    return out
+
+
+def prune_free(grid: GridSpec, free: np.ndarray, attitudes, keeps) -> tuple[np.ndarray, int]:
+    """The cells of ``free`` for which ``keeps(centres (k, 3), psi0) -> (k,) bool`` holds at every
+    attitude, and how many were removed. A cell dropped at one attitude is not tested at the
+    next (constraints on PGRS: Eq. 3's unreachable regions removed from Eq. 22's set)."""
+    flat = np.flatnonzero(free)
+    centres = grid.centre_of(np.stack(np.unravel_index(flat, grid.shape), axis=-1))
+    alive = np.ones(len(flat), dtype=bool)
+    for psi0 in np.atleast_1d(attitudes):
+        idx = np.flatnonzero(alive)
+        if len(idx) == 0:
+            break
+        alive[idx[~np.asarray(keeps(centres[idx], float(psi0)), dtype=bool)]] = False
+    out = np.zeros(grid.total, dtype=bool)
+    out[flat[alive]] = True
+    return out.reshape(grid.shape), int((~alive).sum())

@@ -1,0 +1,541 @@
+"""From a task to a realizability verdict (Eq. 23) and a timed path: a pipeline of named stages.
+
+1. model: the MJCF compiled and read as a chain, its kinematics and kind (rsplan.planar.kinds), the
+   membership constants of its Virtual Manipulator (Eq. 1, rsplan.planar.attitude.annulus);
+2. ranges: the exact start and goal poses, their base-attitude ranges (Eq. 31) and the
+   practical range (Eq. 20);
+3. spaces: MRS, GRS and PGRS on the grid (Eq. 16-22), and the cross-checks of the paper's
+   rasterizations (rsplan.planar.crosscheck, and membership with joint limits);
+4. constraints and limits: the planning domain (rsplan.planar.domain);
+5. search and segments: A* legs through the stops, cut into straight segments (rsplan.planar.route);
+6. timing and integration: the quintic per segment and theta(t), Psi0(t) (rsplan.planar.trajectory);
+7. the planner's decision: the paper planner (§III) takes that path or refuses; the
+   attitude-aware planner keeps it when its predicted Psi0 stays in range, else reroutes
+   (rsplan.planar.attitude_search).
+
+Each stage returns a frozen result; an unrealizable task is an :class:`rsplan.core.outcome.Outcome`,
+a normal value. Errors (a bad model, a bad task) raise.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rsplan.planar.advice import plan_warnings
+from rsplan.planar.attitude import Annulus, annulus, base_attitude_ranges, practical_range
+from rsplan.planar.attitude_search import SearchBudgetExceeded, attitude_route
+from rsplan.planar.kinds import make_kinematics
+from rsplan.planar.crosscheck import CrossCheck, cross_check
+from rsplan.planar.domain import Domain, LimitsReport, MarginReport, domain_stage
+from rsplan.planar.drift import Eq41Search, eq41_search
+from rsplan.core import budget
+from rsplan.core.errors import ModelError, TaskError
+from rsplan.model.checks import check_free_floating
+from rsplan.core.grid import GridSpec
+from rsplan.hold.stage import HoldSearch, hold_stage, retime
+from rsplan.hold.brackets import BracketMap
+from rsplan.planar.kinematics import Kinematics, forward
+from rsplan.planar.limits import ranges_of
+from rsplan.planar.chain import Chain, chain_from_mjmodel
+from rsplan.model.robot import Robot, load_robot
+from rsplan.core.outcome import (REASON_ATTITUDE, REASON_BUDGET, REASON_EMPTY_RANGE, REASON_GOAL_MRS,
+    REASON_GOAL_LIMITS, REASON_GOAL_PGRS, REASON_GOAL_SIGMA, REASON_JOINT_LIMIT, REASON_NO_PATH, REASON_OK,
+    REASON_SIGMA_PATH, REASON_SINGULAR, REASON_START_LIMITS, REASON_START_MRS, REASON_START_PGRS, REASON_START_SIGMA,
+    REASON_VIA_LIMITS, REASON_VIA_PGRS, REASON_VIA_SIGMA, Outcome, found, refused)
+from rsplan.planar.route import paper_route
+from rsplan.planar.spaces import Spaces, spaces
+from rsplan.tasks.planar import Task
+from rsplan.planar.toppra import JointLimits, joint_limits
+from rsplan.planar.timing_law import timed_trajectory
+from rsplan.planar.trajectory import JointLimitError, SingularityError, Trajectory
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planner's result.
+
+    Attributes:
+      task: the task planned.
+      kin: kinematics of the planning model (its kind in ``kin.kind``).
+      realizable: Eq. 23's verdict; reason: why (one of the REASON_* strings, plus detail).
+      start_pose, goal_pose: (3,) exact poses, rad for Psi_e.
+      start_ranges, goal_ranges: base-attitude ranges (Eq. 31), rad.
+      practical: (lo, hi) rad (Eq. 20), or None.
+      spaces: the rasterized MRS, GRS and PGRS, or None when not computed.
+      waypoints: (k, 3) corners of the path, or None.
+      trajectory: the integrated trajectory, or None.
+      timings_s: wall time of each stage this plan computed (those in stages_reused, taken from
+        a SharedStages, are not among them).
+      search_expanded: cells (and attitude-search states) expanded over all legs.
+      cross_check: CRS at the start attitude three ways (rsplan.planar.crosscheck), or None.
+      eq41: the a5 search of Eq. 41 on the paper planner's path, when it leaves the range.
+      constraints: what ``[constraints]`` did (rsplan.planar.domain.MarginReport).
+      joint_limits: what the joint ranges did (rsplan.planar.domain.LimitsReport); None when no joint
+        is limited.
+      robot: the compiled model and its names (rsplan.model.robot), as the sim and recordings read it.
+      timing_limits: the joints' speed, acceleration and torque limits (rsplan.planar.toppra),
+        from the model and the task; the ``limits`` law times the path by them, and a run is
+        judged against them whatever the law.
+      warnings: what the path does that a user should know (rsplan.planar.advice), in words.
+      hold: what the hold planner tried (rsplan.hold.stage), when it ran; distribution: then
+        also where the base-preserving distribution is bracket-generating (rsplan.hold.brackets).
+    """
+
+    task: Task
+    kin: Kinematics
+    realizable: bool
+    reason: str
+    start_pose: np.ndarray
+    goal_pose: np.ndarray
+    start_ranges: list
+    goal_ranges: list
+    practical: tuple[float, float] | None
+    spaces: Spaces | None = None
+    waypoints: np.ndarray | None = None
+    trajectory: Trajectory | None = None
+    timings_s: dict = field(default_factory=dict)
+    stages_reused: tuple = ()
+    search_expanded: int = 0
+    detail: str = ""
+    cross_check: CrossCheck | None = None
+    eq41: Eq41Search | None = None
+    constraints: MarginReport | None = None
+    joint_limits: LimitsReport | None = None
+    robot: Robot | None = None
+    timing_limits: JointLimits | None = None
+    warnings: tuple[str, ...] = ()
+    hold: HoldSearch | None = None
+    distribution: BracketMap | None = None
+
+
+class _Clock:
+    """Wall time per stage; ``progress`` (plan's) rides along for the stages that report it."""
+
+    def __init__(self, progress=None):
+        self.times: dict[str, float] = {}
+        self._t = time.perf_counter()
+        self.progress = progress
+
+    def lap(self, name: str):
+        now = time.perf_counter()
+        self.times[name] = self.times.get(name, 0.0) + (now - self._t)
+        self._t = now
+
+
+class SharedStages:
+    """The stages every planner of one task computes alike (model, ranges, spaces, cross-checks,
+    constraints and limits, the shortest PGRS path, its timing and integration), kept by the
+    first :func:`plan` of the task and reused by the next ones (rsplan verify plans a task with
+    each planner it has expectations for, in turn). Only tasks that differ in ``planner`` alone,
+    field by field the same objects (``dataclasses.replace(task, planner=...)``), may share one:
+    another task is refused (ValueError), so that a stage cannot leak from one task to another.
+
+    ``reused`` names the stages the last plan took from here; its ``timings_s`` then hold only
+    what it computed itself (the reused stages' laps are dropped, :func:`_own_times`)."""
+
+    def __init__(self):
+        self.task = None
+        self.values: dict = {}
+        self.reused: list[str] = []
+
+    def bind(self, task: Task) -> "SharedStages":
+        import dataclasses
+
+        if self.task is None:
+            self.task = task
+        elif any(getattr(task, f.name) is not getattr(self.task, f.name)
+                 for f in dataclasses.fields(task) if f.name != "planner"):
+            raise ValueError(f"SharedStages: {task.source} is not the task these stages were computed for "
+                             f"({self.task.source}), or not the same objects but its planner")
+        self.reused = []
+        return self
+
+    def get(self, name: str, compute):
+        if name in self.values:
+            self.reused.append(name)
+            return self.values[name]
+        value = compute()
+        self.values[name] = value
+        return value
+
+
+class _Keyed:
+    """``memo``'s entries under a key that includes the plan's options (spaces, cross-checks)."""
+
+    def __init__(self, memo, opts):
+        self.memo, self.opts = memo, opts
+
+    def get(self, name, compute):
+        return self.memo.get((name, self.opts), compute)
+
+
+class _NoSharing:
+    reused: list = []
+
+    @staticmethod
+    def get(name, compute):
+        return compute()
+
+
+# --- stage 1: model ------------------------------------------------------------------------------
+
+
+def load_task_model(task: Task) -> tuple[Chain, Robot]:
+    """The task's chain and robot (rsplan.model.robot: MJCF or URDF, with the [robot] names); a model
+    that cannot be read or made a free-floating planar chain is a bad task input, reported as
+    one line that names the task file, its ``model`` key and the model file."""
+    try:
+        robot = load_robot(task.model_path, task.robot)
+        chain = chain_from_mjmodel(robot.model, robot.base, robot.site)
+        check_free_floating(robot.model, task.model_path, robot.base)
+    except ModelError as exc:
+        msg = str(exc)
+        if not msg.startswith(str(task.model_path)):
+            msg = f"{task.model_path}: {msg}"
+        raise ModelError(f"{task.source}: model: {msg}") from None
+    if len(task.start_joints) != chain.n:
+        raise TaskError(f"{task.source}: start.joints_deg: expected {chain.n} values for model "
+                        f"{task.model_path.name} ({', '.join(chain.joint_names)}), got {len(task.start_joints)}")
+    return chain, robot
+
+
+# --- stage 2: ranges -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Ends:
+    """The exact stops and their base-attitude ranges (Eq. 31) and the practical range (Eq. 20).
+
+    Attributes:
+      stops: (start, via poses..., goal), each (3,).
+      start_ranges, goal_ranges: lists of (lo, hi) rad; practical: (lo, hi) rad or None.
+      refusal: the outcome when the start or goal is outside MRS or the range is empty.
+    """
+
+    stops: tuple
+    start_ranges: list
+    goal_ranges: list
+    practical: tuple[float, float] | None
+    refusal: Outcome | None
+
+
+def _check_in_grid(task: Task, grid: GridSpec, pose, what: str):
+    if not grid.contains(pose):
+        half = np.asarray(grid.size) / 2
+        raise TaskError(f"{task.source}: grid.size: the {what} pose "
+                        f"[{pose[0]:.4f} m, {pose[1]:.4f} m, {np.degrees(pose[2]):.4f} deg] lies outside the grid "
+                        f"(+-{half[0]:g} m, +-{half[1]:g} m, +-{np.degrees(half[2]):.4f} deg); enlarge [grid] size")
+
+
+def _distinct(poses) -> tuple:
+    """The poses without consecutive repeats: a repeat would be a leg of zero length."""
+    out = [poses[0]]
+    for p in poses[1:]:
+        if not np.allclose(p, out[-1], rtol=0.0, atol=1e-12):
+            out.append(p)
+    return tuple(out) if len(out) > 1 else (poses[0], poses[-1])
+
+
+def ranges_stage(task: Task, kin: Kinematics, an: Annulus) -> Ends:
+    start = forward(kin, task.start_joints, task.start_base_attitude)
+    goal = np.asarray(task.goal_pose, dtype=float)
+    stops = _distinct((start, *task.via, goal))
+    s_ranges = base_attitude_ranges(an, start)
+    g_ranges = base_attitude_ranges(an, goal)
+    # A goal that no base attitude reaches is outside MRS wherever the grid is (Eq. 31, exactly):
+    # that is the answer, not "enlarge the grid".
+    checks = [("start", start)] + ([("goal", goal)] if g_ranges else [])
+    for what, pose in checks + [(f"via {i + 1}", v) for i, v in enumerate(task.via)]:
+        _check_in_grid(task, task.grid, pose, what)
+    practical = None
+    if s_ranges and g_ranges:
+        practical = practical_range(s_ranges, g_ranges, task.limits, task.start_base_attitude)
+    refusal = None
+    if not s_ranges:
+        refusal = refused(REASON_START_MRS)
+    elif not g_ranges:
+        refusal = refused(REASON_GOAL_MRS)
+    elif practical is None:
+        refusal = refused(REASON_EMPTY_RANGE, "start range, goal range and the allowed deflection share no "
+                                              "interval containing the start's base attitude")
+    return Ends(stops, s_ranges, g_ranges, practical, refusal)
+
+
+# --- stages 6-7: timing, integration and the decision ---------------------------------------------
+
+
+@dataclass(frozen=True)
+class Timed:
+    """The route timed and integrated: the trajectory, or the reason integration stopped."""
+
+    trajectory: Trajectory | None
+    singular: SingularityError | None = None
+    limit_hit: JointLimitError | None = None
+
+
+def timing_stage(task: Task, kin: Kinematics, waypoints, limits: JointLimits | None = None) -> Timed:
+    """The route timed (the quintic, unless ``limits`` are given for the ``limits`` law, whose
+    segments then last whole physics steps of the task's [sim])."""
+    try:
+        return Timed(timed_trajectory(kin, waypoints, task.timing, task.start_joints, task.start_base_attitude,
+                                      limits, task.sim.timestep_s))
+    except SingularityError as exc:
+        return Timed(None, singular=exc)
+    except JointLimitError as exc:
+        return Timed(None, limit_hit=exc)
+
+
+def _margin_detail(traj: Trajectory, sigma_req: float) -> str:
+    i = int(np.argmin(traj.sigma_min))
+    return (f"smallest singular value of J_g {traj.sigma_min[i]:.4g} at t = {traj.t[i]:.3f} s, "
+            f"below the margin {sigma_req:g}")
+
+
+def paper_decision(task: Task, timed: Timed, waypoints, expanded: int) -> Outcome:
+    """§III: the shortest PGRS path is the answer, or the reason it cannot be executed."""
+    sigma = float(task.constraints.min_singular_value)
+    kw = dict(waypoints=waypoints, expanded=expanded)
+    if timed.singular is not None:
+        return refused(REASON_SINGULAR, str(timed.singular), **kw)
+    if timed.limit_hit is not None:
+        return refused(REASON_JOINT_LIMIT, str(timed.limit_hit), **kw)
+    if not timed.trajectory.keeps_margin(sigma):
+        return refused(REASON_SIGMA_PATH, _margin_detail(timed.trajectory, sigma), **kw)
+    return found(waypoints, timed.trajectory, expanded)
+
+
+def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, ends: Ends, timed: Timed,
+                      waypoints, expanded: int, clock, shared=_NoSharing) -> Outcome:
+    """The attitude-aware planner: the shortest PGRS path when its predicted Psi0 stays inside
+    the practical range (and it meets no singularity or margin), otherwise a rerouted path, and
+    when none is found the reason that names what the shortest path broke."""
+    sigma = float(task.constraints.min_singular_value)
+    traj, practical = timed.trajectory, ends.practical
+    keeps = traj is not None and traj.keeps_margin(sigma)
+    if traj is not None and task.objective == "length" and traj.inside(practical) and keeps:
+        return found(waypoints, traj, expanded, "the shortest PGRS path keeps the base inside its limits")
+    box = f"[{np.degrees(practical[0]):.4f}, {np.degrees(practical[1]):.4f}] deg"
+    try:
+        alt = attitude_route(kin, task.grid, dom.free, an, ends.stops, practical, clock, theta0=task.start_joints,
+                             psi0=task.start_base_attitude, timing=task.timing, objective=task.objective,
+                             sigma_min=sigma)
+    except SearchBudgetExceeded as exc:
+        clock.lap("attitude_search")
+        return refused(REASON_BUDGET, f"{exc}; no verdict on whether a path keeps the base inside {box}",
+                       expanded=expanded + exc.expanded)
+    if alt is not None:
+        detail = "" if timed.singular is None else f"the shortest PGRS path meets a {timed.singular}; this path avoids it"
+        return found(alt.waypoints, alt.trajectory, expanded + alt.expanded, detail)
+    if timed.limit_hit is not None:
+        return refused(REASON_JOINT_LIMIT, f"the shortest PGRS path: {timed.limit_hit}; no attitude-aware path found "
+                                           "that keeps the joints inside their ranges and the base inside its limits",
+                       expanded=expanded)
+    if timed.singular is None and traj is not None and traj.inside(practical) and not keeps:
+        return refused(REASON_SIGMA_PATH, f"the shortest PGRS path: {_margin_detail(traj, sigma)}; no path found "
+                                          f"that keeps sigma_min(J_g) >= {sigma:g} and the base inside {box}",
+                       expanded=expanded)
+    return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock, shared)
+
+
+def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock, shared=_NoSharing) -> Outcome:
+    """No grid path keeps the base: the hold planner (rsplan.hold.stage) is tried, and when it
+    finds none either the reason says which searches failed (neither is a proof)."""
+    # The hold planner joins the start to the goal; it passes no via pose, so with via poses it is not tried.
+    held = (shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
+            if task.hold_fallback and not task.via else None)
+    clock.lap("hold")
+    if held is not None and held.realizable:
+        return dataclasses.replace(held, expanded=expanded, detail=f"no grid path keeps the base inside {box}; "
+                                                                   + held.detail)
+    sigma = float(task.constraints.min_singular_value)
+    why = f"the shortest PGRS path meets a {timed.singular}; " if timed.singular is not None else ""
+    grid = "x".join(str(int(c)) for c in task.grid.cells)
+    searched = f"the attitude-aware grid search ({grid} cells) found none"
+    if held is not None and held.hold.attempts:
+        searched += f", nor did {held.hold.summary()}"
+    elif held is not None:
+        searched += f"; the hold planner cannot start: {held.reason} ({held.detail})"
+    return refused(REASON_ATTITUDE if timed.singular is None else REASON_SINGULAR,
+                   why + f"no path with the predicted base attitude inside {box}"
+                   + (f" and sigma_min(J_g) >= {sigma:g}" if sigma > 0 else "")
+                   + (f" (joint rates resolved by {kin.redundancy})" if kin.kind.redundant else "")
+                   + f": {searched}; not a proof that none exists", expanded=expanded,
+                   hold=None if held is None else held.hold)
+
+
+# --- the pipeline ----------------------------------------------------------------------------------
+
+
+def law_stage(task: Task, kin: Kinematics, outcome: Outcome, tlimits: JointLimits) -> Outcome:
+    """The path found, re-timed by the ``limits`` law (rsplan.planar.toppra): the same joint
+    path, so the same base attitude, in the least time the joint limits allow. A path the
+    re-integration finds singular or past a joint end (it lay on the edge) is refused for that."""
+    if task.timing.law != "limits" or outcome.trajectory is None:
+        return outcome
+    if outcome.hold is not None:  # a hold path: its joint path, re-timed (rsplan.hold.stage)
+        try:
+            return dataclasses.replace(outcome, trajectory=retime(task, kin, outcome.trajectory, tlimits,
+                                                                  task.sim.timestep_s))
+        except TaskError as exc:
+            raise TaskError(f"{task.source}: {exc}") from None
+    try:
+        timed = timing_stage(task, kin, outcome.waypoints, tlimits)
+    except TaskError as exc:  # raised where the task's file name is not known
+        raise TaskError(f"{task.source}: {exc}") from None
+    if timed.singular is not None:
+        return refused(REASON_SINGULAR, f"timed by the joint limits: {timed.singular}", waypoints=outcome.waypoints,
+                       expanded=outcome.expanded)
+    if timed.limit_hit is not None:
+        return refused(REASON_JOINT_LIMIT, f"timed by the joint limits: {timed.limit_hit}",
+                       waypoints=outcome.waypoints, expanded=outcome.expanded)
+    return dataclasses.replace(outcome, trajectory=timed.trajectory)
+
+
+def _check_samples(task: Task, segments: int):
+    """The whole path's trajectory samples against their budget, before they are integrated (the
+    ``limits`` law checks its own, once the durations are known: rsplan.planar.trajectory)."""
+    if task.timing.law == "limits":
+        return
+    n = segments * budget.samples_per_segment(task.timing.segment_duration_s, task.timing.interval_s)
+    if n > budget.MAX_SAMPLES:
+        raise TaskError(f"{task.source}: timing.interval_s: "
+                        + budget.over(f"trajectory samples of the path ({segments} segments)", n, budget.MAX_SAMPLES))
+
+
+def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> LimitsReport | None:
+    if kin.chain.joint_ranges is None:
+        return None
+    membership = kin.kind.limits_membership(grid, kin, an, psi0) if with_cross_check else None
+    return LimitsReport(ranges_of(kin), kin.kind.limits_rule(kin.n), membership)
+
+
+def _shortest(task, kin, an, ends, sp, limits, clock) -> tuple:
+    """Stages 4-6, alike for every planner: (the domain, the shortest PGRS route, its timing and
+    integration); the route and the timing are None where the stage before refuses."""
+    attitudes = sp.practical_attitudes if sp is not None else task.grid.base_attitudes(*ends.practical)
+    pgrs = sp.pgrs if sp is not None else spaces(task.grid, an, ends.practical).pgrs
+    dom = domain_stage(task, kin, an, ends.stops, ends.practical, pgrs, attitudes, limits, clock)
+    if dom.refusal is not None:
+        return dom, None, None
+    route = paper_route(task.grid, dom.free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
+    if route.waypoints is None:
+        return dom, route, None
+    _check_samples(task, len(route.waypoints) - 1)
+    timed = timing_stage(task, kin, route.waypoints)
+    clock.lap("integration")
+    return dom, route, timed
+
+
+def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[Outcome, Domain | None,
+                                                                                  Eq41Search | None]:
+    """Stages 4-7, from the ranges to the outcome, every candidate path timed by the quintic (the
+    base attitude along a path, Eq. 53, does not depend on its timing: :func:`law_stage`)."""
+    if ends.refusal is not None:
+        return ends.refusal, None, None
+    if task.planner == "hold" or task.goal_base_attitude is not None:
+        if task.planner == "paper":
+            raise TaskError(f"{task.source}: goal.base_attitude_deg: the paper planner cannot aim the base; "
+                            "use planner = \"attitude\" or \"hold\"")
+        if task.via:
+            raise TaskError(f"{task.source}: path.via: the hold planner joins the start to the goal in joint space "
+                            "and passes no via pose (a goal base attitude is planned by it)")
+        held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
+        clock.lap("hold")
+        return held, None, None
+    dom, route, timed = shared.get("path", lambda: _shortest(task, kin, an, ends, sp, limits, clock))
+    if dom.refusal is not None:
+        return dom.refusal, dom, None
+    if route.waypoints is None:
+        return refused(REASON_NO_PATH, expanded=route.expanded), dom, None
+    if task.planner == "attitude":
+        return (attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock, shared),
+                dom, None)
+    eq41 = None
+    if timed.trajectory is not None and not timed.trajectory.inside(ends.practical):
+        # Eq. 41: the paper's lever, a5, on the path this planner returns; it cannot move the
+        # base (rsplan.planar.drift), and the report says so.
+        eq41 = eq41_search(kin, route.waypoints, task.start_joints, task.start_base_attitude, ends.practical,
+                           duration_s=task.timing.segment_duration_s, interval_s=task.timing.interval_s)
+        clock.lap("eq41")
+    return paper_decision(task, timed, route.waypoints, route.expanded), dom, eq41
+
+
+# The clock's laps of each shareable stage (rsplan.planners.planar.SharedStages' names -> _Clock's).
+STAGE_LAPS = {"model": ("model",), "ranges": ("ranges",), "spaces": ("spaces",), "cross_check": ("cross_check",),
+              "limits": ("cross_check",), "path": ("constraints", "joint_limits", "search", "segments", "integration"),
+              "hold": ("hold",)}
+
+
+def _own_times(times: dict, reused) -> dict:
+    """``times`` without the laps of the ``reused`` stages (which took no time here: a plan's
+    timings are what it computed itself)."""
+    drop = {lap for stage in reused for lap in STAGE_LAPS.get(stage, ())}
+    if "cross_check" in drop and not {"cross_check", "limits"} <= set(reused):
+        drop.discard("cross_check")  # one lap of two stages: kept while one was computed here
+    return {k: v for k, v in times.items() if k not in drop}
+
+
+def _model_stage(task: Task):
+    chain, robot = load_task_model(task)
+    kin = make_kinematics(chain, redundancy=task.timing.redundancy, avoid_limits=task.timing.avoid_joint_limits)
+    tlimits = joint_limits(robot, chain, task.timing, task.source, required=task.timing.law == "limits")
+    return chain, robot, kin, annulus(kin), tlimits
+
+
+def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None,
+         shared: SharedStages | None = None) -> Plan:
+    """Plan ``task`` (Eq. 20-23, §III, Eq. 35-55): the stages of the module docstring.
+
+    ``progress``, when given, is called as ``progress(description)`` when a stage starts, and by
+    the attitude-aware search as ``progress(description, fraction)`` (states expanded / budget).
+    ``shared``: the planner-independent stages of this task's earlier plans (:class:`SharedStages`),
+    reused instead of computed again; the plan is the same, only its ``timings_s`` lose them."""
+    say = progress or (lambda description, fraction=None: None)
+    memo = _NoSharing if shared is None else shared.bind(task)
+    opts = (bool(compute_spaces), bool(with_cross_check))
+    clock = _Clock(progress)
+    say(f"planning: reading the model {task.model_path.name}")
+    chain, robot, kin, an, tlimits = memo.get("model", lambda: _model_stage(task))
+    clock.lap("model")
+    ends = memo.get("ranges", lambda: ranges_stage(task, kin, an))
+    clock.lap("ranges")
+    say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")
+    sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
+    clock.lap("spaces")
+    say("planning: cross-checks (CRS three ways, joint limits)")
+    xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
+                  if with_cross_check else None)
+    clock.lap("cross_check")
+    limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
+                                                               with_cross_check))
+    if limits is not None and with_cross_check:
+        clock.lap("cross_check")
+    if task.planner == "hold" or task.goal_base_attitude is not None:
+        say("planning: a joint path that holds the base (rsplan.hold.stage)")
+    else:
+        say("planning: constraints, the shortest PGRS path, its timing and integration"
+            + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))
+    outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock,
+                                 _Keyed(memo, opts))
+    if task.timing.law == "limits" and outcome.trajectory is not None:
+        say("planning: timing the path by the joint limits (TOPP-RA)")
+    outcome = law_stage(task, kin, outcome, tlimits)
+    clock.lap("timing_law")
+    reused = tuple(dict.fromkeys(str(k if isinstance(k, str) else k[0]) for k in memo.reused))
+    margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))
+    limits = dom.limits if dom is not None else limits
+    if outcome.trajectory is not None:
+        margin = margin.with_path(outcome.trajectory)
+        limits = limits if limits is None else limits.with_path(kin, outcome.trajectory)
+    return Plan(task=task, kin=kin, realizable=outcome.realizable, reason=outcome.reason, detail=outcome.detail,
+                start_pose=ends.stops[0], goal_pose=ends.stops[-1], start_ranges=ends.start_ranges,
+                goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
+                trajectory=outcome.trajectory, timings_s=_own_times(clock.times, reused),
+                stages_reused=reused,
+                search_expanded=outcome.expanded,
+                cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
+                timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
+                hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution)

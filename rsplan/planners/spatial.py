@@ -1,0 +1,481 @@
+"""The spatial planner (issue 14, items 4-5): the representation-space method of the planar core
+on a 3-D grid of end-effector positions.
+
+Stages, each timed in ``timings_s``:
+
+1. model: the spatial chain from the compiled MJCF (rsplan.spatial.chain) and its kind
+   (rsplan.planar.kinds.spatial_kind_of), which the later stages ask how many joints are spare, which
+   membership test applies and how the rates are resolved; a model whose hinges are all about z
+   is planar and refused (its tasks use the planar keys).
+2. spaces: the grid (a cube of ``cells``^3 around the arm's reach), the membership (exact shell
+   test for a spherical-wrist arm with a held attitude, certified sampling otherwise: the
+   kind's, rsplan.planar.kinds.SpatialKind.reach), the rotation ball of angle ``base_rotation_deg`` around the
+   start attitude and the PGRS over the ball's samples at which the start and the goal are
+   themselves reachable (Eq. 20-21). The PGRS is built at the goal's end-effector attitude.
+3. search: A* on the PGRS cells, 26-connected, Euclidean cost and heuristic, from the start's
+   cell to the goal's.
+4. segments: the fewest straight segments along the cell path (greedy: from each point the
+   farthest cell of the path whose line is certified), each certified in the continuous PGRS:
+   points every quarter cell along it, with the attitude the slerp gives there, reachable at
+   every practical base attitude (exact per point with the shell test; for sampled membership,
+   the points' cells are PGRS cells, each holding a certificate configuration).
+5. integration: rsplan.spatial.path with the quintic per segment, joint rates by the
+   generalized Jacobian; a dynamic singularity refuses the path.
+6. decision: the paper planner returns that path; the attitude-aware one keeps it when its
+   predicted base rotation stays within the limit (and the roll, pitch, yaw bounds), else, for an
+   arm with joints to spare (the kind's ``attitude_modes``), integrates it again with the reaction null-space term
+   (``min_base_rotation``), and refuses when that does not keep it either.
+"""
+from __future__ import annotations
+
+import dataclasses
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rsplan.core import rotation
+from rsplan.spatial import spaces as ss
+from rsplan.planar.kinds import SpatialKind, spatial_kind_of
+from rsplan.core.errors import ModelError, TaskError
+from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
+from rsplan.spatial.path import SpatialTrajectory, integrate, segments_through
+from rsplan.spatial.reach import in_shell, wrist_centre
+from rsplan.tasks.spatial import SpatialTask
+from rsplan.planar.trajectory import SingularityError
+
+REASON_OK = "realizable"
+REASON_START = "start outside the spatial PGRS"
+REASON_GOAL = "goal outside the spatial PGRS"
+REASON_NO_PATH = "no connected path in the spatial PGRS"
+REASON_SINGULAR = "dynamic singularity on the path"
+REASON_ATTITUDE = "no path found that keeps the base limit"
+REASON_JOINT_LIMIT = "a joint leaves its range on the path"  # the planar core's words (rsplan.core.outcome)
+ORIENTATION_TOL = math.radians(0.01)  # a goal attitude this close to the start's is the same one (membership)
+
+
+@dataclass(frozen=True)
+class SpatialPlan:
+    """The planner's result. ``pgrs`` (nx, ny, nz) bool; ``cell_path`` (k, 3) grid indices;
+    ``waypoints`` (m, 3) m and ``waypoint_quats`` (m, 4) or None; ``trajectory`` when realizable
+    (or, for the paper planner, whenever integrated)."""
+
+    task: SpatialTask
+    chain: SpatialChain
+    kind: SpatialKind
+    realizable: bool
+    reason: str
+    detail: str = ""
+    grid: ss.Grid3 | None = None
+    spaces_method: str = ""
+    pgrs: np.ndarray | None = None
+    practical_quats: np.ndarray | None = None
+    dropped: int = 0
+    start_position: np.ndarray | None = None
+    start_ee_quat: np.ndarray | None = None
+    cell_path: np.ndarray | None = None
+    waypoints: np.ndarray | None = None
+    waypoint_quats: np.ndarray | None = None
+    trajectory: SpatialTrajectory | None = None
+    redundancy: str = "pinv"
+    timings_s: dict = field(default_factory=dict)
+    stages_reused: tuple = ()
+
+    def predicted(self) -> dict | None:
+        """The report's ``predicted`` block, or None without a trajectory."""
+        if self.trajectory is None:
+            return None
+        return attitude_figures(self.trajectory.quat)
+
+
+def attitude_figures(quats) -> dict:
+    """``base_rotation_deg_max`` (from the first attitude), ``final_base_rotation_deg`` and
+    ``base_attitude_rpy_deg`` {min, max} of base attitudes (k, 4)."""
+    from rsplan.spatial.path import rotation_angle_deg
+
+    rot = rotation_angle_deg(quats, quats[0])
+    rpy = rotation.rpy_deg(quats)
+    return {"base_rotation_deg_max": float(rot.max()), "final_base_rotation_deg": float(rot[-1]),
+            "base_attitude_rpy_deg": {"min": [float(x) for x in rpy.min(axis=0)],
+                                      "max": [float(x) for x in rpy.max(axis=0)]}}
+
+
+def limit_problems(task: SpatialTask, figures: dict, tol_deg: float = 0.0) -> list[str]:
+    """The base-limit figures of ``figures`` (attitude_figures') that exceed the task's limits."""
+    out = []
+    lim = math.degrees(task.rotation_limit) + tol_deg
+    if figures["base_rotation_deg_max"] > lim:
+        out.append(f"base rotation {figures['base_rotation_deg_max']:.4f} deg > limit {lim:.4f} deg")
+    rpy = figures["base_attitude_rpy_deg"]
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        if axis in task.axis_limits:
+            lo, hi = (math.degrees(x) for x in task.axis_limits[axis])
+            if rpy["min"][i] < lo - tol_deg or rpy["max"][i] > hi + tol_deg:
+                out.append(f"base {axis} [{rpy['min'][i]:.4f}, {rpy['max'][i]:.4f}] deg outside "
+                           f"[{lo:.4f}, {hi:.4f}] deg")
+    return out
+
+
+def load_chain(task: SpatialTask) -> SpatialChain:
+    """The task's spatial chain; a planar model, or one whose joints do not match, is refused."""
+    from rsplan.planar.chain import chain_from_mjmodel, load_mjmodel
+
+    model = load_mjmodel(task.model_path)
+    try:
+        chain_from_mjmodel(model)
+    except ModelError:
+        pass
+    else:
+        raise TaskError(f"{task.source}: model: {task.model_path.name} is a planar chain (every hinge about z); "
+                        "a spatial task ([goal] position_m) needs a spatial model; give the planar keys "
+                        "([goal] pose, [limits] base_attitude_deg) for this one")
+    try:
+        chain = spatial_chain_from_mjmodel(model)
+    except ModelError as exc:
+        raise TaskError(f"{task.source}: model: {exc}") from None
+    if len(task.start_joints) != chain.n:
+        raise TaskError(f"{task.source}: start.joints_deg: {len(task.start_joints)} values for a model of "
+                        f"{chain.n} joints")
+    if task.sim.controller_model is not None:
+        _check_controller_model(task, chain)
+    _check_perturbed_bodies(task, model, chain)
+    return chain
+
+
+def _check_perturbed_bodies(task: SpatialTask, model, chain: SpatialChain) -> None:
+    """``[sim.perturb]`` and ``[sweep.perturb]`` name bodies of the model, and a sweep's laws keep
+    its masses positive: checked here, before any planning, rather than when the run starts."""
+    import mujoco
+
+    from rsplan.tasks.sweep import check_against_model
+
+    for label, _ in task.sim.perturb:
+        body = label.partition(".")[2]
+        if body and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) <= 0:
+            raise TaskError(f"{task.source}: sim.perturb.{label}: no body named {body!r} in the model")
+    if task.sweep is not None:
+        check_against_model(task.sweep, model, chain.n, centroid_axes=3)
+
+
+def _check_controller_model(task: SpatialTask, chain: SpatialChain) -> None:
+    """``[sim] controller_model`` must be a spatial chain of the model's bodies, joints and site."""
+    from rsplan.planar.chain import load_mjmodel
+
+    where = f"{task.source}: sim.controller_model: {task.sim.controller_model.name}"
+    try:
+        other = spatial_chain_from_mjmodel(load_mjmodel(task.sim.controller_model))
+    except ModelError as exc:
+        raise TaskError(f"{where}: {' '.join(str(exc).split())}") from None
+    for what in ("joint_names", "body_names", "site_name"):
+        if getattr(other, what) != getattr(chain, what):
+            raise TaskError(f"{where}: its {what.replace('_', ' ')} {getattr(other, what)} are not the model's "
+                            f"{getattr(chain, what)}")
+
+
+def _ee_quat(chain, theta, quat) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return rotation.from_xyzw(Rotation.from_matrix(frames(chain, theta, quat).ee_rot).as_quat())
+
+
+def _cell_of(grid: ss.Grid3, p) -> tuple | None:
+    lo = np.asarray(grid.centre) - np.asarray(grid.size) / 2.0
+    idx = np.floor((np.asarray(p, dtype=float) - lo) / grid.cell_size).astype(int)
+    if np.any(idx < 0) or np.any(idx >= np.asarray(grid.shape)):
+        return None
+    return tuple(int(i) for i in idx)
+
+
+NEIGHBOURS = [(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1) if (i, j, k) != (0, 0, 0)]
+
+
+def astar3(free: np.ndarray, start: tuple, goal: tuple, cell_size) -> np.ndarray | None:
+    """A* on the True cells of ``free`` (nx, ny, nz), 26-connected, Euclidean cost and
+    heuristic (in metres, cells of ``cell_size``); the cell path (k, 3) or None."""
+    cs = np.asarray(cell_size, dtype=float)
+    steps = [(d, float(np.linalg.norm(np.asarray(d) * cs))) for d in NEIGHBOURS]
+    g_goal = np.asarray(goal)
+    shape = free.shape
+
+    def h(c):
+        return float(np.linalg.norm((np.asarray(c) - g_goal) * cs))
+
+    best = {start: 0.0}
+    parent = {start: None}
+    heap = [(h(start), 0.0, start)]
+    closed = set()
+    while heap:
+        _, g, c = heapq.heappop(heap)
+        if c in closed:
+            continue
+        if c == goal:
+            path = [c]
+            while parent[path[-1]] is not None:
+                path.append(parent[path[-1]])
+            return np.array(path[::-1])
+        closed.add(c)
+        for d, w in steps:
+            nb = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
+            if not (0 <= nb[0] < shape[0] and 0 <= nb[1] < shape[1] and 0 <= nb[2] < shape[2]) or not free[nb]:
+                continue
+            ng = g + w
+            if ng < best.get(nb, math.inf):
+                best[nb] = ng
+                parent[nb] = c
+                heapq.heappush(heap, (ng + h(nb), ng, nb))
+    return None
+
+
+def _slerp(qa, qb, s) -> np.ndarray:
+    u = rotation.log(rotation.mul(qb, rotation.conj(qa)))
+    return rotation.mul(rotation.exp(np.asarray(s, dtype=float)[:, None] * u), qa)
+
+
+class _Certifier:
+    """Whether the straight line a -> b (attitudes qa -> qb by slerp, or free) lies in the
+    continuous PGRS (module docstring, stage 4)."""
+
+    def __init__(self, reach, grid: ss.Grid3, pgrs_flat: np.ndarray, quats):
+        self.reach, self.grid, self.pgrs, self.quats = reach, grid, pgrs_flat, quats
+        self.spacing = float(np.min(grid.cell_size)) / 4.0
+
+    def points(self, a, b):
+        k = max(8, int(math.ceil(np.linalg.norm(b - a) / self.spacing)) + 1)
+        s = np.linspace(0.0, 1.0, k)
+        return s, a + s[:, None] * (b - a)
+
+    def point(self, p, q=None) -> bool:
+        """Whether the position ``p`` (attitude ``q``, or the rule's) is in the continuous PGRS:
+        exact with the shell test, its cell otherwise; False outside the grid."""
+        if _cell_of(self.grid, p) is None:
+            return False
+        if isinstance(self.reach, ss.ShellReach):
+            return self.line(p, p, q, q)
+        return bool(self.pgrs[np.ravel_multi_index(_cell_of(self.grid, p), self.grid.shape)])
+
+    def line(self, a, b, qa=None, qb=None) -> bool:
+        s, pts = self.points(a, b)
+        if isinstance(self.reach, ss.ShellReach):
+            R_ee = quat_to_mat(_slerp(qa, qb, s)) if qa is not None else self.reach.R_ee
+            W = wrist_centre(self.reach.shell, pts, R_ee @ self.reach.chain.site_rot.T) if qa is not None \
+                else self.reach.wrist_points(pts)
+            return all(bool(in_shell(self.reach.chain, self.reach.shell, W, quat_to_mat(q)).all()) for q in self.quats)
+        lo = np.asarray(self.grid.centre) - np.asarray(self.grid.size) / 2.0
+        idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)  # Eq. 26, as _cell_of, all points at once
+        if np.any(idx < 0) or np.any(idx >= np.asarray(self.grid.shape)):
+            return False
+        return bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all())
+
+
+SHARED_STAGES = ("model", "spaces", "search", "segments", "integration")  # alike for every planner
+
+
+@dataclass(frozen=True)
+class _Path:
+    """Stages 1-5, which every planner of a task computes alike: a refusal (``early``), or the
+    integrated fewest-segment path (``segs``, ``traj``) with the plan's fields so far (``base``)."""
+
+    early: SpatialPlan | None
+    base: dict
+    held: bool = False
+    segs: tuple = ()
+    traj: SpatialTrajectory | None = None
+
+
+def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
+    """Plan ``task`` (the module docstring's stages). ``shared``: a rsplan.planners.planar.SharedStages
+    holding this task's stages 1-5 from a plan with another planner, reused instead of computed
+    again (the plan is the same; its ``stages_reused`` name the stages that ran there, and its
+    ``timings_s`` hold only what it computed itself: the null-space integration, ``attitude``,
+    where the attitude-aware decision ran one; the paper planner's decision is not timed)."""
+    say = progress or (lambda *a, **k: None)
+    memo = None if shared is None else shared.bind(task)
+    got = _path_stages(task, say) if memo is None else memo.get("spatial_path", lambda: _path_stages(task, say))
+    ran = got.base["timings_s"]  # the stages 1-5 that ran (a refusal stops them early)
+    reused = tuple(x for x in SHARED_STAGES if x in ran) if memo is not None and "spatial_path" in memo.reused else ()
+    times, t = ({} if reused else dict(ran)), [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    if got.early is not None:
+        return dataclasses.replace(got.early, task=task, timings_s=times, stages_reused=reused)
+    base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
+    return _decide(task, base["chain"], got.held, got.segs, got.traj, base, lap, say)
+
+
+def _path_stages(task: SpatialTask, say) -> _Path:
+    """Stages 1-5 of the module docstring."""
+    times, t = {}, [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    say(f"planning: reading the spatial model {task.model_path.name}")
+    chain = load_chain(task)
+    f0 = frames(chain, task.start_joints, task.start_quat)
+    p_s, q_es = np.asarray(f0.ee_pos, dtype=float), _ee_quat(chain, task.start_joints, task.start_quat)
+    held = task.goal_quat is not None
+    q_eg = task.goal_quat if held else None
+    turn = float(np.linalg.norm(rotation.log(rotation.mul(q_eg, rotation.conj(q_es))))) if held else 0.0
+    kind = spatial_kind_of(chain)
+    problem = kind.null_space_problem(chain.n, held, task.redundancy)
+    if problem:
+        raise TaskError(f"{task.source}: timing.redundancy: {problem}")
+    if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL:  # a micron, 0.01 deg
+        raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
+    lap("model")
+    base = dict(task=task, chain=chain, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
+                redundancy=task.redundancy)
+    say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
+    reach, grid, pgrs, prac, dropped, n_ball = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
+    lap("spaces")
+    base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
+                dropped=dropped)
+    if not len(prac):  # the start is reachable at its own attitude (the ball's centre): the goal is not
+        return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
+            f"the goal is reachable at none of the {n_ball} sampled base attitudes within "
+            f"{math.degrees(task.rotation_limit):g} deg of the start (Eq. 20 leaves no practical set)"), **base), base)
+    cert = _Certifier(reach, grid, pgrs, prac)
+    start_ok, goal_ok = cert.point(p_s, q_es if held else None), cert.point(task.goal_position, q_eg)
+    gc = _cell_of(grid, task.goal_position)
+    if not start_ok:
+        return _Path(SpatialPlan(realizable=False, reason=REASON_START, **base), base)
+    if not goal_ok:
+        return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
+            "the goal position is not reachable at every practical base attitude with the goal's end-effector "
+            f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base), base)
+    say("planning: A* on the spatial PGRS (26-connected)")
+    free = pgrs.reshape(grid.shape).copy()
+    sc = _cell_of(grid, p_s)
+    free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
+    cells = astar3(free, sc, gc, grid.cell_size)
+    lap("search")
+    if cells is None:
+        return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base), base)
+    centres = np.stack([grid.axis_centres(i)[cells[:, i]] for i in range(3)], axis=1)
+    route = np.concatenate([[p_s], centres[1:-1], [task.goal_position]]) if len(cells) > 1 else np.stack(
+        [p_s, task.goal_position])
+    waypoints, quats = _fewest_segments(cert, route, q_es, q_eg, held)
+    lap("segments")
+    if waypoints is None:
+        return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, cell_path=cells, detail=(
+            "a step between neighbouring cells of the A* path is not certified in the continuous PGRS"), **base), base)
+    base.update(cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
+    say("planning: integration by the generalized Jacobian")
+    segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
+    try:
+        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=task.redundancy)
+    except SingularityError as exc:
+        lap("integration")
+        return _Path(SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base), base)
+    lap("integration")
+    stop = _joint_range_problem(chain, traj)
+    if stop is not None:
+        return _Path(SpatialPlan(realizable=False, reason=REASON_JOINT_LIMIT, detail=stop, **base), base)
+    return _Path(None, base, held, segs, traj)
+
+
+def _joint_range_problem(chain: SpatialChain, traj: SpatialTrajectory) -> str | None:
+    """Where the path takes a joint past its MJCF range (the joint stop MuJoCo would enforce), in words."""
+    lo, hi = chain.joint_ranges[:, 0], chain.joint_ranges[:, 1]
+    bad = (traj.theta < lo) | (traj.theta > hi)
+    if not bad.any():
+        return None
+    k, j = np.argwhere(bad)[0]
+    return (f"joint {chain.joint_names[j]!r} reaches {math.degrees(traj.theta[k, j]):.2f} deg at t = {traj.t[k]:.2f} s, "
+            f"outside [{math.degrees(lo[j]):.1f}, {math.degrees(hi[j]):.1f}] deg")
+
+
+def within_axis_limits(task: SpatialTask, ball: ss.RotationBall) -> ss.RotationBall:
+    """The ball's samples whose roll, pitch and yaw lie within the task's bounds (the practical
+    set is the ball intersected with them, as the planar range is with the deflection limit)."""
+    if not task.axis_limits:
+        return ball
+    rpy = np.radians(rotation.rpy_deg(ball.quats))
+    keep = np.ones(len(ball.quats), dtype=bool)
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        if axis in task.axis_limits:
+            lo, hi = task.axis_limits[axis]
+            keep &= (rpy[:, i] >= lo) & (rpy[:, i] <= hi)
+    return dataclasses.replace(ball, quats=ball.quats[keep])
+
+
+def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, turn: float):
+    """Stage 2: (membership, grid, PGRS (total,), practical quats, dropped, ball samples)."""
+    held = q_eg is not None
+    reach = kind.reach(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
+    if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
+        rpy = rotation.rpy_deg(q_es)
+        raise TaskError(f"{task.source}: goal.orientation_rpy_deg: this arm's reach is sampled for one end-effector "
+                        f"attitude, and the goal's turns it by {math.degrees(turn):.3f} deg from the start's; give "
+                        f"the start's [{rpy[0]:.4f}, {rpy[1]:.4f}, {rpy[2]:.4f}] or orientation = \"free\"")
+    grid = ss.workspace_grid(chain, task.start_quat, cells=task.cells)
+    ball = within_axis_limits(task, ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes,
+                                                      levels=task.ball_levels))
+    pts = np.stack([p_s, task.goal_position])
+    if held and isinstance(reach, ss.ShellReach) and turn > ORIENTATION_TOL:
+        # the start is reachable with its own attitude, not necessarily with the goal's: Eq. 20's
+        # filter on the goal only, the start checked at its own attitude afterwards
+        pts = pts[1:]
+    pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts)
+    return reach, grid, pgrs, prac, dropped, len(ball.quats)
+
+
+def _decide(task: SpatialTask, chain, held: bool, segs, traj: SpatialTrajectory, base: dict, lap, say) -> SpatialPlan:
+    """Stage 6: the planner's decision on the integrated path's base rotation."""
+    if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
+        return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
+    tried = [task.redundancy]
+    for mode in base["kind"].attitude_modes(chain.n, held, task.redundancy):  # joints to spare: the null space
+        say(f"planning: the reaction null space ({mode})")
+        try:
+            quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=mode)
+        except SingularityError:
+            quiet = None
+        lap("attitude")
+        if quiet is None:
+            tried.append(f"{mode}: a dynamic singularity on the path")
+            continue
+        why = limit_problems(task, attitude_figures(quiet.quat)) or [_joint_range_problem(chain, quiet)]
+        if why == [None]:
+            base["redundancy"] = mode
+            return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
+        tried.append(f"{mode}: " + "; ".join(why))
+    tried[0] = f"{tried[0]}: " + "; ".join(limit_problems(task, attitude_figures(traj.quat)))
+    return SpatialPlan(realizable=False, reason=REASON_ATTITUDE, trajectory=None, detail=(
+        f"the fewest-segment PGRS path, joint rates by {'; then by '.join(tried)}; not a proof that none exists"),
+        **base)
+
+
+def _fewest_segments(cert: _Certifier, route, q_es, q_eg, held: bool):
+    """The fewest straight certified segments along ``route`` (k, 3): (waypoints, their
+    end-effector attitudes by the slerp over the route's length, or None), or (None, None) when
+    a step of the route itself is not certified."""
+    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(route, axis=0), axis=1))])
+    last = len(route) - 1
+
+    def att(i):
+        if not held:
+            return None
+        frac = lengths[i] / lengths[-1] if lengths[-1] > 0 else float(i == last)  # a pure turn: at the end
+        return _slerp(q_es, q_eg, np.array([frac]))[0]
+
+    keep = [0]
+    i = 0
+    while i < last:
+        j = last
+        while j > i and not cert.line(route[i], route[j], att(i), att(j)):
+            j -= 1
+        if j == i:
+            return None, None
+        keep.append(j)
+        i = j
+    wp = route[keep]
+    return wp, (np.stack([att(k) for k in keep]) if held else None)

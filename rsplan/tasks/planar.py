@@ -1,0 +1,624 @@
+"""Task files (TOML): parsing and validation, degrees at the edge, radians inside.
+
+Every problem is reported as one TaskError line naming the file, the key and what was expected.
+"""
+from __future__ import annotations
+
+import math
+import os
+import stat
+import tomllib
+import unicodedata
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rsplan.core import budget
+from rsplan.core.errors import TaskError
+from rsplan.core.grid import GridSpec
+from rsplan.planar.kinematics import MODES
+from rsplan.model.robot import RobotSpec
+from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS, SweepSpec, parse_sweep
+
+INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
+OBJECTIVES = ("length", "peak")
+LAWS = ("quintic", "limits")  # [timing] law
+VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
+MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
+MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
+MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
+MAX_A5_DISPLACEMENT_M = 1e6  # |a5| t_e^6: what the a5 term alone would move a segment
+GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
+# How closely MuJoCo's integrators keep the base on the planned attitude: ten times the largest
+# difference from the prediction measured on the paper task at 1 ms (README, "Physical
+# verification": RK4 1.5e-8 deg, implicitfast 2.2e-3 deg), scaled by the step to the method's order.
+HOLD_STEP_MAX_S = 0.01
+HOLD_RESOLUTION_DEG = {"RK4": (1.5e-7, 4), "implicitfast": (2.2e-2, 1), "implicit": (2.2e-2, 1), "Euler": (2.2e-2, 1)}
+
+
+@dataclass(frozen=True)
+class TimingSpec:
+    """[timing]: quintic profile per segment (Eq. 37-39), and how joint rates follow the path.
+
+    Attributes:
+      redundancy: for chains with more than 3 joints, "pinv" (J_g's pseudo-inverse, Eq. 55),
+        "min_base_rotation" (plus a null-space term that cancels the base rotation,
+        rsplan.planar.redundancy) or "auto" (the default: min_base_rotation). No effect with 3 joints.
+      avoid_joint_limits: for chains with more than 3 joints and limited joints, a null-space
+        term that pushes joints away from the ends of their ranges (default on).
+      law: "quintic" (the paper's, Eq. 35-40, per segment of segment_duration_s) or "limits"
+        (each segment as fast as the joints' speed, acceleration and torque limits allow,
+        rsplan.planar.toppra); joint_speed_deg_s, joint_accel_deg_s2: those limits (one value,
+        or one per joint), where the model gives none or to override it.
+    """
+
+    segment_duration_s: float = 20.0
+    interval_s: float = 0.05
+    a5: float = 0.0
+    redundancy: str = "auto"
+    avoid_joint_limits: bool = True
+    law: str = "quintic"
+    joint_speed_deg_s: tuple | float | None = None
+    joint_accel_deg_s2: tuple | float | None = None
+
+
+@dataclass(frozen=True)
+class ConstraintSpec:
+    """[constraints]: regions removed from the representation spaces (Eq. 3).
+
+    Attributes:
+      min_singular_value: sigma_min, the smallest singular value of J_g (Eq. 54) that a
+        configuration on the path may have (m/rad-like units of J_g); 0 = off (the default).
+        See :mod:`rsplan.planar.constraints` for which cells it removes.
+    """
+
+    min_singular_value: float = 0.0
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """[sim]: how the plan is executed and judged in MuJoCo (see sim/).
+
+    Attributes:
+      integrator: MuJoCo integrator name; timestep_s: its step.
+      model: MJCF to execute, when it differs from the planning model (to test robustness).
+      controller_model: MJCF the controller (feedforward, PD gains) is computed on; None: the
+        executed model (``perturb`` included).
+      perturb: exact changes to the executed model, edited compiled as ``rsplan sweep`` edits a
+        sample's: (label, values) pairs in rsplan.tasks.sweep.PERTURB_KEYS order, a label being
+        ``<key>.<body>`` (mass_rel, mass_kg, inertia_rel, inertia_kgm2, centroid_m) or payload_kg.
+      start_joints_offset_deg: (n,) added to the executed start's joints (the plan keeps the
+        task's start); start_base_attitude_offset_deg: the same for the base attitude; None: none.
+      kp, kd: joint PD feedback gains on top of the computed torque, 1/s^2 and 1/s.
+      *_tol*: pass/fail tolerances of the verdict.
+    """
+
+    integrator: str = "RK4"
+    timestep_s: float = 0.001
+    model: Path | None = None
+    controller_model: Path | None = None
+    perturb: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    start_joints_offset_deg: tuple[float, ...] | None = None
+    start_base_attitude_offset_deg: float | None = None
+    kp: float = 100.0
+    kd: float = 20.0
+    linear_momentum_tol: float = 1e-6
+    angular_momentum_tol: float = 1e-6
+    ee_position_tol_m: float = 1e-3
+    ee_attitude_tol_deg: float = 0.05
+
+
+@dataclass(frozen=True)
+class Task:
+    """A planning task. Angles in rad, lengths in m.
+
+    Attributes:
+      name: base name of reports and logs.
+      model_path: MJCF of the manipulator.
+      source: where the task came from (a path, or "<embedded paper example>").
+      text: the task file's text, kept so that logs can carry it.
+      start_joints: (n,) rad; start_base_attitude: rad.
+      goal_pose: (3,) x m, y m, Psi_e rad, in the centre-of-mass frame.
+      limits: (lo, hi) allowed base attitude, rad.
+      via: via poses, each (3,).
+      expect: optional expected outcome, for task suites.
+      planner: "attitude" (keeps the predicted base attitude inside the practical range along
+        the whole path) or "paper" (the plain PGRS planner of §III).
+      objective: for the attitude-aware planner, "length" or "peak".
+      robot: the [robot] table: which body is the base, where the end-effector is (rsplan.model.robot).
+      base_attitude_tol: [limits] base_attitude_tol_deg, rad: how far the base may pass the
+        limits in MuJoCo (the planner aims inside them widened by it; a band of zero width
+        needs it).
+      goal_base_attitude: [goal] base_attitude_deg, rad, or None: the base attitude the goal
+        asks for (planned by the hold planner, rsplan.hold.stage); goal_base_attitude_tol: rad.
+      hold_fallback: the attitude-aware planner tries the hold planner before it refuses for the
+        base limit (not a task-file key: tests turn it off to see the grid search alone).
+    """
+
+    name: str
+    model_path: Path
+    source: str
+    text: str
+    start_joints: np.ndarray
+    start_base_attitude: float
+    goal_pose: np.ndarray
+    limits: tuple[float, float]
+    via: tuple[np.ndarray, ...] = ()
+    grid: GridSpec = field(default_factory=GridSpec)
+    timing: TimingSpec = field(default_factory=TimingSpec)
+    sim: SimSpec = field(default_factory=SimSpec)
+    expect: dict = field(default_factory=dict)
+    planner: str = "attitude"
+    objective: str = "length"
+    constraints: ConstraintSpec = field(default_factory=ConstraintSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    base_attitude_tol: float = 0.0
+    goal_base_attitude: float | None = None
+    goal_base_attitude_tol: float = math.radians(GOAL_ATTITUDE_TOL_DEG)
+    hold_fallback: bool = True
+    sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (rsplan.tasks.sweep, `rsplan sweep`)
+
+
+_SCHEMA = {
+    "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect",
+         "constraints", "robot", "sweep"},
+    "robot": {"base_body", "end_effector", "end_effector_offset_m"},
+    "start": {"joints_deg", "base_attitude_deg"},
+    "goal": {"pose", "base_attitude_deg", "base_attitude_tol_deg"},
+    "limits": {"base_attitude_deg", "base_attitude_tol_deg"},
+    "path": {"via"},
+    "grid": {"size", "cells", "base_step_deg"},
+    "timing": {"segment_duration_s", "interval_s", "a5", "redundancy", "avoid_joint_limits", "law",
+               "joint_speed_deg_s", "joint_accel_deg_s2"},
+    "constraints": {"min_singular_value"},
+    "sim": {"integrator", "timestep_s", "model", "kp", "kd", "linear_momentum_tol",
+            "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg", "controller_model", "perturb",
+            "start_joints_offset_deg", "start_base_attitude_offset_deg"},
+}
+_REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints_deg", "base_attitude_deg"},
+             "goal": {"pose"}, "limits": {"base_attitude_deg"}}
+
+
+class _Reader:
+    schema, required = _SCHEMA, _REQUIRED  # the keys each section allows and needs
+
+    def __init__(self, origin: str):
+        self.origin = origin
+
+    def fail(self, key: str, msg: str):
+        raise TaskError(f"{self.origin}: {key}: {msg}")
+
+    def number(self, table: dict, section: str, key: str, *, positive=False, default=None):
+        full = f"{section}.{key}" if section else key
+        if key not in table:
+            if default is None:
+                self.fail(full, "missing")
+            return default
+        v = table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(full, f"expected a number, got {type(v).__name__} {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            self.fail(full, f"expected a finite number, got {v}")
+        if positive and not v > 0:
+            self.fail(full, f"expected a positive number, got {v}")
+        return v
+
+    def vector(self, table: dict, section: str, key: str, length: int | None = None, *,
+               integer=False) -> list:
+        full = f"{section}.{key}" if section else key
+        if key not in table:
+            self.fail(full, "missing")
+        v = table[key]
+        if not isinstance(v, list):
+            self.fail(full, f"expected a list of numbers, got {type(v).__name__}")
+        if length is not None and len(v) != length:
+            self.fail(full, f"expected {length} values, got {len(v)}")
+        out = []
+        for i, x in enumerate(v):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                self.fail(full, f"item {i}: expected a number, got {x!r}")
+            if integer and not isinstance(x, int):
+                self.fail(full, f"item {i}: expected an integer, got {x!r}")
+            if not math.isfinite(float(x)):
+                self.fail(full, f"item {i}: expected a finite number, got {x}")
+            out.append(x if integer else float(x))
+        return out
+
+    def check_keys(self, table: dict, section: str):
+        allowed = self.schema[section]
+        for key in table:
+            if key not in allowed:
+                full = f"{section}.{key}" if section else key
+                self.fail(full, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+        for key in sorted(self.required.get(section, ())):
+            if key not in table:
+                full = f"{section}.{key}" if section else key
+                self.fail(full, "missing")
+
+    def table(self, data: dict, section: str, required=False) -> dict:
+        if section not in data:
+            if required:
+                self.fail(section, "missing table")
+            return {}
+        t = data[section]
+        if not isinstance(t, dict):
+            self.fail(section, f"expected a table [{section}], got {type(t).__name__}")
+        self.check_keys(t, section)
+        return t
+
+
+def sim_setting_problems(**settings) -> list[tuple[str, str]]:
+    """(key, what is wrong) for each bad simulation setting among ``settings`` (integrator,
+    timestep_s, kp, kd, sample_interval_s): the one rule for the task file's [sim] table and for
+    the simulator's own arguments (sim.physics.execute, sim.physics.plant)."""
+    kinds = {"timestep_s": "positive", "sample_interval_s": "positive", "kp": "non-negative",
+             "kd": "non-negative"}
+    out = []
+    for key, v in settings.items():
+        if key == "integrator":
+            if v not in INTEGRATORS:
+                out.append((key, f"expected one of {', '.join(INTEGRATORS)}, got {v!r}"))
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            out.append((key, f"expected a finite number, got {v!r}"))
+        elif kinds[key] == "positive" and not v > 0:
+            out.append((key, f"expected a positive number, got {v}"))
+        elif kinds[key] == "non-negative" and v < 0:
+            out.append((key, f"expected a number >= 0, got {v}"))
+    return out
+
+
+def _pose_deg(r: _Reader, key: str, p: list, what: str = "") -> np.ndarray:
+    """[x_m, y_m, psi_e_deg] -> (3,) with Psi_e in rad, Psi_e inside [-180, 180] deg."""
+    if not -180.0 <= p[2] <= 180.0:
+        r.fail(key, f"{what}psi_e must lie in [-180, 180] deg, got {p[2]}")
+    return np.array([p[0], p[1], math.radians(p[2])])
+
+
+def _unprintable(text: str) -> str | None:
+    """The first character of ``text`` that would act on a terminal or a file name instead of
+    showing (control, format such as a right-to-left override, line and paragraph separators)."""
+    for c in text:
+        if unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            return c
+    return None
+
+
+def _name(r: _Reader, name) -> str:
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
+        r.fail("name", f"expected a non-empty file-name-safe string, got {name!r}")
+    bad = _unprintable(name)
+    if bad is not None:
+        r.fail("name", f"contains the unprintable character U+{ord(bad):04X}; names become file names")
+    if len(name) > MAX_NAME or len(name.encode("utf-8")) > 2 * MAX_NAME:
+        r.fail("name", f"{len(name)} characters; at most {MAX_NAME} (it names the run's files)")
+    return name
+
+
+def file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a file, in words, or None when it can."""
+    try:
+        st = path.stat()
+    except OSError as exc:
+        if path.is_symlink():
+            return "is a symbolic link to nowhere (broken, or a loop)"
+        return "does not exist" if isinstance(exc, FileNotFoundError) else f"cannot be read ({exc.strerror})"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a folder, not a file"
+    if not stat.S_ISREG(st.st_mode):
+        return "is not a regular file (a FIFO, socket or device)"
+    if not os.access(path, os.R_OK):
+        return "cannot be read (permission denied)"
+    return None
+
+
+def _model_file(r: _Reader, key: str, value, base_dir: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        r.fail(key, f"expected a path string, got {value!r}")
+    if "\0" in value:
+        r.fail(key, "the path contains a NUL character")
+    path = base_dir / value
+    try:
+        path = path.resolve()
+    except (OSError, RuntimeError):
+        r.fail(key, f"model file {path} is a symbolic link loop")
+    why = file_problem(path)
+    if why is not None:
+        r.fail(key, f"model file {path} {why}")
+    return path
+
+
+def _top(r: _Reader, data: dict, base_dir: Path) -> dict:
+    name = _name(r, data["name"])
+    model_path = _model_file(r, "model", data["model"], base_dir)
+    planner = data.get("planner", "attitude")
+    if planner not in PLANNERS:
+        r.fail("planner", f"expected one of {', '.join(PLANNERS)}, got {planner!r}")
+    objective = data.get("objective", "length")
+    if objective not in OBJECTIVES:
+        r.fail("objective", f"expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    return dict(name=name, model_path=model_path, planner=planner, objective=objective)
+
+
+def _ends(r: _Reader, data: dict) -> dict:
+    """[start], [goal], [limits] and [path]."""
+    start = r.table(data, "start", required=True)
+    joints = np.radians(r.vector(start, "start", "joints_deg"))
+    if len(joints) < 1:
+        r.fail("start.joints_deg", "expected at least one joint angle")
+    psi0 = math.radians(r.number(start, "start", "base_attitude_deg"))
+    if not -math.pi <= psi0 <= math.pi:
+        r.fail("start.base_attitude_deg", "expected a value in [-180, 180]")
+    goal = r.table(data, "goal", required=True)
+    goal_pose = _pose_deg(r, "goal.pose", r.vector(goal, "goal", "pose", 3))
+    limits = r.table(data, "limits", required=True)
+    lim = r.vector(limits, "limits", "base_attitude_deg", 2)
+    tol = r.number(limits, "limits", "base_attitude_tol_deg", default=0.0)
+    if not 0.0 <= tol <= 10.0:
+        r.fail("limits.base_attitude_tol_deg", f"expected a value in [0, 10] deg, got {tol}")
+    if not (-180.0 <= lim[0] <= lim[1] <= 180.0) or (lim[0] == lim[1] and tol == 0):
+        r.fail("limits.base_attitude_deg", f"expected [lo, hi] with -180 <= lo < hi <= 180 (lo = hi with "
+                                           f"[limits] base_attitude_tol_deg > 0), got {lim}")
+    goal_psi, goal_tol = None, math.radians(GOAL_ATTITUDE_TOL_DEG)
+    if "base_attitude_deg" in goal:
+        g = r.number(goal, "goal", "base_attitude_deg")
+        if not -180.0 <= g <= 180.0:
+            r.fail("goal.base_attitude_deg", f"expected a value in [-180, 180], got {g}")
+        goal_psi = math.radians(g)
+    if "base_attitude_tol_deg" in goal:
+        if goal_psi is None:
+            r.fail("goal.base_attitude_tol_deg", "a tolerance without [goal] base_attitude_deg")
+        goal_tol = math.radians(r.number(goal, "goal", "base_attitude_tol_deg", positive=True))
+    path = r.table(data, "path")
+    via: list[np.ndarray] = []
+    if "via" in path:
+        raw = path["via"]
+        if not isinstance(raw, list):
+            r.fail("path.via", "expected a list of [x_m, y_m, psi_e_deg] poses")
+        for i, p in enumerate(raw):
+            v = _pose_deg(r, "path.via", r.vector({"via": p}, "path", "via", 3), f"pose {i}: ")
+            if not via or not np.array_equal(v, via[-1]):  # a repeat would be a zero-length leg
+                via.append(v)
+        if len(via) > budget.MAX_VIA:
+            r.fail("path.via", budget.over("via poses", len(via), budget.MAX_VIA))
+    return dict(start_joints=joints, start_base_attitude=psi0, goal_pose=goal_pose,
+                limits=(math.radians(lim[0]), math.radians(lim[1])), via=tuple(via), base_attitude_tol=math.radians(tol),
+                goal_base_attitude=goal_psi, goal_base_attitude_tol=goal_tol)
+
+
+def hold_resolution_deg(sim) -> float:
+    """How closely the task's integrator at its step keeps the base on the plan, deg
+    (:data:`HOLD_RESOLUTION_DEG`)."""
+    at_1ms, order = HOLD_RESOLUTION_DEG[sim.integrator]
+    return at_1ms * (sim.timestep_s / 1e-3) ** order
+
+
+def _band_problems(r: _Reader, ends: dict, sim, top: dict):
+    """A band the integrator cannot hold, and a final base attitude for a planner that cannot aim it."""
+    lo, hi = ends["limits"]
+    width = math.degrees(hi - lo + 2 * ends["base_attitude_tol"])
+    # The measured scaling holds for steps up to HOLD_STEP_MAX_S; a longer step is the
+    # simulation's problem (it reports a divergence), not the band's.
+    res = hold_resolution_deg(sim) if sim.timestep_s <= HOLD_STEP_MAX_S else 0.0
+    if width < res:
+        r.fail("limits.base_attitude_deg", f"a band of {width:.3g} deg (with base_attitude_tol_deg) is narrower than "
+                                           f"{sim.integrator} at {sim.timestep_s:g} s holds the base (about {res:.2g} deg); "
+                                           "widen it, or give [limits] base_attitude_tol_deg")
+    if ends["goal_base_attitude"] is not None and top["planner"] == "paper":
+        r.fail("goal.base_attitude_deg", "the paper planner cannot aim the base; use planner = \"attitude\" or \"hold\"")
+
+
+def _limit(r: _Reader, tt: dict, key: str):
+    """A joint limit of [timing]: one positive number for every joint, or a list of them."""
+    if key not in tt:
+        return None
+    v = tt[key]
+    vals = r.vector(tt, "timing", key) if isinstance(v, list) else [r.number(tt, "timing", key)]
+    if not vals or any(not x > 0 for x in vals):
+        r.fail(f"timing.{key}", f"expected positive values, got {v!r}")
+    return tuple(vals) if isinstance(v, list) else vals[0]
+
+
+def _flag(r: _Reader, table: dict, section: str, key: str, default: bool) -> bool:
+    v = table.get(key, default)
+    if not isinstance(v, bool):
+        r.fail(f"{section}.{key}", f"expected true or false, got {v!r}")
+    return v
+
+
+def _grid(r: _Reader, data: dict) -> GridSpec:
+    gt = r.table(data, "grid")
+    if not gt:
+        return GridSpec()
+    size = r.vector(gt, "grid", "size", 3) if "size" in gt else [16.0, 16.0, math.degrees(7.0)]
+    if any(s <= 0 for s in size):
+        r.fail("grid.size", f"expected positive sizes, got {size}")
+    cells = r.vector(gt, "grid", "cells", 3, integer=True) if "cells" in gt else [80, 80, 80]
+    if any(c <= 0 for c in cells):
+        r.fail("grid.cells", f"expected positive cell counts, got {cells}")
+    if math.prod(cells) > MAX_CELLS:
+        r.fail("grid.cells", f"{math.prod(cells)} cells is more than the {MAX_CELLS} this planner holds in memory")
+    step = r.number(gt, "grid", "base_step_deg", positive=True, default=1.0)
+    tests = budget.crs_tests(math.prod(cells), math.radians(step))
+    if tests > budget.MAX_CRS_TESTS:
+        key = "grid.base_step_deg" if budget.attitude_samples(math.radians(step)) > 1e5 else "grid.cells"
+        r.fail(key, budget.over(f"cells x base attitudes = {math.prod(cells)} x "
+                                f"{budget.attitude_samples(math.radians(step))} =", tests, budget.MAX_CRS_TESTS))
+    return GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells), base_step=math.radians(step))
+
+
+def _timing(r: _Reader, data: dict) -> TimingSpec:
+    tt = r.table(data, "timing")
+    redundancy = tt.get("redundancy", "auto")
+    if redundancy not in MODES:
+        r.fail("timing.redundancy", f"expected one of {', '.join(MODES)}, got {redundancy!r}")
+    timing = TimingSpec(
+        segment_duration_s=r.number(tt, "timing", "segment_duration_s", positive=True, default=20.0),
+        interval_s=r.number(tt, "timing", "interval_s", positive=True, default=0.05),
+        a5=r.number(tt, "timing", "a5", default=0.0) if "a5" in tt else 0.0,
+        redundancy=redundancy,
+        avoid_joint_limits=_flag(r, tt, "timing", "avoid_joint_limits", True),
+        law=tt.get("law", "quintic"),
+        joint_speed_deg_s=_limit(r, tt, "joint_speed_deg_s"),
+        joint_accel_deg_s2=_limit(r, tt, "joint_accel_deg_s2"),
+    )
+    if timing.law not in LAWS:
+        r.fail("timing.law", f"expected one of {', '.join(LAWS)}, got {timing.law!r}")
+    steps = timing.segment_duration_s / timing.interval_s
+    if timing.segment_duration_s > MAX_DURATION_S:
+        r.fail("timing.segment_duration_s", f"expected at most {MAX_DURATION_S:g} s, got {timing.segment_duration_s:g}")
+    samples = budget.samples_per_segment(timing.segment_duration_s, timing.interval_s)
+    if samples > budget.MAX_SAMPLES:
+        r.fail("timing.interval_s", budget.over("trajectory samples of one segment (segment_duration_s / interval_s)",
+                                                samples, budget.MAX_SAMPLES))
+    if abs(timing.a5) * timing.segment_duration_s ** 6 > MAX_A5_DISPLACEMENT_M:
+        r.fail("timing.a5", f"|a5| t_e^6 = {abs(timing.a5) * timing.segment_duration_s ** 6:.3g} m: the a5 term "
+               f"alone would move a segment by more than {MAX_A5_DISPLACEMENT_M:g} m")
+    if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 3:
+        r.fail("timing.interval_s", f"segment_duration_s must be a whole number (>= 3) of intervals, "
+               f"got {timing.segment_duration_s} / {timing.interval_s}")
+    return timing
+
+
+def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
+    st = r.table(data, "sim")
+    if not st:
+        return SimSpec()
+    d = SimSpec()
+    integ = st.get("integrator", d.integrator)
+    for key, msg in sim_setting_problems(integrator=integ):
+        r.fail(f"sim.{key}", msg)
+    sim_model = _model_file(r, "sim.model", st["model"], base_dir) if "model" in st else None
+    positive = ("timestep_s", "linear_momentum_tol", "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg")
+    values = {k: r.number(st, "sim", k, positive=k in positive, default=getattr(d, k))
+              for k in ("timestep_s", "kp", "kd") + positive[1:]}
+    for key, msg in sim_setting_problems(kp=values["kp"], kd=values["kd"]):
+        r.fail(f"sim.{key}", msg)
+    ctrl_model = (_model_file(r, "sim.controller_model", st["controller_model"], base_dir)
+                  if "controller_model" in st else None)
+    joints = data.get("start", {}).get("joints_deg") if isinstance(data.get("start"), dict) else None
+    offsets = (tuple(r.vector(st, "sim", "start_joints_offset_deg", len(joints) if isinstance(joints, list) else None))
+               if "start_joints_offset_deg" in st else None)
+    psi_off = (r.number(st, "sim", "start_base_attitude_offset_deg")
+               if "start_base_attitude_offset_deg" in st else None)
+    return SimSpec(integrator=integ, model=sim_model, controller_model=ctrl_model, perturb=sim_perturb(r, st),
+                   start_joints_offset_deg=offsets, start_base_attitude_offset_deg=psi_off, **values)
+
+
+def sim_perturb(r: "Reader", st: dict, centroid_axes: int = 2) -> tuple[tuple[str, tuple[float, ...]], ...]:
+    """``[sim.perturb]``: label -> value(s), e.g. ``"mass_rel.link2" = [0.03]``, ``payload_kg = 0.5``;
+    sorted into PERTURB_KEYS order (the order ``rsplan sweep`` applies them in). A centroid takes
+    ``centroid_axes`` values (2 planar, 3 spatial)."""
+    table = st.get("perturb", {})
+    if not isinstance(table, dict):
+        r.fail("sim.perturb", f"expected a table [sim.perturb], got {type(table).__name__}")
+    out = []
+    for label, v in table.items():
+        full = f"sim.perturb.{_key_text(label)}"
+        key, _, body = label.partition(".")
+        if key in ("start_joints_offset_deg", "start_base_attitude_offset_deg") and not body:
+            r.fail(full, f"the start offsets are [sim] keys: give sim.{key}")
+        if not ((key in BODY_KEYS and body) or (key == "payload_kg" and not body)):
+            r.fail(full, "unknown key (expected payload_kg or <key>.<body> with <key> one of: "
+                   f"{', '.join(BODY_KEYS)})")
+        vals = r.vector({full: v if isinstance(v, list) else [v]}, "", full, centroid_axes if key == "centroid_m" else 1)
+        if key == "payload_kg" and vals[0] < 0:
+            r.fail(full, f"expected a payload >= 0 kg, got {vals[0]:g}")
+        out.append((PERTURB_KEYS.index(key), label, tuple(vals)))
+    return tuple((label, vals) for _, label, vals in sorted(out, key=lambda e: e[0]))
+
+
+def _key_text(label: str) -> str:
+    return label if label.replace("_", "").replace(".", "").replace("-", "").isalnum() else repr(label)
+
+
+def _constraints(r: _Reader, data: dict) -> ConstraintSpec:
+    ct = r.table(data, "constraints")
+    spec = ConstraintSpec(min_singular_value=r.number(ct, "constraints", "min_singular_value", default=0.0))
+    if spec.min_singular_value < 0:
+        r.fail("constraints.min_singular_value", f"expected a number >= 0 (0 = off), got {spec.min_singular_value}")
+    return spec
+
+
+def _robot(r: _Reader, data: dict) -> RobotSpec:
+    rt = r.table(data, "robot")
+    names = {}
+    for key in ("base_body", "end_effector"):
+        if key in rt:
+            v = rt[key]
+            if not isinstance(v, str) or not v or _unprintable(v) is not None:
+                r.fail(f"robot.{key}", f"expected the name of a body{' or a site' if key == 'end_effector' else ''}, "
+                       f"got {v!r}")
+            names[key] = v
+    offset = None
+    if "end_effector_offset_m" in rt:
+        if "end_effector" not in rt:
+            r.fail("robot.end_effector_offset_m", "an offset needs [robot] end_effector, the body it is in")
+        offset = tuple(r.vector(rt, "robot", "end_effector_offset_m", 3))
+    return RobotSpec(end_effector_offset_m=offset, **names)
+
+
+def _expect(r: _Reader, data: dict) -> dict:
+    expect = data.get("expect", {})
+    if not isinstance(expect, dict):
+        r.fail("expect", "expected a table [expect]")
+    for key, val in expect.items():
+        if key.startswith("verdict") and val not in VERDICTS:
+            r.fail(f"expect.{key}", f"expected one of {', '.join(VERDICTS)}, got {val!r}")
+        if key.startswith("reason") and not isinstance(val, str):
+            r.fail(f"expect.{key}", f"expected a string, got {val!r}")
+        if key.startswith("failures") and not (isinstance(val, str) or (
+                isinstance(val, list) and all(isinstance(x, str) for x in val))):
+            r.fail(f"expect.{key}", f"expected a list of figure names, got {val!r}")
+    return dict(expect)
+
+
+def parse_task(text: str, origin: str, base_dir: Path) -> Task:
+    """Parse and validate task TOML ``text``; relative paths resolve against ``base_dir``."""
+    r = _Reader(origin)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise TaskError(f"{origin}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise TaskError(f"{origin}: not valid TOML here: arrays or tables nested too deeply") from None
+    goal = data.get("goal")
+    if isinstance(goal, dict) and "position_m" in goal:
+        raise TaskError(f"{origin}: goal.position_m: a spatial task (rsplan.tasks.spatial); rsplan plan, run and "
+                        "verify take it, this command does not")
+    r.check_keys(data, "")
+    top = _top(r, data, base_dir)
+    ends = _ends(r, data)
+    grid = _grid(r, data)
+    timing, sim = _timing(r, data), _sim(r, data, base_dir)
+    _band_problems(r, ends, sim, top)
+    steps = budget.physics_steps(timing.segment_duration_s, sim.timestep_s)
+    if steps > budget.MAX_PHYSICS_STEPS:
+        r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
+                                             steps, budget.MAX_PHYSICS_STEPS))
+    return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
+                constraints=_constraints(r, data), expect=_expect(r, data), robot=_robot(r, data),
+                sweep=parse_sweep(data.get("sweep"), origin))
+
+
+def load_task(path: str | Path) -> Task:
+    """Read and validate a task file."""
+    path = Path(path)
+    if "\0" in str(path):
+        raise TaskError(f"{path!r}: the task path contains a NUL character")
+    why = file_problem(path)
+    if why is not None:
+        raise TaskError(f"{path}: task file {why}")
+    try:
+        text = path.read_text(encoding="utf-8").removeprefix("\ufeff")  # a byte-order mark is no statement
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TaskError(f"{path}: cannot read: {exc}") from None
+    return parse_task(text, str(path), path.resolve().parent)
+
+
+# The reading rules the spatial task parser (rsplan.tasks.spatial) shares with this one.
+Reader = _Reader
+model_file = _model_file
+task_name = _name

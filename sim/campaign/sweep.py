@@ -1,0 +1,335 @@
+"""``rsplan sweep [TASK] [--samples N] [--seed S] [--workers K] [--backend local|ray] [--address ADDR]
+[--out DIR] [--resume]``: a Monte Carlo campaign.
+
+1. The task's ``[sweep]`` table (rsplan.tasks.sweep; ``--samples`` and ``--seed`` override it),
+   checked against the model before any work (unknown bodies, laws that can make a mass
+   negative: one line, exit 2).
+2. The plan, once, on the nominal model; the controller, once, on the nominal plant: what the
+   robot knows (sim.campaign.batch; for a spatial task, rsplan.planners.spatial and
+   sim.campaign.spatial).
+3. The samples in batches, each batch one ``mujoco.rollout`` call over one perturbed MjModel per
+   sample on ``--workers`` threads (default: every core); with ``--backend ray``, chunks of
+   samples as Ray tasks on a local cluster of ``--workers`` CPUs or on the cluster at
+   ``--address`` (sim.campaign.on_ray). Sample i's draws come from its own seed
+   (rsplan.tasks.sweep.SweepSpec.rng), and nothing of a sample depends on another one, so the
+   same seed gives the same figures, bit for bit, whatever the backend and the worker count.
+4. Each batch's samples are appended to the JSON lines as it finishes; only the worst sample so
+   far is kept in memory. Progress on stderr: ``  sweep: 40/200 samples, 3.1 samples/s, about
+   52 s left``.
+5. The files (sim.campaign.files), committed together; exit 0 when the pass rate reaches
+   ``require_pass_rate``, 1 when not, 2 bad input, 3 when the nominal plan is not realizable.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import time
+
+from rsplan.core.errors import RsplanError, TaskError
+from rsplan.tasks.sweep import MAX_SAMPLES, check_against_model
+
+from sim.cli.summary import load_task_arg
+from sim.campaign.files import SweepFiles, stats, wilson, worst_task_text, worst_xml, write_table
+
+EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
+
+
+def build(subparsers):
+    """Register ``sweep`` on the ``rsplan`` command's subparsers."""
+    p = subparsers.add_parser("sweep", help="Monte Carlo campaign: one plan, many perturbed executions ([sweep])")
+    p.add_argument("task", nargs="?", help="task file (TOML) with a [sweep] table; default: the embedded paper "
+                                           "example with an empty [sweep]")
+    p.add_argument("--samples", type=int, help="number of samples (overrides [sweep] samples)")
+    p.add_argument("--seed", type=int, help="seed of the draws (overrides [sweep] seed)")
+    p.add_argument("--workers", type=int, default=None, help="threads of mujoco.rollout, or Ray CPUs with --backend "
+                                                            "ray (default: every core; a cluster's CPUs with --address)")
+    p.add_argument("--backend", choices=("local", "ray"), default=None,
+                   help="local: threads of this process (default); ray: Ray tasks (needs rsplan[ray])")
+    p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
+                                     "--backend ray; without it --backend ray starts a local cluster")
+    p.add_argument("--out", default="logs", help="output folder (default logs/)")
+    p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
+                                                         "(interrupted or crashed): same figures as one run")
+    p.set_defaults(func=cmd_sweep, imports=("rsplan.planners.planar", "sim.campaign.batch", "sim.campaign.resume", "sim.campaign.rrd",
+                                         "sim.campaign.plot"))
+
+
+def _spec(task, samples, seed):
+    from rsplan.tasks.sweep import SweepSpec
+
+    spec = task.sweep or SweepSpec(samples=100, seed=0, require_pass_rate=1.0, perturb=(), origin=task.source)
+    if samples is not None and not 1 <= samples <= MAX_SAMPLES:
+        raise TaskError(f"--samples: expected a whole number of samples in [1, {MAX_SAMPLES}], got {samples}")
+    if seed is not None and seed < 0:
+        raise TaskError(f"--seed: expected a whole number >= 0, got {seed}")
+    return dataclasses.replace(spec, samples=spec.samples if samples is None else samples,
+                               seed=spec.seed if seed is None else seed)
+
+
+class Progress:
+    """``  sweep: done/N samples, rate, time left`` through a sim.cli.console.Status (``start``: the
+    samples a resumed sweep had done, which do not count in its rate)."""
+
+    def __init__(self, status, n: int, start: int = 0):
+        self.status, self.n, self.start, self.t0 = status, n, start, time.perf_counter()
+
+    def __call__(self, done: int):
+        dt = time.perf_counter() - self.t0
+        rate = (done - self.start) / dt if dt > 0 else 0.0
+        left = (self.n - done) / rate if rate > 0 else float("nan")
+        self.status(f"sweep: {done}/{self.n} samples, {rate:.2f} samples/s, about {left:.0f} s left", done / self.n)
+
+
+class Tally:
+    """What the summary needs of the samples so far: counts, the worst, N floats per figure (the
+    quantiles need them; nothing else of a sample stays in memory). ``campaign`` names the
+    figures and the one that ranks the samples (sim.campaign.batch.Campaign, sim.campaign.spatial)."""
+
+    def __init__(self, campaign):
+        self.figures, self.peak, self.figures_of = campaign.figures, campaign.peak, campaign.figures_of
+        self.passed = self.diverged = self.done = 0
+        self.worst, self.columns = None, {k: [] for k in self.figures}
+
+    def worse(self, a, b) -> bool:
+        """Whether outcome ``a`` is worse than ``b``: diverged, then failed, then the larger peak."""
+        def key(o):
+            return (o.diverged, not o.passed, self.figures_of(o.figures)[self.peak] if o.figures else 0.0)
+        return b is None or key(a) > key(b)
+
+    def add(self, o, figs: dict) -> None:
+        self.done += 1
+        self.passed += o.passed
+        self.diverged += o.diverged
+        for k in self.figures:
+            self.columns[k].append(figs[k])
+        if self.worse(o, self.worst):
+            self.worst = o
+
+
+def _points(campaign, o, stride: int) -> np.ndarray:
+    """Sample ``o``'s overlay points, deg (NaN for a diverged sample)."""
+    import numpy as np
+
+    from sim.campaign.rrd import thin
+
+    if o.base_attitude_rad is None:
+        return np.full(len(thin(campaign.t_s, stride)), np.nan)
+    return thin(np.degrees(o.base_attitude_rad), stride)
+
+
+class LocalRunner:
+    """The local backend: ``batches(indices)`` yields the outcomes of ``campaign.batch`` samples at
+    a time, each batch one ``mujoco.rollout`` call on the campaign's threads (sim.campaign.on_ray's
+    RayRunner yields Ray tasks' chunks the same way)."""
+
+    def __init__(self, campaign):
+        self.campaign = campaign
+
+    def batches(self, indices):
+        indices, size = list(indices), self.campaign.batch
+        for k in range(0, len(indices), size):
+            yield self.campaign.run(indices[k:k + size])
+
+
+def _stream(runner, campaign, spec, partial, overlay, tally: Tally, progress) -> None:
+    """Run the samples from ``tally.done`` on, appending each batch to ``partial`` as it ends."""
+    import contextlib
+
+    # closing: a Ray runner's pending tasks are cancelled however the loop ends (its finally)
+    with contextlib.closing(runner.batches(range(tally.done, spec.samples))) as batches:
+        _consume(batches, campaign, partial, overlay, tally, progress)
+
+
+def _consume(batches, campaign, partial, overlay, tally: Tally, progress) -> None:
+    """Each batch's outcomes into the JSON lines, the overlay and the tally; progress after each."""
+    from sim.campaign.rrd import OVERLAY_SAMPLES
+
+    for outcomes in batches:
+        for o in outcomes:
+            figs = campaign.figures_of(o.figures)
+            row = _points(campaign, o, overlay.stride) if o.index < OVERLAY_SAMPLES else None
+            partial.write(o, figs, row)
+            if row is not None:
+                overlay.add(o.index, o.passed, row)
+            tally.add(o, figs)
+        partial.flush()
+        progress(tally.done)
+
+
+def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0, backend="local", kind="planar") -> dict:
+    """The ``.sweep.json`` report. ``workers``, ``wall_s``, ``samples_per_s`` (of this process's
+    samples), ``resumed_from`` and ``files`` are of the run; the rest is of the samples alone."""
+    lo, hi = wilson(tally.passed, spec.samples)
+    rate = tally.passed / spec.samples
+    worst, ran = tally.worst, spec.samples - resumed_from
+    return {
+        "task": task.name, "source": task.source, "samples": spec.samples, "seed": spec.seed,
+        "backend": backend, "workers": workers, "passed": tally.passed, "diverged": tally.diverged, "pass_rate": rate,
+        "pass_rate_wilson95": [lo, hi], "require_pass_rate": spec.require_pass_rate,
+        "verdict": "pass" if rate >= spec.require_pass_rate else "fail",
+        "perturb": [{"key": p.key, "body": p.body, "law": p.law.kind, "params": list(p.law.params)}
+                    for p in spec.perturb],
+        "kind": kind, "peak_figure": tally.peak,
+        "figures": {k: {"unit": u, **stats(tally.columns[k])} for k, u in tally.figures.items()},
+        "worst": {"sample": worst.index, "passed": worst.passed, "values": worst.values,
+                  "failures": list(worst.failures)},
+        "model": "plan and controller on the nominal model; physics on each sample's perturbed model",
+        "wall_s": wall_s, "samples_per_s": ran / wall_s if wall_s > 0 else None, "resumed_from": resumed_from,
+    }
+
+
+RUN_KEYS = ("backend", "workers", "wall_s", "samples_per_s", "resumed_from", "files")  # of the run, not of the samples
+
+
+def _open(task, campaign, files, spec, resume: bool):
+    """The unfinished-sweep files (fresh, or resumed: its samples replayed into a Tally) and the
+    overlay; (partial, overlay, tally)."""
+    from sim.campaign.resume import Partial, fingerprint
+    from sim.campaign.rrd import OVERLAY_SAMPLES, Overlay, stride_of, thin
+
+    stride = stride_of(len(campaign.t_s))
+    partial = Partial(files, fingerprint(task, spec), len(thin(campaign.t_s, stride)), OVERLAY_SAMPLES)
+    done = partial.resume(spec.samples, str(files.out_dir)) if resume else partial.fresh() or ()
+    files.adopt(".sweep.jsonl", partial.lines)
+    overlay = Overlay(files.temp(".sweep.rrd"), task.name, campaign.t_s, campaign.limits_deg, campaign.predicted_deg,
+                      samples=spec.samples, quantity=campaign.quantity)
+    tally = Tally(campaign)
+    for o, row in done:
+        tally.add(o, campaign.figures_of(o.figures))
+        if row is not None:
+            overlay.add(o.index, o.passed, row)
+    return partial, overlay, tally
+
+
+def _backend(backend, address) -> str:
+    if address is not None and backend == "local":
+        raise TaskError("--address names a Ray cluster: it needs --backend ray (or no --backend)")
+    return "ray" if address is not None else (backend or "local")
+
+
+def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=None, resume=False,
+              backend=None, address=None) -> dict:
+    """Plan ``task`` once and execute its sweep (``resume``: continue the unfinished one in
+    ``out_dir``, sim.campaign.resume) on ``backend`` ("local" threads, or "ray": a local Ray cluster,
+    or the one at ``address``); write the files and return the summary (with ``files``) or, for a
+    task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
+    from rsplan.planners.planar import plan
+    from rsplan.planners.spatial import plan_spatial
+
+    from sim.spatial_runner import is_spatial_task
+
+    spec = _spec(task, samples, seed)
+    backend = _backend(backend, address)
+    if workers is not None and int(workers) < 1:
+        raise TaskError(f"--workers: expected a positive number of {'threads' if backend == 'local' else 'CPUs'}, "
+                        f"got {workers}")
+    if backend == "ray":
+        from sim.campaign import on_ray as sweep_ray
+
+        sweep_ray._require()  # before the plan: a missing Ray is bad input, said at once
+        if address is not None:
+            sweep_ray.probe(address)
+    files = SweepFiles(out_dir, task.name)
+    files.check()
+    if resume:  # before the plan: a wrong --resume is bad input, said at once
+        from sim.campaign.resume import STATE, check_resumable, fingerprint
+
+        check_resumable(files.out_dir, files.final(STATE).name, fingerprint(task, spec), str(files.out_dir))
+    say = progress or (lambda *a, **k: None)
+    say(f"planning: {task.name}, once, on the nominal model")
+    p = plan_spatial(task, progress=progress) if is_spatial_task(task) else plan(task, progress=progress)
+    if not p.realizable or p.trajectory is None:
+        return {"verdict": "unrealizable", "reason": p.reason}
+    if backend == "local":
+        return _run(task, p, spec, files, int(workers) if workers else (os.cpu_count() or 1), say, resume,
+                    lambda campaign: LocalRunner(campaign), "local")
+    from sim.campaign.on_ray import RayRunner, cluster
+
+    say("ray: connecting to " + address if address is not None else "ray: starting a local cluster")
+    with cluster(address, workers) as cpus:
+        return _run(task, p, spec, files, cpus, say, resume, lambda campaign: RayRunner(campaign, cpus), "ray")
+
+
+def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backend: str) -> dict:
+    """The campaign of plan ``p`` on ``runner_of(campaign)``'s backend, its files and its summary."""
+    from sim.spatial_runner import is_spatial_task
+    from sim.campaign.spatial import SpatialCampaign
+    from sim.campaign.batch import Campaign
+
+    t0 = time.perf_counter()
+    spatial = is_spatial_task(task)
+    campaign = (SpatialCampaign if spatial else Campaign)(p, spec, workers if backend == "local" else 1)
+    check_against_model(spec, campaign.plant.model, campaign.plant.n, campaign.centroid_axes)
+    partial, overlay, tally = _open(task, campaign, files, spec, resume)
+    start = tally.done
+    try:
+        _stream(runner_of(campaign), campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
+        partial.close()
+        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend,
+                         "spatial" if spatial else "planar")
+        _finish(files, dataclasses.replace(task, sweep=spec), campaign, tally, overlay, report)
+        partial.remove_side_files()
+        return report
+    except BaseException as exc:
+        overlay.close()
+        partial.close()
+        files.discard()
+        if not isinstance(exc, RsplanError):
+            print(f"rsplan: sweep stopped after {tally.done}/{spec.samples} samples, kept in {partial.lines}; "
+                  "the same command with --resume continues", file=sys.stderr)
+        raise
+
+
+def _finish(files: SweepFiles, task, campaign, tally: Tally, overlay, report: dict) -> None:
+    """Every file but the JSON lines (already written), then the commit."""
+    from sim.campaign import plot as sweep_plot
+
+    worst = tally.worst
+    if worst.base_attitude_rad is None and not worst.diverged:  # read back by --resume: run it again
+        worst = campaign.run([worst.index])[0]
+    report["table"] = write_table(files, files.temps[".sweep.jsonl"], [q.label for q in task.sweep.perturb])
+    _write_worst(files, task, campaign, worst)
+    if sweep_plot.available():
+        sweep_plot.histogram_png(files.temp(".sweep.png"), tally.columns[campaign.peak], campaign.limits_deg,
+                                 title=f"{task.name}: peak {campaign.quantity} of {task.sweep.samples} samples",
+                                 symbol=campaign.symbol)
+    names = list(files.temps) + [".sweep.json"]
+    report["files"] = {s: str(files.final(s)) for s in names}
+    overlay.finish(worst.index, None if worst.diverged else _points(campaign, worst, overlay.stride), report)
+    files.temp(".sweep.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    files.commit()
+
+
+def _write_worst(files: SweepFiles, task, campaign, worst):
+    plant, _ = campaign.sample_plant(worst.index)
+    xml = worst_xml(task, plant.model)
+    if xml is not None:
+        files.temp(".worst.xml").write_text(xml, encoding="utf-8")
+    name = files.final(".worst.xml").name if xml is not None else None
+    files.temp(".worst.toml").write_text(worst_task_text(task, worst, name), encoding="utf-8")
+
+
+def cmd_sweep(args) -> int:
+    task = load_task_arg(args.task)
+    status = args.status
+    try:
+        report = run_sweep(task, args.out, samples=args.samples, seed=args.seed, workers=args.workers,
+                           progress=status, resume=args.resume, backend=args.backend, address=args.address)
+    finally:
+        status.close()
+    if report["verdict"] == "unrealizable":
+        print(f"  verdict: NOT REALIZABLE ({report['reason']}); nothing to sweep")
+        return EXIT_UNREALIZABLE
+    lo, hi = report["pass_rate_wilson95"]
+    peak = report["figures"][report["peak_figure"]]
+    words = "peak |Psi0|" if report["kind"] == "planar" else "peak base rotation"
+    print(f"{task.name}: {report['passed']}/{report['samples']} samples pass ({100 * report['pass_rate']:.1f} %, "
+          f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %; required {100 * report['require_pass_rate']:.1f} %)")
+    if peak["max"] is not None:
+        print(f"  {words}: p50 {peak['p50']:.4f}, p99 {peak['p99']:.4f}, max {peak['max']:.4f} deg")
+    print(f"  verdict: {report['verdict'].upper()}")
+    for suffix, path in report["files"].items():
+        print(f"  {suffix.lstrip('.')}: {path}")
+    return EXIT_OK if report["verdict"] == "pass" else EXIT_FAIL

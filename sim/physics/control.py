@@ -1,0 +1,228 @@
+"""The joint controller: inverse dynamics along the plan with the base left free, plus PD.
+
+The joints are driven by internal torques only (hinge actuators, see :mod:`sim.physics.plant`)::
+
+    tau = M~(theta_r) theta_dd_r + c~(theta_r, theta_dot_r)          feedforward, precomputed
+        + Kp (theta_r - theta) + Kd (theta_dot_r - theta_dot)        feedback, in the actuators
+
+with the free-base (reduced) joint-space dynamics taken from MuJoCo's own mass matrix M
+(``mj_fullM``) and bias forces c (``qfrc_bias``) of the executed model:
+
+    M~ = Mmm - Mmb Mbb^-1 Mbm,    c~ = cm - Mmb Mbb^-1 cb.
+
+These come from M qdd + c = [0; tau]: the base rows carry no force (nothing acts on the base
+from outside), so the base acceleration is whatever the joints' reaction makes it,
+qdd_b = -Mbb^-1 (Mbm qdd_m + cb). The controller never commands the base, never writes the
+state, and uses no weld, mocap or applied force: the base floats freely and its attitude drift is
+MuJoCo's, not the planner's (Eq. 53).
+
+The reference state at which M and c are evaluated has the joints' planned theta and theta_dot
+and the base velocity of zero momentum, Mbb v_b + Mbm theta_dot = 0: the base rows of M qvel are
+the system's linear momentum and its angular momentum about the base origin (Eq. 50-52). The
+base pose of the reference state is the origin with zero yaw; the dynamics of a free-floating
+system do not depend on where it is or how it is turned, so tau does not either.
+
+Why this design, by measurement on the paper task (``benchmarks/controllers.py``; RK4, 1 ms,
+2-core machine): computed torque evaluated in Python at every step from the measured state,
+held over the step, runs at ~20x real time with a joint tracking error of 2e-7 rad; the
+precomputed feedforward with the PD inside MuJoCo's actuators (evaluated at every RK4 stage),
+stepped by ``mujoco.rollout``, runs at ~70-90x real time with 3e-9 rad. The feedforward is
+evaluated on a coarse grid (:data:`FF_STEP_S`) and
+interpolated with cubic splines per segment (the trajectory's jerk jumps at segment joins); each
+step's control uses the reference at the step's midpoint, the average time of the RK4 stages.
+
+Gains: the task's kp (1/s^2) and kd (1/s) are scaled to torque gains by each joint's effective
+inertia at the start configuration, Kp = kp / diag(M~(theta_0)^-1), Kd = kd / diag(M~(theta_0)^-1).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+from rsplan.planar.trajectory import Trajectory
+
+from sim.physics.plant import Plant
+
+FF_STEP_S = 0.01  # grid of the feedforward inverse dynamics, s
+FD_STEP_S = 1e-4  # central-difference step for theta_dd from theta_dot, s
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Planned joint motion at times t (k,): theta, theta_dot, theta_dd (k, n), rad; psi0 (k,)."""
+
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    theta_dd: np.ndarray
+    psi0: np.ndarray
+
+
+def reference(traj: Trajectory, t) -> Reference:
+    """The plan at times ``t`` (clamped to the trajectory), theta_dd by central differences of
+    the planned theta_dot (Eq. 55), one-sided at the ends."""
+    T = traj.duration_s
+    t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, T)
+    theta, theta_dot, psi0 = traj.evaluate(t)
+    tp = np.minimum(t + FD_STEP_S, T)
+    tm = np.maximum(t - FD_STEP_S, 0.0)
+    _, dp, _ = traj.evaluate(tp)
+    _, dm, _ = traj.evaluate(tm)
+    theta_dd = (dp - dm) / (tp - tm)[:, None]
+    return Reference(t=t, theta=theta, theta_dot=theta_dot, theta_dd=theta_dd, psi0=psi0)
+
+
+def _reference_qpos(plant: Plant) -> np.ndarray:
+    """qpos0 with the base at the origin and zero yaw (the joints are set per sample)."""
+    q0 = np.array(plant.model.qpos0, dtype=float)
+    bq = plant.base_qpos
+    if plant.chain.base_kind == "free":
+        q0[bq[0:3]] = 0.0
+        q0[bq[3:7]] = [1.0, 0.0, 0.0, 0.0]
+    else:
+        q0[bq] = 0.0
+    return q0
+
+
+def reduced_dynamics(plant: Plant, theta, theta_dot) -> tuple[np.ndarray, np.ndarray]:
+    """Free-base joint-space dynamics at joint states (k, n): M~ (k, n, n) and c~ (k, n).
+
+    The base velocity of each state is that of zero momentum (see the module docstring).
+    """
+    import mujoco
+
+    m = plant.model
+    d = mujoco.MjData(m)
+    theta = np.atleast_2d(np.asarray(theta, dtype=float))
+    theta_dot = np.atleast_2d(np.asarray(theta_dot, dtype=float))
+    k, nv = len(theta), m.nv
+    b, j, jq = plant.base_dof, plant.joint_dof, plant.joint_qpos
+    q0 = _reference_qpos(plant)
+    M = np.zeros((k, nv, nv))
+    for i in range(k):  # position stage: the mass matrix
+        d.qpos[:] = q0
+        d.qpos[jq] = theta[i]
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fullM(m, d, M[i])
+    Mbb = M[:, b][:, :, b]
+    Mbm = M[:, b][:, :, j]
+    Mmm = M[:, j][:, :, j]
+    vb = -np.linalg.solve(Mbb, (Mbm @ theta_dot[:, :, None]))[:, :, 0]
+    c = np.zeros((k, nv))
+    d.qvel[:] = 0.0
+    for i in range(k):  # velocity stage: the bias forces at the zero-momentum velocity
+        d.qpos[:] = q0
+        d.qpos[jq] = theta[i]
+        d.qvel[j] = theta_dot[i]
+        d.qvel[b] = vb[i]
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        c[i] = d.qfrc_bias
+    n = len(j)
+    X = np.linalg.solve(Mbb, np.concatenate([Mbm, c[:, b, None]], axis=2))
+    MbmT = np.swapaxes(Mbm, 1, 2)
+    M_red = Mmm - MbmT @ X[:, :, :n]
+    c_red = c[:, j] - (MbmT @ X[:, :, n:])[:, :, 0]
+    return M_red, c_red
+
+
+def feedforward(plant: Plant, ref: Reference) -> np.ndarray:
+    """(k, n) joint torques, N m, that make the free-floating plant follow ``ref`` exactly."""
+    M_red, c_red = reduced_dynamics(plant, ref.theta, ref.theta_dot)
+    return (M_red @ ref.theta_dd[:, :, None])[:, :, 0] + c_red
+
+
+def reduced_inertia(plant: Plant, theta) -> np.ndarray:
+    """(n, n) M~ at joint angles ``theta``, kg m^2."""
+    theta = np.asarray(theta, dtype=float)
+    return reduced_dynamics(plant, theta[None], np.zeros((1, plant.n)))[0][0]
+
+
+def torque_gains(plant: Plant, theta0, kp: float, kd: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint torque gains (N m/rad, N m s/rad) for the task's kp (1/s^2), kd (1/s).
+
+    Each joint's gain is scaled by the inertia it sees with the other joints free,
+    1 / (M~^-1)_ii, not by M~_ii: on long chains M~_ii overstates the outer joints' inertia and
+    a diagonal PD on it made the closed loop stiff (eigenvalue ratio 89 on the 6-DOF model, 723
+    on an 8-link chain, which diverged at any gain)."""
+    eff = 1.0 / np.diag(np.linalg.inv(reduced_inertia(plant, theta0)))
+    return kp * eff, kd * eff
+
+
+def set_gains(plant: Plant, Kp: np.ndarray, Kd: np.ndarray):
+    """Write the PD gains into the sim's actuators: force = ctrl - Kp q - Kd q_dot."""
+    m = plant.model
+    for i, a in enumerate(plant.actuators):
+        m.actuator_gainprm[a, :] = 0.0
+        m.actuator_gainprm[a, 0] = 1.0
+        m.actuator_biasprm[a, :] = 0.0
+        m.actuator_biasprm[a, 1] = -Kp[i]
+        m.actuator_biasprm[a, 2] = -Kd[i]
+
+
+@dataclass(frozen=True)
+class ControlTable:
+    """Open-loop actuator inputs of a run.
+
+    Attributes:
+      ctrl: (nsteps, n) actuator input of each step: tau_ff + Kp theta_r + Kd theta_dot_r at the
+        step's midpoint.
+      Kp, Kd: (n,) torque gains.
+      grid: (k,) times of the feedforward samples; tau_ff: (k, n) the feedforward there.
+    """
+
+    ctrl: np.ndarray
+    Kp: np.ndarray
+    Kd: np.ndarray
+    grid: np.ndarray
+    tau_ff: np.ndarray
+
+
+def _step(seg) -> float:
+    """The feedforward grid step of a segment: FF_STEP_S, or for the ``limits`` law (whose path
+    acceleration has a kink at each of TOPP-RA's grid times, rsplan.planar.toppra) an eighth of
+    its smallest grid interval when that is finer (at 10 ms the spline of the feedforward smoothed the
+    kinks, and the light-base arm's joints fell 0.014 deg behind; at an eighth, 1.2e-4 deg)."""
+    knots = getattr(seg.profile, "knots", None)
+    if knots is None:
+        return FF_STEP_S
+    return min(FF_STEP_S, float(np.min(np.diff(knots)[np.diff(knots) > 0])) * seg.profile.stretch / 8)
+
+
+def _grid(traj: Trajectory) -> tuple[np.ndarray, list[np.ndarray]]:
+    """A time grid about FF_STEP_S apart that contains every segment boundary."""
+    pieces = []
+    for seg in traj.segments:
+        a, b = seg.t0, seg.t0 + seg.profile.duration_s
+        k = max(4, int(np.ceil((b - a) / _step(seg) - 1e-9)))
+        pieces.append(np.linspace(a, b, k + 1))
+    grid = np.unique(np.concatenate(pieces))
+    return grid, pieces
+
+
+def control_table(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int,
+                  kp: float, kd: float) -> ControlTable:
+    """The control input of every step (see the module docstring)."""
+    grid, pieces = _grid(traj)
+    ref = reference(traj, grid)
+    tau = feedforward(plant, ref)
+    Kp, Kd = torque_gains(plant, traj.theta[0], kp, kd)
+
+    T = traj.duration_s
+    tq = np.minimum((np.arange(nsteps) + 0.5) * timestep_s, T)
+    herm = CubicHermiteSpline(grid, ref.theta, ref.theta_dot, axis=0)
+    theta_r = herm(tq)
+    theta_dot_r = herm(tq, 1)
+    tau_q = np.empty((nsteps, plant.n))
+    starts = np.array([p[0] for p in pieces])
+    which = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(pieces) - 1)
+    for i, piece in enumerate(pieces):
+        sel = which == i
+        if not np.any(sel):
+            continue
+        idx = np.searchsorted(grid, piece)
+        tau_q[sel] = CubicSpline(piece, tau[idx], axis=0)(tq[sel])
+    ctrl = tau_q + Kp * theta_r + Kd * theta_dot_r
+    return ControlTable(ctrl=ctrl, Kp=Kp, Kd=Kd, grid=grid, tau_ff=tau)

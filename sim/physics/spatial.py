@@ -1,0 +1,253 @@
+"""MuJoCo executes a spatial plan (rsplan.spatial.path) with the base left free (issue 14, item 5).
+
+The same plant and controller as a planar run (sim.physics.plant, sim.physics.control): the MJCF compiled with
+the sim's unlimited hinge actuators and sensors in place of the file's own actuators, joint
+torques only (feedforward of the free-base reduced dynamics on the plan, plus PD inside the
+actuators), nothing applied to the base, stepped by ``mujoco.rollout``. The free-base dynamics
+do not depend on how the base is turned, so the controller's reference base attitude stays the
+identity (sim.physics.control) while the base turns in three axes.
+
+What is measured, at every physics step: the base attitude as MuJoCo's quaternion (the free
+joint's qpos), its rotation angle from the start attitude, and the angle of the rotation between
+it and the plan's predicted attitude at the same time (measured minus predicted, the spatial
+counterpart of the planar Psi0 difference); at every sample: the system's linear and angular
+momentum (subtree sensors at the base) and the end-effector position against the plan's.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rsplan.core import rotation
+from rsplan.spatial.chain import SpatialChain
+from rsplan.spatial.path import SpatialTrajectory, rotation_angle_deg, segment_of
+from rsplan.tasks.planar import sim_setting_problems
+
+from sim.physics.control import control_table, set_gains
+from sim.errors import SimError
+from sim.physics.plant import INTEGRATOR_CODES, PREFIX, Plant, add_actuators_and_sensors, base_dofs, sensor_slices
+
+SAMPLE_INTERVAL_S = 0.01
+
+
+@dataclass(frozen=True)
+class _PlantChain:
+    """What sim.physics.plant and sim.physics.control read of a chain, for a spatial one."""
+
+    joint_names: tuple
+    body_names: tuple
+    site_name: str
+    base_kind: str = "free"
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_names)
+
+
+def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", timestep_s: float = 1e-3) -> Plant:
+    """Compile the spatial MJCF ``path`` for executing a plan made on ``chain`` (its base a free
+    joint): the sim's actuators and sensors, the integrator and step."""
+    import mujoco
+
+    for key, msg in sim_setting_problems(integrator=integrator, timestep_s=timestep_s):
+        raise SimError(f"{key}: {msg}")
+    path = Path(path)
+    pc = _PlantChain(tuple(chain.joint_names), tuple(chain.body_names), chain.site_name)
+    try:  # a model without the plan's bodies, joints or site: one line (rsplan.planners.spatial checks it first)
+        spec = mujoco.MjSpec.from_file(str(path))
+        spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
+        spec.option.timestep = float(timestep_s)
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        add_actuators_and_sensors(spec, pc)
+        model = spec.compile()
+        base = model.body(pc.body_names[0]).id
+    except Exception as exc:
+        raise SimError(f"{path}: not the plan's spatial chain ({' '.join(str(exc).split())})") from None
+    base_qpos, base_dof = base_dofs(model, base)
+    if len(base_dof) != 6:
+        raise SimError(f"{path}: the base {pc.body_names[0]!r} has no free joint")
+    jids = [model.joint(j).id for j in pc.joint_names]
+    return Plant(model=model, path=path, chain=pc, base_body=base,
+                 bodies=np.array([model.body(b).id for b in pc.body_names]), site=model.site(pc.site_name).id,
+                 joint_qpos=np.array([model.jnt_qposadr[j] for j in jids]),
+                 joint_dof=np.array([model.jnt_dofadr[j] for j in jids]),
+                 base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),
+                 actuators=np.array([model.actuator(f"{PREFIX}{j}").id for j in pc.joint_names]),
+                 sensors=sensor_slices(model, pc), total_mass=float(model.body_subtreemass[base]))
+
+
+def start_state(plant: Plant, d, theta, quat) -> np.ndarray:
+    """The full physics state at joints ``theta``, base attitude ``quat``, zero velocity, the
+    system's centre of mass at the origin (the inertial frame of the plan)."""
+    import mujoco
+
+    m = plant.model
+    mujoco.mj_resetData(m, d)
+    q = np.array(m.qpos0, dtype=float)
+    q[plant.joint_qpos] = theta
+    bq = plant.base_qpos
+    q[bq[0:3]] = 0.0
+    q[bq[3:7]] = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    q[bq[0:3]] -= np.array(d.subtree_com[plant.base_body])
+    d.qpos[:] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, full))
+    mujoco.mj_getState(m, d, state, full)
+    return state
+
+
+@dataclass(frozen=True)
+class SpatialRun:
+    """What MuJoCo measured. Angles deg; ``t_s`` (k,) the sample times.
+
+    Attributes:
+      rotation_deg_max: the base's peak rotation angle from its start attitude, over every step;
+        predicted_rotation_deg_max: the plan's, over the same steps.
+      diff_deg_max: the peak angle between the measured and the predicted base attitude.
+      base_rpy_deg: {"min": [r, p, y], "max": [...]} the base's roll, pitch, yaw over every
+        step (rsplan.core.rotation.rpy_deg).
+      linear_momentum_max, angular_momentum_max: peak |P| (kg m/s) and |L| (kg m^2/s) at the samples.
+      ee_position_error_m_max: peak |p_e - p_e planned| at the samples, m.
+      final_rotation_deg: the base's rotation at the end; steps, timestep_s, wall_s.
+    """
+
+    rotation_deg_max: float
+    predicted_rotation_deg_max: float
+    diff_deg_max: float
+    base_rpy_deg: dict
+    linear_momentum_max: float
+    angular_momentum_max: float
+    ee_position_error_m_max: float
+    final_rotation_deg: float
+    steps: int
+    timestep_s: float
+    wall_s: float
+    t_s: np.ndarray
+    rotation_deg: np.ndarray
+    # at the samples (every SAMPLE_INTERVAL_S): times (k,), the bodies' world poses (k, nb, 3) and
+    # (k, nb, 4) wxyz, base first; the end-effector measured and planned (k, 3); the base's
+    # rotation measured and predicted (k,), roll, pitch, yaw (k, 3) and measured - predicted (k,),
+    # deg. For the recordings.
+    sample_t: np.ndarray | None = None
+    body_pos: np.ndarray | None = None
+    body_quat: np.ndarray | None = None
+    ee_pos: np.ndarray | None = None
+    planned_ee: np.ndarray | None = None
+    sample_rotation_deg: np.ndarray | None = None
+    sample_predicted_deg: np.ndarray | None = None
+    sample_rpy_deg: np.ndarray | None = None
+    sample_diff_deg: np.ndarray | None = None
+
+    def report(self) -> dict:
+        return {"base_rotation_deg_max": self.rotation_deg_max,
+                "predicted_base_rotation_deg_max": self.predicted_rotation_deg_max,
+                "base_rotation_diff_from_predicted_deg_max": self.diff_deg_max,
+                "base_attitude_rpy_deg": self.base_rpy_deg,
+                "linear_momentum_max": self.linear_momentum_max, "angular_momentum_max": self.angular_momentum_max,
+                "ee_position_error_m_max": self.ee_position_error_m_max,
+                "final_base_rotation_deg": self.final_rotation_deg, "steps": self.steps,
+                "timestep_s": self.timestep_s, "wall_s": self.wall_s}
+
+
+def executed_start(traj: SpatialTrajectory, joint_offsets_deg=None) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, base quaternion) an execution starts from: the plan's start, the joints moved by
+    ``joint_offsets_deg`` (a sweep sample's draws, or ``[sim] start_joints_offset_deg``)."""
+    theta = np.array(traj.theta[0], dtype=float)
+    if joint_offsets_deg is not None:
+        theta = theta + np.radians(np.asarray(joint_offsets_deg, dtype=float))
+    return theta, np.array(traj.quat[0], dtype=float)
+
+
+def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
+            kp: float = 100.0, kd: float = 20.0, controller_path=None, changes=(),
+            joint_offsets_deg=None) -> SpatialRun:
+    """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring).
+
+    ``controller_path``: the MJCF the controller (feedforward, gains) is computed on (default:
+    ``path``); ``changes``: edits of the executed model, sim.physics.execute.perturbed_plant's (label,
+    values) pairs; ``joint_offsets_deg``: added to the executed start's joints. With all three,
+    the execution is a sweep sample's (sim.campaign.spatial), bit for bit."""
+    import time
+
+    import mujoco
+    import mujoco.rollout
+
+    from sim.physics.execute import perturbed_plant
+
+    t_wall = time.perf_counter()
+    ctl = build_spatial_plant(controller_path or path, traj.chain, integrator=integrator, timestep_s=timestep_s)
+    dt = float(timestep_s)
+    nsteps = max(1, int(math.ceil(traj.duration_s / dt - 1e-9)))
+    table = control_table(ctl, traj, dt, nsteps, kp, kd)
+    same = controller_path is None or Path(controller_path).resolve() == Path(path).resolve()
+    plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s)
+    set_gains(plant, table.Kp, table.Kd)
+    if changes:
+        plant = perturbed_plant(plant, tuple(changes))
+    m = plant.model
+    d = mujoco.MjData(m)
+    state0 = start_state(plant, d, *executed_start(traj, joint_offsets_deg))
+    out, sens = mujoco.rollout.rollout(m, d, state0[None], table.ctrl[None],
+                                       control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=nsteps)
+    states = np.vstack([state0[None], out[0]])  # (nsteps + 1, nstate): the start, then after each step
+    if not np.all(np.isfinite(states)):
+        raise SimError("the simulation diverged (NaN or infinite state)")
+    return measure_run(plant, traj, states, sens[0], dt, t_wall)
+
+
+def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, t_wall: float | None = None) -> SpatialRun:
+    """What a run of ``traj`` shows: ``states`` (nsteps + 1, nstate) MuJoCo's full physics states
+    from the start, ``sens`` (nsteps, nsensordata) the sensors of the state before each step;
+    ``t_wall`` the run's start (perf_counter) for its wall time, or None (0)."""
+    import time
+
+    nsteps = len(states) - 1
+    t = np.arange(nsteps + 1) * dt
+    bq = 1 + plant.base_qpos[3:7]  # FULLPHYSICS state: time, then qpos
+    quat = states[:, bq]
+    quat = quat / np.linalg.norm(quat, axis=1)[:, None]
+    _, q_pred = traj.state(np.minimum(t, traj.duration_s))
+    rot = rotation_angle_deg(quat, quat[0])
+    diff = rotation_angle_deg(quat, q_pred)
+    rpy = rotation.rpy_deg(quat)
+    every = max(1, int(round(SAMPLE_INTERVAL_S / dt)))
+    keep = np.arange(0, nsteps, every)  # sensors of the state before each kept step
+    s = sens[keep]
+    sl = plant.sensors
+    lin = np.linalg.norm(s[:, sl["linvel"]], axis=1) * plant.total_mass
+    ang = np.linalg.norm(s[:, sl["angmom"]], axis=1)
+    planned = _planned_ee(traj, t[keep])
+    ee_err = np.linalg.norm(s[:, sl["ee_pos"]] - planned, axis=1)
+    body_pos = np.stack([s[:, x] for x in sl["body_pos"]], axis=1)
+    body_quat = np.stack([s[:, x] for x in sl["body_quat"]], axis=1)
+    pred_rot = rotation_angle_deg(q_pred, q_pred[0])
+    return SpatialRun(sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
+                      planned_ee=planned, sample_rotation_deg=rot[keep], sample_predicted_deg=pred_rot[keep],
+                      sample_rpy_deg=rpy[keep], sample_diff_deg=diff[keep],
+                      rotation_deg_max=float(rot.max()),
+                      predicted_rotation_deg_max=float(pred_rot.max()),
+                      diff_deg_max=float(diff.max()),
+                      base_rpy_deg={"min": rpy.min(axis=0).tolist(), "max": rpy.max(axis=0).tolist()},
+                      linear_momentum_max=float(lin.max()), angular_momentum_max=float(ang.max()),
+                      ee_position_error_m_max=float(ee_err.max()), final_rotation_deg=float(rot[-1]),
+                      steps=nsteps, timestep_s=dt, wall_s=0.0 if t_wall is None else time.perf_counter() - t_wall,
+                      t_s=t, rotation_deg=rot)
+
+
+def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:
+    out = np.empty((len(t), 3))
+    which = segment_of(traj.segments, t)
+    for i, seg in enumerate(traj.segments):
+        sel = which == i
+        if np.any(sel):
+            out[sel] = seg.pose(np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s))[0]
+    return out
+

@@ -1,0 +1,138 @@
+"""A helper process that imports the Rerun SDK ahead of time and writes ``.rrd`` files.
+
+``import rerun`` (with pyarrow) takes ~0.3 s, about as long as a whole paper simulation; a run
+that will record starts :class:`RrdWorker` first, so the import happens on the other core while
+the task is planned and simulated.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from sim.recording import rrd as rerun_log
+
+
+class RrdWorker:
+    """A helper process that imports the Rerun SDK ahead of time and writes ``.rrd`` files.
+
+    ``import rerun`` (with pyarrow) takes ~0.3 s, about as long as a whole paper simulation; a
+    run that will record starts this worker first, so the import happens on the other core while
+    the task is planned and simulated. The worker is a fresh interpreter ("spawn"): it shares no
+    state with MuJoCo. It receives the :class:`RunData` bundle by pipe, writes the file and
+    answers "ok" or the error; closing the pipe ends it.
+    """
+
+    def __init__(self):
+        import multiprocessing
+
+        import signal
+
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_rrd_worker_main, args=(child,), daemon=True,
+                                 name="rsplan-rrd-writer")
+        # The child inherits a blocked SIGINT through fork and exec, so a Ctrl-C while its
+        # interpreter starts waits until it has chosen to ignore it (_rrd_worker_main).
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            self._proc.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        child.close()
+
+    def submit(self, data, path: Path):
+        self._conn.send((data, str(path)))
+
+    def wait(self):
+        """Block until the submitted file is written; raise RuntimeError with the worker's error."""
+        try:
+            status, message = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the Rerun writer process ended unexpectedly") from None
+        if status != "ok":
+            raise RuntimeError(f"writing the .rrd failed: {message}")
+
+    def close(self):
+        """End the worker when it is idle (it has answered every submission)."""
+        try:
+            self._conn.close()
+        finally:
+            self._proc.join(timeout=5)
+            if self._proc.is_alive():
+                self.stop()
+
+    def stop(self):
+        """End the worker now, whatever it is doing (a run that stops: its file is abandoned)."""
+        self._conn.close()
+        if self._proc.is_alive():
+            self._proc.kill()
+        self._proc.join(timeout=5)
+
+
+def _die_with_parent():
+    """Linux: have the kernel end this process when its parent dies, however it dies (an
+    orphaned writer would finish a file nobody wants and write to a closed pipe)."""
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+
+class _StderrLog:
+    """This process's stderr (fd 2) sent to a file: the Rerun SDK reports a failed file sink
+    ("Failed to write log stream ...") only as an ERROR line there, not as an exception, and
+    the parent's terminal must not get it either."""
+
+    def __init__(self):
+        import os
+        import tempfile
+
+        self._f = tempfile.TemporaryFile(mode="w+b")
+        os.dup2(self._f.fileno(), 2)
+
+    def errors_since(self, pos: int) -> tuple[list[str], int]:
+        import re
+
+        self._f.seek(pos)
+        text = self._f.read().decode("utf-8", "replace")
+        end = self._f.tell()
+        lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln) for ln in text.splitlines()]
+        return [ln for ln in lines if " ERROR " in f" {ln} "], end
+
+    def tell(self) -> int:
+        self._f.seek(0, 2)
+        return self._f.tell()
+
+
+def _rrd_worker_main(conn):
+    import os
+    import signal
+
+    # The parent owns the run: Ctrl-C and SIGTERM go to it, and it stops this process.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the parent at the start
+    _die_with_parent()
+    if os.getppid() == 1:  # the parent is already gone
+        return
+    log = _StderrLog()
+    try:
+        import rerun  # noqa: F401  (the slow import this process exists for)
+
+        while True:
+            data, path = conn.recv()
+            pos = log.tell()
+            try:
+                rerun_log.write_rrd(data, Path(path))
+                errors, _ = log.errors_since(pos)
+                if errors:
+                    raise OSError(errors[0].split(":", 1)[-1].strip())
+                conn.send(("ok", ""))
+            except Exception as exc:  # report, do not die: the parent decides
+                conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    except (EOFError, BrokenPipeError, ConnectionError, OSError):
+        return  # the parent closed the pipe or is gone: nothing to report to
