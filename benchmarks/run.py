@@ -27,7 +27,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from rsplan.planar.attitude import annulus
 from rsplan.tasks.examples import PAPER_MODEL, paper_task
 from rsplan.planar.kinds import make_kinematics
-from rsplan.planar.chain import chain_from_mjmodel, load_mjmodel
+from rsplan.model.robot import load_mjmodel
+from rsplan.planar.chain import chain_from_mjmodel
 from rsplan.planners.planar import plan
 from rsplan.planar.trajectory import timed_trajectory
 from rsplan.planar.search import fewest_segments, psi_scale, search_leg

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 from rsplan.spatial.path import integrate, segments_through
 from rsplan.planners.spatial import attitude_figures, plan_spatial
 from rsplan.tasks.spatial import load_spatial_task
-from rsplan.planar.trajectory import SingularityError
+from rsplan.core.errors import SingularityError
 
 TASKS = ("spatial_6dof_reach.toml", "spatial_7dof_tight_limit.toml")
 SPREAD_M = 0.25

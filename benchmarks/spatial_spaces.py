@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT))
 
 from rsplan.spatial import chain as sp
 from rsplan.spatial import spaces as ss
-from rsplan.planar.kinds import spatial_kind_of
-from rsplan.planar.chain import load_mjmodel
+from rsplan.spatial.kinds import spatial_kind_of
+from rsplan.model.robot import load_mjmodel
 
 CONFIGS = {"spatial_6dof": {"samples": None, "axes": 192, "levels": 6},
            "spatial_7dof": {"samples": 40_000, "axes": 16, "levels": 2}}

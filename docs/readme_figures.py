@@ -29,7 +29,7 @@ from rsplan.tasks.planar import load_task
 from rsplan.timing.quintic import a5_nonnegative_range
 from rsplan.planar.trajectory import segment_distance
 from sim.physics.execute import simulate
-from sim.runner import run_task
+from sim.runs.planar import run as run_task
 
 TASKS = ROOT / "tasks"
 

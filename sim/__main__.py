@@ -15,7 +15,7 @@ import sys
 
 def _quit(signum, frame):  # pragma: no cover - timing-dependent
     os.write(2, b"rsplan: interrupted\n" if signum == signal.SIGINT else b"rsplan: terminated\n")
-    os._exit(130 if signum == signal.SIGINT else 143)
+    os._exit(130 if signum == signal.SIGINT else 143)  # sim.cli.codes' EXIT_INTERRUPTED, EXIT_TERMINATED
 
 
 def main():

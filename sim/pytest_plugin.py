@@ -40,12 +40,12 @@ class TaskFile(pytest.File):
 
     def collect(self):
         from rsplan.core.errors import RsplanError
-        from rsplan.tasks.spatial import load_any_task
+        from rsplan.tasks.load import load_task
 
         from sim.campaign.verify import PLANNERS
 
         try:
-            task = load_any_task(self.path)  # planar or spatial
+            task = load_task(self.path)  # planar or spatial
         except RsplanError as exc:
             yield TaskItem.from_parent(self, name="load", task=None, planner="", suffix="", error=str(exc))
             return
@@ -65,20 +65,14 @@ class TaskItem(pytest.Item):
 
     def runtest(self):
         from rsplan.core.errors import RsplanError
-        from rsplan.tasks.spatial import SpatialTask
-
-        from sim.runner import run_task
-        from sim.spatial_runner import run_spatial
+        from sim.api import run
         from sim.campaign.verify import check_one
 
         if self.error:
             raise TaskFailed([self.error])
         with tempfile.TemporaryDirectory(prefix="rsplan-task-") as out:
             try:
-                if isinstance(self.task, SpatialTask):
-                    report = run_spatial(self.task, Path(out), planner=self.planner)
-                else:
-                    report = run_task(self.task, Path(out), planner=self.planner, record=False)
+                report = run(self.task, out=Path(out), planner=self.planner, record=False).report()
             except RsplanError as exc:
                 raise TaskFailed([" ".join(str(exc).split())]) from None
         problems = check_one(report, self.task.expect, self.suffix)

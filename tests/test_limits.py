@@ -253,7 +253,7 @@ def test_integration_stops_where_a_joint_reaches_its_range_end():
     """The unlimited path integrated on the limited chain stops exactly where the unlimited
     trajectory crosses the range end, and says which joint, which end and when."""
     from rsplan.planar.trajectory import timed_trajectory
-    from rsplan.planar.trajectory import JointLimitError
+    from rsplan.core.errors import JointLimitError
 
     limited, free = _plans()
     R = np.radians([[-170, 170], [-150, 150], [-150, 150]])

@@ -1,4 +1,4 @@
-"""rsplan.planners.planar.SharedStages: a task's planners share the stages they compute alike, and the
+"""rsplan.planners.shared.SharedStages: a task's planners share the stages they compute alike, and the
 plans are those of planning each alone (rsplan verify runs a task's planners in turn)."""
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from rsplan.planners.planar import SharedStages, plan
+from rsplan.planners.planar import plan
+from rsplan.planners.shared import SharedStages
 from rsplan.reports.planar import plan_report
 from rsplan.tasks.planar import load_task
 
@@ -59,7 +60,7 @@ def test_a_spatial_tasks_planners_share_stages_1_to_5_and_plan_as_alone(name):
     space: different plans from the same stages 1-5; a refusal before them is shared too."""
     from rsplan.planners.spatial import SHARED_STAGES, plan_spatial
     from rsplan.tasks.spatial import load_spatial_task
-    from sim.spatial_runner import plan_report as spatial_report
+    from rsplan.reports.spatial import plan_report as spatial_report
 
     def untimed(p):
         r = spatial_report(p)

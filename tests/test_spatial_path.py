@@ -12,8 +12,8 @@ from scipy.spatial.transform import Rotation
 from rsplan.core import rotation
 from rsplan.spatial import chain as sp
 from rsplan.spatial import path as P
-from rsplan.planar.chain import load_mjmodel
-from rsplan.planar.trajectory import SingularityError
+from rsplan.model.robot import load_mjmodel
+from rsplan.core.errors import SingularityError
 
 ROOT = Path(__file__).resolve().parents[1]
 STEP = np.array([0.15, -0.1, 0.1])  # m, the end-effector's move from the keyframe

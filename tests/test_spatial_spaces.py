@@ -13,7 +13,7 @@ from rsplan.core import rotation
 from rsplan.spatial import chain as sp
 from rsplan.spatial import reach as sr
 from rsplan.spatial import spaces as ss
-from rsplan.planar.kinds import spatial_kind_of
+from rsplan.spatial.kinds import spatial_kind_of
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -238,7 +238,9 @@ def test_the_7dof_miss_rate_is_measured(seven):
 
 
 def test_each_spatial_chain_has_its_kind_and_the_kind_answers_for_it(six, seven):
-    from rsplan.planar.kinds import CLOSED_FORM_3, SPATIAL_SAMPLED, SPATIAL_SHELL, kind_of_chain
+    from rsplan.pipeline import kind_of_chain
+    from rsplan.planar.kinds import CLOSED_FORM_3
+    from rsplan.spatial.kinds import SPATIAL_SAMPLED, SPATIAL_SHELL
     from rsplan.planar.chain import load_chain
     assert kind_of_chain(six) is SPATIAL_SHELL and kind_of_chain(seven) is SPATIAL_SAMPLED
     assert kind_of_chain(load_chain(ROOT / "mjcf" / "ffsm_3dof.xml")) is CLOSED_FORM_3

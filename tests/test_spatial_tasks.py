@@ -1,5 +1,5 @@
 """Spatial task files (rsplan.tasks.spatial), the spatial planner (rsplan.planners.spatial) and
-``rsplan plan`` / ``rsplan run`` of a spatial task (sim.spatial_runner): keys, one-line errors, the
+``rsplan plan`` / ``rsplan run`` of a spatial task (sim.runs.spatial): keys, one-line errors, the
 suite's outcomes, and the run's report against MuJoCo."""
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import pytest
 
 from rsplan.core import rotation
 from rsplan.core.errors import TaskError
-from rsplan.tasks.spatial import load_any_task, parse_spatial_task
+from rsplan.tasks.load import load_task as load_any_task
+from rsplan.tasks.spatial import parse_spatial_task
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITE = ROOT / "tasks" / "spatial"
@@ -147,10 +148,10 @@ def test_the_suite_tasks_plan_as_their_files_say(name, planner, reason):
 
 
 def test_the_tight_task_is_kept_by_the_null_space_and_mujoco_agrees(tmp_path):
-    from sim.spatial_runner import run_spatial
+    from sim.runs.spatial import run as run_spatial
 
     task = load_any_task(SUITE / "spatial_6dof_tight_limit.toml")
-    r = run_spatial(task, tmp_path)
+    r = run_spatial(task, tmp_path, record=False)
     assert r["verdict"] == "pass" and r["path"]["redundancy"] == "min_base_rotation"
     m, p = r["measured"], r["predicted"]
     assert m["base_rotation_deg_max"] < 1.0 and abs(m["base_rotation_deg_max"] - p["base_rotation_deg_max"]) < 1e-3
@@ -197,7 +198,7 @@ def _check_mcap(path: Path, report: dict):
     from mcap.reader import make_reader
 
     from sim.recording.mcapfile import message_classes
-    from sim.recording.spatial_mcap import SPATIAL, TOPICS
+    from sim.recording.spatial import SPATIAL, TOPICS
 
     Base = message_classes("rsplan/spatial.proto", SPATIAL)["SpatialBase"]
     with open(path, "rb") as fh:

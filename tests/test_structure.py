@@ -5,7 +5,7 @@ breaks one fails here instead of in a review:
   circle cannot hide behind one), rsplan never imports sim, and no module imports a private
   (underscored) name of another;
 - the joint count is compared with 3 in one place only, the chain kinds (rsplan/planar/kinds.py), and
-  the spatial pipeline never compares it with a number (its kind, rsplan.planar.kinds.SpatialKind,
+  the spatial pipeline never compares it with a number (its kind, rsplan.spatial.kinds.SpatialKind,
   says how many joints are spare);
 - no function is longer than 80 lines unless its docstring says why ("Long because").
 """
@@ -163,8 +163,11 @@ def test_the_joint_count_is_tested_in_the_chain_kinds_only():
     assert all(kind_of.lineno <= line <= kind_of.end_lineno for line in found["rsplan.planar.kinds"])
 
 
-SPATIAL_PIPELINE = ("rsplan.planners.spatial", "rsplan.spatial.path", "rsplan.spatial.spaces", "sim.spatial_runner",
-                    "sim.physics.spatial", "sim.campaign.spatial")
+# The spatial pipeline's stages: every spatial module but the chain reader (rsplan.spatial.chain
+# checks the model's degrees of freedom) and the closed form that decides a kind
+# (rsplan.spatial.reach.shell_of: a spherical-wrist shell has six joints).
+SPATIAL_PIPELINE = tuple(m for m in MODULES if (m.startswith("rsplan.spatial.") or m.endswith(".spatial"))
+                         and m not in ("rsplan.spatial.chain", "rsplan.spatial.reach"))
 
 
 def test_the_spatial_pipeline_asks_its_chain_kind_not_the_joint_count():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rsplan.core.errors import TaskError
-from rsplan.tasks.sweep import check_against_model, draws, parse_sweep
+from rsplan.tasks.sweep import check_against_model, draws
 from rsplan.tasks.planar import parse_task
 
 ROOT = Path(__file__).resolve().parents[1]

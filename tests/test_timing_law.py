@@ -157,7 +157,7 @@ def test_quintic_too_fast_for_a_limit_fails_the_run(plans, runs):
 
 
 def test_report_keys(tmp_path):
-    from sim.runner import run_task
+    from sim.runs.planar import run as run_task
     from rsplan.tasks.planar import parse_task
 
     task = parse_task(task_text("limits"), "<t>", tmp_path)

@@ -34,13 +34,21 @@ REASON_HOLD = "no base-holding path found"
 REASON_FINAL_ATTITUDE = "final base attitude outside the base limit"
 REASON_FINAL_REACH = "goal unreachable at the final base attitude"
 REASON_NOT_REORIENTABLE = "the base cannot be turned to the goal attitude"
+# The spatial pipeline's own (rsplan.planners.spatial); the others it shares with the planar one.
+REASON_SPATIAL_START = "start outside the spatial PGRS"
+REASON_SPATIAL_GOAL = "goal outside the spatial PGRS"
+REASON_SPATIAL_NO_PATH = "no connected path in the spatial PGRS"
+
+# A run's verdict (reports' ``verdict``, task files' ``[expect] verdict``), the same words everywhere.
+PASS, FAIL, UNREALIZABLE = "pass", "fail", "unrealizable"
+VERDICTS = (PASS, FAIL, UNREALIZABLE)
 
 # What each reason is (the report's ``reason_kind``): a proof that no motion exists; what a
 # search found (a grid at its resolution, an optimiser from its starts), which proves nothing;
 # or a condition of the method that fails (the paper's PGRS, a margin, the path a law gives).
 PROOFS = frozenset({REASON_START_MRS, REASON_GOAL_MRS, REASON_EMPTY_RANGE, REASON_START_LIMITS, REASON_GOAL_LIMITS,
                     REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_NOT_REORIENTABLE})
-SEARCHES = frozenset({REASON_NO_PATH, REASON_ATTITUDE, REASON_BUDGET, REASON_HOLD})
+SEARCHES = frozenset({REASON_NO_PATH, REASON_ATTITUDE, REASON_BUDGET, REASON_HOLD, REASON_SPATIAL_NO_PATH})
 
 
 def reason_kind(reason: str) -> str | None:

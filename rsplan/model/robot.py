@@ -115,6 +115,26 @@ def _read(path: Path):
         raise ModelError(f"{path}: {kind} {what}: {_one_line(exc)}") from None
 
 
+def load_mjmodel(path: str | Path):
+    """Compile an MJCF file; raise ModelError with one line when it is missing or broken.
+    MuJoCo's warnings while compiling are captured (a non-finite value is refused afterwards,
+    by the chain readers, rsplan.planar.chain and rsplan.spatial.chain)."""
+    import mujoco
+
+    from rsplan.core.mjwarnings import captured_warnings
+
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: model file does not exist")
+    try:
+        with captured_warnings():
+            return mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # mujoco raises ValueError with a multi-line message
+        # Its first line alone ("XML parse error 15:") loses the element and line number.
+        line = " ".join(x.strip() for x in str(exc).strip().splitlines() if x.strip()) or type(exc).__name__
+        raise ModelError(f"{path}: MJCF does not compile: {line}") from None
+
+
 def _base_body(spec, robot: RobotSpec, path: Path):
     if robot.base_body is not None:
         body = spec.body(robot.base_body)

@@ -37,7 +37,8 @@ from rsplan.planar.kinematics import (Kinematics, forward, generalized_jacobian,
 from rsplan.planar import edge_kernel
 from rsplan.planar.redundancy import joint_rates, kernel_constants
 from rsplan.planar.search import OFFSETS, attach, octile, psi_scale
-from rsplan.planar.trajectory import JointLimitError, SingularityError, Trajectory, timed_trajectory
+from rsplan.core.errors import JointLimitError, SingularityError
+from rsplan.planar.trajectory import Trajectory, timed_trajectory
 
 
 SIGMA_FLOOR = 0.01  # smallest singular value of J_g a search state may have

@@ -24,7 +24,6 @@ import numpy as np
 from rsplan.core import rotation
 from rsplan.core.budget import MAX_JOINTS
 from rsplan.core.errors import ModelError
-from rsplan.core.mjwarnings import captured_warnings
 
 _PLANAR_TOL = 1e-9
 
@@ -154,24 +153,6 @@ def _name(model, objtype, idx: int) -> str:
     import mujoco
 
     return mujoco.mj_id2name(model, objtype, idx) or f"#{idx}"
-
-
-def load_mjmodel(path: str | Path):
-    """Compile an MJCF file; raise ModelError with one line when it is missing or broken.
-    MuJoCo's warnings while compiling are captured (a non-finite value is refused afterwards,
-    by :func:`chain_from_mjmodel`)."""
-    import mujoco
-
-    path = Path(path)
-    if not path.is_file():
-        raise ModelError(f"{path}: model file does not exist")
-    try:
-        with captured_warnings():
-            return mujoco.MjModel.from_xml_path(str(path))
-    except Exception as exc:  # mujoco raises ValueError with a multi-line message
-        # Its first line alone ("XML parse error 15:") loses the element and line number.
-        line = " ".join(x.strip() for x in str(exc).strip().splitlines() if x.strip()) or type(exc).__name__
-        raise ModelError(f"{path}: MJCF does not compile: {line}") from None
 
 
 def _base(model, base_name: str, site_name: str) -> tuple[int, int, str, float]:

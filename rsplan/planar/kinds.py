@@ -11,9 +11,7 @@ limits: one interface, the caller never asks which kind it holds):
 - which rule turns the singular-value margin and the joint limits into PGRS cells removed, and
   how membership with joint limits is checked.
 
-Every kind answers, planar or spatial: its name, whether it has joints to spare (``redundant``),
-and the rules by which the singular-value margin and the joint limits enter the plan
-(``margin_rule``, ``limits_rule``, the report's words). The kinds of planar chains
+Every kind answers what rsplan.core.kind.ChainKind asks. The kinds of planar chains
 (:class:`PlanarKind`):
 
 - :class:`ClosedForm3` (3 joints): J_g is square (Eq. 55's inverse, a det sign); a pose and a
@@ -26,24 +24,11 @@ and the rules by which the singular-value margin and the joint limits enter the 
 - :class:`Deficient` (2 joints): J_g is 3 x 2, rates by least squares; the reachable poses form a
   surface, so PGRS holds no cell centre; rules as for :class:`Redundant`.
 
-A spatial chain (rsplan.spatial.chain, issue 14) is one more subclass, :class:`SpatialKind`, chosen
-by :func:`spatial_kind_of`; it answers the same two rule questions and the spatial pipeline's
-own (rsplan.planners.spatial asks them, never the joint count): how many task rows the Jacobian
-has (6 with the end-effector's attitude held, 3 with it free) and so how many joints are spare,
-whether the reaction null space can be used, and which membership test (exact or certified)
-gives the representation spaces:
-
-- :class:`SpatialShell`: a 6R arm with a spherical wrist: with a held attitude J_g is square
-  (J_g^-1, no null space) and CRS/PGRS membership is exact (the wrist-centre shell,
-  rsplan.spatial.reach); with a free attitude, three joints to spare and certified membership.
-- :class:`SpatialSampled`: any other spatial chain (the 7-DOF's offset wrist): J_g^+ with a
-  null space where joints are spare, membership certified by sampling (rsplan.spatial.spaces).
-
-:func:`kind_of_chain` answers for any chain, planar or spatial.
+The kinds of spatial chains are in rsplan.spatial.kinds.
 """
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from abc import abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +38,7 @@ from rsplan.planar import limits
 from rsplan.planar import edge_kernel as kernels
 from rsplan.planar.ik import elbow_of
 from rsplan.planar.kinematics import Kinematics, kinematics_of
+from rsplan.core.kind import ChainKind
 from rsplan.planar.chain import Chain
 from rsplan.planar.redundancy import inverse_rates, pinv_rates
 from rsplan.planar.spaces import crs
@@ -88,22 +74,6 @@ class DomainCut:
     elbow: float | None = None
     pose_values: tuple = ()
     failed: str | None = None
-
-
-class ChainKind(ABC):
-    """The questions every kind answers, planar or spatial (see the module docstring).
-    Stateless: one instance each."""
-
-    name: str = ""
-    redundant: bool = False  # J_g has a null space; the report names its resolution
-
-    @abstractmethod
-    def margin_rule(self, n: int) -> str:
-        """Which cells the singular-value margin removes, in words (the report's ``rule``)."""
-
-    @abstractmethod
-    def limits_rule(self, n: int) -> str:
-        """Which cells the joint limits remove, in words."""
 
 
 class PlanarKind(ChainKind):
@@ -238,108 +208,11 @@ class Deficient(Redundant):
 CLOSED_FORM_3, REDUNDANT, DEFICIENT = ClosedForm3(), Redundant(), Deficient()
 
 
-SPATIAL_MARGIN_RULE = ("spatial: no cell is removed; the integration along the path stops where sigma_min of "
-                       "the Jacobian's used rows (6 with the attitude held, 3 with it free) falls below {sigma:g}")
-SPATIAL_LIMITS_RULE = ("spatial: no cell is removed; theta along the path is the integrated one, checked against "
-                       "the MJCF joint ranges at every sample")
-
-
-class SpatialKind(ChainKind):
-    """A spatial chain (issue 14): the questions rsplan.planners.spatial asks of it."""
-
-    @staticmethod
-    def task_rows(held: bool) -> int:
-        """The rows of the generalized Jacobian a path uses: position and attitude (6) when the
-        end-effector's attitude is held, position only (3) when it is free."""
-        return 6 if held else 3
-
-    def spare_joints(self, n: int, held: bool) -> int:
-        """The dimension of J_g's null space at a regular configuration: n joints less the task rows."""
-        return n - self.task_rows(held)
-
-    def null_space_problem(self, n: int, held: bool, mode: str) -> str | None:
-        """Why ``mode`` cannot resolve this chain's rates (min_base_rotation with no joint to
-        spare), in words; None when it can."""
-        if mode == "min_base_rotation" and self.spare_joints(n, held) <= 0:
-            return (f"min_base_rotation needs joints to spare; this {n}-joint arm has none with the end-effector's "
-                    f"attitude {'held' if held else 'free'}" + (" (orientation = \"free\" leaves three)" if held else ""))
-        return None
-
-    def attitude_modes(self, n: int, held: bool, mode: str) -> tuple:
-        """The redundancy resolutions the attitude-aware planner tries after ``mode`` when the
-        path turns the base past its limit: the reaction null space where joints are spare."""
-        return ("min_base_rotation",) if self.spare_joints(n, held) > 0 and mode != "min_base_rotation" else ()
-
-    @abstractmethod
-    def reach(self, chain, orientation, samples: int = 200_000):
-        """The membership test of rsplan.spatial.spaces for ``orientation`` (a 3x3 attitude held,
-        or "free"), ``samples`` configurations where it is sampled."""
-
-    def margin_rule(self, n):
-        from rsplan.spatial.path import SINGULAR_SIGMA
-
-        return SPATIAL_MARGIN_RULE.format(sigma=SINGULAR_SIGMA)
-
-    def limits_rule(self, n):
-        return SPATIAL_LIMITS_RULE
-
-
-class SpatialShell(SpatialKind):
-    """A 6R arm with a spherical wrist: exact membership with a held attitude."""
-
-    name = "spatial, spherical wrist: exact with a held attitude"
-
-    def reach(self, chain, orientation, samples=200_000):
-        from rsplan.spatial import spaces as ss
-        from rsplan.spatial.reach import shell_of
-
-        R_ee = ss.orientation_matrix(orientation)
-        if R_ee is None:
-            return ss.sampled_reach(chain, orientation, samples)
-        return ss.ShellReach(chain=chain, shell=shell_of(chain), R_ee=R_ee)
-
-
-class SpatialSampled(SpatialKind):
-    """Any other spatial chain: membership certified by sampled configurations."""
-
-    name = "spatial: certified"
-
-    def reach(self, chain, orientation, samples=200_000):
-        from rsplan.spatial import spaces as ss
-
-        return ss.sampled_reach(chain, orientation, samples)
-
-
-SPATIAL_SHELL, SPATIAL_SAMPLED = SpatialShell(), SpatialSampled()
-
-
 def kind_of(n: int) -> PlanarKind:
     """The kind of a planar chain of ``n`` hinge joints: the one joint-count test."""
     if n == 3:
         return CLOSED_FORM_3
     return REDUNDANT if n > 3 else DEFICIENT
-
-
-def spatial_kind_of(chain) -> SpatialKind:
-    """The kind of a spatial chain (rsplan.spatial.chain.SpatialChain), chosen once from its geometry:
-    :class:`SpatialShell` when the closed form applies (rsplan.spatial.reach.shell_of: six joints,
-    the last three meeting in a point), :class:`SpatialSampled` otherwise."""
-    from rsplan.core.errors import ModelError
-    from rsplan.spatial.reach import shell_of
-
-    try:
-        shell_of(chain)
-    except ModelError:
-        return SPATIAL_SAMPLED
-    return SPATIAL_SHELL
-
-
-def kind_of_chain(chain) -> ChainKind:
-    """The kind of any chain: planar (rsplan.planar.chain.Chain, :func:`kind_of`) or spatial
-    (rsplan.spatial.chain.SpatialChain, :func:`spatial_kind_of`)."""
-    if isinstance(chain, Chain):
-        return kind_of(chain.n)
-    return spatial_kind_of(chain)
 
 
 def make_kinematics(chain: Chain, redundancy: str = "pinv", avoid_limits: bool = False) -> Kinematics:

@@ -17,16 +17,11 @@ xi_dot = A phi_dot with A's columns the rotated VM vectors gives J_g (Eq. 54).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rsplan.core.kind import MODES, ChainKind
 from rsplan.planar.chain import Chain, VirtualManipulator, virtual_manipulator
-
-if TYPE_CHECKING:  # the kinds sit above this module (rsplan.planar.kinds imports it)
-    from rsplan.planar.kinds import ChainKind
-
-MODES = ("pinv", "min_base_rotation", "auto")  # joint-rate resolutions of a redundant chain (rsplan.planar.redundancy)
 
 
 @dataclass(frozen=True)
@@ -54,7 +49,7 @@ class Kinematics:
     T: np.ndarray
     hA: np.ndarray
     hB: np.ndarray
-    kind: "ChainKind"
+    kind: ChainKind
     redundancy: str = "pinv"
     avoid_limits: bool = False
 
@@ -63,7 +58,7 @@ class Kinematics:
         return self.chain.n
 
 
-def kinematics_of(chain: Chain, kind: "ChainKind", redundancy: str = "pinv", avoid_limits: bool = False) -> Kinematics:
+def kinematics_of(chain: Chain, kind: ChainKind, redundancy: str = "pinv", avoid_limits: bool = False) -> Kinematics:
     """The constants of ``chain`` for batched kinematics. Use :func:`rsplan.planar.kinds.make_kinematics`,
     which chooses the kind; this is the part that does not depend on it."""
     if redundancy not in MODES:

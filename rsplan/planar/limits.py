@@ -26,7 +26,6 @@ trajectory: integration stops before a joint leaves its range (rsplan.planar.tra
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 

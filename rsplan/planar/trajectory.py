@@ -13,37 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from rsplan.core.errors import PlanningError
+from rsplan.core.errors import JointLimitError, PlanningError, SingularityError
 from rsplan.planar.kinematics import Kinematics, forward, wrap_angle
 from rsplan.planar.redundancy import joint_rates
-from rsplan.timing.quintic import Profile, quintic
+from rsplan.timing.quintic import Profile, quintic, sample_times
 
 RTOL = 1e-10
 ATOL = 1e-12
 SINGULAR_SIGMA = 1e-6  # smallest singular value of J_g below which integration stops
-
-
-class SingularityError(PlanningError):
-    """J_g lost rank on the path: a dynamic singularity (Appendix, after Eq. 55)."""
-
-    def __init__(self, t: float, sigma: float):
-        super().__init__(f"dynamic singularity at t = {t:.3f} s (smallest singular value {sigma:.3g})")
-        self.t = t
-        self.sigma = sigma
-
-
-class JointLimitError(PlanningError):
-    """A joint would leave its range (the MJCF ``range`` of a limited joint) on the path; the
-    integration stopped where it reached the end of the range."""
-
-    def __init__(self, t: float, joint: int, name: str, bound: float, side: str):
-        super().__init__(f"joint {joint + 1} ('{name}') would leave its range at its {side} end "
-                         f"{np.degrees(bound):.4f} deg at t = {t:.3f} s")
-        self.t = t
-        self.joint = joint
-        self.name = name
-        self.bound = bound
-        self.side = side
 
 
 @dataclass(frozen=True)
@@ -162,15 +139,6 @@ class Trajectory:
             xi_dot[sel] = seg.pose_rate(tt)
         theta_dot, _, _ = _rates(self.kin, theta, psi0, xi_dot, with_sigma=False)
         return theta, theta_dot, psi0
-
-
-def sample_times(t0: float, duration_s: float, interval_s: float, *, first: bool) -> np.ndarray:
-    """The times a segment from ``t0`` is sampled at, ``interval_s`` apart (a whole number of
-    intervals in ``duration_s``), its start left out unless it is the ``first`` segment (the
-    previous one ends there)."""
-    steps = int(round(duration_s / interval_s))
-    tt = t0 + np.linspace(0.0, duration_s, steps + 1)
-    return tt if first else tt[1:]
 
 
 def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: float,

@@ -41,16 +41,21 @@ from rsplan.planar.kinematics import Kinematics, forward
 from rsplan.planar.limits import ranges_of
 from rsplan.planar.chain import Chain, chain_from_mjmodel
 from rsplan.model.robot import Robot, load_robot
-from rsplan.core.outcome import (REASON_ATTITUDE, REASON_BUDGET, REASON_EMPTY_RANGE, REASON_GOAL_MRS,
+from rsplan.core.outcome import (  # noqa: F401 (the reasons, importable from the planner)
+    REASON_ATTITUDE, REASON_BUDGET, REASON_EMPTY_RANGE, REASON_GOAL_MRS,
     REASON_GOAL_LIMITS, REASON_GOAL_PGRS, REASON_GOAL_SIGMA, REASON_JOINT_LIMIT, REASON_NO_PATH, REASON_OK,
     REASON_SIGMA_PATH, REASON_SINGULAR, REASON_START_LIMITS, REASON_START_MRS, REASON_START_PGRS, REASON_START_SIGMA,
     REASON_VIA_LIMITS, REASON_VIA_PGRS, REASON_VIA_SIGMA, Outcome, found, refused)
+from rsplan.core.outcome import reason_kind
 from rsplan.planar.route import paper_route
+from rsplan.reports.planar import plan_report
 from rsplan.planar.spaces import Spaces, spaces
+from rsplan.planners.shared import SharedStages
 from rsplan.tasks.planar import Task
 from rsplan.planar.toppra import JointLimits, joint_limits
 from rsplan.planar.timing_law import timed_trajectory
-from rsplan.planar.trajectory import JointLimitError, SingularityError, Trajectory
+from rsplan.core.errors import JointLimitError, SingularityError
+from rsplan.planar.trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -110,6 +115,17 @@ class Plan:
     hold: HoldSearch | None = None
     distribution: BracketMap | None = None
 
+    pipeline = "planar"  # which pipeline made it (rsplan.pipeline)
+
+    @property
+    def reason_kind(self) -> str | None:
+        """"proof", "search" or "condition" for a refusal, None when realizable (rsplan.core.outcome)."""
+        return reason_kind(self.reason)
+
+    def report(self) -> dict:
+        """The plan's JSON report (rsplan.reports.planar)."""
+        return plan_report(self)
+
 
 class _Clock:
     """Wall time per stage; ``progress`` (plan's) rides along for the stages that report it."""
@@ -123,43 +139,6 @@ class _Clock:
         now = time.perf_counter()
         self.times[name] = self.times.get(name, 0.0) + (now - self._t)
         self._t = now
-
-
-class SharedStages:
-    """The stages every planner of one task computes alike (model, ranges, spaces, cross-checks,
-    constraints and limits, the shortest PGRS path, its timing and integration), kept by the
-    first :func:`plan` of the task and reused by the next ones (rsplan verify plans a task with
-    each planner it has expectations for, in turn). Only tasks that differ in ``planner`` alone,
-    field by field the same objects (``dataclasses.replace(task, planner=...)``), may share one:
-    another task is refused (ValueError), so that a stage cannot leak from one task to another.
-
-    ``reused`` names the stages the last plan took from here; its ``timings_s`` then hold only
-    what it computed itself (the reused stages' laps are dropped, :func:`_own_times`)."""
-
-    def __init__(self):
-        self.task = None
-        self.values: dict = {}
-        self.reused: list[str] = []
-
-    def bind(self, task: Task) -> "SharedStages":
-        import dataclasses
-
-        if self.task is None:
-            self.task = task
-        elif any(getattr(task, f.name) is not getattr(self.task, f.name)
-                 for f in dataclasses.fields(task) if f.name != "planner"):
-            raise ValueError(f"SharedStages: {task.source} is not the task these stages were computed for "
-                             f"({self.task.source}), or not the same objects but its planner")
-        self.reused = []
-        return self
-
-    def get(self, name: str, compute):
-        if name in self.values:
-            self.reused.append(name)
-            return self.values[name]
-        value = compute()
-        self.values[name] = value
-        return value
 
 
 class _Keyed:

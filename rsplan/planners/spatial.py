@@ -4,12 +4,12 @@ on a 3-D grid of end-effector positions.
 Stages, each timed in ``timings_s``:
 
 1. model: the spatial chain from the compiled MJCF (rsplan.spatial.chain) and its kind
-   (rsplan.planar.kinds.spatial_kind_of), which the later stages ask how many joints are spare, which
+   (rsplan.spatial.kinds.spatial_kind_of), which the later stages ask how many joints are spare, which
    membership test applies and how the rates are resolved; a model whose hinges are all about z
    is planar and refused (its tasks use the planar keys).
 2. spaces: the grid (a cube of ``cells``^3 around the arm's reach), the membership (exact shell
    test for a spherical-wrist arm with a held attitude, certified sampling otherwise: the
-   kind's, rsplan.planar.kinds.SpatialKind.reach), the rotation ball of angle ``base_rotation_deg`` around the
+   kind's, rsplan.spatial.kinds.SpatialKind.reach), the rotation ball of angle ``base_rotation_deg`` around the
    start attitude and the PGRS over the ball's samples at which the start and the goal are
    themselves reachable (Eq. 20-21). The PGRS is built at the goal's end-effector attitude.
 3. search: A* on the PGRS cells, 26-connected, Euclidean cost and heuristic, from the start's
@@ -38,21 +38,21 @@ import numpy as np
 
 from rsplan.core import rotation
 from rsplan.spatial import spaces as ss
-from rsplan.planar.kinds import SpatialKind, spatial_kind_of
+from rsplan.spatial.kinds import SpatialKind, spatial_kind_of
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
 from rsplan.spatial.path import SpatialTrajectory, integrate, segments_through
 from rsplan.spatial.reach import in_shell, wrist_centre
 from rsplan.tasks.spatial import SpatialTask
-from rsplan.planar.trajectory import SingularityError
+from rsplan.core.errors import SingularityError
 
-REASON_OK = "realizable"
-REASON_START = "start outside the spatial PGRS"
-REASON_GOAL = "goal outside the spatial PGRS"
-REASON_NO_PATH = "no connected path in the spatial PGRS"
-REASON_SINGULAR = "dynamic singularity on the path"
-REASON_ATTITUDE = "no path found that keeps the base limit"
-REASON_JOINT_LIMIT = "a joint leaves its range on the path"  # the planar core's words (rsplan.core.outcome)
+from rsplan.core.outcome import REASON_ATTITUDE, REASON_JOINT_LIMIT, REASON_OK, REASON_SINGULAR
+from rsplan.core.outcome import REASON_SPATIAL_GOAL as REASON_GOAL
+from rsplan.core.outcome import REASON_SPATIAL_NO_PATH as REASON_NO_PATH
+from rsplan.core.outcome import REASON_SPATIAL_START as REASON_START
+from rsplan.core.outcome import reason_kind
+from rsplan.reports.spatial import plan_report
+
 ORIENTATION_TOL = math.radians(0.01)  # a goal attitude this close to the start's is the same one (membership)
 
 
@@ -82,6 +82,17 @@ class SpatialPlan:
     redundancy: str = "pinv"
     timings_s: dict = field(default_factory=dict)
     stages_reused: tuple = ()
+
+    pipeline = "spatial"  # which pipeline made it (rsplan.pipeline)
+
+    @property
+    def reason_kind(self) -> str | None:
+        """"proof", "search" or "condition" for a refusal, None when realizable (rsplan.core.outcome)."""
+        return reason_kind(self.reason)
+
+    def report(self) -> dict:
+        """The plan's JSON report (rsplan.reports.spatial)."""
+        return plan_report(self)
 
     def predicted(self) -> dict | None:
         """The report's ``predicted`` block, or None without a trajectory."""
@@ -120,7 +131,8 @@ def limit_problems(task: SpatialTask, figures: dict, tol_deg: float = 0.0) -> li
 
 def load_chain(task: SpatialTask) -> SpatialChain:
     """The task's spatial chain; a planar model, or one whose joints do not match, is refused."""
-    from rsplan.planar.chain import chain_from_mjmodel, load_mjmodel
+    from rsplan.model.robot import load_mjmodel
+    from rsplan.planar.chain import chain_from_mjmodel
 
     model = load_mjmodel(task.model_path)
     try:
@@ -161,7 +173,7 @@ def _check_perturbed_bodies(task: SpatialTask, model, chain: SpatialChain) -> No
 
 def _check_controller_model(task: SpatialTask, chain: SpatialChain) -> None:
     """``[sim] controller_model`` must be a spatial chain of the model's bodies, joints and site."""
-    from rsplan.planar.chain import load_mjmodel
+    from rsplan.model.robot import load_mjmodel
 
     where = f"{task.source}: sim.controller_model: {task.sim.controller_model.name}"
     try:
@@ -285,7 +297,7 @@ class _Path:
 
 
 def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
-    """Plan ``task`` (the module docstring's stages). ``shared``: a rsplan.planners.planar.SharedStages
+    """Plan ``task`` (the module docstring's stages). ``shared``: a rsplan.planners.shared.SharedStages
     holding this task's stages 1-5 from a plan with another planner, reused instead of computed
     again (the plan is the same; its ``stages_reused`` name the stages that ran there, and its
     ``timings_s`` hold only what it computed itself: the null-space integration, ``attitude``,

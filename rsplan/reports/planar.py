@@ -4,11 +4,15 @@ Degrees at this edge only, and every key says its unit.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from rsplan.core.outcome import reason_kind
-from rsplan.planners.planar import Plan
 from rsplan.planar.trajectory import final_pose_error
+
+if TYPE_CHECKING:  # the planner's result; the planner calls this module
+    from rsplan.planners.planar import Plan
 
 
 def _deg(x):

@@ -260,8 +260,8 @@ def spatial_chain_from_mjmodel(model, base: str = "base", site: str = "end_effec
 
 
 def load_spatial_chain(path, base: str = "base", site: str = "end_effector") -> SpatialChain:
-    """Compile the MJCF file ``path`` (rsplan.planar.chain.load_mjmodel) and read its spatial chain."""
-    from rsplan.planar.chain import load_mjmodel
+    """Compile the MJCF file ``path`` (rsplan.model.robot.load_mjmodel) and read its spatial chain."""
+    from rsplan.model.robot import load_mjmodel
 
     return spatial_chain_from_mjmodel(load_mjmodel(path), base, site)
 

@@ -39,7 +39,8 @@ from rsplan.core import rotation
 from rsplan.core.errors import PlanningError
 from rsplan.spatial.chain import SpatialChain, frames, spatial_jacobians
 from rsplan.timing.quintic import Profile, quintic
-from rsplan.planar.trajectory import SingularityError, sample_times
+from rsplan.core.errors import SingularityError
+from rsplan.timing.quintic import sample_times
 
 SINGULAR_SIGMA = 1e-3  # smallest singular value of the used Jacobian, m/rad or rad/rad: below it, singular
 RTOL, ATOL = 1e-10, 1e-12

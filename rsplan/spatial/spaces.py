@@ -10,7 +10,7 @@ the task's rule (a fixed attitude in the inertial frame, or ``"free"``: any atti
   as Eq. 20 intersects intervals in the plane).
 
 Membership (one object per model and rule, chosen once by the chain's kind,
-rsplan.planar.kinds.SpatialKind.reach, asked the same questions by every stage):
+rsplan.spatial.kinds.SpatialKind.reach, asked the same questions by every stage):
 
 - :class:`ShellReach`, exact at each cell centre: a spherical-wrist 6R arm with a fixed attitude
   (rsplan.spatial.reach: the wrist point of the pose tested against the shell of revolution of
@@ -31,10 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from rsplan.core import rotation
-from rsplan.core.errors import ModelError
-from rsplan.spatial.chain import SpatialChain, axis_angle_mat, quat_to_mat, spatial_vm
+from rsplan.spatial.chain import SpatialChain, quat_to_mat, spatial_vm
 from rsplan.spatial.reach import (WristShell, chain_rotations, in_shell, in_shell_local, rodrigues, shell_affine,
-    shell_of, solve_wrist, wrist_centre, wrist_of)
+    solve_wrist, wrist_centre, wrist_of)
 
 
 @dataclass(frozen=True)

@@ -5,10 +5,7 @@ Every problem is reported as one TaskError line naming the file, the key and wha
 from __future__ import annotations
 
 import math
-import os
-import stat
 import tomllib
-import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,18 +14,18 @@ import numpy as np
 from rsplan.core import budget
 from rsplan.core.errors import TaskError
 from rsplan.core.grid import GridSpec
-from rsplan.planar.kinematics import MODES
+from rsplan.core.kind import MODES
+from rsplan.core.outcome import VERDICTS  # noqa: F401 (the [expect] verdict values)
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS, SweepSpec, parse_sweep
+from rsplan.tasks.reader import (INTEGRATORS, Reader, file_problem, model_file, sim_perturb,  # noqa: F401
+    sim_setting_problems, task_name, unprintable)
+from rsplan.tasks.sweep import SweepSpec, parse_sweep
 
-INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
 OBJECTIVES = ("length", "peak")
 LAWS = ("quintic", "limits")  # [timing] law
-VERDICTS = ("pass", "fail", "unrealizable")  # [expect] verdict values
 MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
 MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
-MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
 MAX_A5_DISPLACEMENT_M = 1e6  # |a5| t_e^6: what the a5 term alone would move a segment
 GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
 # How closely MuJoCo's integrators keep the base on the planned attitude: ten times the largest
@@ -181,158 +178,20 @@ _REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints
              "goal": {"pose"}, "limits": {"base_attitude_deg"}}
 
 
-class _Reader:
+class PlanarReader(Reader):
     schema, required = _SCHEMA, _REQUIRED  # the keys each section allows and needs
 
-    def __init__(self, origin: str):
-        self.origin = origin
 
-    def fail(self, key: str, msg: str):
-        raise TaskError(f"{self.origin}: {key}: {msg}")
-
-    def number(self, table: dict, section: str, key: str, *, positive=False, default=None):
-        full = f"{section}.{key}" if section else key
-        if key not in table:
-            if default is None:
-                self.fail(full, "missing")
-            return default
-        v = table[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(full, f"expected a number, got {type(v).__name__} {v!r}")
-        v = float(v)
-        if not math.isfinite(v):
-            self.fail(full, f"expected a finite number, got {v}")
-        if positive and not v > 0:
-            self.fail(full, f"expected a positive number, got {v}")
-        return v
-
-    def vector(self, table: dict, section: str, key: str, length: int | None = None, *,
-               integer=False) -> list:
-        full = f"{section}.{key}" if section else key
-        if key not in table:
-            self.fail(full, "missing")
-        v = table[key]
-        if not isinstance(v, list):
-            self.fail(full, f"expected a list of numbers, got {type(v).__name__}")
-        if length is not None and len(v) != length:
-            self.fail(full, f"expected {length} values, got {len(v)}")
-        out = []
-        for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, (int, float)):
-                self.fail(full, f"item {i}: expected a number, got {x!r}")
-            if integer and not isinstance(x, int):
-                self.fail(full, f"item {i}: expected an integer, got {x!r}")
-            if not math.isfinite(float(x)):
-                self.fail(full, f"item {i}: expected a finite number, got {x}")
-            out.append(x if integer else float(x))
-        return out
-
-    def check_keys(self, table: dict, section: str):
-        allowed = self.schema[section]
-        for key in table:
-            if key not in allowed:
-                full = f"{section}.{key}" if section else key
-                self.fail(full, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
-        for key in sorted(self.required.get(section, ())):
-            if key not in table:
-                full = f"{section}.{key}" if section else key
-                self.fail(full, "missing")
-
-    def table(self, data: dict, section: str, required=False) -> dict:
-        if section not in data:
-            if required:
-                self.fail(section, "missing table")
-            return {}
-        t = data[section]
-        if not isinstance(t, dict):
-            self.fail(section, f"expected a table [{section}], got {type(t).__name__}")
-        self.check_keys(t, section)
-        return t
-
-
-def sim_setting_problems(**settings) -> list[tuple[str, str]]:
-    """(key, what is wrong) for each bad simulation setting among ``settings`` (integrator,
-    timestep_s, kp, kd, sample_interval_s): the one rule for the task file's [sim] table and for
-    the simulator's own arguments (sim.physics.execute, sim.physics.plant)."""
-    kinds = {"timestep_s": "positive", "sample_interval_s": "positive", "kp": "non-negative",
-             "kd": "non-negative"}
-    out = []
-    for key, v in settings.items():
-        if key == "integrator":
-            if v not in INTEGRATORS:
-                out.append((key, f"expected one of {', '.join(INTEGRATORS)}, got {v!r}"))
-        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            out.append((key, f"expected a finite number, got {v!r}"))
-        elif kinds[key] == "positive" and not v > 0:
-            out.append((key, f"expected a positive number, got {v}"))
-        elif kinds[key] == "non-negative" and v < 0:
-            out.append((key, f"expected a number >= 0, got {v}"))
-    return out
-
-
-def _pose_deg(r: _Reader, key: str, p: list, what: str = "") -> np.ndarray:
+def _pose_deg(r: Reader, key: str, p: list, what: str = "") -> np.ndarray:
     """[x_m, y_m, psi_e_deg] -> (3,) with Psi_e in rad, Psi_e inside [-180, 180] deg."""
     if not -180.0 <= p[2] <= 180.0:
         r.fail(key, f"{what}psi_e must lie in [-180, 180] deg, got {p[2]}")
     return np.array([p[0], p[1], math.radians(p[2])])
 
 
-def _unprintable(text: str) -> str | None:
-    """The first character of ``text`` that would act on a terminal or a file name instead of
-    showing (control, format such as a right-to-left override, line and paragraph separators)."""
-    for c in text:
-        if unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
-            return c
-    return None
-
-
-def _name(r: _Reader, name) -> str:
-    if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
-        r.fail("name", f"expected a non-empty file-name-safe string, got {name!r}")
-    bad = _unprintable(name)
-    if bad is not None:
-        r.fail("name", f"contains the unprintable character U+{ord(bad):04X}; names become file names")
-    if len(name) > MAX_NAME or len(name.encode("utf-8")) > 2 * MAX_NAME:
-        r.fail("name", f"{len(name)} characters; at most {MAX_NAME} (it names the run's files)")
-    return name
-
-
-def file_problem(path: Path) -> str | None:
-    """Why ``path`` cannot be read as a file, in words, or None when it can."""
-    try:
-        st = path.stat()
-    except OSError as exc:
-        if path.is_symlink():
-            return "is a symbolic link to nowhere (broken, or a loop)"
-        return "does not exist" if isinstance(exc, FileNotFoundError) else f"cannot be read ({exc.strerror})"
-    if stat.S_ISDIR(st.st_mode):
-        return "is a folder, not a file"
-    if not stat.S_ISREG(st.st_mode):
-        return "is not a regular file (a FIFO, socket or device)"
-    if not os.access(path, os.R_OK):
-        return "cannot be read (permission denied)"
-    return None
-
-
-def _model_file(r: _Reader, key: str, value, base_dir: Path) -> Path:
-    if not isinstance(value, str) or not value:
-        r.fail(key, f"expected a path string, got {value!r}")
-    if "\0" in value:
-        r.fail(key, "the path contains a NUL character")
-    path = base_dir / value
-    try:
-        path = path.resolve()
-    except (OSError, RuntimeError):
-        r.fail(key, f"model file {path} is a symbolic link loop")
-    why = file_problem(path)
-    if why is not None:
-        r.fail(key, f"model file {path} {why}")
-    return path
-
-
-def _top(r: _Reader, data: dict, base_dir: Path) -> dict:
-    name = _name(r, data["name"])
-    model_path = _model_file(r, "model", data["model"], base_dir)
+def _top(r: Reader, data: dict, base_dir: Path) -> dict:
+    name = task_name(r, data["name"])
+    model_path = model_file(r, "model", data["model"], base_dir)
     planner = data.get("planner", "attitude")
     if planner not in PLANNERS:
         r.fail("planner", f"expected one of {', '.join(PLANNERS)}, got {planner!r}")
@@ -342,7 +201,7 @@ def _top(r: _Reader, data: dict, base_dir: Path) -> dict:
     return dict(name=name, model_path=model_path, planner=planner, objective=objective)
 
 
-def _ends(r: _Reader, data: dict) -> dict:
+def _ends(r: Reader, data: dict) -> dict:
     """[start], [goal], [limits] and [path]."""
     start = r.table(data, "start", required=True)
     joints = np.radians(r.vector(start, "start", "joints_deg"))
@@ -395,7 +254,7 @@ def hold_resolution_deg(sim) -> float:
     return at_1ms * (sim.timestep_s / 1e-3) ** order
 
 
-def _band_problems(r: _Reader, ends: dict, sim, top: dict):
+def _band_problems(r: Reader, ends: dict, sim, top: dict):
     """A band the integrator cannot hold, and a final base attitude for a planner that cannot aim it."""
     lo, hi = ends["limits"]
     width = math.degrees(hi - lo + 2 * ends["base_attitude_tol"])
@@ -410,7 +269,7 @@ def _band_problems(r: _Reader, ends: dict, sim, top: dict):
         r.fail("goal.base_attitude_deg", "the paper planner cannot aim the base; use planner = \"attitude\" or \"hold\"")
 
 
-def _limit(r: _Reader, tt: dict, key: str):
+def _limit(r: Reader, tt: dict, key: str):
     """A joint limit of [timing]: one positive number for every joint, or a list of them."""
     if key not in tt:
         return None
@@ -421,14 +280,14 @@ def _limit(r: _Reader, tt: dict, key: str):
     return tuple(vals) if isinstance(v, list) else vals[0]
 
 
-def _flag(r: _Reader, table: dict, section: str, key: str, default: bool) -> bool:
+def _flag(r: Reader, table: dict, section: str, key: str, default: bool) -> bool:
     v = table.get(key, default)
     if not isinstance(v, bool):
         r.fail(f"{section}.{key}", f"expected true or false, got {v!r}")
     return v
 
 
-def _grid(r: _Reader, data: dict) -> GridSpec:
+def _grid(r: Reader, data: dict) -> GridSpec:
     gt = r.table(data, "grid")
     if not gt:
         return GridSpec()
@@ -449,7 +308,7 @@ def _grid(r: _Reader, data: dict) -> GridSpec:
     return GridSpec(size=(size[0], size[1], math.radians(size[2])), cells=tuple(cells), base_step=math.radians(step))
 
 
-def _timing(r: _Reader, data: dict) -> TimingSpec:
+def _timing(r: Reader, data: dict) -> TimingSpec:
     tt = r.table(data, "timing")
     redundancy = tt.get("redundancy", "auto")
     if redundancy not in MODES:
@@ -482,7 +341,7 @@ def _timing(r: _Reader, data: dict) -> TimingSpec:
     return timing
 
 
-def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
+def _sim(r: Reader, data: dict, base_dir: Path) -> SimSpec:
     st = r.table(data, "sim")
     if not st:
         return SimSpec()
@@ -490,13 +349,13 @@ def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
     integ = st.get("integrator", d.integrator)
     for key, msg in sim_setting_problems(integrator=integ):
         r.fail(f"sim.{key}", msg)
-    sim_model = _model_file(r, "sim.model", st["model"], base_dir) if "model" in st else None
+    sim_model = model_file(r, "sim.model", st["model"], base_dir) if "model" in st else None
     positive = ("timestep_s", "linear_momentum_tol", "angular_momentum_tol", "ee_position_tol_m", "ee_attitude_tol_deg")
     values = {k: r.number(st, "sim", k, positive=k in positive, default=getattr(d, k))
               for k in ("timestep_s", "kp", "kd") + positive[1:]}
     for key, msg in sim_setting_problems(kp=values["kp"], kd=values["kd"]):
         r.fail(f"sim.{key}", msg)
-    ctrl_model = (_model_file(r, "sim.controller_model", st["controller_model"], base_dir)
+    ctrl_model = (model_file(r, "sim.controller_model", st["controller_model"], base_dir)
                   if "controller_model" in st else None)
     joints = data.get("start", {}).get("joints_deg") if isinstance(data.get("start"), dict) else None
     offsets = (tuple(r.vector(st, "sim", "start_joints_offset_deg", len(joints) if isinstance(joints, list) else None))
@@ -507,34 +366,7 @@ def _sim(r: _Reader, data: dict, base_dir: Path) -> SimSpec:
                    start_joints_offset_deg=offsets, start_base_attitude_offset_deg=psi_off, **values)
 
 
-def sim_perturb(r: "Reader", st: dict, centroid_axes: int = 2) -> tuple[tuple[str, tuple[float, ...]], ...]:
-    """``[sim.perturb]``: label -> value(s), e.g. ``"mass_rel.link2" = [0.03]``, ``payload_kg = 0.5``;
-    sorted into PERTURB_KEYS order (the order ``rsplan sweep`` applies them in). A centroid takes
-    ``centroid_axes`` values (2 planar, 3 spatial)."""
-    table = st.get("perturb", {})
-    if not isinstance(table, dict):
-        r.fail("sim.perturb", f"expected a table [sim.perturb], got {type(table).__name__}")
-    out = []
-    for label, v in table.items():
-        full = f"sim.perturb.{_key_text(label)}"
-        key, _, body = label.partition(".")
-        if key in ("start_joints_offset_deg", "start_base_attitude_offset_deg") and not body:
-            r.fail(full, f"the start offsets are [sim] keys: give sim.{key}")
-        if not ((key in BODY_KEYS and body) or (key == "payload_kg" and not body)):
-            r.fail(full, "unknown key (expected payload_kg or <key>.<body> with <key> one of: "
-                   f"{', '.join(BODY_KEYS)})")
-        vals = r.vector({full: v if isinstance(v, list) else [v]}, "", full, centroid_axes if key == "centroid_m" else 1)
-        if key == "payload_kg" and vals[0] < 0:
-            r.fail(full, f"expected a payload >= 0 kg, got {vals[0]:g}")
-        out.append((PERTURB_KEYS.index(key), label, tuple(vals)))
-    return tuple((label, vals) for _, label, vals in sorted(out, key=lambda e: e[0]))
-
-
-def _key_text(label: str) -> str:
-    return label if label.replace("_", "").replace(".", "").replace("-", "").isalnum() else repr(label)
-
-
-def _constraints(r: _Reader, data: dict) -> ConstraintSpec:
+def _constraints(r: Reader, data: dict) -> ConstraintSpec:
     ct = r.table(data, "constraints")
     spec = ConstraintSpec(min_singular_value=r.number(ct, "constraints", "min_singular_value", default=0.0))
     if spec.min_singular_value < 0:
@@ -542,13 +374,13 @@ def _constraints(r: _Reader, data: dict) -> ConstraintSpec:
     return spec
 
 
-def _robot(r: _Reader, data: dict) -> RobotSpec:
+def _robot(r: Reader, data: dict) -> RobotSpec:
     rt = r.table(data, "robot")
     names = {}
     for key in ("base_body", "end_effector"):
         if key in rt:
             v = rt[key]
-            if not isinstance(v, str) or not v or _unprintable(v) is not None:
+            if not isinstance(v, str) or not v or unprintable(v) is not None:
                 r.fail(f"robot.{key}", f"expected the name of a body{' or a site' if key == 'end_effector' else ''}, "
                        f"got {v!r}")
             names[key] = v
@@ -560,7 +392,7 @@ def _robot(r: _Reader, data: dict) -> RobotSpec:
     return RobotSpec(end_effector_offset_m=offset, **names)
 
 
-def _expect(r: _Reader, data: dict) -> dict:
+def _expect(r: Reader, data: dict) -> dict:
     expect = data.get("expect", {})
     if not isinstance(expect, dict):
         r.fail("expect", "expected a table [expect]")
@@ -577,7 +409,7 @@ def _expect(r: _Reader, data: dict) -> dict:
 
 def parse_task(text: str, origin: str, base_dir: Path) -> Task:
     """Parse and validate task TOML ``text``; relative paths resolve against ``base_dir``."""
-    r = _Reader(origin)
+    r = PlanarReader(origin)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -617,8 +449,3 @@ def load_task(path: str | Path) -> Task:
         raise TaskError(f"{path}: cannot read: {exc}") from None
     return parse_task(text, str(path), path.resolve().parent)
 
-
-# The reading rules the spatial task parser (rsplan.tasks.spatial) shares with this one.
-Reader = _Reader
-model_file = _model_file
-task_name = _name

@@ -64,7 +64,7 @@ from rsplan.core import budget
 from rsplan.core import rotation
 from rsplan.core.errors import TaskError
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
-from rsplan.tasks.planar import (INTEGRATORS, Reader, file_problem, model_file, sim_perturb, sim_setting_problems,
+from rsplan.tasks.reader import (INTEGRATORS, Reader, file_problem, model_file, sim_perturb, sim_setting_problems,
     task_name)
 
 PLANNERS = ("attitude", "paper")
@@ -304,19 +304,3 @@ def load_spatial_task(path) -> SpatialTask:
     except (OSError, UnicodeDecodeError) as exc:
         raise TaskError(f"{path}: cannot read: {exc}") from None
     return parse_spatial_task(text, str(path), path.resolve().parent)
-
-
-def load_any_task(path):
-    """A task file as rsplan.tasks.planar.Task (planar) or :class:`SpatialTask` (its [goal] has position_m)."""
-    from rsplan.tasks.planar import load_task
-
-    path = Path(path)
-    why = file_problem(path)
-    if why is None:
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8").removeprefix("\ufeff"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
-            data = None  # load_task says what is wrong, in its words
-        if isinstance(data, dict) and is_spatial(data):
-            return load_spatial_task(path)
-    return load_task(path)

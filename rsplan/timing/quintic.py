@@ -105,3 +105,12 @@ def a5_nonnegative_range(distance: float, duration_s: float, interval_s: float, 
             return (np.nan, np.nan)
     shrink = 1.0 - 1e-9
     return float(lo * shrink if lo < 0 else lo / shrink), float(hi * shrink if hi > 0 else hi / shrink)
+
+
+def sample_times(t0: float, duration_s: float, interval_s: float, *, first: bool) -> np.ndarray:
+    """The times a segment from ``t0`` is sampled at, ``interval_s`` apart (a whole number of
+    intervals in ``duration_s``), its start left out unless it is the ``first`` segment (the
+    previous one ends there)."""
+    steps = int(round(duration_s / interval_s))
+    tt = t0 + np.linspace(0.0, duration_s, steps + 1)
+    return tt if first else tt[1:]

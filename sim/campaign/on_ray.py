@@ -28,12 +28,14 @@ import logging
 import math
 import os
 import socket
+from pathlib import Path
 
 from rsplan.core.errors import TaskError
 
 from sim.errors import SimError
 
 PROBE_S = 5.0  # seconds the address probe waits for a TCP answer
+SOURCE = Path(__file__).resolve().parents[2]  # the folder that holds the rsplan and sim packages
 
 
 def available() -> bool:
@@ -75,11 +77,9 @@ def cluster(address: str | None, workers: int | None):
     quiet = dict(logging_level=logging.ERROR, log_to_driver=False, include_dashboard=False)
     if address is not None:
         probe(address)
-        import rsplan
-        import sim
-
+        packages = [str(SOURCE / "rsplan"), str(SOURCE / "sim")]  # the folders, which Ray ships as modules
         try:
-            ray.init(address=address, runtime_env={"py_modules": [rsplan, sim]}, **quiet)
+            ray.init(address=address, runtime_env={"py_modules": packages}, **quiet)
         except (ConnectionError, RuntimeError, ValueError) as exc:
             raise TaskError(f"--address: cannot connect to the Ray cluster at {address}: "
                             f"{' '.join(str(exc).split())}") from None

@@ -7,7 +7,7 @@ nominal model; each sample's physics on a copy of the nominal plant's compiled m
 draws (sim.physics.execute.perturbed_plant: masses, principal moments, centroids in x, y and z, a payload
 at the end-effector site), from the plan's start with the sample's joint offsets, all samples of
 a batch in one ``mujoco.rollout`` call. Each sample is measured and judged as ``rsplan run``
-measures and judges a spatial run (sim.physics.spatial.measure_run, sim.spatial_runner.judge): its
+measures and judges a spatial run (sim.physics.spatial.measure_run, sim.physics.spatial.judge): its
 figures are the base's peak rotation angle, measured - predicted, momentum and the end-effector
 error. The worst sample's task file replays it with ``rsplan run`` through ``[sim]``
 ``controller_model``, ``[sim.perturb]`` and ``start_joints_offset_deg``
@@ -24,7 +24,7 @@ from rsplan.tasks.sweep import SweepSpec
 
 from sim.physics.plant import Plant
 from sim.physics.spatial import SAMPLE_INTERVAL_S, build_spatial_plant, executed_start, measure_run, start_state
-from sim.spatial_runner import judge, measured_of
+from sim.physics.spatial import judge, measured_of
 from sim.campaign.batch import Outcome, RolloutCampaign
 
 FIGURES = {"base_rotation_deg_max": "deg", "base_rotation_diff_from_predicted_deg_max": "deg",

@@ -28,33 +28,10 @@ import sys
 import time
 
 from rsplan.core.errors import RsplanError, TaskError
+from rsplan.core.outcome import FAIL, PASS, UNREALIZABLE
 from rsplan.tasks.sweep import MAX_SAMPLES, check_against_model
 
-from sim.cli.summary import load_task_arg
 from sim.campaign.files import SweepFiles, stats, wilson, worst_task_text, worst_xml, write_table
-
-EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
-
-
-def build(subparsers):
-    """Register ``sweep`` on the ``rsplan`` command's subparsers."""
-    p = subparsers.add_parser("sweep", help="Monte Carlo campaign: one plan, many perturbed executions ([sweep])")
-    p.add_argument("task", nargs="?", help="task file (TOML) with a [sweep] table; default: the embedded paper "
-                                           "example with an empty [sweep]")
-    p.add_argument("--samples", type=int, help="number of samples (overrides [sweep] samples)")
-    p.add_argument("--seed", type=int, help="seed of the draws (overrides [sweep] seed)")
-    p.add_argument("--workers", type=int, default=None, help="threads of mujoco.rollout, or Ray CPUs with --backend "
-                                                            "ray (default: every core; a cluster's CPUs with --address)")
-    p.add_argument("--backend", choices=("local", "ray"), default=None,
-                   help="local: threads of this process (default); ray: Ray tasks (needs rsplan[ray])")
-    p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
-                                     "--backend ray; without it --backend ray starts a local cluster")
-    p.add_argument("--out", default="logs", help="output folder (default logs/)")
-    p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
-                                                         "(interrupted or crashed): same figures as one run")
-    p.set_defaults(func=cmd_sweep, imports=("rsplan.planners.planar", "sim.campaign.batch", "sim.campaign.resume", "sim.campaign.rrd",
-                                         "sim.campaign.plot"))
-
 
 def _spec(task, samples, seed):
     from rsplan.tasks.sweep import SweepSpec
@@ -108,7 +85,7 @@ class Tally:
             self.worst = o
 
 
-def _points(campaign, o, stride: int) -> np.ndarray:
+def _points(campaign, o, stride: int):
     """Sample ``o``'s overlay points, deg (NaN for a diverged sample)."""
     import numpy as np
 
@@ -168,7 +145,7 @@ def summary(task, spec, tally: Tally, workers, wall_s, resumed_from=0, backend="
         "task": task.name, "source": task.source, "samples": spec.samples, "seed": spec.seed,
         "backend": backend, "workers": workers, "passed": tally.passed, "diverged": tally.diverged, "pass_rate": rate,
         "pass_rate_wilson95": [lo, hi], "require_pass_rate": spec.require_pass_rate,
-        "verdict": "pass" if rate >= spec.require_pass_rate else "fail",
+        "verdict": PASS if rate >= spec.require_pass_rate else FAIL,
         "perturb": [{"key": p.key, "body": p.body, "law": p.law.kind, "params": list(p.law.params)}
                     for p in spec.perturb],
         "kind": kind, "peak_figure": tally.peak,
@@ -215,10 +192,7 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
     ``out_dir``, sim.campaign.resume) on ``backend`` ("local" threads, or "ray": a local Ray cluster,
     or the one at ``address``); write the files and return the summary (with ``files``) or, for a
     task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
-    from rsplan.planners.planar import plan
-    from rsplan.planners.spatial import plan_spatial
-
-    from sim.spatial_runner import is_spatial_task
+    from rsplan.pipeline import plan
 
     spec = _spec(task, samples, seed)
     backend = _backend(backend, address)
@@ -239,9 +213,9 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
         check_resumable(files.out_dir, files.final(STATE).name, fingerprint(task, spec), str(files.out_dir))
     say = progress or (lambda *a, **k: None)
     say(f"planning: {task.name}, once, on the nominal model")
-    p = plan_spatial(task, progress=progress) if is_spatial_task(task) else plan(task, progress=progress)
+    p = plan(task, progress=progress)
     if not p.realizable or p.trajectory is None:
-        return {"verdict": "unrealizable", "reason": p.reason}
+        return {"verdict": UNREALIZABLE, "reason": p.reason}
     if backend == "local":
         return _run(task, p, spec, files, int(workers) if workers else (os.cpu_count() or 1), say, resume,
                     lambda campaign: LocalRunner(campaign), "local")
@@ -254,21 +228,18 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
 
 def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backend: str) -> dict:
     """The campaign of plan ``p`` on ``runner_of(campaign)``'s backend, its files and its summary."""
-    from sim.spatial_runner import is_spatial_task
-    from sim.campaign.spatial import SpatialCampaign
-    from sim.campaign.batch import Campaign
+    from sim.pipelines import sim_pipeline
 
     t0 = time.perf_counter()
-    spatial = is_spatial_task(task)
-    campaign = (SpatialCampaign if spatial else Campaign)(p, spec, workers if backend == "local" else 1)
+    pipe = sim_pipeline(p)
+    campaign = pipe.campaign_class()(p, spec, workers if backend == "local" else 1)
     check_against_model(spec, campaign.plant.model, campaign.plant.n, campaign.centroid_axes)
     partial, overlay, tally = _open(task, campaign, files, spec, resume)
     start = tally.done
     try:
         _stream(runner_of(campaign), campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
         partial.close()
-        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend,
-                         "spatial" if spatial else "planar")
+        report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend, pipe.name)
         _finish(files, dataclasses.replace(task, sweep=spec), campaign, tally, overlay, report)
         partial.remove_side_files()
         return report
@@ -309,27 +280,3 @@ def _write_worst(files: SweepFiles, task, campaign, worst):
         files.temp(".worst.xml").write_text(xml, encoding="utf-8")
     name = files.final(".worst.xml").name if xml is not None else None
     files.temp(".worst.toml").write_text(worst_task_text(task, worst, name), encoding="utf-8")
-
-
-def cmd_sweep(args) -> int:
-    task = load_task_arg(args.task)
-    status = args.status
-    try:
-        report = run_sweep(task, args.out, samples=args.samples, seed=args.seed, workers=args.workers,
-                           progress=status, resume=args.resume, backend=args.backend, address=args.address)
-    finally:
-        status.close()
-    if report["verdict"] == "unrealizable":
-        print(f"  verdict: NOT REALIZABLE ({report['reason']}); nothing to sweep")
-        return EXIT_UNREALIZABLE
-    lo, hi = report["pass_rate_wilson95"]
-    peak = report["figures"][report["peak_figure"]]
-    words = "peak |Psi0|" if report["kind"] == "planar" else "peak base rotation"
-    print(f"{task.name}: {report['passed']}/{report['samples']} samples pass ({100 * report['pass_rate']:.1f} %, "
-          f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %; required {100 * report['require_pass_rate']:.1f} %)")
-    if peak["max"] is not None:
-        print(f"  {words}: p50 {peak['p50']:.4f}, p99 {peak['p99']:.4f}, max {peak['max']:.4f} deg")
-    print(f"  verdict: {report['verdict'].upper()}")
-    for suffix, path in report["files"].items():
-        print(f"  {suffix.lstrip('.')}: {path}")
-    return EXIT_OK if report["verdict"] == "pass" else EXIT_FAIL

@@ -15,43 +15,15 @@ time, whether the row is as expected, the reason; for each planner), writes ``OU
 (the suite, ``ok`` and one row per run: :func:`_row`'s keys) and each run's report,
 ``OUT/<name>.json`` for the task's own planner (attitude-aware unless the task says otherwise)
 and ``OUT/<name>.<planner>.json`` for the other (the names ``rsplan run --planner`` gives them:
-sim.runner.run_name), and exits 1 when anything differs from
+sim.recording.files.run_name), and exits 1 when anything differs from
 what was expected, 0 otherwise.
 """
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
-from rsplan.core.errors import RsplanError
-
-EXIT_OK, EXIT_FAIL = 0, 1
 PLANNERS = (("attitude", ""), ("paper", "_paper"), ("hold", "_hold"))  # (planner, its [expect] keys' suffix)
-
-
-def build(subparsers):
-    p = subparsers.add_parser("verify", help="run every task of a suite and check the expected verdicts")
-    p.add_argument("dir", nargs="?", default="tasks", help="folder of task files (default tasks/)")
-    p.add_argument("--out", default="logs/verify", help="where the reports go (default logs/verify)")
-    p.add_argument("--markdown", help="also write the table as Markdown to this file")
-    p.add_argument("--allow-no-expect", action="store_true",
-                   help="run tasks without [expect] too, instead of counting them as failures")
-    p.add_argument("--workers", type=int, default=None,
-                   help="processes (or Ray CPUs) that run the tasks (default: one per core; a cluster's CPUs "
-                        "with --address)")
-    p.add_argument("--backend", choices=("local", "ray"), default=None,
-                   help="local: a pool of processes here (default); ray: Ray tasks, as rsplan sweep's (needs rsplan[ray])")
-    p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
-                                     "--backend ray; its nodes need the suite's task and model files at the same paths")
-    p.set_defaults(func=cmd_verify, imports=("rsplan.planners.planar", "rsplan.reports.planar", "sim.physics.execute", "sim.physics.measure"))
-
-
-def _peak(block):
-    if not block:
-        return None
-    b = block["base_attitude_deg"]
-    return max(abs(b["min"]), abs(b["max"]))
 
 
 EXPECT_KEYS = {k + s for k in ("verdict", "reason", "failures") for _, s in PLANNERS}
@@ -84,12 +56,12 @@ def _load_suite(files) -> tuple[dict, list[dict]]:
     """(path -> Task for the files that load, error rows for those that do not); refuses two
     tasks with one name (their reports would overwrite each other) before anything runs."""
     from rsplan.core.errors import RsplanError
-    from rsplan.tasks.spatial import load_any_task
+    from rsplan.tasks.load import load_task
 
     tasks, errors, names = {}, [], {}
     for path in files:
         try:
-            task = load_any_task(path)  # planar, or spatial (rsplan.tasks.spatial)
+            task = load_task(path)  # planar, or spatial (rsplan.tasks.spatial)
         except RsplanError as exc:
             errors.append(_error_row(path.name, "-", " ".join(str(exc).split())))
             continue
@@ -107,55 +79,34 @@ def _error_row(task: str, planner: str, message: str) -> dict:
             "planning_s": 0.0, "problems": [message], "path": None, "report": None}
 
 
-def _spatial_row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> dict:
-    """:func:`_row` for a spatial task (sim.spatial_runner): its peaks are the base's rotation angle,
-    deg; its path length the end-effector's segments; ``shared`` the task's stages 1-5 from its
-    other planner's run (rsplan.planners.spatial.plan_spatial)."""
-    from rsplan.core.errors import RsplanError
-
-    from sim.runner import run_name
-    from sim.spatial_runner import run_spatial
-
-    try:
-        report = run_spatial(task, out_dir, planner=planner, shared=shared)
-    except RsplanError as exc:
-        return _error_row(path.name, planner, " ".join(str(exc).split()))
-    report.pop("report", None)
-    segs = (report.get("path") or {}).get("segments") or []
-    peak = lambda b: None if not b else b["base_rotation_deg_max"]  # noqa: E731
-    return {
-        "task": path.name, "planner": planner, "expected": task.expect.get("verdict" + suffix, "-"),
-        "verdict": report["verdict"], "reason": report["reason"], "predicted_peak_deg": peak(report.get("predicted")),
-        "measured_peak_deg": peak(report.get("measured")),
-        "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None, "segments": len(segs),
-        "planning_s": sum(report["timings_s"].values()), "problems": check_one(report, task.expect, suffix),
-        "path": "spatial", "report": str(Path(out_dir) / f"{run_name(task, planner)}.json"),
-    }
-
-
 def _row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> dict:
-    """Run one task with one planner; its row (an error row when the run cannot be made). Keys:
-    task (file name), planner, expected, verdict, reason, predicted_peak_deg, measured_peak_deg
-    (peak |Psi0|, deg), path_length_m, segments, planning_s (the planner's wall time, s,
-    without the stages it took from the task's earlier run), problems (what differs from [expect]), path (planner_choice's: "shortest PGRS path",
-    "rerouted by the attitude-aware search" or None) and report (the run report's file)."""
+    """Run one task with one planner, without recordings; its row (an error row when the run
+    cannot be made). Keys: task (file name), planner, expected, verdict, reason,
+    predicted_peak_deg, measured_peak_deg (peak |Psi0| of a planar run, the base's rotation angle
+    of a spatial one, deg: sim.pipelines), path_length_m (the end-effector's segments), segments,
+    planning_s (the planner's wall time, s, without the stages it took from the task's earlier
+    run), problems (what differs from [expect]), path (planner_choice's: "shortest PGRS path",
+    "rerouted by the attitude-aware search", ..., "spatial" for a spatial run) and report (the run
+    report's file)."""
     from rsplan.core.errors import RsplanError
 
-    from sim.runner import run_name, run_task
+    from sim.pipelines import sim_pipeline
+    from sim.recording.files import run_name
 
+    pipe = sim_pipeline(task)
     try:
-        report = run_task(task, out_dir, planner=planner, record=False, shared=shared)
+        report = pipe.run(task, out_dir, planner=planner, record=False, shared=shared)
     except RsplanError as exc:
         return _error_row(path.name, planner, " ".join(str(exc).split()))
     segs = (report.get("path") or {}).get("segments") or []
     return {
         "task": path.name, "planner": planner, "expected": task.expect.get("verdict" + suffix, "-"),
         "verdict": report["verdict"], "reason": report["reason"],
-        "predicted_peak_deg": _peak(report.get("predicted")), "measured_peak_deg": _peak(report.get("measured")),
+        "predicted_peak_deg": pipe.peak(report.get("predicted")), "measured_peak_deg": pipe.peak(report.get("measured")),
         "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None,
         "segments": len(segs), "planning_s": sum(v for k, v in report["timings_s"].items()),
         "problems": check_one(report, task.expect, suffix),
-        "path": (report.get("planner_choice") or {}).get("path"),
+        "path": pipe.path_of(report),
         "report": str(Path(out_dir) / f"{run_name(task, planner)}.json"),
     }
 
@@ -184,18 +135,13 @@ def _worker_start():
 
 def _task_rows(path: Path, task, runs, out_dir) -> list[dict]:
     """The rows of one task's runs (``runs``: (planner, suffix) pairs), one after another in one
-    process, sharing the stages every planner computes alike (rsplan.planners.planar.SharedStages)."""
-    from rsplan.planners.planar import SharedStages
-
-    from rsplan.tasks.spatial import SpatialTask
+    process, sharing the stages every planner computes alike (rsplan.planners.shared.SharedStages)."""
+    from rsplan.planners.shared import SharedStages
 
     shared = SharedStages()
     rows = []
     for planner, suffix in runs:
         try:
-            if isinstance(task, SpatialTask):
-                rows.append(_spatial_row(path, task, planner, suffix, out_dir, shared))
-                continue
             rows.append(_row(path, task, planner, suffix, out_dir, shared))
         except Exception as exc:  # a bug in one run: its row says so, the task's other runs still run
             rows.append(_error_row(path.name, planner, f"the run failed: {type(exc).__name__}: {exc}"))
@@ -421,54 +367,3 @@ def markdown_table(rows) -> str:
                    f"{deg(r['predicted_peak_deg'])} | {deg(r['measured_peak_deg'])} | {length} | "
                    f"{r['segments']} | {r['planning_s']:.2f} s |")
     return "\n".join(out) + "\n"
-
-
-def _write_text_atomic(path: Path, text: str):
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
-def cmd_verify(args) -> int:
-    from sim.recording.files import check_folder
-
-    check_folder(Path(args.out), "verify.json")
-    if args.markdown:
-        check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
-    if args.workers is not None and args.workers < 1:
-        raise RsplanError(f"--workers: expected at least 1, got {args.workers}")
-    if args.address is not None and args.backend == "local":
-        raise RsplanError("--address names a Ray cluster: it needs --backend ray (or no --backend)")
-    backend = "ray" if args.address is not None else (args.backend or "local")
-    if backend == "ray":
-        from sim.campaign import on_ray as sweep_ray
-
-        sweep_ray._require()
-        if args.address is not None:
-            sweep_ray.probe(args.address)
-    rows, ok = verify(args.dir, args.out, allow_no_expect=args.allow_no_expect, workers=args.workers,
-                      progress=args.status, backend=backend, address=args.address)
-    out = Path(args.out) / "verify.json"
-    from rsplan.core.jsonio import write_json_atomic
-
-    write_json_atomic(out, {"suite": str(args.dir), "ok": ok, "rows": rows})
-    if args.markdown:
-        _write_text_atomic(Path(args.markdown), markdown_table(rows))
-    bad = [r for r in rows if r["problems"]]
-    print(f"verify: {len(rows) - len(bad)} as expected, {len(bad)} differ")
-    print(f"  summary: {out}")
-    print(f"  reports: {Path(args.out)}/<name>.json (the task's own planner), <name>.paper.json (--planner paper); "
-          "rsplan run TASK writes the recordings to view")
-    if bad:
-        print("rsplan verify: " + "; ".join(f"{r['task']} ({r['planner']}): {r['problems'][0]}" for r in bad),
-              file=sys.stderr)
-    return EXIT_OK if ok else EXIT_FAIL

@@ -1,4 +1,5 @@
-"""The ``rsplan`` command: plan | run | view | verify.
+"""The ``rsplan`` command: plan | run | view | verify | sweep, each a thin layer over rsplan.plan,
+sim.run and sim.sweep (the subcommands' modules beside this one).
 
 Exit codes: 0 realizable / pass, 1 fail, 2 bad input, 3 not realizable.
 Errors of rsplan's own types become one line on stderr; no traceback.
@@ -12,68 +13,13 @@ import os
 import signal
 import sys
 import threading
-from pathlib import Path
 
 from rsplan.core.errors import RsplanError
-from rsplan.tasks.planar import PLANNERS
 
-from sim import runner as run
-from sim.campaign import sweep
-from sim.campaign import verify
-from sim.cli import view
+from sim.cli import plan, run, sweep, verify, view
+from sim.cli.codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED
 from sim.cli.console import Quiet, Status, announce
-from sim.recording.files import check_folder
-from sim.cli.summary import load_task_arg, plan_summary, planner_words
 
-EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_UNREALIZABLE = 0, 1, 2, 3
-
-
-def check_report_path(path: Path, what: str) -> None:
-    """Before any work: the report's folder takes a file there, and its name is not a folder."""
-    if path.is_dir():
-        raise RsplanError(f"{what}: {path} is a folder; name a file")
-    check_folder(path.parent if str(path.parent) else Path("."), path.name, what)
-
-
-def cmd_plan(args) -> int:
-    from rsplan.core.jsonio import write_json_atomic
-
-    from sim.spatial_runner import is_spatial_task
-
-    if args.json is not None and not args.json.strip():
-        raise RsplanError("--json: an empty path; name a file, or leave --json out for logs/<name>.plan.json")
-    task = load_task_arg(args.task)
-    out = Path(args.json) if args.json else Path("logs") / f"{run.run_name(task, args.planner)}.plan.json"
-    if is_spatial_task(task):  # rsplan.planners.spatial, sim.spatial_runner
-        from rsplan.planners.spatial import plan_spatial as plan
-
-        from sim.spatial_runner import plan_report, spatial_planner
-        from sim.spatial_runner import summary as summary_of
-
-        task, kind = spatial_planner(task, args.planner), "spatial, "
-    else:
-        import dataclasses
-
-        from rsplan.planners.planar import plan
-        from rsplan.reports.planar import plan_report
-
-        summary_of, kind = plan_summary, ""
-        task = dataclasses.replace(task, planner=args.planner) if args.planner else task
-    check_report_path(out, "--json" if args.json else "logs/")
-    args.status(f"planning: {task.name}, {kind}{planner_words(task.planner)} planner")
-    p = plan(task, progress=args.status)
-    report = plan_report(p)
-    write_json_atomic(out, report)
-    args.status.close()
-    print(summary_of(report))
-    print(f"  verdict: {'REALIZABLE' if p.realizable else 'NOT REALIZABLE'}")
-    print(f"  report: {out}")
-    if p.realizable:
-        import shlex
-
-        print("  next: rsplan run" + ("" if args.task is None else f" {shlex.quote(args.task)}")
-              + (f" --planner {args.planner}" if args.planner else "") + "  (simulates it; writes the recordings)")
-    return EXIT_OK if p.realizable else EXIT_UNREALIZABLE
 
 
 def _version() -> str:
@@ -93,14 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
                "tasks: the suite is tasks/ in the source tree (rsplan verify runs it; pytest tasks/ too)")
     ap.add_argument("--version", action="version", version=f"rsplan {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("plan", help="plan a task and write its JSON report")
-    p.add_argument("task", nargs="?", help="task file (TOML); default: the embedded paper example")
-    p.add_argument("--json", help="report path (default logs/<name>.plan.json)")
-    p.add_argument("--planner", choices=PLANNERS,
-                   help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
-                        "(the base held along a joint path)")
-    p.set_defaults(func=cmd_plan, imports=("rsplan.planners.planar", "rsplan.reports.planar"))
-    for command in (run, view, verify, sweep):  # subcommands that live in their own modules
+    for command in (plan, run, view, verify, sweep):  # each subcommand lives in its own module
         command.build(sub)
     return ap
 
@@ -184,10 +123,10 @@ def _run_guarded(args) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("rsplan: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except Terminated:
         print("rsplan: terminated", file=sys.stderr)
-        return 143
+        return EXIT_TERMINATED
     except (Exception, RecursionError) as exc:  # a bug, or an input nothing above foresaw
         if os.environ.get("RSPLAN_TRACEBACK"):
             raise

@@ -251,3 +251,27 @@ def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:
             out[sel] = seg.pose(np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s))[0]
     return out
 
+
+def measured_of(r) -> dict:
+    """The report's ``measured`` block of a sim.physics.spatial.SpatialRun (``rsplan run`` and each
+    sample of ``rsplan sweep``)."""
+    return {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
+            "base_attitude_rpy_deg": r.base_rpy_deg, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
+            "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
+            "ee_position_error_m_max": r.ee_position_error_m_max}
+
+
+def judge(p, measured: dict) -> list[str]:
+    """The failures of a measured run (empty: pass): the base limits, measured = predicted, momentum,
+    the end-effector's error (the task's [sim] tolerances)."""
+    from rsplan.planners.spatial import limit_problems
+
+    t, sim = p.task, p.task.sim
+    out = limit_problems(t, measured)
+    checks = [("base rotation measured - predicted", measured["base_rotation_diff_from_predicted_deg_max"],
+               sim.rotation_tol_deg, "deg"),
+              ("linear momentum", measured["linear_momentum_max"], sim.linear_momentum_tol, "kg m/s"),
+              ("angular momentum", measured["angular_momentum_max"], sim.angular_momentum_tol, "kg m^2/s"),
+              ("end-effector position error", measured["ee_position_error_m_max"], sim.ee_position_tol_m, "m")]
+    out += [f"{what} {value:.3g} {unit} > {limit:g} {unit}" for what, value, limit, unit in checks if value > limit]
+    return out

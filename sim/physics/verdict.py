@@ -35,9 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsplan.core.outcome import FAIL, PASS, UNREALIZABLE  # noqa: F401 (the verdict words, importable here)
+
 from sim.physics.measure import Measured
 
-PASS, FAIL, UNREALIZABLE = "pass", "fail", "unrealizable"
 LIMIT_TOL = 0.01  # relative allowance of a measured joint rate or torque over its limit
 
 

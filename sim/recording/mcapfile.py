@@ -500,7 +500,7 @@ def _run_summary(report: dict) -> dict[str, str]:
     return out
 
 
-# What the spatial recording (sim.recording.spatial_mcap) shares with this one.
+# What the spatial recording (sim.recording.spatial) shares with this one.
 scene_robot = _scene_robot
 registrar = _registrar
 foxglove_classes = _foxglove

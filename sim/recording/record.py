@@ -3,7 +3,7 @@
 :func:`write_recordings` builds the bundle both files hold (sim.recording.rundata.prepare) and has each
 format written by its own module (sim.recording.mcapfile, sim.recording.rrd; the ``.rrd`` by a
 sim.recording.rrd_worker.RrdWorker when one is given, while this process writes the ``.mcap``), each to a
-temporary of a sim.recording.files.RunFiles. The run (sim.runner) commits them with its report as one set;
+temporary of a sim.recording.files.RunFiles. The run (sim.runs.planar) commits them with its report as one set;
 :func:`record_run` writes and commits the two recordings alone.
 """
 from __future__ import annotations

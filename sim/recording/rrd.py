@@ -369,4 +369,4 @@ def report_markdown(report: dict) -> str:
     return "\n".join(lines) + f"\n\n```json\n{report_json(report)}```\n"
 
 
-geom_archetype = _geom_archetype  # also the spatial recording's (sim.recording.spatial_rrd)
+geom_archetype = _geom_archetype  # also the spatial recording's (sim.recording.spatial)

@@ -21,7 +21,6 @@ MjModel, PGRS points and the numeric series, so that the MCAP (sim.recording.mca
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -335,4 +334,4 @@ def prepare(plan, result, report: dict, *, rate_hz: float = DEFAULT_RATE_HZ,
         limits_deg=limits_deg, practical_deg=practical, series=series)
 
 
-scene_from_model = _scene_from_model  # also the spatial recording's (sim.recording.spatial_rrd)
+scene_from_model = _scene_from_model  # also the spatial recording's (sim.recording.spatial)

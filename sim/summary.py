@@ -6,9 +6,9 @@ from rsplan.tasks.examples import paper_task
 
 def load_task_arg(task_path):
     """The task named on the command line, or the embedded paper example when none is."""
-    from rsplan.tasks.spatial import load_any_task
+    from rsplan.tasks.load import load_task
 
-    return paper_task() if task_path is None else load_any_task(task_path)
+    return paper_task() if task_path is None else load_task(task_path)
 
 
 PLANNER_WORDS = {"attitude": "attitude-aware", "paper": "the paper's", "hold": "base-holding"}
@@ -118,3 +118,53 @@ def run_summary(report: dict, report_path=None) -> str:
     if logs.get("rrd"):
         lines.append(f"  view: {view_command(logs['rrd'])}")
     return "\n".join(lines)
+
+
+def spatial_summary(report: dict) -> str:
+    """The console's lines for a spatial report."""
+    import numpy as np
+
+    lines = [f"{report['name']}: spatial task, {report['planner']} planner: {report['reason']}"
+             + (f" ({report['detail']})" if report.get("detail") else "")]
+    sp = report.get("spaces")
+    if sp:
+        lines.append(f"  spatial PGRS: {sp['pgrs_cells']} of {np.prod(sp['grid_cells'])} cells ({sp['method']}), "
+                     f"{sp['practical_base_attitudes']} base attitudes within {sp['ball']['angle_deg']:g} deg")
+    if report.get("path"):
+        segs = report["path"]["segments"]
+        lines.append(f"  path: {len(segs)} segment{'s' if len(segs) != 1 else ''}, "
+                     f"{sum(s['d_linear_m'] for s in segs):.4f} m, joint rates by {report['path']['redundancy']}")
+    for key in ("predicted", "measured"):
+        b = report.get(key)
+        if b:
+            lines.append(f"  {key}: peak base rotation {b['base_rotation_deg_max']:.4f} deg (limit "
+                         f"{report['limits']['base_rotation_deg']:g} deg)")
+    m = report.get("measured")
+    if m:
+        lines.append(f"  measured - predicted {m['base_rotation_diff_from_predicted_deg_max']:.2e} deg, momentum "
+                     f"{m['linear_momentum_max']:.1e} kg m/s, {m['angular_momentum_max']:.1e} kg m^2/s, "
+                     f"end-effector error {m['ee_position_error_m_max']:.1e} m")
+    for f in report.get("failures") or []:
+        lines.append(f"  failed: {f}")
+    return "\n".join(lines)
+
+
+def spatial_run_summary(report: dict, report_path=None) -> str:
+    """A spatial run's lines after the simulation: the summary, the verdict, the files and the
+    command that opens the Rerun recording."""
+    logs = report.get("logs") or {}
+    lines = [spatial_summary(report), f"  verdict: {(report['verdict'] or '').upper()}",
+             f"  report: {report.get('report', report_path)}"]
+    lines += [f"  {key}: {logs[key]}" for key in ("mcap", "rrd") if logs.get(key)]
+    if logs.get("rrd"):
+        lines.append(f"  view: {view_command(logs['rrd'])}")
+    return "\n".join(lines)
+
+
+def planar_plan_echo(report: dict) -> str:
+    """What ``rsplan run`` of a planar task prints once planned, before simulating: the plan's
+    summary and, when its predicted base attitude already leaves the limits, why."""
+    text = plan_summary(report)
+    if report.get("predicted_leaves_limits"):
+        text += "\n  " + "\n  ".join(report["failures"])
+    return text

@@ -1,0 +1,191 @@
+"""What the planar and the spatial task files share: the reader of tables and values, the
+top-level keys' rules (name, model file) and the [sim] settings both schemas take.
+
+Every problem is reported as one TaskError line naming the file, the key and what was expected.
+"""
+from __future__ import annotations
+
+import math
+import os
+import stat
+import unicodedata
+from pathlib import Path
+
+from rsplan.core.errors import TaskError
+from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS
+
+INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
+
+
+class Reader:
+    """Reads a task file's tables and values; every problem one TaskError line naming the file and
+    the key. A schema is a subclass: its ``schema`` (the keys each section allows) and ``required``."""
+
+    schema: dict = {}
+    required: dict = {}
+
+    def __init__(self, origin: str):
+        self.origin = origin
+
+    def fail(self, key: str, msg: str):
+        raise TaskError(f"{self.origin}: {key}: {msg}")
+
+    def number(self, table: dict, section: str, key: str, *, positive=False, default=None):
+        full = f"{section}.{key}" if section else key
+        if key not in table:
+            if default is None:
+                self.fail(full, "missing")
+            return default
+        v = table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(full, f"expected a number, got {type(v).__name__} {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            self.fail(full, f"expected a finite number, got {v}")
+        if positive and not v > 0:
+            self.fail(full, f"expected a positive number, got {v}")
+        return v
+
+    def vector(self, table: dict, section: str, key: str, length: int | None = None, *,
+               integer=False) -> list:
+        full = f"{section}.{key}" if section else key
+        if key not in table:
+            self.fail(full, "missing")
+        v = table[key]
+        if not isinstance(v, list):
+            self.fail(full, f"expected a list of numbers, got {type(v).__name__}")
+        if length is not None and len(v) != length:
+            self.fail(full, f"expected {length} values, got {len(v)}")
+        out = []
+        for i, x in enumerate(v):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                self.fail(full, f"item {i}: expected a number, got {x!r}")
+            if integer and not isinstance(x, int):
+                self.fail(full, f"item {i}: expected an integer, got {x!r}")
+            if not math.isfinite(float(x)):
+                self.fail(full, f"item {i}: expected a finite number, got {x}")
+            out.append(x if integer else float(x))
+        return out
+
+    def check_keys(self, table: dict, section: str):
+        allowed = self.schema[section]
+        for key in table:
+            if key not in allowed:
+                full = f"{section}.{key}" if section else key
+                self.fail(full, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+        for key in sorted(self.required.get(section, ())):
+            if key not in table:
+                full = f"{section}.{key}" if section else key
+                self.fail(full, "missing")
+
+    def table(self, data: dict, section: str, required=False) -> dict:
+        if section not in data:
+            if required:
+                self.fail(section, "missing table")
+            return {}
+        t = data[section]
+        if not isinstance(t, dict):
+            self.fail(section, f"expected a table [{section}], got {type(t).__name__}")
+        self.check_keys(t, section)
+        return t
+
+
+def sim_setting_problems(**settings) -> list[tuple[str, str]]:
+    """(key, what is wrong) for each bad simulation setting among ``settings`` (integrator,
+    timestep_s, kp, kd, sample_interval_s): the one rule for the task file's [sim] table and for
+    the simulator's own arguments (sim.physics.execute, sim.physics.plant)."""
+    kinds = {"timestep_s": "positive", "sample_interval_s": "positive", "kp": "non-negative",
+             "kd": "non-negative"}
+    out = []
+    for key, v in settings.items():
+        if key == "integrator":
+            if v not in INTEGRATORS:
+                out.append((key, f"expected one of {', '.join(INTEGRATORS)}, got {v!r}"))
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            out.append((key, f"expected a finite number, got {v!r}"))
+        elif kinds[key] == "positive" and not v > 0:
+            out.append((key, f"expected a positive number, got {v}"))
+        elif kinds[key] == "non-negative" and v < 0:
+            out.append((key, f"expected a number >= 0, got {v}"))
+    return out
+
+
+def unprintable(text: str) -> str | None:
+    """The first character of ``text`` that would act on a terminal or a file name instead of
+    showing (control, format such as a right-to-left override, line and paragraph separators)."""
+    for c in text:
+        if unicodedata.category(c) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            return c
+    return None
+
+
+def task_name(r: Reader, name) -> str:
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
+        r.fail("name", f"expected a non-empty file-name-safe string, got {name!r}")
+    bad = unprintable(name)
+    if bad is not None:
+        r.fail("name", f"contains the unprintable character U+{ord(bad):04X}; names become file names")
+    if len(name) > MAX_NAME or len(name.encode("utf-8")) > 2 * MAX_NAME:
+        r.fail("name", f"{len(name)} characters; at most {MAX_NAME} (it names the run's files)")
+    return name
+
+
+def file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a file, in words, or None when it can."""
+    try:
+        st = path.stat()
+    except OSError as exc:
+        if path.is_symlink():
+            return "is a symbolic link to nowhere (broken, or a loop)"
+        return "does not exist" if isinstance(exc, FileNotFoundError) else f"cannot be read ({exc.strerror})"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a folder, not a file"
+    if not stat.S_ISREG(st.st_mode):
+        return "is not a regular file (a FIFO, socket or device)"
+    if not os.access(path, os.R_OK):
+        return "cannot be read (permission denied)"
+    return None
+
+
+def model_file(r: Reader, key: str, value, base_dir: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        r.fail(key, f"expected a path string, got {value!r}")
+    if "\0" in value:
+        r.fail(key, "the path contains a NUL character")
+    path = base_dir / value
+    try:
+        path = path.resolve()
+    except (OSError, RuntimeError):
+        r.fail(key, f"model file {path} is a symbolic link loop")
+    why = file_problem(path)
+    if why is not None:
+        r.fail(key, f"model file {path} {why}")
+    return path
+
+
+def sim_perturb(r: Reader, st: dict, centroid_axes: int = 2) -> tuple[tuple[str, tuple[float, ...]], ...]:
+    """``[sim.perturb]``: label -> value(s), e.g. ``"mass_rel.link2" = [0.03]``, ``payload_kg = 0.5``;
+    sorted into PERTURB_KEYS order (the order ``rsplan sweep`` applies them in). A centroid takes
+    ``centroid_axes`` values (2 planar, 3 spatial)."""
+    table = st.get("perturb", {})
+    if not isinstance(table, dict):
+        r.fail("sim.perturb", f"expected a table [sim.perturb], got {type(table).__name__}")
+    out = []
+    for label, v in table.items():
+        full = f"sim.perturb.{_key_text(label)}"
+        key, _, body = label.partition(".")
+        if key in ("start_joints_offset_deg", "start_base_attitude_offset_deg") and not body:
+            r.fail(full, f"the start offsets are [sim] keys: give sim.{key}")
+        if not ((key in BODY_KEYS and body) or (key == "payload_kg" and not body)):
+            r.fail(full, "unknown key (expected payload_kg or <key>.<body> with <key> one of: "
+                   f"{', '.join(BODY_KEYS)})")
+        vals = r.vector({full: v if isinstance(v, list) else [v]}, "", full, centroid_axes if key == "centroid_m" else 1)
+        if key == "payload_kg" and vals[0] < 0:
+            r.fail(full, f"expected a payload >= 0 kg, got {vals[0]:g}")
+        out.append((PERTURB_KEYS.index(key), label, tuple(vals)))
+    return tuple((label, vals) for _, label, vals in sorted(out, key=lambda e: e[0]))
+
+
+def _key_text(label: str) -> str:
+    return label if label.replace("_", "").replace(".", "").replace("-", "").isalnum() else repr(label)
