@@ -130,13 +130,21 @@ def limit_problems(task: SpatialTask, figures: dict, tol_deg: float = 0.0) -> li
 
 
 def load_chain(task: SpatialTask) -> SpatialChain:
-    """The task's spatial chain; a planar model, or one whose joints do not match, is refused."""
-    from rsplan.model.robot import load_mjmodel
+    """The task's spatial chain, read as every model is (rsplan.model: the file as its maker
+    published it, checked for anything that pushes the base from outside); a planar model, or one
+    whose joints do not match, is refused."""
+    from rsplan.model.checks import check_free_floating
+    from rsplan.model.robot import load_robot
     from rsplan.planar.chain import chain_from_mjmodel
 
-    model = load_mjmodel(task.model_path)
+    robot = load_robot(task.model_path)
+    model = robot.model
     try:
-        chain_from_mjmodel(model)
+        check_free_floating(model, task.model_path, robot.base)
+    except ModelError as exc:
+        raise ModelError(f"{task.source}: model: {exc}") from None
+    try:
+        chain_from_mjmodel(model, robot.base, robot.site)
     except ModelError:
         pass
     else:
@@ -144,7 +152,7 @@ def load_chain(task: SpatialTask) -> SpatialChain:
                         "a spatial task ([goal] position_m) needs a spatial model; give the planar keys "
                         "([goal] pose, [limits] base_attitude_deg) for this one")
     try:
-        chain = spatial_chain_from_mjmodel(model)
+        chain = spatial_chain_from_mjmodel(model, robot.base, robot.site)
     except ModelError as exc:
         raise TaskError(f"{task.source}: model: {exc}") from None
     if len(task.start_joints) != chain.n:

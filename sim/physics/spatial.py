@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core import rotation
+from rsplan.core.mjwarnings import captured_warnings
+from rsplan.model.robot import robot_spec
 from rsplan.spatial.chain import SpatialChain
 from rsplan.spatial.path import SpatialTrajectory, rotation_angle_deg, segment_of
 from rsplan.tasks.planar import sim_setting_problems
@@ -57,7 +59,8 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
     path = Path(path)
     pc = _PlantChain(tuple(chain.joint_names), tuple(chain.body_names), chain.site_name)
     try:  # a model without the plan's bodies, joints or site: one line (rsplan.planners.spatial checks it first)
-        spec = mujoco.MjSpec.from_file(str(path))
+        with captured_warnings():
+            spec = robot_spec(path)[0]  # read as the planner read it (rsplan.model.robot)
         spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
         spec.option.timestep = float(timestep_s)
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
