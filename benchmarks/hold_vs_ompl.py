@@ -1,4 +1,4 @@
-"""Benchmark (issue 13 item 7): OMPL's kinodynamic planners against rsplan on the paper task
+"""Benchmark: OMPL's kinodynamic planners against rsplan on the paper task
 (tasks/paper_3dof.toml) under tight base-attitude limits, side by side in one run.
 
     pip install ompl            # not a dependency of rsplan; without it the OMPL rows are left out

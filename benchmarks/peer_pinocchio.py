@@ -1,4 +1,4 @@
-"""Peer check: rsplan's spatial kinematics at zero momentum against Pinocchio (issue 14, item 2).
+"""Peer check: rsplan's spatial kinematics at zero momentum against Pinocchio.
 
     python benchmarks/peer_pinocchio.py [--configs 200]     # in an environment with `pip install pin`
 

@@ -1,4 +1,4 @@
-"""Benchmark: planning the real-arm tasks (issue 12) per stage, with the compiled kernels
+"""Benchmark: planning the real-arm tasks per stage, with the compiled kernels
 (rsplan.planar.edge_kernel) and without them (RSPLAN_KERNEL=0: the numpy code they replace), side by
 side, each against the paper task planned in the same run.
 

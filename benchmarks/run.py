@@ -34,7 +34,7 @@ from rsplan.planar.trajectory import timed_trajectory
 from rsplan.planar.search import fewest_segments, psi_scale, search_leg
 from rsplan.planar.spaces import cell_wrists, crs, crs_sampled, crs_stack_candidates, spaces, union_intersection
 
-GOALS = {  # stage -> goal in seconds (issue 5), or real-time factor for the sim
+GOALS = {  # stage -> goal in seconds, or real-time factor for the sim
     "crs_stack": 0.2,
     "pgrs": 0.02,
     "astar": 0.02,

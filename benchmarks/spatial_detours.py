@@ -2,8 +2,8 @@
 
     python benchmarks/spatial_detours.py [--vias 40]
 
-Why the spatial attitude-aware planner spends a null space instead of searching for other paths
-(issue 14, item 5). For a task of the suite with the attitude held, the straight path's peak base
+Why the spatial attitude-aware planner spends a null space instead of searching for other paths.
+For a task of the suite with the attitude held, the straight path's peak base
 rotation against those of one-via detours start -> v -> goal, the via points drawn around the
 midpoint (normal, 0.25 m per axis; the attitude slerped by path length; each integrated with the
 task's joint-rate rule, pinv; detours are not certified in the PGRS here: the question is only

@@ -1,5 +1,5 @@
-"""Benchmark: spatial representation spaces on a 48^3 grid of end-effector positions (issue 14,
-items 4 and 8: "spatial PGRS on a 48^3 grid ... within 5 s").
+"""Benchmark: spatial representation spaces on a 48^3 grid of end-effector positions
+(the goal: the spatial PGRS on a 48^3 grid within 5 s).
 
     python benchmarks/spatial_spaces.py [--cells 48] [--angle-deg 10] [--repeat 3]
 

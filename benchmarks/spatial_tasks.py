@@ -1,4 +1,4 @@
-"""Benchmark: planning and MuJoCo execution of the spatial suite (tasks/spatial/, issue 14 item 8:
+"""Benchmark: planning and MuJoCo execution of the spatial suite (tasks/spatial/:
 "planning of each suite task, with the per-stage table ... planning within 10 s, MuJoCo at least
 40x real time").
 

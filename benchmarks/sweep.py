@@ -1,4 +1,4 @@
-"""rsplan sweep throughput and memory (issue #15): samples per second on 1 and 2 workers against
+"""rsplan sweep throughput and memory: samples per second on 1 and 2 workers against
 the single-run ``simulate()`` rate measured in the same run, the time of 1000 paper samples
 (measured when it fits in the time given, else extrapolated from the measured rate), and peak
 memory (``resource.getrusage`` maxrss of a fresh process) for 100 and 1000 samples.

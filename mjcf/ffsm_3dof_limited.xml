@@ -1,6 +1,6 @@
 <!--
   The paper's 3-DOF planar free-floating space manipulator (mjcf/ffsm_3dof.xml: Jia, Yuan &
-  Chen, IEEE Access 2019, Tables 1-2) with joint limits, for issue 7 §2. Masses, inertias and
+  Chen, IEEE Access 2019, Tables 1-2) with joint limits. Masses, inertias and
   geometry are those of ffsm_3dof.xml (see it for their sources); only the joints differ:
   they are limited joints, with ranges typical of a cable-wrapped space-arm joint (no
   continuous rotation):

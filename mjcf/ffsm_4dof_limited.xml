@@ -1,5 +1,5 @@
 <!--
-  The 4-DOF servicer of mjcf/ffsm_4dof.xml with joint limits (issue 7 §2). Masses, inertias and
+  The 4-DOF servicer of mjcf/ffsm_4dof.xml with joint limits. Masses, inertias and
   geometry are those of ffsm_4dof.xml (see it for the proportions); only the joints differ:
   they are limited joints, with ranges typical of a cable-wrapped space-arm joint:
     joint 1 (shoulder): [-170, 170] deg

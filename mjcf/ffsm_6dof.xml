@@ -3,7 +3,7 @@
   (two booms, two forearm segments, a wrist and a short end-effector). Not from the paper;
   proportions chosen to be plausible for a larger servicer, with the reach kept inside the
   paper's 16 m x 16 m grid. Three joints more than the task space (x_e, y_e, Psi_e) needs: a
-  redundant arm (issue 7 §4).
+  redundant arm.
   This file is the single source of truth for masses, inertias and geometry: rsplan reads
   them from the compiled MjModel.
 

@@ -341,7 +341,7 @@ LIGHT_URDF = PAPER_MJCF.parent / "light_4dof.urdf"
 
 def _light(d: Path, robot: str = 'end_effector = "link4"\nend_effector_offset_m = [0.5, 0.0, 0.0]', timing: str = "",
            model: Path = LIGHT_URDF) -> str:
-    """A light-base URDF task (issue 12's bad inputs edit one part of it)."""
+    """A light-base URDF task (the bad inputs edit one part of it)."""
     return (f'name = "light"\nmodel = "{model.as_posix()}"\n[robot]\n{robot}\n[start]\n'
             'joints_deg = [30.0, 60.0, -30.0, -30.0]\nbase_attitude_deg = 0.0\n[goal]\npose = [1.1, 1.45, 45.0]\n'
             '[limits]\nbase_attitude_deg = [-30.0, 30.0]\n[grid]\nsize = [5.0, 5.0, 360.0]\ncells = [32, 32, 32]\n'

@@ -1,4 +1,4 @@
-"""Issue 6 §2: the attitude-aware planner (rsplan.planar.attitude_search and the planner's "attitude"
+"""The attitude-aware planner (rsplan.planar.attitude_search and the planner's "attitude"
 mode) keeps the predicted base attitude inside the practical range along the whole path.
 
 Every path the planner returns is checked independently here: its waypoints are re-integrated

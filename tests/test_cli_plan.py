@@ -1,4 +1,4 @@
-"""`rsplan plan`: exit codes, the one-line bad-input errors of issue 2 §11, and the JSON report
+"""`rsplan plan`: exit codes, the one-line bad-input errors, and the JSON report
 contract of §10."""
 from __future__ import annotations
 
@@ -245,7 +245,7 @@ def check_contract(rep, realizable: bool):
     t = rep["timings_s"]
     assert isinstance(t, dict) and t and all(_is_num(v) and v >= 0 for v in t.values())
     assert {"model", "ranges", "spaces"} <= set(t)
-    choice = rep["planner_choice"]  # added for issue 16: which planner, which path, why
+    choice = rep["planner_choice"]  # which planner, which path, why
     assert set(choice) >= {"planner", "path", "why", "peak_change_deg", "limit_margin_deg", "length_m"}
     assert choice["planner"] == rep["planner"] and (choice["path"] is None) is (not realizable)
     if realizable:

@@ -1,4 +1,4 @@
-"""The dynamic-singularity margin (issue 7 §3): the fast J_g and sigma_min, the closed-form IK
+"""The dynamic-singularity margin: the fast J_g and sigma_min, the closed-form IK
 that gives each cell its configuration, the cells it removes, and the margin the planned path
 keeps.
 

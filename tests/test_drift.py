@@ -1,4 +1,4 @@
-"""Issue 6 §1: the timing law a5 cannot steer the base (rsplan.planar.drift).
+"""The timing law a5 cannot steer the base (rsplan.planar.drift).
 
 With zero momentum the system is driftless, so Psi0 at a given point of a fixed task-space path
 does not depend on how fast the path is travelled. These tests measure that three ways:

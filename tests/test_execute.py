@@ -1,5 +1,5 @@
-"""sim.physics.execute: the paper plan executed in MuJoCo with a free base (issue 3, "What the paper
-example must show"), the base provably free, and refusals of bad settings and models.
+"""sim.physics.execute: the paper plan executed in MuJoCo with a free base (what the paper
+example must show), the base provably free, and refusals of bad settings and models.
 
 Expected values come from physics (MuJoCo's sensors, momentum recomputed from the bodies'
 motion, dL/dt = external torque) or from the plan, never from the code under test.

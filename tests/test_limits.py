@@ -1,4 +1,4 @@
-"""Joint limits (issue 7 §2): ranges from the MJCF, membership with limits (exact for 3 joints,
+"""Joint limits: ranges from the MJCF, membership with limits (exact for 3 joints,
 certified for more) against dense joint-space sampling and a numerical IK, the planning domain,
 the trajectory stopping at a range end, and MuJoCo's limited joints.
 

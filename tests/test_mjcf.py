@@ -1,5 +1,5 @@
 """Every model in mjcf/ compiles and steps without MuJoCo warnings; the paper model matches
-Tables 1-2 of the paper and its `paper_start` keyframe (issue 2 §2)."""
+Tables 1-2 of the paper and its `paper_start` keyframe."""
 from __future__ import annotations
 
 import math

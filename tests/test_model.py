@@ -1,4 +1,4 @@
-"""Model loading and the Virtual Manipulator (Eq. 1), issue 2 §3."""
+"""Model loading and the Virtual Manipulator (Eq. 1)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""n-link chains (issue 7 §1): the 4- and 6-DOF models, closed-form membership for n = 2..8
+"""n-link chains: the 4- and 6-DOF models, closed-form membership for n = 2..8
 against dense joint-space sampling and numerical inverse kinematics, and plans of the new
 models executed in MuJoCo.
 

@@ -1,4 +1,4 @@
-"""The paper's 3-DOF example (§IV.D, Tables 1-4) end to end: issue 2 §12.
+"""The paper's 3-DOF example (§IV.D, Tables 1-4) end to end.
 
 Numbers that do not reproduce are pinned to the exact value with the reason beside them.
 """

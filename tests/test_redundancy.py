@@ -1,4 +1,4 @@
-"""Redundancy resolution for n > 3 joints (issue 7 §4): J_g's pseudo-inverse and the
+"""Redundancy resolution for n > 3 joints: J_g's pseudo-inverse and the
 null-space term that cancels the base rotation, against an independent KKT solve of the
 stated optimisation, and measured in MuJoCo on the 4- and 6-DOF models.
 """

@@ -33,7 +33,7 @@ def test_paper_run_passes_with_the_default_out_dir(tmp_path, monkeypatch, capsys
     assert main(["run", "--no-record"], status=True) == 0
     out, err = capsys.readouterr()
     rep = _report(tmp_path / "logs")
-    # The plan report of the planning issue, plus the run's blocks.
+    # The plan report, plus the run's blocks.
     for key in ("name", "realizable", "reason", "vm", "start", "goal", "practical_range_deg", "cells", "path",
                 "predicted", "timings_s"):
         assert key in rep, key

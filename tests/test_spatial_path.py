@@ -84,7 +84,7 @@ def test_mujoco_measures_the_predicted_base_rotation(name, mode):
     _, tr, _ = _path(name, mode=mode)
     r = execute(ROOT / "mjcf" / f"{name}.xml", tr)
     assert r.rotation_deg_max > 0.05  # the base does turn
-    assert r.diff_deg_max < 1e-3  # measured = predicted base attitude (issue 14 item 7's figure)
+    assert r.diff_deg_max < 1e-3  # measured = predicted base attitude
     assert abs(r.rotation_deg_max - r.predicted_rotation_deg_max) < 1e-3
     assert r.linear_momentum_max < 1e-6 and r.angular_momentum_max < 1e-6
     assert r.ee_position_error_m_max < 1e-4

@@ -1,4 +1,4 @@
-"""The timing law "limits" (rsplan.planar.toppra, issue 12 §2): the joint path timed as fast as
+"""The timing law "limits" (rsplan.planar.toppra): the joint path timed as fast as
 the joint speed, acceleration and torque limits allow, on the light-base URDF.
 
 - Driftless: the base attitude along the path does not depend on the law. Predicted Psi0 at the

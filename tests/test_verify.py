@@ -1,4 +1,4 @@
-"""Issue 6 §3: ``rsplan verify [DIR]`` runs a task suite in MuJoCo and checks each task's
+"""``rsplan verify [DIR]`` runs a task suite in MuJoCo and checks each task's
 expected outcome (sim.campaign.verify).
 
 The whole suite under tasks/ is run once per module (about 20 s); its verdicts are checked
@@ -83,7 +83,7 @@ def test_every_expectation_has_a_row_with_the_expected_verdict(suite):
         if "reason" in exp:
             assert r["reason"] == exp["reason"], key
         assert f"{key[0]:{width}s} {key[1]:8s} " in stdout  # one table line per row
-    # The suite holds what the issue asks for: both planners, every outcome.
+    # The suite holds both planners and every outcome.
     assert {r["verdict"] for r in summary["rows"]} == {"pass", "fail", "unrealizable"}
     assert {r["planner"] for r in summary["rows"]} >= {"attitude", "paper"}
 
@@ -130,7 +130,7 @@ def test_measured_figures_agree_with_the_verdicts(suite):
     assert rows[("tight_limit.toml", "attitude")]["path"] == "rerouted by the attitude-aware search"
     assert tight_att["planner_choice"]["limit_margin_deg"] >= 0 > tight_paper["planner_choice"]["limit_margin_deg"]
     assert rows[("paper_3dof.toml", "attitude")]["path"] == "shortest PGRS path"
-    # Under +-0.2 deg the default planner falls back on the hold planner (issue 13).
+    # Under +-0.2 deg the default planner falls back on the hold planner.
     assert rows[("paper_3dof_hold.toml", "attitude")]["path"] == "joint path holding the base (hold planner)"
     assert rows[("paper_3dof_hold.toml", "hold")]["path"] == "joint path holding the base (hold planner)"
     # On the direct task both planners take the straight start-goal line.

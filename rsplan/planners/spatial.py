@@ -1,4 +1,4 @@
-"""The spatial planner (issue 14, items 4-5): the representation-space method of the planar core
+"""The spatial planner: the representation-space method of the planar core
 on a 3-D grid of end-effector positions.
 
 Stages, each timed in ``timings_s``:

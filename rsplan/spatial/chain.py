@@ -1,7 +1,7 @@
 """Zero-momentum kinematics of a spatial free-floating chain: hinges about any axis.
 
 The spatial counterpart of rsplan.planar.chain + rsplan.planar.kinematics, kept apart from the planar
-pipeline (issue 14, items 1-2). Everything is read from the compiled ``MjModel``
+pipeline. Everything is read from the compiled ``MjModel``
 (:func:`spatial_chain_from_mjmodel`); nothing is re-typed in Python.
 
 Notation (the paper's Fig. 1 and Appendix, in 3-D). Body 0 is the base, bodies 1..n the links;

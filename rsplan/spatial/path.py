@@ -1,6 +1,6 @@
 """Cartesian paths of a spatial chain at zero momentum: straight segments of the end-effector,
 timed by the quintic (Eq. 35-41), joint rates from the generalized Jacobian (Eq. 49-55 in 3-D),
-the base attitude integrated with them (issue 14, item 5: the path's timing and integration).
+the base attitude integrated with them.
 
 Each segment moves the end-effector position on the straight line p(s) = p_a + s (p_b - p_a)
 and, when the orientation is held, its attitude by the slerp q(s) = exp(s u) q_a with

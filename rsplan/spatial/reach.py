@@ -1,4 +1,4 @@
-"""Closed-form reach of a spatial chain with a given end-effector attitude (issue 14, item 4).
+"""Closed-form reach of a spatial chain with a given end-effector attitude.
 
 Two pieces, both on the spatial Virtual Manipulator (rsplan.spatial.chain, Eq. 1 in 3-D:
 p_e = R_0 l^_0 + sum_k R_k l^_k, with R_k = R_0 Q_1 E_1 ... Q_k E_k):

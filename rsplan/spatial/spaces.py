@@ -1,5 +1,5 @@
-"""Representation spaces of a spatial chain on a 3-D grid of end-effector positions (issue 14,
-item 4): CRS(R_0), MRS, GRS and PGRS (Eq. 13, 16, 18, 21), the end-effector attitude given by
+"""Representation spaces of a spatial chain on a 3-D grid of end-effector positions:
+CRS(R_0), MRS, GRS and PGRS (Eq. 13, 16, 18, 21), the end-effector attitude given by
 the task's rule (a fixed attitude in the inertial frame, or ``"free"``: any attitude).
 
 - CRS(R_0): the cells whose centre is reachable with the base held at attitude R_0.

@@ -1,4 +1,4 @@
-"""Spatial task files (issue 14, item 3): a 6- or 7-joint arm on a base that turns about three axes.
+"""Spatial task files: a 6- or 7-joint arm on a base that turns about three axes.
 
 A task file is spatial when its ``[goal]`` has ``position_m`` (the planar ``pose`` is x, y, Psi_e).
 Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions inside)::

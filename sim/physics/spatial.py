@@ -1,4 +1,4 @@
-"""MuJoCo executes a spatial plan (rsplan.spatial.path) with the base left free (issue 14, item 5).
+"""MuJoCo executes a spatial plan (rsplan.spatial.path) with the base left free.
 
 The same plant and controller as a planar run (sim.physics.plant, sim.physics.control): the MJCF compiled with
 the sim's unlimited hinge actuators and sensors in place of the file's own actuators, joint
