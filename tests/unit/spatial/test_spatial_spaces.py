@@ -15,7 +15,7 @@ from rsplan.spatial import reach as sr
 from rsplan.spatial import spaces as ss
 from rsplan.spatial.kinds import spatial_kind_of
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")

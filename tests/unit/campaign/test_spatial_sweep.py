@@ -10,7 +10,7 @@ import pytest
 
 from sim.cli.main import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 TASK = f"""
 name = "s6-sweep"
 model = "{ROOT}/mjcf/spatial_6dof.xml"

@@ -7,16 +7,24 @@ breaks one fails here instead of in a review:
 - the joint count is compared with 3 in one place only, the chain kinds (rsplan/planar/kinds.py), and
   the spatial pipeline never compares it with a number (its kind, rsplan.spatial.kinds.SpatialKind,
   says how many joints are spare);
-- no function is longer than 80 lines unless its docstring says why ("Long because").
+- no function is longer than 80 lines unless its docstring says why ("Long because");
+- the packages are layers (rsplan: core <- model <- tasks, timing <- planar, spatial <- hold,
+  reports <- planners <- pipeline; sim: errors <- physics <- recording <- runs, summary <-
+  pipelines <- campaign <- api <- cli), each importing only from the layers below it, and the
+  planar and the spatial method never import each other;
+- a task's pipeline (planar or spatial) is chosen in one place, rsplan.pipeline: no other module
+  asks whether a task or a plan is of one kind or the other;
+- no issue number stands in code, comments or docstrings, nor in the task files and models.
 """
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("rsplan", "sim")
 MAX_LINES = 80
 
@@ -198,3 +206,61 @@ def test_functions_are_short_or_say_why(module):
             if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)) and f.end_lineno - f.lineno + 1 > MAX_LINES
             and "Long because" not in (ast.get_docstring(f) or "")]
     assert long == []
+
+
+LAYERS = {  # package -> rank: a package imports only from packages of a lower rank
+    "rsplan.core": 0, "rsplan.model": 1, "rsplan.tasks": 2, "rsplan.timing": 2, "rsplan.planar": 3,
+    "rsplan.spatial": 3, "rsplan.hold": 4, "rsplan.reports": 4, "rsplan.planners": 5, "rsplan.pipeline": 6,
+    "rsplan": 7, "sim.errors": 10, "sim.physics": 11, "sim.recording": 12, "sim.runs": 13, "sim.summary": 13,
+    "sim.pipelines": 14, "sim.campaign": 15, "sim.api": 16, "sim": 17, "sim.cli": 18, "sim.pytest_plugin": 19,
+    "sim.__main__": 19,
+}
+
+
+def _layer(module: str) -> str:
+    return ".".join(module.split(".")[:2])
+
+
+def test_every_module_is_in_a_layer():
+    assert sorted({_layer(m) for m in MODULES} - set(LAYERS)) == []
+
+
+def test_the_packages_are_layers():
+    bad = [(m, t) for m, ts in GRAPH.items() for t in ts
+           if _layer(m) != _layer(t) and not LAYERS[_layer(m)] > LAYERS[_layer(t)]]
+    assert bad == []
+
+
+KIND_TYPES = {"Task", "SpatialTask", "Plan", "SpatialPlan"}
+
+
+def _kind_questions(tree) -> list[str]:
+    """Every isinstance(x, T) with T a task or plan type: a question of which pipeline x is of."""
+    out = []
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "isinstance" and len(n.args) == 2:
+            names = {e.id if isinstance(e, ast.Name) else getattr(e, "attr", None)
+                     for e in (n.args[1].elts if isinstance(n.args[1], ast.Tuple) else [n.args[1]])}
+            if names & KIND_TYPES:
+                out.append(ast.unparse(n))
+    return out
+
+
+def test_the_pipeline_is_chosen_in_one_place():
+    found = {m: q for m, p in MODULES.items() if (q := _kind_questions(ast.parse(p.read_text(encoding="utf-8"))))}
+    assert set(found) == {"rsplan.pipeline"}, found
+    assert _kind_questions(ast.parse("isinstance(task, SpatialTask)")) and not _kind_questions(ast.parse("isinstance(x, dict)"))
+
+
+ISSUE_NUMBER = re.compile(r"\b[Ii]ssues? ?#?\d+|\(#\d+\)")
+
+
+def test_no_issue_numbers():
+    files = [p for d in ("rsplan", "sim", "tests", "benchmarks") for p in (ROOT / d).rglob("*.py")]
+    files += [p for d in ("tasks", "mjcf") for p in (ROOT / d).rglob("*") if p.suffix in (".toml", ".xml", ".urdf")]
+    files += sorted((ROOT / "docs").glob("*.py"))
+    files = [p for p in files if p != Path(__file__).resolve()]  # this file's own examples below
+    bad = [f"{p.relative_to(ROOT)}:{i}" for p in files
+           for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if ISSUE_NUMBER.search(line)]
+    assert bad == []
+    assert ISSUE_NUMBER.search("(issue 14, item 3)") and ISSUE_NUMBER.search("Issue 6 §2") and not ISSUE_NUMBER.search("tissue")

@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
 from _record_fixture import report_for, simulate_plan  # noqa: E402
 
 import mcap.reader as mcap_reader  # noqa: E402

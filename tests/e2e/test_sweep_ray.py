@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PAPER = (ROOT / "tasks" / "paper_3dof.toml").read_text()
 SWEEP = ('\n[sweep]\nsamples = 7\nseed = 5\nrequire_pass_rate = 0.5\n[sweep.perturb]\n'
          'mass_rel = [{body = "link2", uniform = [-0.05, 0.05]}, {body = "link3", uniform = [-0.05, 0.05]}]\n'

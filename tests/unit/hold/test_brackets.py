@@ -14,7 +14,7 @@ from rsplan.planar.kinds import make_kinematics
 from rsplan.planners.planar import load_task_model
 from rsplan.tasks.planar import load_task
 
-TASKS = Path(__file__).resolve().parents[1] / "tasks"
+TASKS = Path(__file__).resolve().parents[3] / "tasks"
 
 
 @functools.lru_cache(maxsize=None)

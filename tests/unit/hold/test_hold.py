@@ -22,7 +22,7 @@ from rsplan.planners.planar import plan
 from rsplan.reports.planar import PATH_HELD, plan_report
 from rsplan.tasks.planar import load_task, parse_task
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 TASKS = ROOT / "tasks"
 DEG = math.pi / 180
 

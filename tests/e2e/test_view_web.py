@@ -33,10 +33,9 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
 from _record_fixture import report_for, simulate_plan  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PATH_YELLOW = (250, 210, 30)  # sim.recording.rrd's colour of the planned path
 
 

@@ -15,7 +15,7 @@ from rsplan.spatial import path as P
 from rsplan.model.robot import load_mjmodel
 from rsplan.core.errors import SingularityError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 STEP = np.array([0.15, -0.1, 0.1])  # m, the end-effector's move from the keyframe
 TURN = np.array([0.0, 0.0, 0.2])  # rad, its attitude's turn (inertial frame)
 

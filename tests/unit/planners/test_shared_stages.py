@@ -13,7 +13,7 @@ from rsplan.planners.shared import SharedStages
 from rsplan.reports.planar import plan_report
 from rsplan.tasks.planar import load_task
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _untimed(p) -> str:

@@ -10,7 +10,7 @@ from rsplan.core.errors import TaskError
 from rsplan.tasks.sweep import check_against_model, draws
 from rsplan.tasks.planar import parse_task
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 PAPER = (ROOT / "tasks" / "paper_3dof.toml").read_text()
 
 

@@ -23,7 +23,7 @@ from rsplan.core import rotation
 from rsplan.spatial import chain as sp
 from rsplan.core.errors import ModelError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[3]
 MODELS = {"spatial_6dof": 6, "spatial_7dof": 7}
 REL_TOL = 1e-9
 
