@@ -21,6 +21,7 @@ from typing import Callable
 from rsplan.core.outcome import PASS, UNREALIZABLE
 
 from sim.pipelines import sim_pipeline
+from sim.recording.files import run_name
 
 DEFAULT_OUT = "logs"
 
@@ -109,10 +110,10 @@ def run(task_or_plan, *, out: str | Path | None = None, record: bool = True, pla
     if plan is not None and planner is not None:
         raise TypeError("sim.run: planner= goes with a task; a plan has its planner already")
     pipe = sim_pipeline(plan if plan is not None else task)
-    report = pipe.run(task, Path(DEFAULT_OUT if out is None else out), planner=planner, plan=plan, record=record,
-                      progress=progress, on_plan=on_plan, shared=shared)
-    files = dict(report.get("logs") or {})
-    files.setdefault("json", report.get("report"))
+    out = Path(DEFAULT_OUT if out is None else out)
+    report = pipe.run(task, out, planner=planner, plan=plan, record=record, progress=progress, on_plan=on_plan,
+                      shared=shared)
+    files = {"json": str(out / f"{run_name(task, planner)}.json"), **(report.get("logs") or {})}
     return Run(verdict=report["verdict"], files=files, _report=report)
 
 

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from rs_helpers import paper_plan
+from rs_helpers import ROOT, paper_plan
 from rsplan.tasks.examples import paper_task
 from rsplan.planners.planar import plan
 
@@ -92,3 +92,13 @@ def test_base_attitude_within_3_degrees(planner):
     assert np.degrees(np.abs(tr.psi0)).max() < 3.0  # Fig. 45
     assert np.degrees(tr.psi0.min()) == pytest.approx(-2.1157, abs=1e-3)  # pinned
     assert np.degrees(tr.psi0.max()) == pytest.approx(0.1793, abs=1e-3)  # pinned
+
+
+def test_the_docs_reproduction_table_is_fresh():
+    """docs/method.md's table of the paper's numbers (docs/figures.py) is what the code computes now."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "docs"))
+    import figures
+
+    assert figures.stale(["reproduction"], figures.Sources()) == []

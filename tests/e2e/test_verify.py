@@ -238,3 +238,28 @@ def test_check_one_unknown_expect_key_is_a_problem():
     exp = {"verdict": "pass", "verdict_papr": "fail"}
     problems = check_one(report("pass"), exp, "")
     assert len(problems) == 1 and "verdict_papr" in problems[0]
+
+
+@pytest.fixture(scope="module")
+def spatial_suite(tmp_path_factory):
+    out = tmp_path_factory.mktemp("verify_spatial")
+    rc, stdout, stderr = run_cli(["verify", str(TASKS / "spatial"), "--out", str(out)])
+    return rc, stderr, out
+
+
+def test_the_spatial_suite_verifies(spatial_suite):
+    rc, stderr, _ = spatial_suite
+    assert rc == 0, stderr
+
+
+def test_the_docs_tables_of_the_suites_are_fresh(suite, spatial_suite):
+    """docs/*.md's suite blocks (docs/figures.py) are what these runs give: a change that moves a
+    figure of the suite fails here until ``python docs/figures.py`` is run."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "docs"))
+    import figures
+
+    src = figures.Sources(suite[4], spatial_suite[2])
+    names = [n for n, b in figures.BLOCKS.items() if b.source == "suite"]
+    assert figures.stale(names, src) == []
