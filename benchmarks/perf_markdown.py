@@ -1,4 +1,4 @@
-"""Print the README's Performance section from benchmarks/results.json (python benchmarks/run.py)."""
+"""Print the Performance section of docs/performance.md from benchmarks/results.json (python benchmarks/run.py)."""
 from __future__ import annotations
 
 import json

@@ -1,4 +1,4 @@
-"""The README's benchmark tables, rendered from the committed JSON files in benchmarks/.
+"""The benchmark tables of docs/*.md, rendered from the committed JSON files in benchmarks/.
 
 Each benchmark script (benchmarks/run.py, integrators.py, real_arms.py, hold_vs_ompl.py,
 spatial_tasks.py, spatial_spaces.py, spatial_detours.py, peer_pinocchio.py, sweep.py) writes a JSON

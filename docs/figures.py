@@ -12,7 +12,8 @@ Three sources:
 - ``suite``: fresh runs of the planar suite (``rsplan verify tasks``) and the spatial suite
   (``rsplan verify tasks/spatial``), their rows and run reports; ``--suite-out`` and
   ``--spatial-out`` read a verify run's output folder instead of running one;
-- ``plan``: planning and MuJoCo runs of the paper task (the reproduction of its figures).
+- ``plan``: planning and MuJoCo runs of the paper task (the reproduction of its figures, what its
+  recordings hold).
 
 Only figures that do not depend on the machine's speed come from the suites and the plans
 (verdicts, peaks, lengths, errors); times come from the benchmarks' JSON. tests/unit/test_docs.py
@@ -304,6 +305,48 @@ def reproduction_table(src: Sources) -> str:
     return "\n".join(out + [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows])
 
 
+# --- run blocks ----------------------------------------------------------------------------------
+
+
+def recordings_table(src: Sources) -> str:
+    """What a paper run's recordings hold: ``rsplan run`` (the command a user types) into a
+    temporary folder, the MCAP's summary and the RRD's chunks read back."""
+    import subprocess
+
+    import mcap.reader
+    from rerun.chunk import RrdReader
+
+    with tempfile.TemporaryDirectory(prefix="rsplan-figures-") as tmp:
+        subprocess.run([sys.executable, "-m", "sim", "run", "--out", tmp], check=True, cwd=ROOT,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        paths = {p.suffix[1:]: p for p in Path(tmp).iterdir() if p.suffix in (".mcap", ".rrd", ".json")}
+        with open(paths["mcap"], "rb") as f:
+            s = mcap.reader.make_reader(f).get_summary()
+        with open(paths["mcap"], "rb") as f:
+            meta = {m.name: m.metadata for m in mcap.reader.make_reader(f).iter_metadata()}
+        counts = {c.topic: s.statistics.channel_message_counts[i] for i, c in s.channels.items()}
+        rec = meta["rsplan.recording"]
+        chunks = RrdReader(paths["rrd"]).stream().to_chunks()
+        data = sorted({c.entity_path for c in chunks if c.entity_path.startswith(("/world", "/rs", "/plots", "/run"))})
+        report = json.loads(paths["json"].read_text(encoding="utf-8"))
+        per_sample = sorted(t for t, n in counts.items() if n == int(rec["samples"]))
+        once = sorted(t for t, n in counts.items() if n == 1)
+        sizes = {k: paths[k].stat().st_size / 1e6 for k in ("mcap", "rrd")}
+    rows = [
+        ("run", f"`rsplan run` on the paper example, verdict {report.get('verdict')}"),
+        ("samples recorded", f"{rec['samples']} (every {rec['stride']}th of the simulation's samples, plus extremes)"),
+        ("MCAP topics", f"{len(counts)}: {len(per_sample)} with one message a sample, {len(once)} with one message"),
+        ("MCAP messages", f"{s.statistics.message_count:,}".replace(",", " ")),
+        ("MCAP schemas", ", ".join(sorted({sc.name for sc in s.schemas.values()}))),
+        ("PGRS cells", f"{rec['pgrs']}"),
+        ("RRD data entities", f"{len(data)} (under /world, /rs, /plots, /run)"),
+        ("RRD chunks", str(len(chunks))),
+        ("`paper-3dof.mcap`", f"{sizes['mcap']:.2f} MB"),
+        ("`paper-3dof.rrd`", f"{sizes['rrd']:.2f} MB"),
+    ]
+    return "\n".join(["| figure | value |", "| --- | --- |"] + [f"| {k} | {v} |" for k, v in rows])
+
+
 # --- the registry ----------------------------------------------------------------------------------
 
 
@@ -330,9 +373,10 @@ BLOCKS = {
     "redundancy": Block("suite", redundancy_table),
     "paper_run": Block("suite", paper_run_table),
     "reproduction": Block("plan", reproduction_table),
+    "recordings": Block("plan", recordings_table),
     **{name: _bench(name) for name in ("performance", "step3", "scaling", "integrators", "real_arms", "hold_vs_ompl",
-                                       "spatial_tasks", "spatial_spaces", "spatial_detours", "peer_pinocchio",
-                                       "sweep_throughput")},
+                                       "spatial_tasks", "spatial_steps", "spatial_spaces", "spatial_detours",
+                                       "peer_pinocchio", "sweep_throughput")},
 }
 
 

@@ -16,7 +16,7 @@ joints                hinges of the chain (rsplan.planar.chain)         8       
 ====================  =========================================  ===========  ==============
 
 On this 2-core machine the budgets keep a run under about a minute and 2 GB (measured in the
-README's Reliability section); the attitude-aware search has its own state budget
+docs/cli.md, Reliability); the attitude-aware search has its own state budget
 (rsplan.planar.attitude_search.MAX_EXPANSIONS).
 """
 from __future__ import annotations

@@ -4,7 +4,7 @@ it on hardware (the report's ``warnings``, printed under the verdict).
 - Near a dynamic singularity: sigma_min(J_g) along the path below SIGMA_WARN times the Virtual
   Manipulator's reach L (J_g's position rows scale with length, so the ratio compares models).
   Joint rates there are about |xi_dot| / sigma_min. The level was chosen by measurement over the
-  suite's paths (README, "Real arms"): every path that MuJoCo executes within its tolerances
+  suite's paths (docs/planar.md, "Real arms"): every path that MuJoCo executes within its tolerances
   keeps sigma_min / L >= 0.018 (the light-base reach, rerouted), the paper's path 0.057; the
   light-base arm's straight path, whose base turns 461 deg, has 0.006.
 - A base that turns more than half a turn (SPIN_WARN_DEG) along the path: nothing on a real

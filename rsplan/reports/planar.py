@@ -1,4 +1,4 @@
-"""The plan's JSON report. Its keys are a contract (see README): add keys, never rename them.
+"""The plan's JSON report. Its keys are a contract (docs/reports.md): add keys, never rename them.
 
 Degrees at this edge only, and every key says its unit.
 """

@@ -29,7 +29,7 @@ MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
 MAX_A5_DISPLACEMENT_M = 1e6  # |a5| t_e^6: what the a5 term alone would move a segment
 GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
 # How closely MuJoCo's integrators keep the base on the planned attitude: ten times the largest
-# difference from the prediction measured on the paper task at 1 ms (README, "Physical
+# difference from the prediction measured on the paper task at 1 ms (docs/method.md, "Physical
 # verification": RK4 1.5e-8 deg, implicitfast 2.2e-3 deg), scaled by the step to the method's order.
 HOLD_STEP_MAX_S = 0.01
 HOLD_RESOLUTION_DEG = {"RK4": (1.5e-7, 4), "implicitfast": (2.2e-2, 1), "implicit": (2.2e-2, 1), "Euler": (2.2e-2, 1)}

@@ -1,6 +1,6 @@
 """The physics of a sweep: one perturbed MjModel per sample, batched with ``mujoco.rollout``.
 
-What the robot knows and what physics does are kept apart (rsplan sweep, README "Campaigns"):
+What the robot knows and what physics does are kept apart (rsplan sweep, docs/campaigns.md):
 
 - the plan and the controller (:func:`sim.physics.control.control_table`, its feedforward and its PD
   gains) are computed once, on the nominal plant (:func:`sim.physics.plant.build_plant` of the task's

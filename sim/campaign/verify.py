@@ -355,7 +355,7 @@ def format_row(r, width: int = 28) -> str:
 
 
 def markdown_table(rows) -> str:
-    """The suite table in Markdown, one row per task and planner (as in the README)."""
+    """The suite table in Markdown, one row per task and planner (as in docs/planar.md)."""
     out = ["| task | planner | expected | verdict | predicted peak \\|Ψ0\\| | measured peak \\|Ψ0\\| "
            "| path length | segments | planning time |",
            "|---|---|---|---|---|---|---|---|---|"]

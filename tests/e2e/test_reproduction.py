@@ -1,6 +1,6 @@
 """Paper figures that do not reproduce, pinned to what the exact computation gives.
 
-See the README's reproduction table for the reasons.
+See the reproduction table of docs/method.md for the reasons.
 """
 import numpy as np
 

@@ -49,3 +49,13 @@ def test_a_stale_block_is_found(tmp_path, monkeypatch):
     figures.write(["integrators"], figures.Sources())
     assert figures.stale(["integrators"], figures.Sources()) == []
     assert doc.read_text(encoding="utf-8").startswith("a\n<!-- figures:integrators -->\n|")
+
+
+def test_the_bracket_map_is_fresh(tmp_path):
+    """docs/bracket_map.md is what docs/bracket_map.py writes now (the whole file is generated)."""
+    import subprocess
+
+    out = tmp_path / "bm.md"
+    subprocess.run([sys.executable, str(ROOT / "docs" / "bracket_map.py"), "--out", str(out)], check=True,
+                   capture_output=True, cwd=ROOT)
+    assert out.read_text(encoding="utf-8") == (ROOT / "docs" / "bracket_map.md").read_text(encoding="utf-8")
