@@ -24,7 +24,7 @@ def build(subparsers):
     p.add_argument("--planner", choices=PLANNERS,
                    help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
                         "(the base held along a joint path)")
-    p.set_defaults(func=cmd_run, imports=("rsplan.pipeline", "sim.api", "sim.physics.execute", "sim.physics.measure",
+    p.set_defaults(func=cmd_run, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline", "sim.api", "sim.physics.execute", "sim.physics.measure",
                                           "sim.recording.record"))
 
 

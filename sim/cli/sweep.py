@@ -28,7 +28,7 @@ def build(subparsers):
     p.add_argument("--out", default="logs", help="output folder (default logs/)")
     p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
                                                          "(interrupted or crashed): same figures as one run")
-    p.set_defaults(func=cmd_sweep, imports=("rsplan.pipeline", "sim.api", "sim.campaign.batch", "sim.campaign.resume",
+    p.set_defaults(func=cmd_sweep, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline", "sim.api", "sim.campaign.batch", "sim.campaign.resume",
                                             "sim.campaign.rrd", "sim.campaign.plot"))
 
 

@@ -30,13 +30,20 @@ class RrdWorker:
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_rrd_worker_main, args=(child,), daemon=True,
                                  name="rsplan-rrd-writer")
-        # The child inherits a blocked SIGINT through fork and exec, so a Ctrl-C while its
-        # interpreter starts waits until it has chosen to ignore it (_rrd_worker_main).
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        # The child inherits an ignored SIGINT through fork and exec (Python keeps an inherited
+        # SIG_IGN), so a Ctrl-C while its interpreter starts and imports this module does not
+        # end it with a traceback on the run's stderr; _rrd_worker_main keeps ignoring it. A
+        # blocked signal mask alone is not enough: the child's start-up unblocks it. A Ctrl-C
+        # in the few milliseconds of the start is ignored by the parent too.
+        import threading
+
+        main = threading.current_thread() is threading.main_thread()
+        handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
             self._proc.start()
         finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            if main:
+                signal.signal(signal.SIGINT, handler)
         child.close()
 
     def submit(self, data, path: Path):
@@ -115,7 +122,6 @@ def _rrd_worker_main(conn):
     # The parent owns the run: Ctrl-C and SIGTERM go to it, and it stops this process.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the parent at the start
     _die_with_parent()
     if os.getppid() == 1:  # the parent is already gone
         return
