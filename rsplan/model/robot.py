@@ -16,6 +16,15 @@ Everything that reads the model (the planner, the sim's plant, the recordings) r
   else the one body at the top of the tree); ``end_effector``, a site, or a body with
   ``end_effector_offset_m`` in that body's frame (a site is added there); default the site
   ``end_effector``.
+- **An arm as its maker publishes it** (planar or spatial alike):
+  - a base body without a joint (a published arm's root, fixed to the world) gets a free joint;
+  - ``[robot] locked_joints`` holds joints at given values (a gripper's fingers, a tool changer):
+    each becomes the fixed pose of its body at that value, and the equalities, tendons,
+    actuators and sensors that use it are removed;
+  - bodies without a joint (a fixed base link, a flange, a hand with locked fingers) are fused
+    into their parents, exactly: MuJoCo's own fuse (``MjSpec.fuse_static``) adds their masses
+    and inertias to the parent's about the parent's frame.
+  Every change is one line of :attr:`Robot.conversions` (the report's ``model_conversions``).
 """
 from __future__ import annotations
 
@@ -34,11 +43,14 @@ URDF_SUFFIXES = (".urdf",)
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The task's ``[robot]`` table: which body is the base and where the end-effector is."""
+    """The task's ``[robot]`` table: which body is the base, where the end-effector is, and the
+    joints held at fixed values (``locked_joints``: (name, value) pairs, a hinge's value in
+    degrees and a slide's in metres, as the task file gives them)."""
 
     base_body: str | None = None
     end_effector: str | None = None
     end_effector_offset_m: tuple[float, float, float] | None = None
+    locked_joints: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -188,9 +200,14 @@ def robot_spec(path, robot: RobotSpec | None = None) -> tuple[object, str, str, 
         if not spec.option.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT:
             spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
             conversions.append("contacts switched off")
+    if len(list(base.joints)) == 0 and kind == "MJCF":
+        base.add_freejoint()
+        conversions.append(f"free joint added to the base body '{base.name}' (it had none: fixed to the world)")
     site, added = _end_effector(spec, robot, path)
     if added:
         conversions.append(added)
+    conversions += lock_joints(spec, robot.locked_joints, path)
+    conversions += fuse_static_bodies(spec, path)
     return spec, base.name, site, tuple(conversions)
 
 
@@ -207,3 +224,166 @@ def load_robot(path, robot: RobotSpec | None = None) -> Robot:
         raise ModelError(f"{path}: {'URDF' if is_urdf(path) else 'MJCF'} does not compile: {_one_line(exc)}") from None
     return Robot(model=model, path=path, base=base, site=site, conversions=conversions,
                  joint_speed_limits=urdf_speed_limits(path) if is_urdf(path) else {})
+
+
+def _compiled(spec, path: Path):
+    from rsplan.core.mjwarnings import captured_warnings
+
+    try:
+        with captured_warnings():
+            return spec.compile()
+    except (ValueError, RuntimeError) as exc:
+        raise ModelError(f"{path}: {'URDF' if is_urdf(path) else 'MJCF'} does not compile: {_one_line(exc)}") from None
+
+
+def _mat(q) -> np.ndarray:
+    import mujoco
+
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, np.asarray(q, dtype=float) / np.linalg.norm(q))
+    return out.reshape(3, 3)
+
+
+def _mul(a, b) -> np.ndarray:
+    import mujoco
+
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return out
+
+
+def _conj(q) -> np.ndarray:
+    return np.array([q[0], -q[1], -q[2], -q[3]], dtype=float)
+
+
+def _locked_pose(model, jid: int, value: float) -> tuple[np.ndarray, np.ndarray]:
+    """(pos, quat) of the joint's body relative to its parent body with the joint at ``value``
+    (rad or m): the body frame composed with the joint's motion from its reference position."""
+    import mujoco
+
+    b = int(model.jnt_bodyid[jid])
+    p0, q0 = np.array(model.body_pos[b], dtype=float), np.array(model.body_quat[b], dtype=float)
+    d = value - float(model.qpos0[model.jnt_qposadr[jid]])
+    axis = np.array(model.jnt_axis[jid], dtype=float)
+    if int(model.jnt_type[jid]) == int(mujoco.mjtJoint.mjJNT_SLIDE):
+        return p0 + _mat(q0) @ (axis * d), q0
+    qr = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(qr, axis, d)
+    jpos = np.array(model.jnt_pos[jid], dtype=float)
+    return p0 + _mat(q0) @ (jpos - _mat(qr) @ jpos), _mul(q0, qr)
+
+
+def _local_frame(spec, body) -> tuple[np.ndarray, np.ndarray]:
+    """The spec body's own pos and quat (relative to its frame, or to its parent body)."""
+    import mujoco
+
+    q = np.asarray(mujoco.MjSpec.resolve_orientation(bool(spec.compiler.degree), spec.compiler.eulerseq, body.alt)
+                   if body.alt.type != mujoco.mjtOrientation.mjORIENTATION_QUAT else body.quat, dtype=float)
+    return np.array(body.pos, dtype=float), q / np.linalg.norm(q)
+
+
+def lock_joints(spec, locked, path: Path) -> list[str]:
+    """Hold each of ``locked`` ((joint name, value): a hinge's value in degrees, a slide's in
+    metres) at its value: its body gets the pose it has there and the joint is removed, with the
+    equalities, tendons, actuators and sensors that use it. The conversions, one line each;
+    ModelError for a name that is not a lockable joint or a value outside the joint's range."""
+    import math
+
+    import mujoco
+
+    if not locked:
+        return []
+    model = _compiled(spec, path)
+    out, gone_joints = [], []
+    for name, given in locked:
+        j = spec.joint(name)
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if j is None or jid < 0:
+            raise ModelError(f"{path}: [robot] locked_joints: no joint named {name!r}")
+        kind = {int(mujoco.mjtJoint.mjJNT_HINGE): "hinge", int(mujoco.mjtJoint.mjJNT_SLIDE): "slide"}.get(
+            int(model.jnt_type[jid]))
+        if kind is None:
+            raise ModelError(f"{path}: [robot] locked_joints: {name!r} is a ball or free joint; only hinges and "
+                             "slides can be locked")
+        body = j.parent
+        if len(list(body.joints)) != 1:
+            raise ModelError(f"{path}: [robot] locked_joints: {name!r} shares its body '{body.name}' with other "
+                             "joints; only a body's one joint can be locked")
+        value = math.radians(given) if kind == "hinge" else float(given)
+        if model.jnt_limited[jid]:
+            lo, hi = (float(x) for x in model.jnt_range[jid])
+            if not lo - 1e-12 <= value <= hi + 1e-12:
+                unit = (lambda x: f"{math.degrees(x):g} deg") if kind == "hinge" else (lambda x: f"{x:g} m")
+                raise ModelError(f"{path}: [robot] locked_joints: {name!r} = {given:g} is outside its range "
+                                 f"[{unit(lo)}, {unit(hi)}]")
+        pos, quat = _locked_pose(model, jid, value)
+        lp, lq = _local_frame(spec, body)
+        # the body's frame element (if any) sits between the parent body and the body's own pose
+        fq = _mul(np.array(model.body_quat[model.jnt_bodyid[jid]], dtype=float), _conj(lq))
+        fp = np.array(model.body_pos[model.jnt_bodyid[jid]], dtype=float) - _mat(fq) @ lp
+        body.pos = _mat(fq).T @ (pos - fp)
+        body.quat = _mul(_conj(fq), quat)
+        body.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
+        gone_joints.append(name)
+        out.append(f"joint '{name}' locked at {given:g} {'deg' if kind == 'hinge' else 'm'}: body '{body.name}' fixed "
+                   "to its parent")
+    out += _remove_users(spec, gone_joints)  # while the joints still exist: what refers to them
+    for name in gone_joints:
+        spec.delete(spec.joint(name))
+    return out
+
+
+def _remove_users(spec, joints) -> list[str]:
+    """Remove what uses the removed ``joints``: joint equalities, fixed tendons over them, the
+    actuators and sensors on them or on those tendons."""
+    import mujoco
+
+    out = []
+    for e in list(spec.equalities):
+        if e.type == mujoco.mjtEq.mjEQ_JOINT and (e.name1 in joints or e.name2 in joints):
+            out.append(f"equality {e.name or '#' + str(e.id)} ({e.name1} = {e.name2 or '0'}) removed with its joint")
+            spec.delete(e)
+    tendons = set()
+    for t in list(spec.tendons):
+        if any(w.type == mujoco.mjtWrap.mjWRAP_JOINT and w.target.name in joints for w in t.path):
+            tendons.add(t.name)
+            out.append(f"tendon '{t.name}' removed with its joint")
+            spec.delete(t)
+    for a in list(spec.actuators):
+        if (a.trntype == mujoco.mjtTrn.mjTRN_JOINT and a.target in joints) or (
+                a.trntype == mujoco.mjtTrn.mjTRN_TENDON and a.target in tendons):
+            out.append(f"actuator '{a.name or '#' + str(a.id)}' on {a.target} removed")
+            spec.delete(a)
+    for sn in list(spec.sensors):
+        if sn.objname in joints or sn.objname in tendons:
+            out.append(f"sensor '{sn.name or '#' + str(sn.id)}' on {sn.objname} removed")
+            spec.delete(sn)
+    return out
+
+
+def fuse_static_bodies(spec, path: Path) -> list[str]:
+    """Fuse every body without a joint into its parent (MuJoCo's ``MjSpec.fuse_static``: masses,
+    centroids and inertias combined exactly, geoms and sites kept where they were); one line per
+    parent that received bodies."""
+    into: dict[str, list[str]] = {}
+
+    def walk(body, host):
+        for child in body.bodies:
+            static = len(list(child.joints)) == 0
+            if static:
+                into.setdefault(host, []).append(child.name)
+            walk(child, host if static else child.name)
+
+    for top in spec.worldbody.bodies:
+        walk(top, top.name)
+    if not into:
+        return []
+    from rsplan.core.mjwarnings import captured_warnings
+
+    try:
+        with captured_warnings():
+            spec.fuse_static()
+    except (ValueError, RuntimeError) as exc:
+        raise ModelError(f"{path}: the bodies without a joint cannot be fused: {_one_line(exc)}") from None
+    return [f"bodies without a joint fused into '{host}' (masses and inertias added exactly): {', '.join(names)}"
+            for host, names in into.items()]

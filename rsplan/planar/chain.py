@@ -201,7 +201,8 @@ def _serial_bodies(model, base: int, site: int, site_name: str) -> list[int]:
         if len(kids) > 1:
             names = ", ".join(_name(model, OBJ_BODY, k) for k in kids)
             raise ModelError(f"body '{_name(model, OBJ_BODY, bodies[-1])}' branches into [{names}]; "
-                             "only serial chains are supported")
+                             "only serial chains are supported (hold a branch's joints in [robot] locked_joints to "
+                             "carry it as a payload)")
         bodies.append(kids[0])
     n = len(bodies) - 1
     if n < 2:

@@ -65,6 +65,7 @@ class SpatialPlan:
     task: SpatialTask
     chain: SpatialChain
     kind: SpatialKind
+    robot: object  # rsplan.model.robot.Robot: the compiled model, its names and conversions
     realizable: bool
     reason: str
     detail: str = ""
@@ -130,19 +131,26 @@ def limit_problems(task: SpatialTask, figures: dict, tol_deg: float = 0.0) -> li
 
 
 def load_chain(task: SpatialTask) -> SpatialChain:
-    """The task's spatial chain, read as every model is (rsplan.model: the file as its maker
-    published it, checked for anything that pushes the base from outside); a planar model, or one
-    whose joints do not match, is refused."""
+    """The task's spatial chain (see :func:`load_task_model`)."""
+    return load_task_model(task)[0]
+
+
+def load_task_model(task: SpatialTask):
+    """(the task's spatial chain, its robot): the model read as every model is (rsplan.model: MJCF
+    or URDF as its maker published it, with the task's ``[robot]`` names and locked joints,
+    checked for anything that pushes the base from outside); a planar model, or one whose joints
+    do not match, is refused."""
     from rsplan.model.checks import check_free_floating
     from rsplan.model.robot import load_robot
     from rsplan.planar.chain import chain_from_mjmodel
 
-    robot = load_robot(task.model_path)
-    model = robot.model
     try:
-        check_free_floating(model, task.model_path, robot.base)
+        robot = load_robot(task.model_path, task.robot)
+        check_free_floating(robot.model, task.model_path, robot.base)
     except ModelError as exc:
-        raise ModelError(f"{task.source}: model: {exc}") from None
+        msg = str(exc)
+        raise ModelError(f"{task.source}: model: {msg if msg.startswith(str(task.model_path)) else f'{task.model_path}: {msg}'}") from None
+    model = robot.model
     try:
         chain_from_mjmodel(model, robot.base, robot.site)
     except ModelError:
@@ -161,7 +169,7 @@ def load_chain(task: SpatialTask) -> SpatialChain:
     if task.sim.controller_model is not None:
         _check_controller_model(task, chain)
     _check_perturbed_bodies(task, model, chain)
-    return chain
+    return chain, robot
 
 
 def _check_perturbed_bodies(task: SpatialTask, model, chain: SpatialChain) -> None:
@@ -181,11 +189,12 @@ def _check_perturbed_bodies(task: SpatialTask, model, chain: SpatialChain) -> No
 
 def _check_controller_model(task: SpatialTask, chain: SpatialChain) -> None:
     """``[sim] controller_model`` must be a spatial chain of the model's bodies, joints and site."""
-    from rsplan.model.robot import load_mjmodel
+    from rsplan.model.robot import load_robot
 
     where = f"{task.source}: sim.controller_model: {task.sim.controller_model.name}"
     try:
-        other = spatial_chain_from_mjmodel(load_mjmodel(task.sim.controller_model))
+        r = load_robot(task.sim.controller_model, task.robot)
+        other = spatial_chain_from_mjmodel(r.model, r.base, r.site)
     except ModelError as exc:
         raise TaskError(f"{where}: {' '.join(str(exc).split())}") from None
     for what in ("joint_names", "body_names", "site_name"):
@@ -338,7 +347,7 @@ def _path_stages(task: SpatialTask, say) -> _Path:
         t[0] = now
 
     say(f"planning: reading the spatial model {task.model_path.name}")
-    chain = load_chain(task)
+    chain, robot = load_task_model(task)
     f0 = frames(chain, task.start_joints, task.start_quat)
     p_s, q_es = np.asarray(f0.ee_pos, dtype=float), _ee_quat(chain, task.start_joints, task.start_quat)
     held = task.goal_quat is not None
@@ -351,7 +360,7 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL:  # a micron, 0.01 deg
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     lap("model")
-    base = dict(task=task, chain=chain, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
+    base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=task.redundancy)
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
     reach, grid, pgrs, prac, dropped, n_ball = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)

@@ -33,6 +33,8 @@ def plan_report(p) -> dict:
         "reason_kind": reason_kind(p.reason),
         "planner": t.planner, "model": str(t.model_path), "task_source": t.source,
         "chain_kind": p.kind.name,
+        "model_conversions": list(p.robot.conversions) if p.robot is not None else [],
+        "robot": None if p.robot is None else {"base_body": p.robot.base, "end_effector_site": p.robot.site},
         "chain": {"joints": p.chain.n, "spare_joints": p.kind.spare_joints(p.chain.n, t.goal_quat is not None),
                   "singular_margin_rule": p.kind.margin_rule(p.chain.n),
                   "joint_limits_rule": p.kind.limits_rule(p.chain.n)},

@@ -172,7 +172,9 @@ def _name(model, objtype, idx: int) -> str:
 
 def _chain_bodies(model, base: str, site: str) -> tuple[list[int], int]:
     """(the bodies from the base to the site's body, the site id), or ModelError: one free joint
-    on a base that is a child of the world, one serial chain, the site on its last body."""
+    on a base that is a child of the world, one serial chain from it to the site's body; a body
+    beyond the chain (a gripper's finger) must have no joint left (rsplan.model.robot locks and
+    fuses it: ``[robot] locked_joints``)."""
     import mujoco
 
     OBJ_BODY = mujoco.mjtObj.mjOBJ_BODY
@@ -192,17 +194,36 @@ def _chain_bodies(model, base: str, site: str) -> tuple[list[int], int]:
         children.setdefault(int(model.body_parentid[b]), []).append(b)
     if len(children.get(0, [])) != 1:
         raise ModelError("the model must be one free-floating chain: the world has other bodies than the base")
-    bodies = [b0]
-    while children.get(bodies[-1]):
-        kids = children[bodies[-1]]
-        if len(kids) > 1:
-            raise ModelError(f"body '{_name(model, OBJ_BODY, bodies[-1])}' branches; only serial chains are supported")
-        bodies.append(kids[0])
+    path = [int(model.site_bodyid[s])]
+    while path[-1] not in (b0, 0):
+        path.append(int(model.body_parentid[path[-1]]))
+    if path[-1] != b0:
+        raise ModelError(f"site {site!r} is on body '{_name(model, OBJ_BODY, path[0])}', which is not in the chain "
+                         f"of the base {base!r}")
+    bodies = path[::-1]
+    on = set(bodies)
+    for b in bodies:
+        for kid in children.get(b, []):
+            if kid in on:
+                continue
+            branch, joints = [kid], []
+            while branch:
+                x = branch.pop()
+                joints += [_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+                           for j in range(model.body_jntadr[x], model.body_jntadr[x] + model.body_jntnum[x])]
+                branch += children.get(x, [])
+            if joints and b == bodies[-1]:
+                raise ModelError(f"site {site!r} must be on the last body of the chain: its body "
+                                 f"'{_name(model, OBJ_BODY, b)}' carries '{_name(model, OBJ_BODY, kid)}' with joints "
+                                 f"[{', '.join(joints)}] (hold them in [robot] locked_joints to make it a payload)")
+            if joints:
+                raise ModelError(f"body '{_name(model, OBJ_BODY, b)}' branches: '{_name(model, OBJ_BODY, kid)}' is "
+                                 f"beyond the chain to the end-effector site {site!r} and has joints "
+                                 f"[{', '.join(joints)}]; hold them in [robot] locked_joints (a rigid payload) or "
+                                 "put the end-effector on that branch")
     n = len(bodies) - 1
     if not 1 <= n <= MAX_JOINTS:
         raise ModelError(f"the chain has {n} links; 1 to {MAX_JOINTS} hinge joints are supported")
-    if int(model.site_bodyid[s]) != bodies[-1]:
-        raise ModelError(f"site {site!r} must be on the last body of the chain, '{_name(model, OBJ_BODY, bodies[-1])}'")
     return bodies, s
 
 

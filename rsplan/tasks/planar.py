@@ -17,8 +17,8 @@ from rsplan.core.grid import GridSpec
 from rsplan.core.kind import MODES
 from rsplan.core.outcome import VERDICTS  # noqa: F401 (the [expect] verdict values)
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.reader import (INTEGRATORS, Reader, file_problem, model_file, sim_perturb,  # noqa: F401
-    sim_setting_problems, task_name, unprintable)
+from rsplan.tasks.reader import (INTEGRATORS, ROBOT_KEYS, Reader, file_problem, model_file,  # noqa: F401
+    robot_table, sim_perturb, sim_setting_problems, task_name, unprintable)
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
 
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
@@ -161,7 +161,7 @@ class Task:
 _SCHEMA = {
     "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect",
          "constraints", "robot", "sweep"},
-    "robot": {"base_body", "end_effector", "end_effector_offset_m"},
+    "robot": ROBOT_KEYS,
     "start": {"joints_deg", "base_attitude_deg"},
     "goal": {"pose", "base_attitude_deg", "base_attitude_tol_deg"},
     "limits": {"base_attitude_deg", "base_attitude_tol_deg"},
@@ -374,24 +374,6 @@ def _constraints(r: Reader, data: dict) -> ConstraintSpec:
     return spec
 
 
-def _robot(r: Reader, data: dict) -> RobotSpec:
-    rt = r.table(data, "robot")
-    names = {}
-    for key in ("base_body", "end_effector"):
-        if key in rt:
-            v = rt[key]
-            if not isinstance(v, str) or not v or unprintable(v) is not None:
-                r.fail(f"robot.{key}", f"expected the name of a body{' or a site' if key == 'end_effector' else ''}, "
-                       f"got {v!r}")
-            names[key] = v
-    offset = None
-    if "end_effector_offset_m" in rt:
-        if "end_effector" not in rt:
-            r.fail("robot.end_effector_offset_m", "an offset needs [robot] end_effector, the body it is in")
-        offset = tuple(r.vector(rt, "robot", "end_effector_offset_m", 3))
-    return RobotSpec(end_effector_offset_m=offset, **names)
-
-
 def _expect(r: Reader, data: dict) -> dict:
     expect = data.get("expect", {})
     if not isinstance(expect, dict):
@@ -431,7 +413,7 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
                                              steps, budget.MAX_PHYSICS_STEPS))
     return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
-                constraints=_constraints(r, data), expect=_expect(r, data), robot=_robot(r, data),
+                constraints=_constraints(r, data), expect=_expect(r, data), robot=robot_table(r, data),
                 sweep=parse_sweep(data.get("sweep"), origin))
 
 

@@ -12,9 +12,11 @@ import unicodedata
 from pathlib import Path
 
 from rsplan.core.errors import TaskError
+from rsplan.model.robot import RobotSpec
 from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+ROBOT_KEYS = {"base_body", "end_effector", "end_effector_offset_m", "locked_joints"}  # [robot], every schema
 MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
 
 
@@ -189,3 +191,35 @@ def sim_perturb(r: Reader, st: dict, centroid_axes: int = 2) -> tuple[tuple[str,
 
 def _key_text(label: str) -> str:
     return label if label.replace("_", "").replace(".", "").replace("-", "").isalnum() else repr(label)
+
+
+def robot_table(r: Reader, data: dict) -> RobotSpec:
+    """``[robot]``: the names the conventions would guess (``base_body``, ``end_effector``, with
+    ``end_effector_offset_m`` for a body) and ``locked_joints = {name = value, ...}`` (a hinge's
+    value in degrees, a slide's in metres: rsplan.model.robot checks which each is)."""
+    rt = r.table(data, "robot")
+    names = {}
+    for key in ("base_body", "end_effector"):
+        if key in rt:
+            v = rt[key]
+            if not isinstance(v, str) or not v or unprintable(v) is not None:
+                r.fail(f"robot.{key}", f"expected the name of a body{' or a site' if key == 'end_effector' else ''}, "
+                       f"got {v!r}")
+            names[key] = v
+    offset = None
+    if "end_effector_offset_m" in rt:
+        if "end_effector" not in rt:
+            r.fail("robot.end_effector_offset_m", "an offset needs [robot] end_effector, the body it is in")
+        offset = tuple(r.vector(rt, "robot", "end_effector_offset_m", 3))
+    locked = []
+    if "locked_joints" in rt:
+        table = rt["locked_joints"]
+        if not isinstance(table, dict) or not table:
+            r.fail("robot.locked_joints", "expected a table of joint names and values, e.g. "
+                   "{finger_joint1 = 0.04} (a hinge's value in deg, a slide's in m)")
+        for name, value in table.items():
+            if not name or unprintable(name) is not None:
+                r.fail("robot.locked_joints", f"expected joint names, got {name!r}")
+            v = r.number({name: value}, "robot.locked_joints", name)
+            locked.append((name, v))
+    return RobotSpec(end_effector_offset_m=offset, locked_joints=tuple(locked), **names)

@@ -64,15 +64,17 @@ from rsplan.core import budget
 from rsplan.core import rotation
 from rsplan.core.errors import TaskError
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
-from rsplan.tasks.reader import (INTEGRATORS, Reader, file_problem, model_file, sim_perturb, sim_setting_problems,
-    task_name)
+from rsplan.model.robot import RobotSpec
+from rsplan.tasks.reader import (INTEGRATORS, ROBOT_KEYS, Reader, file_problem, model_file, robot_table,
+    sim_perturb, sim_setting_problems, task_name)
 
 PLANNERS = ("attitude", "paper")
 REDUNDANCY = ("pinv", "min_base_rotation")
 UNIT_TOL = 1e-6  # how far from 1 a quaternion's norm may be
 
 _SCHEMA = {
-    "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect", "sweep"},
+    "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect", "sweep", "robot"},
+    "robot": ROBOT_KEYS,
     "start": {"joints_deg", "base_attitude_rpy_deg", "base_attitude_quat"},
     "goal": {"position_m", "orientation_rpy_deg", "orientation"},
     "limits": {"base_rotation_deg", "roll_deg", "pitch_deg", "yaw_deg"},
@@ -140,6 +142,7 @@ class SpatialTask:
     sim: SpatialSim = field(default_factory=SpatialSim)
     expect: dict = field(default_factory=dict)
     sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (`rsplan sweep`, sim.campaign.spatial)
+    robot: RobotSpec = field(default_factory=RobotSpec)  # [robot]: the model's names, the locked joints
 
 
 class _SpatialReader(Reader):
@@ -290,7 +293,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         samples=_count(r, grid, "grid", "samples", 40_000, 1000, 2_000_000),
         segment_duration_s=duration, interval_s=interval,
         redundancy=_choice(r, timing, "timing", "redundancy", REDUNDANCY, "pinv"), sim=sim, expect=dict(expect),
-        sweep=sweep)
+        sweep=sweep, robot=robot_table(r, data))
 
 
 def load_spatial_task(path) -> SpatialTask:

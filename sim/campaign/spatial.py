@@ -45,7 +45,7 @@ class SpatialCampaign(RolloutCampaign):
     def __init__(self, plan, spec: SweepSpec, workers: int):
         task = plan.task
         plant = build_spatial_plant(task.model_path, plan.chain, integrator=task.sim.integrator,
-                                    timestep_s=float(task.sim.timestep_s))
+                                    timestep_s=float(task.sim.timestep_s), robot=task.robot)
         self._prepare(plan, spec, plant, workers, SAMPLE_INTERVAL_S)
         traj = plan.trajectory
         self.limits_deg = (math.degrees(task.rotation_limit),)

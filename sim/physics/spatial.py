@@ -49,9 +49,11 @@ class _PlantChain:
         return len(self.joint_names)
 
 
-def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", timestep_s: float = 1e-3) -> Plant:
-    """Compile the spatial MJCF ``path`` for executing a plan made on ``chain`` (its base a free
-    joint): the sim's actuators and sensors, the integrator and step."""
+def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", timestep_s: float = 1e-3,
+                        robot=None) -> Plant:
+    """Compile the spatial model ``path`` (MJCF or URDF, with the task's ``[robot]`` names and
+    locked joints: ``robot``, a rsplan.model.robot.RobotSpec) for executing a plan made on
+    ``chain`` (its base a free joint): the sim's actuators and sensors, the integrator and step."""
     import mujoco
 
     for key, msg in sim_setting_problems(integrator=integrator, timestep_s=timestep_s):
@@ -60,7 +62,7 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
     pc = _PlantChain(tuple(chain.joint_names), tuple(chain.body_names), chain.site_name)
     try:  # a model without the plan's bodies, joints or site: one line (rsplan.planners.spatial checks it first)
         with captured_warnings():
-            spec = robot_spec(path)[0]  # read as the planner read it (rsplan.model.robot)
+            spec = robot_spec(path, robot)[0]  # read as the planner read it (rsplan.model.robot)
         spec.option.integrator = getattr(mujoco.mjtIntegrator, INTEGRATOR_CODES[integrator])
         spec.option.timestep = float(timestep_s)
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
@@ -171,13 +173,14 @@ def executed_start(traj: SpatialTrajectory, joint_offsets_deg=None) -> tuple[np.
 
 def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
             kp: float = 100.0, kd: float = 20.0, controller_path=None, changes=(),
-            joint_offsets_deg=None) -> SpatialRun:
+            joint_offsets_deg=None, robot=None) -> SpatialRun:
     """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring).
 
     ``controller_path``: the MJCF the controller (feedforward, gains) is computed on (default:
     ``path``); ``changes``: edits of the executed model, sim.physics.execute.perturbed_plant's (label,
     values) pairs; ``joint_offsets_deg``: added to the executed start's joints. With all three,
-    the execution is a sweep sample's (sim.campaign.spatial), bit for bit."""
+    the execution is a sweep sample's (sim.campaign.spatial), bit for bit. ``robot``: the task's
+    ``[robot]`` (rsplan.model.robot.RobotSpec) both models are read with."""
     import time
 
     import mujoco
@@ -186,12 +189,14 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     from sim.physics.execute import perturbed_plant
 
     t_wall = time.perf_counter()
-    ctl = build_spatial_plant(controller_path or path, traj.chain, integrator=integrator, timestep_s=timestep_s)
+    ctl = build_spatial_plant(controller_path or path, traj.chain, integrator=integrator, timestep_s=timestep_s,
+                              robot=robot)
     dt = float(timestep_s)
     nsteps = max(1, int(math.ceil(traj.duration_s / dt - 1e-9)))
     table = control_table(ctl, traj, dt, nsteps, kp, kd)
     same = controller_path is None or Path(controller_path).resolve() == Path(path).resolve()
-    plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s)
+    plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s,
+                                                 robot=robot)
     set_gains(plant, table.Kp, table.Kd)
     if changes:
         plant = perturbed_plant(plant, tuple(changes))

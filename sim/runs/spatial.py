@@ -47,7 +47,7 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
             sim = task.sim
             r = execute(task.model_path, p.trajectory, integrator=sim.integrator, timestep_s=sim.timestep_s,
                         kp=sim.kp, kd=sim.kd, controller_path=sim.controller_model, changes=sim.perturb,
-                        joint_offsets_deg=sim.start_joints_offset_deg)
+                        joint_offsets_deg=sim.start_joints_offset_deg, robot=task.robot)
             measured = measured_of(r)
             failures = judge(p, measured)
             report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
@@ -64,7 +64,7 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
             if progress is not None:
                 progress("recording: the Rerun and MCAP files")
             report["logs"] = {"mcap": str(files.finals["mcap"]), "rrd": str(files.finals["rrd"])}
-            plant = build_spatial_plant(task.model_path, p.chain)
+            plant = build_spatial_plant(task.model_path, p.chain, robot=task.robot)
             write_spatial_rrd(files.temp("rrd"), p, r, plant, report)
             write_spatial_mcap(files.temp("mcap"), p, r, plant, report)
         with open(files.temp("json"), "w", encoding="utf-8") as fh:

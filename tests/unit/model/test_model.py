@@ -101,7 +101,6 @@ REFUSALS = {
     "no_base_two_roots": (chain_xml(base_name="hub", extra_world=f'<body name="rock">{INERT}</body>'),
                           ["no body named 'base'", "2 bodies at the top", "[robot] base_body"]),
     "second_root": (chain_xml(extra_world=f'<body name="rock">{INERT}</body>'), ["rock", "one free-floating chain"]),
-    "fixed_base": (chain_xml(base_joints=""), ["base", "none", "free joint"]),
     "hinge_base": (chain_xml(base_joints='<joint type="hinge" axis="0 0 1"/>'), ["base", "hinge", "free joint"]),
     "planar_base_wrong_order": (chain_xml(base_joints='<joint type="slide" axis="0 1 0"/>'
                                                       '<joint type="slide" axis="1 0 0"/>'
@@ -120,6 +119,18 @@ def test_a_base_with_another_name_is_the_one_body_at_the_top(tmp_path):
     """Without a body named 'base', the base is the tree's one top-level body (rsplan.model.robot)."""
     ch = load_chain(write(tmp_path, "hub.xml", chain_xml(base_name="hub")))
     assert ch.body_names[0] == "hub" and ch.n == 2
+
+
+def test_a_base_fixed_to_the_world_gets_a_free_joint_and_says_so(tmp_path):
+    """A published arm's root has no joint (it is fixed to the world): the base gets a free
+    joint, listed among the conversions, and the chain is the same as with one written in."""
+    from rsplan.model.robot import load_robot
+
+    fixed = load_robot(write(tmp_path, "fixed.xml", chain_xml(base_joints="")))
+    assert any("free joint added to the base body 'base'" in c for c in fixed.conversions)
+    a, b = load_chain(write(tmp_path, "fixed2.xml", chain_xml(base_joints=""))), load_chain(write(tmp_path, "free.xml",
+                                                                                                  chain_xml()))
+    assert a.joint_names == b.joint_names and np.allclose(a.masses, b.masses)
 
 
 @pytest.mark.parametrize("case", sorted(REFUSALS))
