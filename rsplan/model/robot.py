@@ -380,10 +380,23 @@ def fuse_static_bodies(spec, path: Path) -> list[str]:
         return []
     from rsplan.core.mjwarnings import captured_warnings
 
+    static = {name for names in into.values() for name in names}
+    out = []
+    for ex in list(spec.excludes):  # a contact exclusion of a fused body would keep it from fusing
+        if ex.bodyname1 in static or ex.bodyname2 in static:
+            out.append(f"contact exclusion {ex.bodyname1} / {ex.bodyname2} removed (one of them is fused)")
+            spec.delete(ex)
     try:
         with captured_warnings():
             spec.fuse_static()
     except (ValueError, RuntimeError) as exc:
         raise ModelError(f"{path}: the bodies without a joint cannot be fused: {_one_line(exc)}") from None
-    return [f"bodies without a joint fused into '{host}' (masses and inertias added exactly): {', '.join(names)}"
-            for host, names in into.items()]
+    left = {b.name for b in spec.bodies} & static
+    for host, names in into.items():
+        fused = [n for n in names if n not in left]
+        if fused:
+            out.append(f"bodies without a joint fused into '{host}' (masses and inertias added exactly): "
+                       f"{', '.join(fused)}")
+    if left:
+        out.append(f"bodies without a joint not fused (something refers to them): {', '.join(sorted(left))}")
+    return out

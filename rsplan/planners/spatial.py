@@ -41,6 +41,7 @@ from rsplan.spatial import spaces as ss
 from rsplan.spatial.kinds import SpatialKind, spatial_kind_of
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
+from rsplan.spatial import ik
 from rsplan.spatial.path import SpatialTrajectory, integrate, segments_through
 from rsplan.spatial.reach import in_shell, wrist_centre
 from rsplan.tasks.spatial import SpatialTask
@@ -48,6 +49,7 @@ from rsplan.core.errors import SingularityError
 
 from rsplan.core.outcome import REASON_ATTITUDE, REASON_JOINT_LIMIT, REASON_OK, REASON_SINGULAR
 from rsplan.core.outcome import REASON_SPATIAL_GOAL as REASON_GOAL
+from rsplan.core.outcome import REASON_SPATIAL_GOAL_IK as REASON_GOAL_IK
 from rsplan.core.outcome import REASON_SPATIAL_NO_PATH as REASON_NO_PATH
 from rsplan.core.outcome import REASON_SPATIAL_START as REASON_START
 from rsplan.core.outcome import reason_kind
@@ -264,11 +266,18 @@ def _slerp(qa, qb, s) -> np.ndarray:
 
 class _Certifier:
     """Whether the straight line a -> b (attitudes qa -> qb by slerp, or free) lies in the
-    continuous PGRS (module docstring, stage 4)."""
+    continuous PGRS (module docstring, stage 4). With the exact shell test, point by point at
+    every practical base attitude. With sampled membership, a line whose points all fall in
+    PGRS cells (each holding a certificate configuration) passes at once; any other is
+    certified by inverse kinematics (rsplan.spatial.ik): a joint solution at every practical base
+    attitude for every point, followed along the line from the solutions at its start
+    (``ik_start``: the practical set's solutions at the task's start), so that a line the sampled
+    map misses is not refused."""
 
-    def __init__(self, reach, grid: ss.Grid3, pgrs_flat: np.ndarray, quats):
+    def __init__(self, reach, grid: ss.Grid3, pgrs_flat: np.ndarray, quats, ik_start=None):
         self.reach, self.grid, self.pgrs, self.quats = reach, grid, pgrs_flat, quats
         self.spacing = float(np.min(grid.cell_size)) / 4.0
+        self.solved: dict = {} if ik_start is None else {ik_start[0]: ik_start[1]}  # point -> (m, n) solutions
 
     def points(self, a, b):
         k = max(8, int(math.ceil(np.linalg.norm(b - a) / self.spacing)) + 1)
@@ -295,7 +304,24 @@ class _Certifier:
         idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)  # Eq. 26, as _cell_of, all points at once
         if np.any(idx < 0) or np.any(idx >= np.asarray(self.grid.shape)):
             return False
-        return bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all())
+        if bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all()):
+            return True
+        return self._by_ik(s, pts, qa, qb)
+
+    def _by_ik(self, s, pts, qa, qb) -> bool:
+        """The line certified by inverse kinematics, point after point (see the class docstring)."""
+        theta = self.solved.get(tuple(pts[0]))
+        if theta is None:
+            return False
+        chain = self.reach.chain
+        att = quat_to_mat(_slerp(qa, qb, s)) if qa is not None else [None] * len(pts)
+        for p, R in zip(pts[1:], att[1:]):
+            sol = ik.solve(chain, self.quats, p, R, theta, iterations=ik.ITERATIONS)
+            if not sol.ok.all():
+                return False
+            theta = sol.theta
+        self.solved[tuple(pts[-1])] = theta
+        return True
 
 
 SHARED_STAGES = ("model", "spaces", "search", "segments", "integration")  # alike for every planner
@@ -363,16 +389,24 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=task.redundancy)
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
-    reach, grid, pgrs, prac, dropped, n_ball = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
+    sp = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
+    reach, grid, pgrs, prac = sp.reach, sp.grid, sp.pgrs, sp.practical
     lap("spaces")
     base.update(grid=grid, spaces_method=reach.method, pgrs=pgrs.reshape(grid.shape), practical_quats=prac,
-                dropped=dropped)
+                dropped=sp.dropped)
+    sampled = isinstance(reach, ss.SampledReach)
+    if not len(prac) and sampled:  # a search result: inverse kinematics found no joint solution
+        return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL_IK, detail=(
+            f"no joint solution reaches the goal at any of the {sp.ball} sampled base attitudes within "
+            f"{math.degrees(task.rotation_limit):g} deg of the start, after {ik.RESTARTS} restarts at the start's "
+            "attitude (damped least squares within the joint ranges); not a proof that none exists"), **base), base)
     if not len(prac):  # the start is reachable at its own attitude (the ball's centre): the goal is not
         return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
-            f"the goal is reachable at none of the {n_ball} sampled base attitudes within "
+            f"the goal is reachable at none of the {sp.ball} sampled base attitudes within "
             f"{math.degrees(task.rotation_limit):g} deg of the start (Eq. 20 leaves no practical set)"), **base), base)
-    cert = _Certifier(reach, grid, pgrs, prac)
-    start_ok, goal_ok = cert.point(p_s, q_es if held else None), cert.point(task.goal_position, q_eg)
+    cert = _Certifier(reach, grid, pgrs, prac, None if sp.start_theta is None else (tuple(p_s), sp.start_theta))
+    start_ok = sampled or cert.point(p_s, q_es if held else None)  # sampled: the practical set's certificates
+    goal_ok = sampled or cert.point(task.goal_position, q_eg)
     gc = _cell_of(grid, task.goal_position)
     if not start_ok:
         return _Path(SpatialPlan(realizable=False, reason=REASON_START, **base), base)
@@ -380,11 +414,14 @@ def _path_stages(task: SpatialTask, say) -> _Path:
         return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
             "the goal position is not reachable at every practical base attitude with the goal's end-effector "
             f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base), base)
-    say("planning: A* on the spatial PGRS (26-connected)")
-    free = pgrs.reshape(grid.shape).copy()
     sc = _cell_of(grid, p_s)
-    free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
-    cells = astar3(free, sc, gc, grid.cell_size)
+    if cert.line(p_s, task.goal_position, q_es if held else None, q_eg):  # the straight line: no search needed
+        cells = np.array([sc, gc])
+    else:
+        say("planning: A* on the spatial PGRS (26-connected)")
+        free = pgrs.reshape(grid.shape).copy()
+        free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
+        cells = astar3(free, sc, gc, grid.cell_size)
     lap("search")
     if cells is None:
         return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base), base)
@@ -436,8 +473,26 @@ def within_axis_limits(task: SpatialTask, ball: ss.RotationBall) -> ss.RotationB
     return dataclasses.replace(ball, quats=ball.quats[keep])
 
 
-def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, turn: float):
-    """Stage 2: (membership, grid, PGRS (total,), practical quats, dropped, ball samples)."""
+@dataclass(frozen=True)
+class _Spaces:
+    """Stage 2's result: the membership, the grid, PGRS (total,), the practical base attitudes
+    (m, 4), how many ball samples Eq. 20 dropped, the ball's size, and for sampled membership
+    the start's joint solutions at the practical attitudes (m, n), else None."""
+
+    reach: object
+    grid: ss.Grid3
+    pgrs: np.ndarray
+    practical: np.ndarray
+    dropped: int
+    ball: int
+    start_theta: np.ndarray | None = None
+
+
+def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, turn: float) -> _Spaces:
+    """Stage 2. With sampled membership Eq. 20's filter is decided by inverse kinematics (a joint
+    solution for the start and one for the goal at each ball attitude: rsplan.spatial.ik), so
+    that the sampled map, which misses cells, never refuses a reachable start or goal; the map
+    gives the PGRS cells the search runs on."""
     held = q_eg is not None
     reach = kind.reach(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
     if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
@@ -448,13 +503,21 @@ def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, 
     grid = ss.workspace_grid(chain, task.start_quat, cells=task.cells)
     ball = within_axis_limits(task, ss.rotation_ball(task.start_quat, task.rotation_limit, axes=task.ball_axes,
                                                       levels=task.ball_levels))
+    if isinstance(reach, ss.SampledReach):
+        R_s, R_g = (quat_to_mat(q_es), quat_to_mat(q_eg)) if held else (None, None)
+        start = ik.reach_over(chain, ball.quats, p_s, R_s, task.start_joints)
+        goal = ik.reach_over(chain, ball.quats, task.goal_position, R_g, task.start_joints)
+        keep = start.ok & goal.ok
+        prac = ball.quats[keep]
+        pgrs = reach.intersection(grid, prac) if len(prac) else np.zeros(grid.total, dtype=bool)
+        return _Spaces(reach, grid, pgrs, prac, int((~keep).sum()), len(ball.quats), start.theta[keep])
     pts = np.stack([p_s, task.goal_position])
     if held and isinstance(reach, ss.ShellReach) and turn > ORIENTATION_TOL:
         # the start is reachable with its own attitude, not necessarily with the goal's: Eq. 20's
         # filter on the goal only, the start checked at its own attitude afterwards
         pts = pts[1:]
     pgrs, prac, dropped = ss.pgrs_of(reach, grid, ball, pts)
-    return reach, grid, pgrs, prac, dropped, len(ball.quats)
+    return _Spaces(reach, grid, pgrs, prac, dropped, len(ball.quats))
 
 
 def _decide(task: SpatialTask, chain, held: bool, segs, traj: SpatialTrajectory, base: dict, lap, say) -> SpatialPlan:

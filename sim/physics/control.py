@@ -6,7 +6,9 @@ The joints are driven by internal torques only (hinge actuators, see :mod:`sim.p
         + Kp (theta_r - theta) + Kd (theta_dot_r - theta_dot)        feedback, in the actuators
 
 with the free-base (reduced) joint-space dynamics taken from MuJoCo's own mass matrix M
-(``mj_fullM``) and bias forces c (``qfrc_bias``) of the executed model:
+(``mj_fullM``, the joints' armature included) and bias forces less the passive ones,
+c = qfrc_bias - qfrc_passive (the joints' damping and springs, which act inside the arm and so
+leave the momentum and the plan unchanged), of the executed model:
 
     M~ = Mmm - Mmb Mbb^-1 Mbm,    c~ = cm - Mmb Mbb^-1 cb.
 
@@ -119,7 +121,7 @@ def reduced_dynamics(plant: Plant, theta, theta_dot) -> tuple[np.ndarray, np.nda
         d.qvel[b] = vb[i]
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
-        c[i] = d.qfrc_bias
+        c[i] = d.qfrc_bias - d.qfrc_passive  # the joints' damping and springs act inside the arm
     n = len(j)
     X = np.linalg.solve(Mbb, np.concatenate([Mbm, c[:, b, None]], axis=2))
     MbmT = np.swapaxes(Mbm, 1, 2)
@@ -128,10 +130,33 @@ def reduced_dynamics(plant: Plant, theta, theta_dot) -> tuple[np.ndarray, np.nda
     return M_red, c_red
 
 
+FRICTION_V_RAD_S = 1e-3  # joint speed over which the friction-loss feedforward turns from -f to +f
+
+
 def feedforward(plant: Plant, ref: Reference) -> np.ndarray:
-    """(k, n) joint torques, N m, that make the free-floating plant follow ``ref`` exactly."""
+    """(k, n) joint torques, N m, that make the free-floating plant follow ``ref`` exactly: the
+    reduced dynamics (their passive part included: damping, springs) and, for joints with a
+    friction loss f, the torque f tanh(theta_dot / FRICTION_V_RAD_S) that MuJoCo's friction
+    constraint takes away while the joint moves."""
     M_red, c_red = reduced_dynamics(plant, ref.theta, ref.theta_dot)
-    return (M_red @ ref.theta_dd[:, :, None])[:, :, 0] + c_red
+    tau = (M_red @ ref.theta_dd[:, :, None])[:, :, 0] + c_red
+    f = np.asarray(plant.model.dof_frictionloss, dtype=float)[plant.joint_dof]
+    if np.any(f > 0):
+        tau = tau + f * np.tanh(ref.theta_dot / FRICTION_V_RAD_S)
+    return tau
+
+
+def joint_passive(plant: Plant) -> dict:
+    """What acts inside the arm's joints and the feedforward compensates, per joint that has it:
+    damping (N m s/rad), stiffness (N m/rad), armature (kg m^2, part of MuJoCo's mass matrix) and
+    friction loss (N m); {} for a model without any."""
+    m = plant.model
+    names = plant.chain.joint_names
+    jid = [int(m.dof_jntid[d]) for d in plant.joint_dof]
+    figures = {"damping_nms_per_rad": m.dof_damping[plant.joint_dof], "stiffness_nm_per_rad": m.jnt_stiffness[jid],
+               "armature_kgm2": m.dof_armature[plant.joint_dof], "frictionloss_nm": m.dof_frictionloss[plant.joint_dof]}
+    out = {k: {n: float(v) for n, v in zip(names, vals) if v != 0} for k, vals in figures.items()}
+    return {k: v for k, v in out.items() if v}
 
 
 def reduced_inertia(plant: Plant, theta) -> np.ndarray:

@@ -51,7 +51,7 @@ from rsplan.core.mjwarnings import captured_warnings
 from rsplan.core.rotation import tilt_of, yaw_of
 from rsplan.tasks.planar import sim_setting_problems
 
-from sim.physics.control import control_table, set_gains
+from sim.physics.control import joint_passive, control_table, set_gains
 from sim.errors import DivergenceError, SimError
 from sim.physics.measure import unwrap_near
 from sim.physics.plant import Plant, build_plant, initial_qpos
@@ -381,7 +381,8 @@ def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings
         timings_s=timings,
         controller={"kind": CONTROLLER, "kp_per_s2": float(st.kp), "kd_per_s": float(st.kd),
                     "Kp_nm_per_rad": [float(x) for x in table.Kp], "Kd_nms_per_rad": [float(x) for x in table.Kd],
-                    "feedforward_grid_s": float(np.diff(table.grid).max())})
+                    "feedforward_grid_s": float(np.diff(table.grid).max()),
+                    **({"joint_passive": passive} if (passive := joint_passive(plant)) else {})})
 
 
 def simulate(plan, *, model_path: str | Path | None = None, integrator: str | None = None,

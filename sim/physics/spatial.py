@@ -28,7 +28,7 @@ from rsplan.spatial.chain import SpatialChain
 from rsplan.spatial.path import SpatialTrajectory, rotation_angle_deg, segment_of
 from rsplan.tasks.planar import sim_setting_problems
 
-from sim.physics.control import control_table, set_gains
+from sim.physics.control import control_table, joint_passive, set_gains
 from sim.errors import SimError
 from sim.physics.plant import INTEGRATOR_CODES, PREFIX, Plant, add_actuators_and_sensors, base_dofs, sensor_slices
 
@@ -150,6 +150,7 @@ class SpatialRun:
     sample_predicted_deg: np.ndarray | None = None
     sample_rpy_deg: np.ndarray | None = None
     sample_diff_deg: np.ndarray | None = None
+    passive: dict | None = None  # sim.physics.control.joint_passive of the executed plant
 
     def report(self) -> dict:
         return {"base_rotation_deg_max": self.rotation_deg_max,
@@ -208,7 +209,9 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     states = np.vstack([state0[None], out[0]])  # (nsteps + 1, nstate): the start, then after each step
     if not np.all(np.isfinite(states)):
         raise SimError("the simulation diverged (NaN or infinite state)")
-    return measure_run(plant, traj, states, sens[0], dt, t_wall)
+    import dataclasses
+
+    return dataclasses.replace(measure_run(plant, traj, states, sens[0], dt, t_wall), passive=joint_passive(plant))
 
 
 def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, t_wall: float | None = None) -> SpatialRun:

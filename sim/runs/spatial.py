@@ -57,6 +57,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
                                "perturb": {label: list(v) for label, v in sim.perturb},
                                "start_joints_offset_deg": (None if sim.start_joints_offset_deg is None
                                                            else list(sim.start_joints_offset_deg))})
+            if r.passive:  # what acts inside the joints, compensated by the feedforward
+                report["sim"]["joint_passive"] = r.passive
         if record and report["measured"] is not None:
             from sim.physics.spatial import build_spatial_plant
             from sim.recording.spatial import write_spatial_mcap, write_spatial_rrd
