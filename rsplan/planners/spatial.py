@@ -407,21 +407,13 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     cert = _Certifier(reach, grid, pgrs, prac, None if sp.start_theta is None else (tuple(p_s), sp.start_theta))
     start_ok = sampled or cert.point(p_s, q_es if held else None)  # sampled: the practical set's certificates
     goal_ok = sampled or cert.point(task.goal_position, q_eg)
-    gc = _cell_of(grid, task.goal_position)
     if not start_ok:
         return _Path(SpatialPlan(realizable=False, reason=REASON_START, **base), base)
     if not goal_ok:
         return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
             "the goal position is not reachable at every practical base attitude with the goal's end-effector "
             f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base), base)
-    sc = _cell_of(grid, p_s)
-    if cert.line(p_s, task.goal_position, q_es if held else None, q_eg):  # the straight line: no search needed
-        cells = np.array([sc, gc])
-    else:
-        say("planning: A* on the spatial PGRS (26-connected)")
-        free = pgrs.reshape(grid.shape).copy()
-        free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
-        cells = astar3(free, sc, gc, grid.cell_size)
+    cells = _cell_path(cert, grid, pgrs, p_s, task.goal_position, q_es if held else None, q_eg, say)
     lap("search")
     if cells is None:
         return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base), base)
@@ -446,6 +438,18 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     if stop is not None:
         return _Path(SpatialPlan(realizable=False, reason=REASON_JOINT_LIMIT, detail=stop, **base), base)
     return _Path(None, base, held, segs, traj)
+
+
+def _cell_path(cert: _Certifier, grid: ss.Grid3, pgrs, start, goal, q_start, q_goal, say) -> np.ndarray | None:
+    """Stage 3: the cells (k, 3) from the start's to the goal's: the two alone when the straight
+    line is certified (no search needed), else A* on the PGRS cells; None when there is no path."""
+    sc, gc = _cell_of(grid, start), _cell_of(grid, goal)
+    if cert.line(start, goal, q_start, q_goal):
+        return np.array([sc, gc])
+    say("planning: A* on the spatial PGRS (26-connected)")
+    free = pgrs.reshape(grid.shape).copy()
+    free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
+    return astar3(free, sc, gc, grid.cell_size)
 
 
 def _joint_range_problem(chain: SpatialChain, traj: SpatialTrajectory) -> str | None:
