@@ -51,7 +51,7 @@
 
   <keyframe>
     <!-- theta = [30, 90, -30] deg, Psi0 = 0, system centre of mass at the origin
-         (base position computed from the masses above; checked by tests/test_mjcf.py). -->
+         (base position computed from the masses above; checked by tests/unit/model/test_mjcf.py). -->
     <key name="paper_start" qpos="-0.11692993350135147 -0.09683335717940197 0 1 0 0 0 0.5235987755982988 1.5707963267948966 -0.5235987755982988"/>
   </keyframe>
 </mujoco>

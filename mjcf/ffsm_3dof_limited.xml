@@ -8,7 +8,7 @@
     joint 2 (elbow):    [-150, 150] deg
     joint 3 (wrist):    [-150, 150] deg
   rsplan reads the ranges from the compiled MjModel (jnt_limited, jnt_range) and plans within
-  them (rsplan/limits.py); MuJoCo enforces them as joint-limit constraints while the plan runs.
+  them (rsplan/planar/limits.py); MuJoCo enforces them as joint-limit constraints while the plan runs.
   The paper's own goal needs the shoulder at about 185 deg (its path also winds the wrist
   through -375 deg): on this model the paper goal is not realizable.
 
@@ -53,7 +53,7 @@
 
   <keyframe>
     <!-- theta = [30, 90, -30] deg, Psi0 = 0, system centre of mass at the origin
-         (base position computed from the masses above; checked by tests/test_mjcf.py). -->
+         (base position computed from the masses above; checked by tests/unit/model/test_mjcf.py). -->
     <key name="paper_start" qpos="-0.11692993350135147 -0.09683335717940197 0 1 0 0 0 0.5235987755982988 1.5707963267948966 -0.5235987755982988"/>
   </keyframe>
 </mujoco>

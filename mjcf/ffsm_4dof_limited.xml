@@ -7,7 +7,7 @@
     joint 3 (forearm):  [-140, 140] deg
     joint 4 (wrist):    [-120, 120] deg
   rsplan reads the ranges from the compiled MjModel and, the chain being redundant, holds the
-  integrated trajectory inside them (rsplan/limits.py); MuJoCo enforces them as joint-limit
+  integrated trajectory inside them (rsplan/planar/limits.py); MuJoCo enforces them as joint-limit
   constraints while the plan runs.
 
   Zero gravity, free-joint base, hinge joints about z, contacts off, no damping, no armature.

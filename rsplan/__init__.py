@@ -25,6 +25,10 @@ _LAZY = {"load_task": "rsplan.pipeline", "plan": "rsplan.pipeline", "Plan": "rsp
          "SpatialTask": "rsplan.tasks.spatial"}
 
 
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
 def __getattr__(name):
     if name in _LAZY:
         import importlib

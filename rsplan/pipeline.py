@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Callable, Protocol, runtime_checkable
 
 from rsplan.core.errors import TaskError
 from rsplan.planar.chain import Chain
@@ -33,6 +33,7 @@ from rsplan.tasks.spatial import PLANNERS as SPATIAL_PLANNERS
 from rsplan.tasks.spatial import SpatialTask
 
 
+@runtime_checkable
 class Plan(Protocol):
     """What every planner returns (rsplan.planners.planar.Plan, rsplan.planners.spatial.SpatialPlan).
 
@@ -71,7 +72,6 @@ class Pipeline:
 
 PLANAR = Pipeline("planar", PLANAR_PLANNERS, planar.plan)
 SPATIAL = Pipeline("spatial", SPATIAL_PLANNERS, spatial.plan_spatial)
-PIPELINES = {p.name: p for p in (PLANAR, SPATIAL)}
 
 
 def pipeline_of(task: Task | SpatialTask) -> Pipeline:

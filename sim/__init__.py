@@ -9,6 +9,10 @@ on first use, so that the command's first status line comes before the heavy imp
 __all__ = ["Run", "Sweep", "run", "sweep"]
 
 
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
 def __getattr__(name):
     if name in __all__:
         from sim import api

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from rsplan.core.errors import TaskError
 from rsplan.core.outcome import PASS, UNREALIZABLE
 
 from sim.pipelines import sim_pipeline
@@ -93,7 +94,9 @@ def run(task_or_plan, *, out: str | Path | None = None, record: bool = True, pla
     Args:
       task_or_plan: a task (rsplan.load_task) or a plan of one (rsplan.plan), planar or spatial.
       out: the output folder (default ``logs/``); the report is ``out/<name>.json``, or
-        ``out/<name>.<planner>.json`` with a ``planner`` other than the task's own.
+        ``out/<name>.<planner>.json`` with a ``planner`` other than the task's own. A plan's
+        files are always ``out/<name>.json`` (its task carries the planner it was made with):
+        give plans of two planners two folders.
       record: also write the recordings ``<name>.mcap`` (Foxglove) and ``<name>.rrd`` (Rerun).
       planner: overrides the task's planner (not with a plan).
       progress: hears each stage as ``progress(description, fraction=None)``.
@@ -108,7 +111,7 @@ def run(task_or_plan, *, out: str | Path | None = None, record: bool = True, pla
     plan = task_or_plan if hasattr(task_or_plan, "realizable") else None
     task = plan.task if plan is not None else task_or_plan
     if plan is not None and planner is not None:
-        raise TypeError("sim.run: planner= goes with a task; a plan has its planner already")
+        raise TaskError("sim.run: planner= goes with a task; a plan has its planner already")
     pipe = sim_pipeline(plan if plan is not None else task)
     out = Path(DEFAULT_OUT if out is None else out)
     report = pipe.run(task, out, planner=planner, plan=plan, record=record, progress=progress, on_plan=on_plan,

@@ -25,7 +25,7 @@ settings.load_profile("rsplan")
 
 # Private Hypothesis API (no public switch exists): HypothesisProvider._local_constants calls the
 # module-level _get_local_constants(), so replacing it gives every draw the same (empty) pool.
-# tests/test_hypothesis_selection.py fails if this stops taking effect.
+# tests/unit/test_hypothesis_selection.py fails if this stops taking effect.
 _NO_LOCAL_CONSTANTS = _Constants()
 assert callable(getattr(_providers, "_get_local_constants", None)), \
     "hypothesis changed: update the local-constants pin in tests/conftest.py"

@@ -7,7 +7,7 @@ memory limit.
 prints, per class of input, how many were tried and how many ended clean, with a traceback,
 leaving files they should not, or over budget (killed for time or memory), and one line per
 case that is not clean. ``--repo`` runs another checkout's code (the same cases against an
-older tree, for a before/after table). tests/test_reliability.py runs the cases too.
+older tree, for a before/after table). tests/e2e/test_reliability.py runs the cases too.
 
 A case is clean when its exit code is one it may have, exit 2 comes with exactly one line on
 stderr, nothing on stderr is a traceback, and the folder holds afterwards exactly what it

@@ -75,3 +75,38 @@ def perturbed_base_mass(folder: Path, mass: float) -> Path:
     """The paper MJCF with the base mass changed (inertia kept): a model the plan did not assume."""
     return model_variant(folder, f"ffsm_base{mass:g}.xml", 'mass="600" diaginertia="900 900 900"',
                          f'mass="{mass!r}" diaginertia="900 900 900"')
+
+
+# A spatial task with a short [sweep]: tests/unit/campaign/test_spatial_sweep.py and tests/e2e/test_sweep_ray.py.
+SPATIAL_SWEEP_TASK = f"""
+name = "s6-sweep"
+model = "{ROOT}/mjcf/spatial_6dof.xml"
+
+[start]
+joints_deg = [20.0, 40.0, -70.0, 30.0, 25.0, 15.0]
+
+[goal]
+position_m = [0.60, 0.32, 2.85]
+orientation_rpy_deg = [-59.903, 25.3567, 95.6401]
+
+[limits]
+base_rotation_deg = 2.0
+
+[grid]
+cells = 24
+
+[sim]
+rotation_tol_deg = 0.5
+ee_position_tol_m = 0.01
+
+[sweep]
+samples = 4
+seed = 3
+require_pass_rate = 0.99
+
+[sweep.perturb]
+mass_rel = [{{body = "upper_arm", uniform = [-0.05, 0.05]}}, {{body = "forearm", uniform = [-0.05, 0.05]}}]
+centroid_m = {{body = "forearm", normal_sd = 0.005}}
+payload_kg = {{uniform = [1.0, 5.0]}}
+start_joints_offset_deg = {{normal_sd = 0.05}}
+"""

@@ -7,7 +7,7 @@ dimensions: ``q`` is (..., 4), ``v`` is (..., 3).
 The planar chains of the paper only rotate about z (:func:`from_yaw`, :func:`yaw_of`); the
 executed model can tilt (:func:`tilt_of` measures by how much), and recordings compose body
 frames (:func:`mul`, :func:`conj`, :func:`rotate`). :func:`exp` and :func:`log` (rotation vector
-<-> quaternion) close the set, so that the axioms are testable (tests/test_rotation.py).
+<-> quaternion) close the set, so that the axioms are testable (tests/unit/core/test_rotation.py).
 """
 from __future__ import annotations
 

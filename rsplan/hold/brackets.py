@@ -23,7 +23,7 @@ The computation is exact, from the generalized Jacobian's base row and its deriv
   a . [X, Y] = -C(X, Y) for X, Y in D, the first brackets span iff kappa > 0; kappa is the
   joint displacement across D per unit loop area (1/rad).
 
-tests/test_brackets.py checks the derivative and the brackets against central finite
+tests/unit/hold/test_brackets.py checks the derivative and the brackets against central finite
 differences, and the loop displacement against an integrated loop.
 """
 from __future__ import annotations

@@ -16,7 +16,7 @@ and the joint torques of a motion are tau = M~ theta_dd + c~, c~_k = sum_ij (dM~
 1/2 dM~_ij/dtheta_k) theta_dot_i theta_dot_j (the derivatives by central differences). This is
 the free-base joint-space dynamics the sim's controller takes from MuJoCo's mass matrix
 (sim.physics.control.reduced_dynamics), derived here from the chain alone, for the timing law that
-respects torque limits (rsplan.planar.toppra); tests/test_dynamics.py checks the two agree.
+respects torque limits (rsplan.planar.toppra); tests/unit/planar/test_dynamics.py checks the two agree.
 """
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ on the joint rates of rsplan.planar.redundancy (generalized Jacobian of rsplan.p
 for a redundant chain the right inverse J^T (J J^T)^-1, the damped "min_base_rotation" term and
 the joint-limit push), the bounds on Psi0 and the joint ranges at the midpoint and the end, one
 Newton pull-back onto the neighbour's centre at fixed Psi0, and the stored state's range,
-singular-value and determinant-sign tests. tests/test_edge_kernel.py compares the two on random
+singular-value and determinant-sign tests. tests/unit/planar/test_edge_kernel.py compares the two on random
 chains and states. Only the chains of kinds with a kernel (``kind.edge_kernel``: square J_g, or a
 right inverse) use it; numpy serves the rest, and everything when numba is not installed.
 

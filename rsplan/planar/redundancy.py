@@ -47,12 +47,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from rsplan.core.joint_limits import LIMIT_GAIN, LIMIT_ZONE, limit_push  # noqa: F401
 from rsplan.planar import edge_kernel
 from rsplan.planar.kinematics import MODES, Kinematics, generalized_jacobian
 
 NULL_DAMPING = 0.05  # mu / |J_bm_psi|
-LIMIT_ZONE = 0.75  # a joint is pushed beyond this fraction of its half-range from the middle
-LIMIT_GAIN = 2.0  # null-space joint rate per unit of task rate at full activation, rad per reach
 
 __all__ = ["MODES", "NULL_DAMPING", "inverse_rates", "joint_rates", "kernel_constants", "limit_push", "pinv_rates"]
 
@@ -77,19 +76,6 @@ def right_inverse(J) -> np.ndarray:
     if np.any(good):
         out[good] = np.swapaxes(J[good], -1, -2) @ np.linalg.inv(G[good])
     return out
-
-
-def limit_push(theta, ranges) -> tuple[np.ndarray, np.ndarray]:
-    """(g (..., n), w (...)): the push away from the joint-range ends and its activation
-    (module docstring); zero for joints without limits and inside the quarter zone."""
-    theta = np.asarray(theta, dtype=float)
-    lo, hi = ranges[:, 0], ranges[:, 1]
-    finite = np.isfinite(lo) & np.isfinite(hi)
-    mid = np.where(finite, (lo + hi) / 2, 0.0)
-    half = np.where(finite, (hi - lo) / 2, 1.0)
-    d = (theta - mid) / half
-    a = np.where(finite, np.clip((np.abs(d) - LIMIT_ZONE) / (1.0 - LIMIT_ZONE), 0.0, 1.0), 0.0)
-    return -np.sign(d) * a * a, a.max(axis=-1)
 
 
 def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:

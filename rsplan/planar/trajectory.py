@@ -2,7 +2,7 @@
 
 theta_dot = J_g^-1 xi_dot (Eq. 55) and Psi0_dot = J_bm theta_dot (Eq. 53), integrated from the
 start state with SciPy's DOP853 at ``RTOL`` / ``ATOL`` (stated here, tested by convergence in
-tests/test_trajectory.py). For n > 3 joints the kinematics' ``redundancy`` says how the joint
+tests/unit/planar/test_trajectory.py). For n > 3 joints the kinematics' ``redundancy`` says how the joint
 rates are resolved (rsplan.planar.redundancy): the Moore-Penrose pseudo-inverse (default), or with a
 null-space term that cancels the base rotation ("min_base_rotation").
 """

@@ -493,7 +493,7 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     if limits is not None and with_cross_check:
         clock.lap("cross_check")
     if task.planner == "hold" or task.goal_base_attitude is not None:
-        say("planning: a joint path that holds the base (rsplan.hold.stage)")
+        say("planning: a joint path that holds the base (the hold planner)")
     else:
         say("planning: constraints, the shortest PGRS path, its timing and integration"
             + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))

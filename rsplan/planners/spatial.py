@@ -83,6 +83,7 @@ class SpatialPlan:
     waypoint_quats: np.ndarray | None = None
     trajectory: SpatialTrajectory | None = None
     redundancy: str = "pinv"
+    avoid_limits: bool = False  # the null space also pushed the joints away from their range ends
     timings_s: dict = field(default_factory=dict)
     stages_reused: tuple = ()
 
@@ -380,14 +381,17 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     q_eg = task.goal_quat if held else None
     turn = float(np.linalg.norm(rotation.log(rotation.mul(q_eg, rotation.conj(q_es))))) if held else 0.0
     kind = spatial_kind_of(chain)
-    problem = kind.null_space_problem(chain.n, held, task.redundancy)
+    mode = kind.resolve(chain.n, held, task.redundancy)
+    avoid = bool(task.avoid_joint_limits and kind.spare_joints(chain.n, held) > 0
+                 and np.isfinite(chain.joint_ranges).any())
+    problem = kind.null_space_problem(chain.n, held, mode)
     if problem:
         raise TaskError(f"{task.source}: timing.redundancy: {problem}")
     if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL:  # a micron, 0.01 deg
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     lap("model")
     base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
-                redundancy=task.redundancy)
+                redundancy=mode, avoid_limits=avoid)
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
     sp = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
     reach, grid, pgrs, prac = sp.reach, sp.grid, sp.pgrs, sp.practical
@@ -429,7 +433,8 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     say("planning: integration by the generalized Jacobian")
     segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
     try:
-        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=task.redundancy)
+        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=mode,
+                         avoid_limits=avoid)
     except SingularityError as exc:
         lap("integration")
         return _Path(SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base), base)
@@ -528,11 +533,12 @@ def _decide(task: SpatialTask, chain, held: bool, segs, traj: SpatialTrajectory,
     """Stage 6: the planner's decision on the integrated path's base rotation."""
     if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
         return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
-    tried = [task.redundancy]
-    for mode in base["kind"].attitude_modes(chain.n, held, task.redundancy):  # joints to spare: the null space
+    tried = [base["redundancy"]]
+    for mode in base["kind"].attitude_modes(chain.n, held, base["redundancy"]):  # joints to spare: the null space
         say(f"planning: the reaction null space ({mode})")
         try:
-            quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=mode)
+            quiet = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=mode,
+                              avoid_limits=base["avoid_limits"])
         except SingularityError:
             quiet = None
         lap("attitude")

@@ -27,7 +27,8 @@ def plan_report(p) -> dict:
     if p.waypoints is not None:
         segs = [{"from_m": [float(x) for x in a], "to_m": [float(x) for x in b],
                  "d_linear_m": float(np.linalg.norm(b - a))} for a, b in zip(p.waypoints[:-1], p.waypoints[1:])]
-        path = {"segments": segs, "cells": int(len(p.cell_path)), "redundancy": p.redundancy}
+        path = {"segments": segs, "cells": int(len(p.cell_path)), "redundancy": p.redundancy,
+                "avoid_joint_limits": bool(p.avoid_limits)}
     return {
         "name": t.name, "kind": "spatial", "realizable": p.realizable, "reason": p.reason, "detail": p.detail,
         "reason_kind": reason_kind(p.reason),

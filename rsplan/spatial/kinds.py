@@ -51,6 +51,13 @@ class SpatialKind(ChainKind):
                     f"attitude {'held' if held else 'free'}" + (" (orientation = \"free\" leaves three)" if held else ""))
         return None
 
+    def resolve(self, n: int, held: bool, mode: str) -> str:
+        """The task's ``redundancy`` made concrete: "auto" is "min_base_rotation" where joints are
+        spare (the base held steadiest), "pinv" where none are."""
+        if mode != "auto":
+            return mode
+        return "min_base_rotation" if self.spare_joints(n, held) > 0 else "pinv"
+
     def attitude_modes(self, n: int, held: bool, mode: str) -> tuple:
         """The redundancy resolutions the attitude-aware planner tries after ``mode`` when the
         path turns the base past its limit: the reaction null space where joints are spare."""

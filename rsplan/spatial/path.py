@@ -37,7 +37,8 @@ from scipy.integrate import solve_ivp
 
 from rsplan.core import rotation
 from rsplan.core.errors import PlanningError
-from rsplan.spatial.chain import SpatialChain, frames, spatial_jacobians
+from rsplan.core.joint_limits import LIMIT_GAIN, limit_push
+from rsplan.spatial.chain import SpatialChain, frames, spatial_jacobians, spatial_vm
 from rsplan.timing.quintic import Profile, quintic
 from rsplan.core.errors import SingularityError
 from rsplan.timing.quintic import sample_times
@@ -101,21 +102,34 @@ def segments_through(points, quats, duration_s: float, interval_s: float) -> tup
 NULL_DAMPING = 0.05  # damping of the null-space step, relative to the largest singular value of J_b N
 
 
-def _null_correct(J, Jb, td0):
-    """theta_dot_0 - N (J_b N)^+_mu J_b theta_dot_0, N = I - J^+ J, with the damped inverse
-    A^T (A A^T + mu^2 I)^-1, mu = NULL_DAMPING sigma_max(A): where J_b N loses rank (the base
-    could be held still only by ever faster joints) the step stays bounded instead of blowing up."""
+def _null_correct(J, Jb, td0, yield_=0.0):
+    """theta_dot_0 - (1 - yield_) N (J_b N)^+_mu J_b theta_dot_0, N = I - J^+ J, with the damped
+    inverse A^T (A A^T + mu^2 I)^-1, mu = NULL_DAMPING sigma_max(A): where J_b N loses rank (the
+    base could be held still only by ever faster joints) the step stays bounded instead of
+    blowing up. ``yield_`` (the joint-limit term's activation w) lets the base term give way."""
     N = np.eye(J.shape[1]) - np.linalg.pinv(J) @ J
     A = Jb @ N
     smax = float(np.linalg.norm(A, 2))
     if smax == 0.0:
         return td0
     mu2 = (NULL_DAMPING * smax) ** 2
-    return td0 - N @ (A.T @ np.linalg.solve(A @ A.T + mu2 * np.eye(A.shape[0]), Jb @ td0))
+    return td0 - (1.0 - yield_) * (N @ (A.T @ np.linalg.solve(A @ A.T + mu2 * np.eye(A.shape[0]), Jb @ td0)))
 
 
-def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv"):
-    """(theta_dot (n,), base angular velocity (3,), sigma_min of the Jacobian used) at one state."""
+def _task_speed(chain: SpatialChain, v, omega, held: bool):
+    """|xi_dot|_L: the task rate with the attitude rate scaled by the arm's reach L (m/s)."""
+    reach = float(spatial_vm(chain).lengths[1:].sum())
+    v = np.asarray(v, dtype=float)
+    if not held:
+        return np.linalg.norm(v, axis=-1), reach
+    return np.sqrt(np.sum(v * v, axis=-1) + reach ** 2 * np.sum(np.asarray(omega) ** 2, axis=-1)), reach
+
+
+def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv",
+                avoid_limits: bool = False):
+    """(theta_dot (n,), base angular velocity (3,), sigma_min of the Jacobian used) at one state.
+    ``avoid_limits``: a null space also pushes the joints away from their range ends
+    (rsplan.core.joint_limits; the base-rotation term yields to it as a joint nears its end)."""
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
     jac = spatial_jacobians(chain, theta, quat)
@@ -125,9 +139,17 @@ def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode:
     if J.shape[0] == J.shape[1]:
         td = np.linalg.solve(J, xd) if sigma > 0 else np.full(chain.n, np.nan)
     else:
-        td = np.linalg.pinv(J) @ xd
+        Jp = np.linalg.pinv(J)
+        td = Jp @ xd
+        w = 0.0
+        if avoid_limits:
+            g, w = limit_push(theta, chain.joint_ranges)
+            w = float(w)
+            if w > 0:
+                speed, reach = _task_speed(chain, v, omega, held)
+                td = td + (np.eye(chain.n) - Jp @ J) @ g * (LIMIT_GAIN / reach * float(speed))
         if mode == "min_base_rotation":
-            td = _null_correct(J, jac.Jb, td)
+            td = _null_correct(J, jac.Jb, td, w)
     return td, jac.Jb @ td, sigma
 
 
@@ -148,7 +170,8 @@ def right_inverse(J):
     return Jp, N
 
 
-def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv") -> np.ndarray:
+def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode: str = "pinv",
+                      avoid_limits: bool = False) -> np.ndarray:
     """(k, n) theta_dot at k states at once (:func:`joint_rates`' rule, batched over the states;
     the pseudo-inverse by QR, :func:`right_inverse`)."""
     jac = spatial_jacobians(chain, theta, quat)
@@ -159,6 +182,12 @@ def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool,
     Jp, N = right_inverse(J.reshape((-1,) + J.shape[-2:]))
     Jp, N = Jp.reshape(J.shape[:-2] + Jp.shape[-2:]), N.reshape(J.shape[:-2] + N.shape[-2:])
     td = (Jp @ xd[..., None])[..., 0]
+    w = np.zeros(td.shape[:-1])
+    if avoid_limits:
+        g, w = limit_push(theta, chain.joint_ranges)
+        if np.any(w > 0):
+            speed, reach = _task_speed(chain, v, omega, held)
+            td = td + (N @ g[..., None])[..., 0] * (LIMIT_GAIN / reach * speed)[..., None]
     if mode == "min_base_rotation":
         A = jac.Jb @ N
         AAt = A @ np.swapaxes(A, -1, -2)
@@ -167,7 +196,7 @@ def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool,
         G = AAt + mu2[..., None, None] * np.eye(A.shape[-2])
         r = np.linalg.solve(G, (jac.Jb @ td[..., None]))
         step = (N @ (np.swapaxes(A, -1, -2) @ r))[..., 0]
-        td = np.where((smax > 0)[..., None], td - step, td)
+        td = np.where((smax > 0)[..., None], td - (1.0 - w)[..., None] * step, td)
     return td
 
 
@@ -198,6 +227,7 @@ class SpatialTrajectory:
     segments: tuple
     held: bool
     mode: str
+    avoid_limits: bool
     t: np.ndarray
     theta: np.ndarray
     theta_dot: np.ndarray
@@ -233,7 +263,8 @@ class SpatialTrajectory:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         theta, quat = self.state(t)
         v, w = _rates_at(self.segments, t)
-        td = joint_rates_batch(self.chain, theta, quat, v, w, held=self.held, mode=self.mode)
+        td = joint_rates_batch(self.chain, theta, quat, v, w, held=self.held, mode=self.mode,
+                               avoid_limits=self.avoid_limits)
         return theta, td, np.radians(rotation_angle_deg(quat, self.quat[0]))
 
 
@@ -243,8 +274,9 @@ def rotation_angle_deg(q, q_ref) -> np.ndarray:
 
 
 def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *, mode: str = "pinv",
-              rtol: float = RTOL, atol: float = ATOL) -> SpatialTrajectory:
-    """Integrate (theta, base attitude) along ``segments`` from (``theta0``, ``quat0``)."""
+              avoid_limits: bool = False, rtol: float = RTOL, atol: float = ATOL) -> SpatialTrajectory:
+    """Integrate (theta, base attitude) along ``segments`` from (``theta0``, ``quat0``), joint
+    rates by :func:`joint_rates` with ``mode`` and ``avoid_limits``."""
     held = segments[0].q_a is not None
     n = chain.n
     y = np.concatenate([np.asarray(theta0, dtype=float), np.asarray(quat0, dtype=float)])
@@ -255,7 +287,7 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
         def rhs(t, yy, seg=seg):
             q = yy[n:] / np.linalg.norm(yy[n:])
             v, w = seg.rates(t)
-            td, w0, sigma = joint_rates(chain, yy[:n], q, v, w, held=held, mode=mode)
+            td, w0, sigma = joint_rates(chain, yy[:n], q, v, w, held=held, mode=mode, avoid_limits=avoid_limits)
             if not sigma > SINGULAR_SIGMA:
                 raise SingularityError(float(t), sigma)
             return np.concatenate([td, 0.5 * rotation.mul(np.concatenate([[0.0], w0]), q)])
@@ -273,7 +305,8 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
     Y = np.concatenate(ys)
     theta, quat = Y[:, :n], Y[:, n:] / np.linalg.norm(Y[:, n:], axis=1)[:, None]
     v, w = _rates_at(segments, t)
-    td = joint_rates_batch(chain, theta, quat, v, w, held=held, mode=mode)
+    td = joint_rates_batch(chain, theta, quat, v, w, held=held, mode=mode, avoid_limits=avoid_limits)
     ee = frames(chain, theta, quat).ee_pos
-    return SpatialTrajectory(chain=chain, segments=tuple(segments), held=held, mode=mode, t=t, theta=theta,
+    return SpatialTrajectory(chain=chain, segments=tuple(segments), held=held, mode=mode, avoid_limits=avoid_limits,
+                             t=t, theta=theta,
                              theta_dot=td, quat=quat, ee_pos=ee, solutions=tuple(sols))

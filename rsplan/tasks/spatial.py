@@ -30,7 +30,8 @@ Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions
     [timing]
     segment_duration_s = 10.0
     interval_s = 0.05
-    redundancy = "pinv"                # or "min_base_rotation" (the reaction null space)
+    redundancy = "pinv"                # or "min_base_rotation" (the reaction null space), or "auto"
+    avoid_joint_limits = true          # a null space also pushes the joints away from their range ends
 
     [sim]                              # as for a planar task
     integrator = "RK4"
@@ -69,7 +70,7 @@ from rsplan.tasks.reader import (INTEGRATORS, ROBOT_KEYS, Reader, file_problem, 
     sim_perturb, sim_setting_problems, task_name)
 
 PLANNERS = ("attitude", "paper")
-REDUNDANCY = ("pinv", "min_base_rotation")
+REDUNDANCY = ("pinv", "min_base_rotation", "auto")  # auto: min_base_rotation with joints to spare
 UNIT_TOL = 1e-6  # how far from 1 a quaternion's norm may be
 
 _SCHEMA = {
@@ -79,7 +80,7 @@ _SCHEMA = {
     "goal": {"position_m", "orientation_rpy_deg", "orientation"},
     "limits": {"base_rotation_deg", "roll_deg", "pitch_deg", "yaw_deg"},
     "grid": {"cells", "ball_axes", "ball_levels", "samples"},
-    "timing": {"segment_duration_s", "interval_s", "redundancy"},
+    "timing": {"segment_duration_s", "interval_s", "redundancy", "avoid_joint_limits"},
     "sim": {"integrator", "timestep_s", "kp", "kd", "linear_momentum_tol", "angular_momentum_tol",
             "ee_position_tol_m", "rotation_tol_deg", "controller_model", "perturb", "start_joints_offset_deg"},
     "expect": {"verdict", "reason", "verdict_paper", "reason_paper", "failures", "failures_paper"},
@@ -139,6 +140,7 @@ class SpatialTask:
     segment_duration_s: float = 10.0
     interval_s: float = 0.05
     redundancy: str = "pinv"
+    avoid_joint_limits: bool = True
     sim: SpatialSim = field(default_factory=SpatialSim)
     expect: dict = field(default_factory=dict)
     sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (`rsplan sweep`, sim.campaign.spatial)
@@ -179,6 +181,13 @@ def _count(r: Reader, table: dict, section: str, key: str, default: int, lo: int
     if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
         r.fail(f"{section}.{key}", f"expected a whole number in [{lo}, {hi}], got {v!r}")
     return int(v)
+
+
+def _flag(r: Reader, table: dict, section: str, key: str, default: bool) -> bool:
+    v = table.get(key, default)
+    if not isinstance(v, bool):
+        r.fail(f"{section}.{key}", f"expected true or false, got {v!r}")
+    return v
 
 
 def _nonnegative(r: Reader, table: dict, key: str, default: float) -> float:
@@ -292,7 +301,8 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         ball_levels=_count(r, grid, "grid", "ball_levels", 4, 1, 64),
         samples=_count(r, grid, "grid", "samples", 40_000, 1000, 2_000_000),
         segment_duration_s=duration, interval_s=interval,
-        redundancy=_choice(r, timing, "timing", "redundancy", REDUNDANCY, "pinv"), sim=sim, expect=dict(expect),
+        redundancy=_choice(r, timing, "timing", "redundancy", REDUNDANCY, "pinv"),
+        avoid_joint_limits=_flag(r, timing, "timing", "avoid_joint_limits", True), sim=sim, expect=dict(expect),
         sweep=sweep, robot=robot_table(r, data))
 
 

@@ -6,7 +6,7 @@ Ray's object store once; each Ray task (one CPU) runs a chunk of consecutive sam
 ``Campaign.run`` on one thread and returns their outcomes. A sample's figures depend on nothing
 but the sample (its own draws, its own model, a rollout from zero warmstart), so a Ray sweep
 gives the local sweep's figures bit for bit, whatever the chunking or the cluster
-(tests/test_sweep_ray.py).
+(tests/e2e/test_sweep_ray.py).
 
 - Without ``--address``: a local Ray cluster of ``--workers`` CPUs (default: every core), started
   for the sweep and shut down after it.

@@ -16,7 +16,7 @@ fingerprint (another campaign's files: one line, exit 2), drops a line or row cu
 crash, reads the samples done back into the tally and runs the rest. Every figure of a sample is
 in its JSON line as Python's ``repr`` of the float, which reads back to the same float, and
 nothing of a sample depends on another, so the resumed sweep's summary, table and worst sample
-are those of an uninterrupted run, bit for bit (tests/test_sweep.py). A sweep that ends removes
+are those of an uninterrupted run, bit for bit (tests/unit/campaign/test_sweep.py). A sweep that ends removes
 the three; one started without ``--resume`` starts them again.
 """
 from __future__ import annotations

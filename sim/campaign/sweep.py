@@ -37,6 +37,9 @@ def _spec(task, samples, seed):
     from rsplan.tasks.sweep import SweepSpec
 
     spec = task.sweep or SweepSpec(samples=100, seed=0, require_pass_rate=1.0, perturb=(), origin=task.source)
+    for key, v in (("samples", samples), ("seed", seed)):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
+            raise TaskError(f"--{key}: expected a whole number, got {v!r}")
     if samples is not None and not 1 <= samples <= MAX_SAMPLES:
         raise TaskError(f"--samples: expected a whole number of samples in [1, {MAX_SAMPLES}], got {samples}")
     if seed is not None and seed < 0:
@@ -181,6 +184,8 @@ def _open(task, campaign, files, spec, resume: bool):
 
 
 def _backend(backend, address) -> str:
+    if backend not in (None, "local", "ray"):
+        raise TaskError(f"--backend: expected local or ray, got {backend!r}")
     if address is not None and backend == "local":
         raise TaskError("--address names a Ray cluster: it needs --backend ray (or no --backend)")
     return "ray" if address is not None else (backend or "local")
@@ -196,7 +201,7 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
 
     spec = _spec(task, samples, seed)
     backend = _backend(backend, address)
-    if workers is not None and int(workers) < 1:
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise TaskError(f"--workers: expected a positive number of {'threads' if backend == 'local' else 'CPUs'}, "
                         f"got {workers}")
     if backend == "ray":

@@ -21,7 +21,6 @@ from sim.cli.codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED
 from sim.cli.console import Quiet, Status, announce
 
 
-
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
 

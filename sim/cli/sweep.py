@@ -8,7 +8,6 @@ from __future__ import annotations
 from rsplan.core.outcome import UNREALIZABLE
 
 from sim.cli.codes import EXIT_UNREALIZABLE, exit_code
-from sim.pipelines import SIM_PIPELINES
 from sim.summary import load_task_arg
 
 
@@ -34,6 +33,7 @@ def build(subparsers):
 
 def cmd_sweep(args) -> int:
     from sim.campaign.sweep import run_sweep
+    from sim.pipelines import SIM_PIPELINES
 
     task = load_task_arg(args.task)
     status = args.status

@@ -21,14 +21,15 @@ Exit codes: 0 pass, 1 fail, 2 bad input (one line on stderr), 3 not realizable.
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 
 from rsplan.core.jsonio import json_text
+from rsplan.pipeline import with_planner
 
 from sim.recording.files import RunFiles, run_name
 from sim.recording.rrd_worker import RrdWorker
 from sim.physics.verdict import FAIL, judge, precheck
+
 
 class SimProgress:
     """simulate's ``progress(fraction, t_sim_s)`` as status lines (sim.cli.console.Status). "wall"
@@ -80,8 +81,7 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
     rsplan.planners.shared.SharedStages of this task's runs with other planners (rsplan verify).
     """
     files = RunFiles(out_dir, run_name(task, planner))
-    if planner is not None:
-        task = dataclasses.replace(task, planner=planner)
+    task = with_planner(task, planner)  # a planner the task's pipeline does not have: one line, before any work
     files.check()
     worker = _start_rrd_worker() if record else None
     try:

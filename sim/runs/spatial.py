@@ -12,10 +12,10 @@ the predicted base attitude), ``linear_momentum_max`` (kg m/s), ``angular_moment
 """
 from __future__ import annotations
 
-import dataclasses
 
 from rsplan.core.jsonio import json_text
 from rsplan.core.outcome import FAIL, PASS, UNREALIZABLE
+from rsplan.pipeline import with_planner
 
 from sim.recording.files import RunFiles, run_name
 
@@ -31,9 +31,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
     from sim.physics.spatial import execute, judge, measured_of
 
     files = RunFiles(out_dir, run_name(task, planner))
+    task = with_planner(task, planner)  # a planner the task's pipeline does not have: one line, before any work
     files.check()
-    if planner is not None:
-        task = dataclasses.replace(task, planner=planner)
     try:
         p = plan if plan is not None else plan_spatial(task, progress=progress, shared=shared)
         report = p.report()

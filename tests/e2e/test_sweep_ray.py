@@ -110,7 +110,7 @@ def test_existing_cluster_by_address_gives_the_local_figures_bit_for_bit(local):
 
 def _spatial_on_the_cluster(tmp: Path, port: int, env: dict):
     """A spatial sweep (sim.campaign.spatial) on the cluster: the local sweep's files, byte for byte."""
-    from test_spatial_sweep import TASK
+    from sim_helpers import SPATIAL_SWEEP_TASK as TASK
 
     task = tmp / "spatial.toml"
     task.write_text(TASK.replace("samples = 4", "samples = 3"))

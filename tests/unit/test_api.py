@@ -63,8 +63,11 @@ def test_sim_run_of_a_task_and_of_its_plan(tmp_path):
     again = sim.run(p, out=tmp_path / "b", record=False)
     strip = lambda rep: {k: v for k, v in rep.items() if k not in ("timings_s", "sim", "logs")}  # noqa: E731
     assert strip(again.report()) == strip(r.report())
-    with pytest.raises(TypeError):
+    with pytest.raises(TaskError):
         sim.run(p, planner="paper")
+    with pytest.raises(TaskError, match="planned by"):
+        sim.run(rsplan.load_task(SPATIAL), out=tmp_path / "c", planner="hold", record=False)
+    assert not (tmp_path / "c").exists() or not any((tmp_path / "c").iterdir())
 
 
 def test_sim_run_of_a_spatial_task_and_an_unrealizable_one(tmp_path):

@@ -11,38 +11,7 @@ import pytest
 from sim.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[3]
-TASK = f"""
-name = "s6-sweep"
-model = "{ROOT}/mjcf/spatial_6dof.xml"
-
-[start]
-joints_deg = [20.0, 40.0, -70.0, 30.0, 25.0, 15.0]
-
-[goal]
-position_m = [0.60, 0.32, 2.85]
-orientation_rpy_deg = [-59.903, 25.3567, 95.6401]
-
-[limits]
-base_rotation_deg = 2.0
-
-[grid]
-cells = 24
-
-[sim]
-rotation_tol_deg = 0.5
-ee_position_tol_m = 0.01
-
-[sweep]
-samples = 4
-seed = 3
-require_pass_rate = 0.99
-
-[sweep.perturb]
-mass_rel = [{{body = "upper_arm", uniform = [-0.05, 0.05]}}, {{body = "forearm", uniform = [-0.05, 0.05]}}]
-centroid_m = {{body = "forearm", normal_sd = 0.005}}
-payload_kg = {{uniform = [1.0, 5.0]}}
-start_joints_offset_deg = {{normal_sd = 0.05}}
-"""
+from sim_helpers import SPATIAL_SWEEP_TASK as TASK  # noqa: E402 (shared with tests/e2e/test_sweep_ray.py)
 
 
 @pytest.fixture(scope="module")

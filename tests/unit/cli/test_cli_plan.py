@@ -139,6 +139,15 @@ def test_the_first_line_comes_before_the_heavy_imports():
     assert "usage: rsplan plan" in r.stdout
 
 
+def test_the_parser_answers_without_the_heavy_imports():
+    """``rsplan --help``, ``--version`` and a bad command are answered by the parser alone: the
+    CLI's modules load none of SciPy, MuJoCo or numba until a command runs (its ``imports``)."""
+    code = ("import sys\nimport sim.cli.main\n"
+            f"print('heavy:', [m for m in {('scipy', 'mujoco', 'numba', 'toppra')!r} if m in sys.modules])\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert "heavy: []" in r.stdout, r.stdout + r.stderr
+
+
 def test_first_line_names_the_command_and_its_task():
     from sim.cli.console import first_line
 

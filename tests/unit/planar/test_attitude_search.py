@@ -3,7 +3,7 @@ mode) keeps the predicted base attitude inside the practical range along the who
 
 Every path the planner returns is checked independently here: its waypoints are re-integrated
 with an own RK4 of d theta / ds = Jg^-1 (b - a) along each straight segment (the system is
-driftless, tests/test_drift.py), the exact trajectory is evaluated densely, and each segment is
+driftless, tests/unit/planar/test_drift.py), the exact trajectory is evaluated densely, and each segment is
 sampled densely against the closed-form PGRS margin.
 
 Measured (paper model, [-4, 20] deg, no via point): the paper planner's path drifts to
