@@ -38,6 +38,7 @@ from scipy.integrate import solve_ivp
 from rsplan.core import rotation
 from rsplan.core.errors import PlanningError
 from rsplan.core.joint_limits import LIMIT_GAIN, limit_push
+from rsplan.spatial import kernel
 from rsplan.spatial.chain import SpatialChain, frames, spatial_jacobians, spatial_vm
 from rsplan.timing.quintic import Profile, quintic
 from rsplan.core.errors import SingularityError
@@ -148,7 +149,7 @@ def joint_rates(chain: SpatialChain, theta, quat, v, omega, *, held: bool, mode:
             if w > 0:
                 speed, reach = _task_speed(chain, v, omega, held)
                 td = td + (np.eye(chain.n) - Jp @ J) @ g * (LIMIT_GAIN / reach * float(speed))
-        if mode == "min_base_rotation":
+        if mode == "min_base_rotation" and J.shape[0] < chain.n:  # a null space to spend
             td = _null_correct(J, jac.Jb, td, w)
     return td, jac.Jb @ td, sigma
 
@@ -188,7 +189,7 @@ def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool,
         if np.any(w > 0):
             speed, reach = _task_speed(chain, v, omega, held)
             td = td + (N @ g[..., None])[..., 0] * (LIMIT_GAIN / reach * speed)[..., None]
-    if mode == "min_base_rotation":
+    if mode == "min_base_rotation" and J.shape[-2] < J.shape[-1]:  # a null space to spend
         A = jac.Jb @ N
         AAt = A @ np.swapaxes(A, -1, -2)
         smax = np.sqrt(np.maximum(np.linalg.eigvalsh(AAt)[..., -1], 0.0))  # sigma_max(A), from the 3x3 A A^T
@@ -273,6 +274,24 @@ def rotation_angle_deg(q, q_ref) -> np.ndarray:
     return np.degrees(np.linalg.norm(rotation.log(rotation.mul(q, rotation.conj(q_ref))), axis=-1))
 
 
+def _rates_function(chain: SpatialChain, held: bool, mode: str, avoid_limits: bool):
+    """rates(theta, quat, v, omega) -> (theta_dot, base angular velocity, sigma_min): the compiled
+    kernel (rsplan.spatial.kernel) where numba is available, :func:`joint_rates` otherwise."""
+    if mode not in MODES:
+        raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
+    if not kernel.available():
+        return lambda theta, q, v, w: joint_rates(chain, theta, q, v, w, held=held, mode=mode, avoid_limits=avoid_limits)
+    c = kernel.constants(chain)
+    code = kernel.MODE_CODES[mode]
+
+    def rates(theta, q, v, w):
+        return kernel.rates(np.ascontiguousarray(theta, dtype=float), np.ascontiguousarray(q, dtype=float),
+                            np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(w, dtype=float), bool(held),
+                            code, bool(avoid_limits), *c[:10], c[10], c[11], c[12], NULL_DAMPING)
+
+    return rates
+
+
 def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *, mode: str = "pinv",
               avoid_limits: bool = False, rtol: float = RTOL, atol: float = ATOL) -> SpatialTrajectory:
     """Integrate (theta, base attitude) along ``segments`` from (``theta0``, ``quat0``), joint
@@ -280,6 +299,7 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
     held = segments[0].q_a is not None
     n = chain.n
     y = np.concatenate([np.asarray(theta0, dtype=float), np.asarray(quat0, dtype=float)])
+    rates = _rates_function(chain, held, mode, avoid_limits)
     ts, ys, sols = [], [], []
     for idx, seg in enumerate(segments):
         te = seg.profile.duration_s
@@ -287,7 +307,7 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
         def rhs(t, yy, seg=seg):
             q = yy[n:] / np.linalg.norm(yy[n:])
             v, w = seg.rates(t)
-            td, w0, sigma = joint_rates(chain, yy[:n], q, v, w, held=held, mode=mode, avoid_limits=avoid_limits)
+            td, w0, sigma = rates(yy[:n], q, v, w)
             if not sigma > SINGULAR_SIGMA:
                 raise SingularityError(float(t), sigma)
             return np.concatenate([td, 0.5 * rotation.mul(np.concatenate([[0.0], w0]), q)])
