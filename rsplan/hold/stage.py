@@ -28,7 +28,7 @@ from rsplan.planar.kinematics import Kinematics, forward, generalized_jacobian, 
 from rsplan.core.outcome import (REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_GOAL_LIMITS, REASON_HOLD,
     REASON_NOT_REORIENTABLE, Outcome, found, refused)
 from rsplan.timing.quintic import quintic
-from rsplan.planar.toppra import SigmaPath, limits_profile
+from rsplan.planar.toppra import PlanarDynamics, SigmaPath, limits_profile
 from rsplan.planar.trajectory import Segment, Trajectory
 
 
@@ -191,6 +191,7 @@ class _TimedHoldPath(SigmaPath):
 
     def __init__(self, kin: Kinematics, p: hold.HoldPath, start_pose, goal_pose):
         self.kin, self.p = kin, p
+        self.names, self.dynamics = kin.chain.joint_names, PlanarDynamics(kin)
         self.d = np.asarray(goal_pose, float) - np.asarray(start_pose, float)
         self.length = 1.0
 

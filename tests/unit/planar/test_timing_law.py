@@ -243,7 +243,7 @@ def test_torque_limits_from_actuators(tmp_path):
     import mujoco
 
     from rsplan.model.robot import urdf_speed_limits
-    from rsplan.planar.toppra import _model_torques
+    from rsplan.timing.toppra import _model_torques
 
     xml = """<mujoco><worldbody><body name="base"><freejoint/><inertial pos="0 0 0" mass="10" diaginertia="1 1 1"/>
       <body name="l1"><joint name="j1" type="hinge" axis="0 0 1"/><inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/>
