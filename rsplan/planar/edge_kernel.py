@@ -30,7 +30,7 @@ SQUARE, RIGHT_INVERSE = 0, 1
 MODE_CODES = {"pinv": 0, "min_base_rotation": 1}
 
 
-_jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
+jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
 
 
 def available() -> bool:
@@ -38,7 +38,7 @@ def available() -> bool:
     return njit is not None and os.environ.get("RSPLAN_KERNEL", "1") != "0"
 
 
-@_jit
+@jit
 def mm(A, B):
     """A @ B for small matrices, in loops (numba's @ calls BLAS, whose overhead dominates at 3 x n)."""
     out = np.zeros((A.shape[0], B.shape[1]))
@@ -50,7 +50,7 @@ def mm(A, B):
     return out
 
 
-@_jit
+@jit
 def mv(A, x):
     out = np.zeros(A.shape[0])
     for i in range(A.shape[0]):
@@ -61,13 +61,13 @@ def mv(A, x):
     return out
 
 
-@_jit
+@jit
 def gram(J):
     """J J^T."""
     return mm(J, J.T)
 
 
-@_jit
+@jit
 def jg(theta, psi0, beta, T, signs, inertias, hA, hB, vm, Jg, jbm):
     n = theta.shape[0]
     m = n + 1
@@ -105,7 +105,7 @@ def jg(theta, psi0, beta, T, signs, inertias, hA, hB, vm, Jg, jbm):
         Jg[2, j] = signs[j] + jbm[j]
     return tx[0], ty[0], c, s
 
-@_jit
+@jit
 def inv3(G):
     a, b, cc = G[0, 0], G[0, 1], G[0, 2]
     d, e, f = G[1, 0], G[1, 1], G[1, 2]
@@ -123,7 +123,7 @@ def inv3(G):
     out[2, 2] = (a * e - b * d) / det
     return out, det
 
-@_jit
+@jit
 def pinv(J):
     """Right inverse J^T (J J^T)^-1 (rsplan.planar.redundancy.right_inverse). Where J J^T is numerically
     singular (rank lost: numpy's rule there is the SVD pseudo-inverse) it is damped by 1e-12 of
@@ -140,7 +140,7 @@ def pinv(J):
     return mm(Jt, Gi)
 
 
-@_jit
+@jit
 def rates(theta, psi0, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, avoid, ranges, reach,
           damping, zone, gain, out):
     """Joint rates into ``out``; returns Psi0's rate (rsplan.planar.redundancy.joint_rates)."""
@@ -179,14 +179,14 @@ def rates(theta, psi0, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, 
         out[:] = td
     return np.sum(jbm * out)
 
-@_jit
+@jit
 def inside(theta, ranges, margin):
     for k in range(theta.shape[0]):
         if theta[k] < ranges[k, 0] + margin or theta[k] > ranges[k, 1] - margin:
             return False
     return True
 
-@_jit
+@jit
 def sigma_min(J):
     G = gram(J)
     q = (G[0, 0] + G[1, 1] + G[2, 2]) / 3.0
@@ -200,7 +200,7 @@ def sigma_min(J):
     lam = q + 2.0 * p * math.cos(ang + 2.0 * math.pi / 3.0)
     return math.sqrt(max(lam, 0.0))
 
-@_jit
+@jit
 def edges(cell, theta, psi0, free, shape, size, cell_size, offsets, lo, hi, sigma_floor, det_sign,
           limit_margin, beta, T, signs, inertias, hA, hB, vm, ee_offset, kernel, mode, avoid, ranges, reach,
           damping, zone, gain):
@@ -283,7 +283,7 @@ def edges(cell, theta, psi0, free, shape, size, cell_size, offsets, lo, hi, sigm
     return idx[:m], th_out[:m], ps_out[:m]
 
 
-@_jit
+@jit
 def joint_rates_one(theta, psi0, dxi, mode, beta, T, signs, inertias, hA, hB, vm, kernel, avoid, ranges, reach,
                     damping, zone, gain):
     """(theta_dot, Psi0_dot, sigma_min(J_g)) at one state (rsplan.planar.redundancy.joint_rates)."""
@@ -297,7 +297,7 @@ def joint_rates_one(theta, psi0, dxi, mode, beta, T, signs, inertias, hA, hB, vm
     return out, pd, sigma_min(Jg)
 
 
-@_jit
+@jit
 def straight(theta0, psi0, dxi, steps, mode, beta, T, signs, inertias, hA, hB, vm, kernel, avoid, ranges, reach,
              damping, zone, gain):
     """RK4 of (theta, Psi0) along straight segments, ``steps`` steps of dxi (k, 3) each, from one

@@ -43,6 +43,7 @@ from rsplan.core.errors import ModelError, TaskError
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
 from rsplan.spatial import ik
 from rsplan.spatial.path import SpatialTrajectory, integrate, segments_through
+from rsplan.timing.toppra import JointLimits, joint_limits
 from rsplan.spatial.reach import in_shell, wrist_centre
 from rsplan.tasks.spatial import SpatialTask
 from rsplan.core.errors import SingularityError
@@ -84,6 +85,7 @@ class SpatialPlan:
     trajectory: SpatialTrajectory | None = None
     redundancy: str = "pinv"
     avoid_limits: bool = False  # the null space also pushed the joints away from their range ends
+    timing_limits: JointLimits | None = None  # the joints' speed, acceleration, torque limits (rsplan.timing.toppra)
     timings_s: dict = field(default_factory=dict)
     stages_reused: tuple = ()
 
@@ -361,7 +363,28 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
     if got.early is not None:
         return dataclasses.replace(got.early, task=task, timings_s=times, stages_reused=reused)
     base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
-    return _decide(task, base["chain"], got.held, got.segs, got.traj, base, lap, say)
+    return _law_stage(task, _decide(task, base["chain"], got.held, got.segs, got.traj, base, lap, say), lap, say)
+
+
+def _law_stage(task: SpatialTask, p: SpatialPlan, lap, say) -> SpatialPlan:
+    """Stage 7, for ``law = "limits"``: the path decided on, re-timed by TOPP-RA under the joint
+    limits (rsplan.spatial.timing): the same joint path, so the same base attitude."""
+    if task.law != "limits" or p.trajectory is None:
+        return p
+    from rsplan.spatial.timing import SpatialDynamics, limits_trajectory
+
+    say("planning: timing the path by the joint limits (TOPP-RA)")
+    dyn = SpatialDynamics(p.robot.model, p.robot.base, p.chain.joint_names)
+    try:
+        traj = limits_trajectory(p.chain, p.trajectory.segments, task.start_joints, task.start_quat, p.timing_limits,
+                                 dyn, task.interval_s, mode=p.redundancy, avoid_limits=p.avoid_limits,
+                                 quantum_s=task.sim.timestep_s)
+    except SingularityError as exc:
+        lap("timing_law")
+        return dataclasses.replace(p, realizable=False, reason=REASON_SINGULAR, trajectory=None,
+                                   detail=f"timed by the joint limits: {exc}")
+    lap("timing_law")
+    return dataclasses.replace(p, trajectory=traj)
 
 
 def _path_stages(task: SpatialTask, say) -> _Path:
@@ -375,6 +398,7 @@ def _path_stages(task: SpatialTask, say) -> _Path:
 
     say(f"planning: reading the spatial model {task.model_path.name}")
     chain, robot = load_task_model(task)
+    tlimits = joint_limits(robot, chain, task, task.source, required=task.law == "limits")
     f0 = frames(chain, task.start_joints, task.start_quat)
     p_s, q_es = np.asarray(f0.ee_pos, dtype=float), _ee_quat(chain, task.start_joints, task.start_quat)
     held = task.goal_quat is not None
@@ -391,7 +415,7 @@ def _path_stages(task: SpatialTask, say) -> _Path:
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     lap("model")
     base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
-                redundancy=mode, avoid_limits=avoid)
+                redundancy=mode, avoid_limits=avoid, timing_limits=tlimits)
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
     sp = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
     reach, grid, pgrs, prac = sp.reach, sp.grid, sp.pgrs, sp.practical

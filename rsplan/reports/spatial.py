@@ -3,7 +3,9 @@ Its keys are a contract: add keys, never rename them. Degrees at this edge only.
 
 It has the planar report's leading keys where they mean the same (``name``, ``realizable``,
 ``reason``, ``reason_kind``, ``detail``, ``planner``, ``model``, ``task_source``, ``predicted``,
-``timings_s``) and ``kind`` = "spatial". ``predicted`` holds ``base_rotation_deg_max``,
+``timings_s``) and ``kind`` = "spatial". ``timing`` is the planar report's block (the law, the
+joint limits, for ``limits`` what binds); each path segment has its ``duration_s`` (and, for
+``limits``, its ``binding``). ``predicted`` holds ``base_rotation_deg_max``,
 ``final_base_rotation_deg`` and ``base_attitude_rpy_deg`` {min, max} (deg).
 """
 from __future__ import annotations
@@ -27,6 +29,12 @@ def plan_report(p) -> dict:
     if p.waypoints is not None:
         segs = [{"from_m": [float(x) for x in a], "to_m": [float(x) for x in b],
                  "d_linear_m": float(np.linalg.norm(b - a))} for a, b in zip(p.waypoints[:-1], p.waypoints[1:])]
+        if p.trajectory is not None and len(p.trajectory.segments) == len(segs):
+            for out, s in zip(segs, p.trajectory.segments):
+                out["duration_s"] = float(s.profile.duration_s)
+                binding = getattr(s.profile, "binding", None)
+                if binding is not None:  # the limits law: the limit that binds the segment
+                    out["binding"] = dict(binding)
         path = {"segments": segs, "cells": int(len(p.cell_path)), "redundancy": p.redundancy,
                 "avoid_joint_limits": bool(p.avoid_limits)}
     return {
@@ -53,6 +61,20 @@ def plan_report(p) -> dict:
             "cell_m": [float(c) for c in p.grid.cell_size], "pgrs_cells": int(p.pgrs.sum()),
             "practical_base_attitudes": int(len(p.practical_quats)), "dropped_by_eq20": int(p.dropped),
             "ball": {"axes": t.ball_axes, "levels": t.ball_levels, "angle_deg": math.degrees(t.rotation_limit)}},
-        "path": path, "predicted": p.predicted(), "timings_s": {k: float(v) for k, v in p.timings_s.items()},
+        "path": path, "timing": timing_block(p), "predicted": p.predicted(),
+        "timings_s": {k: float(v) for k, v in p.timings_s.items()},
         "stages_reused": list(p.stages_reused),
     }
+
+
+def timing_block(p) -> dict:
+    """The timing law, the joint limits known (model and task) and, for ``limits``, how many
+    segments each kind of limit binds (the planar report's ``timing`` block)."""
+    t = p.task
+    lim = getattr(p, "timing_limits", None)
+    out = {"law": t.law, "segment_duration_s": None if t.law == "limits" else float(t.segment_duration_s),
+           "interval_s": float(t.interval_s), "joint_limits": None if lim is None else lim.report()}
+    if p.trajectory is not None and t.law == "limits":
+        kinds = [s.profile.binding["limit"] for s in p.trajectory.segments]
+        out["binding"] = {k: kinds.count(k) for k in sorted(set(kinds))}
+    return out

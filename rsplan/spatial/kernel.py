@@ -25,7 +25,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
     njit = None
 
 MODE_CODES = {"pinv": 0, "min_base_rotation": 1}
-_jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
+jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
 
 
 def available() -> bool:
@@ -33,7 +33,7 @@ def available() -> bool:
     return njit is not None and os.environ.get("RSPLAN_KERNEL", "1") != "0"
 
 
-@_jit
+@jit
 def _quat_mat(q):
     nq = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     w, x, y, z = q[0] / nq, q[1] / nq, q[2] / nq, q[3] / nq
@@ -44,14 +44,14 @@ def _quat_mat(q):
     return R
 
 
-@_jit
+@jit
 def _axis_angle(k, angle):
     K = np.zeros((3, 3))
     K[0, 1], K[0, 2], K[1, 0], K[1, 2], K[2, 0], K[2, 1] = -k[2], k[1], k[2], -k[0], -k[1], k[0]
     return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
-@_jit
+@jit
 def _cross(a, b):
     out = np.empty(3)
     out[0] = a[1] * b[2] - a[2] * b[1]
@@ -60,7 +60,7 @@ def _cross(a, b):
     return out
 
 
-@_jit
+@jit
 def jacobians(theta, quat, masses, inertias, centroids, body_pos, body_rot, joint_pos, joint_axis, joint_ref,
               site_pos):
     """(J_g (6, n), J_b (3, n)) at one state (rsplan.spatial.chain.spatial_jacobians)."""
@@ -119,7 +119,7 @@ def jacobians(theta, quat, masses, inertias, centroids, body_pos, body_rot, join
     return Jg, Jb
 
 
-@_jit
+@jit
 def rates(theta, quat, v, omega, held, mode, avoid, masses, inertias, centroids, body_pos, body_rot, joint_pos,
           joint_axis, joint_ref, site_pos, ranges, reach, zone, gain, damping):
     """(theta_dot (n,), base angular velocity (3,), sigma_min) at one state
@@ -165,7 +165,7 @@ def rates(theta, quat, v, omega, held, mode, avoid, masses, inertias, centroids,
         A = Jb @ N
         smax = np.linalg.svd(A)[1][0]
         if smax > 0.0:
-            mu2 = (damping * smax) ** 2
+            mu2 = (damping * np.linalg.svd(Jb)[1][0]) ** 2
             td = td - (1.0 - w) * (N @ (A.T @ np.linalg.solve(A @ A.T + mu2 * np.eye(3), Jb @ td)))
     return td, Jb @ td, sigma
 

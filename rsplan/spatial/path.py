@@ -100,20 +100,22 @@ def segments_through(points, quats, duration_s: float, interval_s: float) -> tup
     return tuple(segs)
 
 
-NULL_DAMPING = 0.05  # damping of the null-space step, relative to the largest singular value of J_b N
+NULL_DAMPING = 0.05  # damping of the null-space step, relative to the largest singular value of J_b
 
 
 def _null_correct(J, Jb, td0, yield_=0.0):
     """theta_dot_0 - (1 - yield_) N (J_b N)^+_mu J_b theta_dot_0, N = I - J^+ J, with the damped
-    inverse A^T (A A^T + mu^2 I)^-1, mu = NULL_DAMPING sigma_max(A): where J_b N loses rank (the
-    base could be held still only by ever faster joints) the step stays bounded instead of
-    blowing up. ``yield_`` (the joint-limit term's activation w) lets the base term give way."""
+    inverse A^T (A A^T + mu^2 I)^-1, mu = NULL_DAMPING sigma_max(J_b). The damping's scale is the
+    base's coupling to the whole arm, not to its null space: where J_b N is small or loses rank (the
+    base could be held still only by ever faster joints, as by a UR5e's wrist with the end-effector's
+    attitude free) the step stays within about |J_b theta_dot_0| / (2 mu) instead of driving those
+    joints at 5 rad/s for a base rotation 1 % smaller (measured, with mu relative to sigma_max(J_b N)).
+    ``yield_`` (the joint-limit term's activation w) lets the base term give way."""
     N = np.eye(J.shape[1]) - np.linalg.pinv(J) @ J
     A = Jb @ N
-    smax = float(np.linalg.norm(A, 2))
-    if smax == 0.0:
+    if float(np.linalg.norm(A, 2)) == 0.0:
         return td0
-    mu2 = (NULL_DAMPING * smax) ** 2
+    mu2 = (NULL_DAMPING * float(np.linalg.norm(Jb, 2))) ** 2
     return td0 - (1.0 - yield_) * (N @ (A.T @ np.linalg.solve(A @ A.T + mu2 * np.eye(A.shape[0]), Jb @ td0)))
 
 
@@ -193,7 +195,9 @@ def joint_rates_batch(chain: SpatialChain, theta, quat, v, omega, *, held: bool,
         A = jac.Jb @ N
         AAt = A @ np.swapaxes(A, -1, -2)
         smax = np.sqrt(np.maximum(np.linalg.eigvalsh(AAt)[..., -1], 0.0))  # sigma_max(A), from the 3x3 A A^T
-        mu2 = np.where(smax > 0, (NULL_DAMPING * smax) ** 2, 1.0)  # (1.0: any, where the step is masked off)
+        JbJbt = jac.Jb @ np.swapaxes(jac.Jb, -1, -2)
+        sb2 = np.maximum(np.linalg.eigvalsh(JbJbt)[..., -1], 0.0)  # sigma_max(J_b)^2
+        mu2 = np.where(smax > 0, NULL_DAMPING ** 2 * sb2, 1.0)  # (1.0: any, where the step is masked off)
         G = AAt + mu2[..., None, None] * np.eye(A.shape[-2])
         r = np.linalg.solve(G, (jac.Jb @ td[..., None]))
         step = (N @ (np.swapaxes(A, -1, -2) @ r))[..., 0]
@@ -207,7 +211,7 @@ def segment_of(segments, t) -> np.ndarray:
     return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
 
 
-def _rates_at(segments, t):
+def rates_at(segments, t):
     """(v (k, 3), omega (k, 3)) of ``segments`` at times ``t`` (k,) (each time on its segment)."""
     which = segment_of(segments, t)
     v, w = np.empty((len(t), 3)), np.empty((len(t), 3))
@@ -263,7 +267,7 @@ class SpatialTrajectory:
         rsplan.planar.trajectory.Trajectory.evaluate that sim's controller reads."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         theta, quat = self.state(t)
-        v, w = _rates_at(self.segments, t)
+        v, w = rates_at(self.segments, t)
         td = joint_rates_batch(self.chain, theta, quat, v, w, held=self.held, mode=self.mode,
                                avoid_limits=self.avoid_limits)
         return theta, td, np.radians(rotation_angle_deg(quat, self.quat[0]))
@@ -274,7 +278,7 @@ def rotation_angle_deg(q, q_ref) -> np.ndarray:
     return np.degrees(np.linalg.norm(rotation.log(rotation.mul(q, rotation.conj(q_ref))), axis=-1))
 
 
-def _rates_function(chain: SpatialChain, held: bool, mode: str, avoid_limits: bool):
+def rates_function(chain: SpatialChain, held: bool, mode: str, avoid_limits: bool):
     """rates(theta, quat, v, omega) -> (theta_dot, base angular velocity, sigma_min): the compiled
     kernel (rsplan.spatial.kernel) where numba is available, :func:`joint_rates` otherwise."""
     if mode not in MODES:
@@ -299,7 +303,7 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
     held = segments[0].q_a is not None
     n = chain.n
     y = np.concatenate([np.asarray(theta0, dtype=float), np.asarray(quat0, dtype=float)])
-    rates = _rates_function(chain, held, mode, avoid_limits)
+    rates = rates_function(chain, held, mode, avoid_limits)
     ts, ys, sols = [], [], []
     for idx, seg in enumerate(segments):
         te = seg.profile.duration_s
@@ -324,7 +328,7 @@ def integrate(chain: SpatialChain, segments, theta0, quat0, interval_s: float, *
     t = np.concatenate(ts)
     Y = np.concatenate(ys)
     theta, quat = Y[:, :n], Y[:, n:] / np.linalg.norm(Y[:, n:], axis=1)[:, None]
-    v, w = _rates_at(segments, t)
+    v, w = rates_at(segments, t)
     td = joint_rates_batch(chain, theta, quat, v, w, held=held, mode=mode, avoid_limits=avoid_limits)
     ee = frames(chain, theta, quat).ee_pos
     return SpatialTrajectory(chain=chain, segments=tuple(segments), held=held, mode=mode, avoid_limits=avoid_limits,

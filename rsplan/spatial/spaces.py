@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rsplan.core import rotation
+from rsplan.spatial import reach_kernel
 from rsplan.spatial.chain import SpatialChain, quat_to_mat, spatial_vm
 from rsplan.spatial.reach import (WristShell, chain_rotations, in_shell, in_shell_local, rodrigues, shell_affine,
     solve_wrist, wrist_centre, wrist_of)
@@ -318,13 +319,21 @@ class SampledReach:
             return self.theta_arm, self.P_arm @ R0.T
         chain, L = self.chain, spatial_vm(self.chain).vectors
         w = wrist_of(chain)
-        sols, ok = solve_wrist(w, np.swapaxes(self.R_arm, -1, -2) @ (R0.T @ (self.R_ee @ chain.site_rot.T)))
         # Q_a E_a = E(u_1, t_1) Q_a, ...: the wrist links in the frame before the wrist are
         # E_1 (c_a + E_2 (c_b + E_3 c_c)) with c_k = Q_a..Q_k l^_k constant (rotations of vectors).
         Q, cs = np.eye(3), []
         for j in range(w.first, chain.n):
             Q = Q @ chain.body_rot[j + 1]
             cs.append(Q @ L[j + 1])
+        M = R0.T @ (self.R_ee @ chain.site_rot.T)
+        if reach_kernel.available():  # the same computation, compiled (rsplan.spatial.reach_kernel)
+            t, pos, ok = reach_kernel.wrist_configurations(
+                np.ascontiguousarray(self.P_arm, dtype=float), np.ascontiguousarray(self.R_arm, dtype=float),
+                np.ascontiguousarray(M), np.ascontiguousarray(R0, dtype=float), np.ascontiguousarray(w.u),
+                np.ascontiguousarray(w.Qw), np.ascontiguousarray(w.w_ref), np.ascontiguousarray(np.array(cs)))
+            return (np.concatenate([np.concatenate([self.theta_arm, t[b] + w.refs], axis=1)[ok] for b in (0, 1)]),
+                    np.concatenate([pos[0][ok], pos[1][ok]]))
+        sols, ok = solve_wrist(w, np.swapaxes(self.R_arm, -1, -2) @ M)
         thetas, pos = [], []
         for b in range(len(sols)):
             t = sols[b] - w.refs

@@ -17,13 +17,12 @@ from rsplan.core.grid import GridSpec
 from rsplan.core.kind import MODES
 from rsplan.core.outcome import VERDICTS  # noqa: F401 (the [expect] verdict values)
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.reader import (INTEGRATORS, ROBOT_KEYS, Reader, file_problem, model_file,  # noqa: F401
-    robot_table, sim_perturb, sim_setting_problems, task_name, unprintable)
+from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, file_problem, model_file,  # noqa: F401
+    robot_table, sim_perturb, sim_setting_problems, task_name, timing_limit, unprintable)
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
 
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
 OBJECTIVES = ("length", "peak")
-LAWS = ("quintic", "limits")  # [timing] law
 MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
 MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
 MAX_A5_DISPLACEMENT_M = 1e6  # |a5| t_e^6: what the a5 term alone would move a segment
@@ -269,17 +268,6 @@ def _band_problems(r: Reader, ends: dict, sim, top: dict):
         r.fail("goal.base_attitude_deg", "the paper planner cannot aim the base; use planner = \"attitude\" or \"hold\"")
 
 
-def _limit(r: Reader, tt: dict, key: str):
-    """A joint limit of [timing]: one positive number for every joint, or a list of them."""
-    if key not in tt:
-        return None
-    v = tt[key]
-    vals = r.vector(tt, "timing", key) if isinstance(v, list) else [r.number(tt, "timing", key)]
-    if not vals or any(not x > 0 for x in vals):
-        r.fail(f"timing.{key}", f"expected positive values, got {v!r}")
-    return tuple(vals) if isinstance(v, list) else vals[0]
-
-
 def _flag(r: Reader, table: dict, section: str, key: str, default: bool) -> bool:
     v = table.get(key, default)
     if not isinstance(v, bool):
@@ -320,8 +308,8 @@ def _timing(r: Reader, data: dict) -> TimingSpec:
         redundancy=redundancy,
         avoid_joint_limits=_flag(r, tt, "timing", "avoid_joint_limits", True),
         law=tt.get("law", "quintic"),
-        joint_speed_deg_s=_limit(r, tt, "joint_speed_deg_s"),
-        joint_accel_deg_s2=_limit(r, tt, "joint_accel_deg_s2"),
+        joint_speed_deg_s=timing_limit(r, tt, "joint_speed_deg_s"),
+        joint_accel_deg_s2=timing_limit(r, tt, "joint_accel_deg_s2"),
     )
     if timing.law not in LAWS:
         r.fail("timing.law", f"expected one of {', '.join(LAWS)}, got {timing.law!r}")

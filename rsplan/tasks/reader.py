@@ -15,6 +15,7 @@ from rsplan.core.errors import TaskError
 from rsplan.model.robot import RobotSpec
 from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS
 
+LAWS = ("quintic", "limits")  # [timing] law: the paper's quintic, or TOPP-RA under the joint limits
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 ROBOT_KEYS = {"base_body", "end_effector", "end_effector_offset_m", "locked_joints"}  # [robot], every schema
 MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
@@ -223,3 +224,14 @@ def robot_table(r: Reader, data: dict) -> RobotSpec:
             v = r.number({name: value}, "robot.locked_joints", name)
             locked.append((name, v))
     return RobotSpec(end_effector_offset_m=offset, locked_joints=tuple(locked), **names)
+
+
+def timing_limit(r: Reader, tt: dict, key: str):
+    """A joint limit of [timing]: one positive number for every joint, or a list of them."""
+    if key not in tt:
+        return None
+    v = tt[key]
+    vals = r.vector(tt, "timing", key) if isinstance(v, list) else [r.number(tt, "timing", key)]
+    if not vals or any(not x > 0 for x in vals):
+        r.fail(f"timing.{key}", f"expected positive values, got {v!r}")
+    return tuple(vals) if isinstance(v, list) else vals[0]

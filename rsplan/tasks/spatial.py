@@ -32,6 +32,9 @@ Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions
     interval_s = 0.05
     redundancy = "pinv"                # or "min_base_rotation" (the reaction null space), or "auto"
     avoid_joint_limits = true          # a null space also pushes the joints away from their range ends
+    law = "quintic"                    # or "limits": each segment as fast as the joint limits allow (TOPP-RA)
+    joint_speed_deg_s = 90.0           # the limits (one value, or one per joint), over the model's
+    joint_accel_deg_s2 = [...]         # (a URDF's <limit velocity>; torques: actuatorfrcrange, motors)
 
     [sim]                              # as for a planar task
     integrator = "RK4"
@@ -66,8 +69,8 @@ from rsplan.core import rotation
 from rsplan.core.errors import TaskError
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.reader import (INTEGRATORS, ROBOT_KEYS, Reader, file_problem, model_file, robot_table,
-    sim_perturb, sim_setting_problems, task_name)
+from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, file_problem, model_file, robot_table,
+    sim_perturb, sim_setting_problems, task_name, timing_limit)
 
 PLANNERS = ("attitude", "paper")
 REDUNDANCY = ("pinv", "min_base_rotation", "auto")  # auto: min_base_rotation with joints to spare
@@ -80,7 +83,8 @@ _SCHEMA = {
     "goal": {"position_m", "orientation_rpy_deg", "orientation"},
     "limits": {"base_rotation_deg", "roll_deg", "pitch_deg", "yaw_deg"},
     "grid": {"cells", "ball_axes", "ball_levels", "samples"},
-    "timing": {"segment_duration_s", "interval_s", "redundancy", "avoid_joint_limits"},
+    "timing": {"segment_duration_s", "interval_s", "redundancy", "avoid_joint_limits", "law", "joint_speed_deg_s",
+               "joint_accel_deg_s2"},
     "sim": {"integrator", "timestep_s", "kp", "kd", "linear_momentum_tol", "angular_momentum_tol",
             "ee_position_tol_m", "rotation_tol_deg", "controller_model", "perturb", "start_joints_offset_deg"},
     "expect": {"verdict", "reason", "verdict_paper", "reason_paper", "failures", "failures_paper"},
@@ -141,6 +145,9 @@ class SpatialTask:
     interval_s: float = 0.05
     redundancy: str = "pinv"
     avoid_joint_limits: bool = True
+    law: str = "quintic"  # [timing] law (rsplan.tasks.reader.LAWS)
+    joint_speed_deg_s: tuple | float | None = None
+    joint_accel_deg_s2: tuple | float | None = None
     sim: SpatialSim = field(default_factory=SpatialSim)
     expect: dict = field(default_factory=dict)
     sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (`rsplan sweep`, sim.campaign.spatial)
@@ -302,7 +309,10 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         samples=_count(r, grid, "grid", "samples", 40_000, 1000, 2_000_000),
         segment_duration_s=duration, interval_s=interval,
         redundancy=_choice(r, timing, "timing", "redundancy", REDUNDANCY, "pinv"),
-        avoid_joint_limits=_flag(r, timing, "timing", "avoid_joint_limits", True), sim=sim, expect=dict(expect),
+        avoid_joint_limits=_flag(r, timing, "timing", "avoid_joint_limits", True),
+        law=_choice(r, timing, "timing", "law", LAWS, "quintic"),
+        joint_speed_deg_s=timing_limit(r, timing, "joint_speed_deg_s"),
+        joint_accel_deg_s2=timing_limit(r, timing, "joint_accel_deg_s2"), sim=sim, expect=dict(expect),
         sweep=sweep, robot=robot_table(r, data))
 
 

@@ -310,13 +310,16 @@ def _torque_constraint(path: SigmaPath, tau_max, speed):
                     sd_max = np.min(np.where(np.abs(qs) > 0, speed / np.abs(qs), np.inf), axis=1)
                 left = np.maximum(tau_max - damping * np.abs(qs) * np.minimum(sd_max, 1e12)[:, None], 0.0)
                 g = np.concatenate([left, left], axis=1)
-                return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), F, g, None, None, gridpoints,
+                Fk = np.ascontiguousarray(np.broadcast_to(F, (len(gridpoints),) + F.shape))  # per grid point
+                return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), Fk, g, None, None, gridpoints,
                                                        identical=False)
             g = np.concatenate([tau_max, tau_max])
             return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), F, g, None, None, gridpoints,
                                                    identical=True)
 
-    return _Torque(None, np.stack([-tau_max, tau_max], axis=1), np.zeros(n))
+    cons = _Torque(None, np.stack([-tau_max, tau_max], axis=1), np.zeros(n))
+    cons.identical = not np.any(damping != 0)  # with damping, the bound varies along the path
+    return cons
 
 
 def limits_profile(path: SigmaPath, limits: JointLimits, quantum_s: float = 0.0) -> SampledProfile:

@@ -43,6 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
+from rsplan.model import dynamics as model_dynamics
+from rsplan.model.dynamics import FreeBase
 from rsplan.planar.trajectory import Trajectory
 
 from sim.physics.plant import Plant
@@ -76,58 +78,15 @@ def reference(traj: Trajectory, t) -> Reference:
     return Reference(t=t, theta=theta, theta_dot=theta_dot, theta_dd=theta_dd, psi0=psi0)
 
 
-def _reference_qpos(plant: Plant) -> np.ndarray:
-    """qpos0 with the base at the origin and zero yaw (the joints are set per sample)."""
-    q0 = np.array(plant.model.qpos0, dtype=float)
-    bq = plant.base_qpos
-    if plant.chain.base_kind == "free":
-        q0[bq[0:3]] = 0.0
-        q0[bq[3:7]] = [1.0, 0.0, 0.0, 0.0]
-    else:
-        q0[bq] = 0.0
-    return q0
+def _free_base(plant: Plant) -> FreeBase:
+    return FreeBase(model=plant.model, base_qpos=plant.base_qpos, base_dof=plant.base_dof,
+                    joint_qpos=plant.joint_qpos, joint_dof=plant.joint_dof, base_free=plant.chain.base_kind == "free")
 
 
 def reduced_dynamics(plant: Plant, theta, theta_dot) -> tuple[np.ndarray, np.ndarray]:
-    """Free-base joint-space dynamics at joint states (k, n): M~ (k, n, n) and c~ (k, n).
-
-    The base velocity of each state is that of zero momentum (see the module docstring).
-    """
-    import mujoco
-
-    m = plant.model
-    d = mujoco.MjData(m)
-    theta = np.atleast_2d(np.asarray(theta, dtype=float))
-    theta_dot = np.atleast_2d(np.asarray(theta_dot, dtype=float))
-    k, nv = len(theta), m.nv
-    b, j, jq = plant.base_dof, plant.joint_dof, plant.joint_qpos
-    q0 = _reference_qpos(plant)
-    M = np.zeros((k, nv, nv))
-    for i in range(k):  # position stage: the mass matrix
-        d.qpos[:] = q0
-        d.qpos[jq] = theta[i]
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fullM(m, d, M[i])
-    Mbb = M[:, b][:, :, b]
-    Mbm = M[:, b][:, :, j]
-    Mmm = M[:, j][:, :, j]
-    vb = -np.linalg.solve(Mbb, (Mbm @ theta_dot[:, :, None]))[:, :, 0]
-    c = np.zeros((k, nv))
-    d.qvel[:] = 0.0
-    for i in range(k):  # velocity stage: the bias forces at the zero-momentum velocity
-        d.qpos[:] = q0
-        d.qpos[jq] = theta[i]
-        d.qvel[j] = theta_dot[i]
-        d.qvel[b] = vb[i]
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fwdVelocity(m, d)
-        c[i] = d.qfrc_bias - d.qfrc_passive  # the joints' damping and springs act inside the arm
-    n = len(j)
-    X = np.linalg.solve(Mbb, np.concatenate([Mbm, c[:, b, None]], axis=2))
-    MbmT = np.swapaxes(Mbm, 1, 2)
-    M_red = Mmm - MbmT @ X[:, :, :n]
-    c_red = c[:, j] - (MbmT @ X[:, :, n:])[:, :, 0]
-    return M_red, c_red
+    """Free-base joint-space dynamics at joint states (k, n): M~ (k, n, n) and c~ (k, n), the
+    passive forces taken off c~ (rsplan.model.dynamics.reduced_dynamics; the module docstring)."""
+    return model_dynamics.reduced_dynamics(_free_base(plant), theta, theta_dot, passive=True)
 
 
 FRICTION_V_RAD_S = 1e-3  # joint speed over which the friction-loss feedforward turns from -f to +f

@@ -151,6 +151,8 @@ class SpatialRun:
     sample_rpy_deg: np.ndarray | None = None
     sample_diff_deg: np.ndarray | None = None
     passive: dict | None = None  # sim.physics.control.joint_passive of the executed plant
+    joint_rate_max: np.ndarray | None = None  # (n,) each joint's peak |theta_dot| over every step, rad/s
+    joint_torque_max: np.ndarray | None = None  # (n,) each joint's peak |actuator torque| over every step, N m
 
     def report(self) -> dict:
         return {"base_rotation_deg_max": self.rotation_deg_max,
@@ -240,7 +242,10 @@ def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, 
     body_pos = np.stack([s[:, x] for x in sl["body_pos"]], axis=1)
     body_quat = np.stack([s[:, x] for x in sl["body_quat"]], axis=1)
     pred_rot = rotation_angle_deg(q_pred, q_pred[0])
-    return SpatialRun(sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
+    nq = plant.model.nq
+    rate_max = np.abs(states[:, 1 + nq + plant.joint_dof]).max(axis=0)  # FULLPHYSICS: time, qpos, qvel, ...
+    torque_max = np.abs(sens[:, sl["torque"]]).max(axis=0)
+    return SpatialRun(joint_rate_max=rate_max, joint_torque_max=torque_max,sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
                       planned_ee=planned, sample_rotation_deg=rot[keep], sample_predicted_deg=pred_rot[keep],
                       sample_rpy_deg=rpy[keep], sample_diff_deg=diff[keep],
                       rotation_deg_max=float(rot.max()),
@@ -269,7 +274,9 @@ def measured_of(r) -> dict:
     return {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
             "base_attitude_rpy_deg": r.base_rpy_deg, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
             "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
-            "ee_position_error_m_max": r.ee_position_error_m_max}
+            "ee_position_error_m_max": r.ee_position_error_m_max,
+            "joint_rate_deg_s_max": None if r.joint_rate_max is None else [float(x) for x in np.degrees(r.joint_rate_max)],
+            "joint_torque_nm_max": None if r.joint_torque_max is None else [float(x) for x in r.joint_torque_max]}
 
 
 def judge(p, measured: dict) -> list[str]:
@@ -285,4 +292,11 @@ def judge(p, measured: dict) -> list[str]:
               ("angular momentum", measured["angular_momentum_max"], sim.angular_momentum_tol, "kg m^2/s"),
               ("end-effector position error", measured["ee_position_error_m_max"], sim.ee_position_tol_m, "m")]
     out += [f"{what} {value:.3g} {unit} > {limit:g} {unit}" for what, value, limit, unit in checks if value > limit]
+    lim = getattr(p, "timing_limits", None)
+    if lim is not None and measured.get("joint_rate_deg_s_max") is not None:  # the joints' limits, as a planar run's
+        from sim.physics.verdict import joint_limit_checks
+
+        out += [c.failure for c in joint_limit_checks(p.chain.joint_names, lim,
+                                                      np.radians(measured["joint_rate_deg_s_max"]),
+                                                      np.asarray(measured["joint_torque_nm_max"])) if c.failure]
     return out

@@ -176,10 +176,15 @@ def _joint_limit_checks(plan, measured: Measured) -> list[Check]:
     lim = getattr(plan, "timing_limits", None)
     if lim is None:
         return []
-    names = plan.kin.chain.joint_names
+    return joint_limit_checks(plan.kin.chain.joint_names, lim, measured.joint_rate_max, measured.joint_torque_max)
+
+
+def joint_limit_checks(names, lim, rate_max, torque_max) -> list[Check]:
+    """Each joint's measured peak rate (rad/s) and torque (N m) against the limits ``lim``
+    (rsplan.timing.toppra.JointLimits), within LIMIT_TOL; planar and spatial runs alike."""
     out = []
-    for what, peaks, limits, unit, scale in (("rate", measured.joint_rate_max, lim.speed, "deg/s", math.degrees(1)),
-                                            ("torque", measured.joint_torque_max, lim.torque, "N m", 1.0)):
+    for what, peaks, limits, unit, scale in (("rate", rate_max, lim.speed, "deg/s", math.degrees(1)),
+                                            ("torque", torque_max, lim.torque, "N m", 1.0)):
         if peaks is None:
             continue
         for name, v, cap in zip(names, peaks, limits):
