@@ -263,10 +263,11 @@ def render_spatial_detours(data: dict) -> str:
 
 def render_peer_pinocchio(data: dict) -> str:
     """rsplan's spatial Jacobians and base attitude against Pinocchio's, largest differences."""
-    header = ["model", "joints", "configurations", "J_g rel. error max", "J_b rel. error max", "paths",
-              "base turned", "attitude diff max"]
+    header = ["model", "joints", "configurations", "J_g rel. error max", "J_b rel. error max",
+              "J_g abs. diff max", "J_b abs. diff max", "paths", "base turned", "attitude diff max"]
     rows = [[r["model"], str(r["joints"]), str(r["configs"]), _sci(r["Jg_rel_max"], minus="-"),
-             _sci(r["Jb_rel_max"], minus="-"), str(r["paths"]),
+             _sci(r["Jb_rel_max"], minus="-"), _sci(r["Jg_abs_max"], minus="-"), _sci(r["Jb_abs_max"], minus="-"),
+             str(r["paths"]),
              f"{_sig(r['base_turn_deg_range'][0])}–{_sig(r['base_turn_deg_range'][1])}°",
              _sci(r["attitude_diff_deg_max"], minus="-") + "°"]
             for r in data["rows"]]
@@ -291,6 +292,71 @@ def render_sweep_throughput(data: dict) -> str:
 # --- the index ----------------------------------------------------------------------------------
 
 
+# --- the published-arm benchmark (arms.json) ------------------------------------------------------
+
+
+def _arm_row_name(name: str) -> str:
+    return name.replace("-bus", " bus ").replace("-reach", " · ").replace("-held", " cm held").replace(
+        "-free", " cm free").replace("deg", "°").replace("-", " · ")
+
+
+def render_arms(data: dict) -> str:
+    """Per task of tasks/arms/: planning (median, and its ratio to the planar paper task planned in
+    the same run), the path, the predicted and measured peak base rotation, measured − predicted,
+    the peak momentum, the end-effector error, the verdict and a refusal's reason."""
+    header = ["task", "plan (× paper)", "path", "duration", "peak rotation, predicted", "measured",
+              "measured − predicted", "momentum max (lin, ang)", "EE error max", "verdict"]
+    rows = []
+    for name, r in data["tasks"].items():
+        ran = r["measured_peak_deg"] is not None
+        verdict = r["verdict"].upper() if r["verdict"] != "unrealizable" else f"UNREALIZABLE: {r['reason']}"
+        rows.append([
+            f"`{name}`", f"{r['plan_s_median']:.2f} s ({r['ratio_to_paper']:.1f}×)",
+            f"{r['path_length_m']:.3f} m, {r['segments']} seg." if r["path_length_m"] is not None else DASH,
+            f"{r['duration_s']:.1f} s" if ran else DASH,
+            f"{r['predicted_peak_deg']:.4f}°" if ran else DASH, f"{r['measured_peak_deg']:.4f}°" if ran else DASH,
+            f"{_sci(r['meas_minus_pred_deg'])}°" if ran else DASH,
+            f"{_sci(r['linear_momentum_max'])}, {_sci(r['angular_momentum_max'])}" if ran else DASH,
+            f"{_sci(r['ee_error_m'])} m" if ran else DASH, verdict])
+    return _table(header, rows)
+
+
+def render_arm_summary(data: dict) -> str:
+    """Per arm and bus: tasks passed, refused (by reason) and failed, and the largest planning ratio."""
+    header = ["arm", "bus", "pass", "fail", "unrealizable (reason: count)", "planning, × paper (max)"]
+    groups: dict = {}
+    for name, r in data["tasks"].items():
+        arm, bus = name.split("-")[:2]
+        groups.setdefault((arm, bus), []).append(r)
+    rows = []
+    for (arm, bus), rs in groups.items():
+        why: dict = {}
+        for r in rs:
+            if r["verdict"] == "unrealizable":
+                why[r["reason"]] = why.get(r["reason"], 0) + 1
+        rows.append([arm, bus.removeprefix("bus") + " kg", str(sum(r["verdict"] == "pass" for r in rs)),
+                     str(sum(r["verdict"] == "fail" for r in rs)),
+                     "; ".join(f"{k}: {v}" for k, v in sorted(why.items())) or DASH,
+                     f"{max(r['ratio_to_paper'] for r in rs):.1f}×"])
+    return _table(header, rows)
+
+
+def render_arm_models(data: dict) -> str:
+    """The arms: where each model came from, its end-effector and what rsplan converted."""
+    header = ["arm", "source", "end-effector", "locked joints", "home pose, deg", "reach direction",
+              "model conversions (bus 60 kg)", "sampled map missed (held, free)"]
+    rows = []
+    for arm, a in data["arms"].items():
+        conv = next((r["model_conversions"] for n, r in data["tasks"].items() if n.startswith(f"{arm}-bus60-")), [])
+        mr = data.get("miss_rates", {})
+        miss = ", ".join(f"{100 * mr[f'{arm}-{o}']['rate']:.1f} %" for o in ("held", "free") if f"{arm}-{o}" in mr)
+        ee = a["end_effector"] + ("" if not a["offset_m"] else f" + {a['offset_m']} m")
+        rows.append([arm, a["source"], f"`{ee}`", ", ".join(f"{k} = {v:g}" for k, v in a["locked_joints"].items())
+                     or DASH, str([round(x) for x in a["home_deg"]]), str(a["direction"]),
+                     "; ".join(conv) or DASH, miss or DASH])
+    return _table(header, rows)
+
+
 TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
     "performance": ("results.json", render_performance),
     "step3": ("results.json", render_step3),
@@ -304,6 +370,9 @@ TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
     "spatial_detours": ("spatial_detours.json", render_spatial_detours),
     "peer_pinocchio": ("peer_pinocchio.json", render_peer_pinocchio),
     "sweep_throughput": ("sweep.json", render_sweep_throughput),
+    "arms": ("arms.json", render_arms),
+    "arm_summary": ("arms.json", render_arm_summary),
+    "arm_models": ("arms.json", render_arm_models),
 }
 
 

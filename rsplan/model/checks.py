@@ -33,8 +33,9 @@ def check_free_floating(model, path, base_name: str = "base") -> None:
                        f"{model.opt.viscosity}, wind {np.asarray(model.opt.wind).tolist()}); they would act on "
                        "the base from outside")
     if model.neq > 0:
-        raise ModelError(f"{path}: the model has {model.neq} equality constraint(s); none may act on a "
-                       "free-floating system")
+        raise ModelError(f"{path}: the model has {model.neq} equality constraint(s) ({_equality_words(model, 0)}); "
+                         "none may act on a free-floating system: lock the joints it couples ([robot] "
+                         "locked_joints) or remove it")
     for what, arr in (("damping", model.dof_damping), ("armature", model.dof_armature),
                       ("friction loss", model.dof_frictionloss)):
         bad = [d for d in base_dofs if arr[d] != 0.0]
@@ -78,3 +79,14 @@ def _check_tendons(model, path, base_dofs: list[int]):
             if kind == W.mjWRAP_JOINT and obj in base_joints:
                 raise ModelError(f"{path}: tendon '{name}' runs over the base joint; it would act on the base "
                                "from outside")
+
+
+def _equality_words(model, i: int) -> str:
+    """The equality ``i`` in words: its type and the joints or bodies it couples."""
+    import mujoco
+
+    kind = mujoco.mjtEq(int(model.eq_type[i])).name.removeprefix("mjEQ_").lower()
+    objtype = {"joint": mujoco.mjtObj.mjOBJ_JOINT, "tendon": mujoco.mjtObj.mjOBJ_TENDON}.get(kind, mujoco.mjtObj.mjOBJ_BODY)
+    names = [mujoco.mj_id2name(model, objtype, int(model.eq_obj1id[i])),
+             mujoco.mj_id2name(model, objtype, int(model.eq_obj2id[i])) if model.eq_obj2id[i] >= 0 else None]
+    return f"{kind} " + " = ".join(n for n in names if n) if any(names) else kind

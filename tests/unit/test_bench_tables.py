@@ -123,6 +123,28 @@ def _check_sweep_throughput(rows, d):
         assert row[1] == str(x["workers"]) and row[3] == f"{x['samples_per_s']:.3f}"
 
 
+def _check_arms(rows, d):
+    assert [r[0] for r in rows] == [f"`{n}`" for n in d["tasks"]]
+    for row, r in zip(rows, d["tasks"].values()):
+        assert row[1] == f"{r['plan_s_median']:.2f} s ({r['ratio_to_paper']:.1f}×)"
+        assert row[-1] == (r["verdict"].upper() if r["verdict"] != "unrealizable" else f"UNREALIZABLE: {r['reason']}")
+        if r["measured_peak_deg"] is not None:
+            assert row[5] == f"{r['measured_peak_deg']:.4f}°"
+
+
+def _check_arm_summary(rows, d):
+    assert sum(int(r[2]) + int(r[3]) for r in rows) == sum(t["verdict"] != "unrealizable" for t in d["tasks"].values())
+    assert len(rows) == len({tuple(n.split("-")[:2]) for n in d["tasks"]})
+
+
+def _check_arm_models(rows, d):
+    assert [r[0] for r in rows] == list(d["arms"])
+    for row, (arm, a) in zip(rows, d["arms"].items()):
+        assert row[1] == a["source"]
+        if f"{arm}-free" in d["miss_rates"]:
+            assert f"{100 * d['miss_rates'][f'{arm}-free']['rate']:.1f} %" in row[-1]
+
+
 CHECKS = {name[len("_check_"):]: fn for name, fn in globals().items() if name.startswith("_check_")}
 
 

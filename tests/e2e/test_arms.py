@@ -1,0 +1,87 @@
+"""Published arms as their makers publish them (tasks/arms/, benchmarks/arms.py): a task of each
+arm runs in MuJoCo as its file's [expect] says, with the UR5e's and the Panda's joint damping
+compensated; the ``limits`` law times a UR5e path by its joint limits (TOPP-RA): the same base
+attitude as the quintic's, shorter, and MuJoCo's joint rates and torques within the limits; a
+``limits`` task without a speed limit is one line and exit 2."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rsplan
+import sim
+
+ROOT = Path(__file__).resolve().parents[2]
+ARMS = ROOT / "tasks" / "arms"
+
+
+@pytest.mark.parametrize("name", ["ur5e_bus500_reach60_held_5deg", "panda_bus500_reach30_held_5deg",
+                                  "iiwa14_bus500_reach30_free_5deg", "panda_bus60_reach30_held_5deg"])
+def test_an_arm_task_runs_as_its_file_expects(name, tmp_path):
+    task = rsplan.load_task(ARMS / f"{name}.toml")
+    run = sim.run(task, out=tmp_path, record=False)
+    rep = run.report()
+    assert run.verdict == task.expect["verdict"], rep["failures"]
+    if "reason" in task.expect:
+        assert rep["reason"] == task.expect["reason"]
+    assert any("fused" in c for c in rep["model_conversions"])  # the arm's fixed base link, fused into the bus
+    if run.verdict == "pass":
+        m = rep["measured"]
+        assert m["base_rotation_diff_from_predicted_deg_max"] < 1e-4 and m["ee_position_error_m_max"] < 1e-5
+        if name.startswith(("ur5e", "panda")):  # published with joint damping: named, and compensated
+            assert rep["sim"]["joint_passive"]["damping_nms_per_rad"]
+
+
+def _limits_task(tmp_path, extra: str) -> Path:
+    text = (ARMS / "ur5e_bus500_reach30_held_5deg.toml").read_text().replace('model = "../../mjcf/',
+                                                                               f'model = "{ROOT}/mjcf/')
+    text = text.split("[expect]")[0].replace('redundancy = "auto"', 'redundancy = "auto"\nlaw = "limits"\n' + extra)
+    path = tmp_path / "ur5e_limits.toml"
+    path.write_text(text)
+    return path
+
+
+def test_the_limits_law_times_a_spatial_path_by_the_joint_limits(tmp_path):
+    quintic = rsplan.plan(rsplan.load_task(ARMS / "ur5e_bus500_reach30_held_5deg.toml"))
+    task = rsplan.load_task(_limits_task(tmp_path, "joint_speed_deg_s = 30.0"))
+    p = rsplan.plan(task)
+    assert p.realizable, p.detail
+    tq, tl = quintic.trajectory, p.trajectory
+    assert tl.duration_s < 0.5 * tq.duration_s
+    # the same joint path, travelled faster: the same peak base rotation and the same end state
+    assert abs(tl.rotation_deg.max() - tq.rotation_deg.max()) < 1e-4  # (sampled at other times)
+    assert np.abs(tl.theta[-1] - tq.theta[-1]).max() < 1e-7 and np.abs(tl.quat[-1] - tq.quat[-1]).max() < 1e-9
+    rep = p.report()
+    assert rep["timing"]["law"] == "limits" and rep["timing"]["binding"] == {"speed": 1}
+    assert rep["timing"]["joint_limits"]["joint_torque_nm"] == [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]  # from the MJCF
+    run = sim.run(p, out=tmp_path, record=False)
+    m = run.report()["measured"]
+    assert run.verdict == "pass", run.report()["failures"]
+    assert max(m["joint_rate_deg_s_max"]) <= 30.0 * 1.01 and max(m["joint_rate_deg_s_max"]) > 29.0  # it binds
+    assert all(t <= lim for t, lim in zip(m["joint_torque_nm_max"], [150.0] * 3 + [28.0] * 3))
+
+
+def test_a_spatial_run_is_judged_against_the_joint_limits(tmp_path):
+    """The quintic path at 10 s, judged against a speed limit it exceeds: the run fails and says which joint."""
+    import dataclasses
+
+    task = rsplan.load_task(_limits_task(tmp_path, "joint_speed_deg_s = 0.5"))
+    p = rsplan.plan(dataclasses.replace(task, law="quintic"))
+    run = sim.run(p, out=tmp_path, record=False)
+    assert run.verdict == "fail"
+    assert any("rate max" in f and "exceeds its limit 0.5000 deg/s" in f for f in run.report()["failures"])
+
+
+def test_a_limits_task_without_a_speed_limit_is_one_line_and_exit_2(tmp_path):
+    path = _limits_task(tmp_path, "")
+    out = subprocess.run([sys.executable, "-m", "sim", "plan", str(path)], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 2
+    lines = [line for line in out.stderr.splitlines() if line.startswith("rsplan: error:")]  # (status lines indented)
+    assert len(lines) == 1 and "needs a speed limit for every joint" in lines[0] and "joint_speed_deg_s" in lines[0]
+    assert "Traceback" not in out.stderr and not list(tmp_path.glob("*.json"))
