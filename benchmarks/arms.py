@@ -106,7 +106,7 @@ def _start_pose(arm: Arm, bus: int) -> tuple[np.ndarray, np.ndarray]:
 def _task_text(arm: Arm, bus: int, reach: float, orientation: str, limit: float, *, goal, rpy,
                expect: dict | None = None) -> str:
     name = task_name(arm.stem, bus, reach, orientation, limit)
-    lines = [f"# Benchmark task written by benchmarks/arms.py (do not edit; rerun the script): the published",
+    lines = ["# Benchmark task written by benchmarks/arms.py (do not edit; rerun the script): the published",
              f"# {arm.stem} ({arm.source}) on a {bus} kg bus, a reach of {reach:g} m with the end-effector's",
              f"# attitude {orientation}, the base's rotation limited to {limit:g} deg.",
              f'name = "{name}"', f'model = "../../mjcf/arms/{arm.stem}_bus{bus}.xml"', "",

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from rsplan.spatial.kernel import jit, available
+from rsplan.spatial.kernel import available, jit
 
 __all__ = ["available", "wrist_configurations"]
 

@@ -22,8 +22,15 @@ from rsplan.core import budget, rotation
 from rsplan.core.errors import PlanningError, SingularityError, TaskError
 from rsplan.model.dynamics import free_base, reduced_dynamics
 from rsplan.spatial.chain import SpatialChain, frames
-from rsplan.spatial.path import (ATOL, RTOL, SINGULAR_SIGMA, SpatialTrajectory, rates_at, rates_function,
-    joint_rates_batch)
+from rsplan.spatial.path import (
+    ATOL,
+    RTOL,
+    SINGULAR_SIGMA,
+    SpatialTrajectory,
+    joint_rates_batch,
+    rates_at,
+    rates_function,
+)
 from rsplan.timing.toppra import JointLimits, SigmaPath, limits_profile
 
 

@@ -5,8 +5,6 @@ attitude as the quintic's, shorter, and MuJoCo's joint rates and torques within 
 ``limits`` task without a speed limit is one line and exit 2."""
 from __future__ import annotations
 
-import json
-import math
 import subprocess
 import sys
 from pathlib import Path
