@@ -84,7 +84,7 @@ class SweepFiles:
 
     def temp(self, suffix: str) -> Path:
         if suffix not in self.temps:
-            self.temps[suffix] = temp_beside(self.final(suffix))
+            temp_beside(self.final(suffix), register=lambda path: self.temps.__setitem__(suffix, path))
         return self.temps[suffix]
 
     def adopt(self, suffix: str, path: Path) -> None:

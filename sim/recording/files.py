@@ -17,8 +17,8 @@ report names the recordings beside it. :class:`RunFiles` keeps them so:
 from __future__ import annotations
 
 import os
+import secrets
 import stat
-import tempfile
 from pathlib import Path
 
 from sim.errors import SimError
@@ -28,18 +28,21 @@ TEMP_SUFFIX = ".tmp"  # temporaries: .<final name>.XXXXXXXX.tmp
 OLD_SUFFIX = ".old"  # the older set while a commit runs: .<final name>.XXXXXXXX.old
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def temp_beside(final: Path, suffix: str = TEMP_SUFFIX) -> Path:
-    """An empty file beside ``final``, with the permissions a plain ``open`` would give it."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=suffix, dir=final.parent)
-    os.close(fd)
-    os.chmod(tmp, 0o666 & ~_umask())
-    return Path(tmp)
+def temp_beside(final: Path, suffix: str = TEMP_SUFFIX, register=None) -> Path:
+    """An empty file beside ``final``, with the permissions a plain ``open`` would give it (os.open
+    applies the umask to 0o666). ``register`` hears its path before the file exists, so that a
+    signal arriving between its creation and the caller's bookkeeping cannot leave it behind (a
+    SIGTERM under load once did, with the path known only after mkstemp returned)."""
+    while True:
+        tmp = Path(final).parent / f".{Path(final).name}.{secrets.token_hex(4)}{suffix}"
+        if register is not None:
+            register(tmp)
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return tmp
 
 
 def check_folder(folder: Path, longest_name: str, what: str = "--out") -> None:
@@ -95,7 +98,7 @@ class RunFiles:
         """A fresh temporary for the file ``key`` ("json", "mcap", "rrd")."""
         try:
             self.out_dir.mkdir(parents=True, exist_ok=True)
-            self.temps[key] = temp_beside(self.finals[key])
+            temp_beside(self.finals[key], register=lambda path: self.temps.__setitem__(key, path))
         except OSError as exc:
             raise SimError(f"{self.out_dir}: cannot write: {exc.strerror or exc}") from None
         return self.temps[key]
