@@ -5,6 +5,7 @@ attitude as the quintic's, shorter, and MuJoCo's joint rates and torques within 
 ``limits`` task without a speed limit is one line and exit 2."""
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -83,3 +84,45 @@ def test_a_limits_task_without_a_speed_limit_is_one_line_and_exit_2(tmp_path):
     lines = [line for line in out.stderr.splitlines() if line.startswith("rsplan: error:")]  # (status lines indented)
     assert len(lines) == 1 and "needs a speed limit for every joint" in lines[0] and "joint_speed_deg_s" in lines[0]
     assert "Traceback" not in out.stderr and not list(tmp_path.glob("*.json"))
+
+
+def _six_urdf() -> str:
+    """A 6-joint spatial arm as a URDF (a fixed tool link, joint damping, <limit velocity effort>)."""
+    links = ["base_link", "l1", "l2", "l3", "l4", "l5", "l6", "tool0"]
+    axes = ["0 0 1", "0 1 0", "0 1 0", "1 0 0", "0 1 0", "1 0 0"]
+    origins = ["0 0 0.3", "0 0 0.1", "0 0 0.4", "0.3 0 0", "0.1 0 0", "0.1 0 0", "0.05 0 0"]
+    masses = [100, 4, 6, 3, 1.5, 1, 0.5, 0.2]
+    x = ['<?xml version="1.0"?>', '<robot name="six">']
+    for n, m in zip(links, masses):
+        i = 10 if n == "base_link" else m * 0.01
+        x.append(f'<link name="{n}"><inertial><origin xyz="0 0 0"/><mass value="{m}"/>'
+                 f'<inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    for k in range(6):
+        x.append(f'<joint name="j{k + 1}" type="revolute"><parent link="{links[k]}"/><child link="{links[k + 1]}"/>'
+                 f'<origin xyz="{origins[k]}"/><axis xyz="{axes[k]}"/>'
+                 '<limit lower="-3" upper="3" effort="100" velocity="1.5"/><dynamics damping="0.5"/></joint>')
+    x.append(f'<joint name="tool" type="fixed"><parent link="l6"/><child link="tool0"/><origin xyz="{origins[6]}"/></joint>')
+    return "\n".join(x + ["</robot>"])
+
+
+def test_a_spatial_urdf_is_read_as_published_and_timed_by_its_own_limits(tmp_path):
+    """A URDF (gravity on, a fixed base link to float, a fixed tool link, damping, velocity and
+    effort limits): converted and listed, planned with law = "limits" from the URDF's own limits,
+    and run in MuJoCo within them."""
+    (tmp_path / "six.urdf").write_text(_six_urdf())
+    (tmp_path / "six.toml").write_text('name = "six-urdf"\nmodel = "six.urdf"\n\n[robot]\nbase_body = "base_link"\n'
+                                       'end_effector = "tool0"\n\n[start]\njoints_deg = [10.0, 20.0, -40.0, 10.0, 30.0, 5.0]\n\n'
+                                       '[goal]\nposition_m = [0.55, 0.2, 0.75]\norientation = "free"\n\n[limits]\n'
+                                       'base_rotation_deg = 5.0\n\n[grid]\ncells = 16\nsamples = 10000\n\n'
+                                       '[timing]\nlaw = "limits"\n')
+    run = sim.run(rsplan.load_task(tmp_path / "six.toml"), out=tmp_path / "out", record=False)
+    rep = run.report()
+    assert run.verdict == "pass", rep["failures"]
+    conv = " | ".join(rep["model_conversions"])
+    for what in ("URDF read by MuJoCo's importer", "free joint added to the base body 'base_link'",
+                 "gravity set to zero", "fused into 'l6'"):
+        assert what in conv
+    lim = rep["timing"]["joint_limits"]
+    assert lim["sources"]["speed"] == "the URDF's <limit velocity>" and lim["joint_torque_nm"] == [100.0] * 6
+    assert max(rep["measured"]["joint_rate_deg_s_max"]) <= math.degrees(1.5) * 1.01
+    assert rep["sim"]["joint_passive"]["damping_nms_per_rad"] == {f"j{k}": 0.5 for k in range(1, 7)}
