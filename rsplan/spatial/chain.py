@@ -236,7 +236,11 @@ def _link_hinges(model, bodies: list[int]):
         bname = _name(model, mujoco.mjtObj.mjOBJ_BODY, body)
         j = int(model.body_jntadr[body])
         if model.body_jntnum[body] != 1 or model.jnt_type[j] != _HINGE:
-            raise ModelError(f"body '{bname}' must have exactly one hinge joint")
+            joints = [(_name(model, mujoco.mjtObj.mjOBJ_JOINT, k), mujoco.mjtJoint(int(model.jnt_type[k])).name[6:].lower())
+                      for k in range(j, j + int(model.body_jntnum[body]))] if model.body_jntnum[body] > 0 else []
+            has = ", ".join(f"{kind} '{name}'" for name, kind in joints) or "no joint"
+            raise ModelError(f"body '{bname}' must have exactly one hinge joint; it has {has}"
+                             + (" (lock it in [robot] locked_joints to make the body a payload)" if joints else ""))
         axis = np.asarray(model.jnt_axis[j], dtype=float)
         if not np.isfinite(axis).all() or np.linalg.norm(axis) < 1e-12:
             raise ModelError(f"the hinge of body '{bname}' has no usable axis ({axis.tolist()})")
