@@ -64,13 +64,13 @@ def reference_qpos(fb: FreeBase) -> np.ndarray:
 
 def reduced_dynamics(fb: FreeBase, theta, theta_dot, *, passive: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """M~ (k, n, n) and c~ (k, n) at the joint states (k, n) (the module docstring); with
-    ``passive``, c~ has the joints' damping and springs taken off (what the actuators must add)."""
+    ``passive``, c~ has the joints' damping and springs taken off (what the actuators must add).
+    ``theta_dot`` None: M~ only (c~ None), without the velocity stage."""
     import mujoco
 
     m = fb.model
     d = mujoco.MjData(m)
     theta = np.atleast_2d(np.asarray(theta, dtype=float))
-    theta_dot = np.atleast_2d(np.asarray(theta_dot, dtype=float))
     k, nv = len(theta), m.nv
     b, j, jq = fb.base_dof, fb.joint_dof, fb.joint_qpos
     q0 = reference_qpos(fb)
@@ -83,6 +83,10 @@ def reduced_dynamics(fb: FreeBase, theta, theta_dot, *, passive: bool = True) ->
     Mbb = M[:, b][:, :, b]
     Mbm = M[:, b][:, :, j]
     Mmm = M[:, j][:, :, j]
+    n = len(j)
+    if theta_dot is None:
+        return Mmm - np.swapaxes(Mbm, 1, 2) @ np.linalg.solve(Mbb, Mbm), None
+    theta_dot = np.atleast_2d(np.asarray(theta_dot, dtype=float))
     vb = -np.linalg.solve(Mbb, (Mbm @ theta_dot[:, :, None]))[:, :, 0]
     c = np.zeros((k, nv))
     d.qvel[:] = 0.0
@@ -94,7 +98,6 @@ def reduced_dynamics(fb: FreeBase, theta, theta_dot, *, passive: bool = True) ->
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
         c[i] = d.qfrc_bias - d.qfrc_passive if passive else d.qfrc_bias
-    n = len(j)
     X = np.linalg.solve(Mbb, np.concatenate([Mbm, c[:, b, None]], axis=2))
     MbmT = np.swapaxes(Mbm, 1, 2)
     return Mmm - MbmT @ X[:, :, :n], c[:, j] - (MbmT @ X[:, :, n:])[:, :, 0]

@@ -17,25 +17,13 @@ microseconds. The first call compiles (a few seconds, cached on disk afterwards)
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-try:  # numba is a dependency; the search still runs (slower) without it
-    from numba import njit
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    njit = None
+from rsplan.core.compiled import available, jit, limit_push_one  # noqa: F401  (available: the callers' test)
 
 SQUARE, RIGHT_INVERSE = 0, 1
 MODE_CODES = {"pinv": 0, "min_base_rotation": 1}
-
-
-jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
-
-
-def available() -> bool:
-    """numba is installed and RSPLAN_KERNEL is not "0" (set it to time or check the numpy path)."""
-    return njit is not None and os.environ.get("RSPLAN_KERNEL", "1") != "0"
 
 
 @jit
@@ -158,15 +146,7 @@ def rates(theta, psi0, dxi, beta, T, signs, inertias, hA, hB, vm, kernel, mode, 
             P = np.eye(n) - mm(P_inv, Jg)
             w = 0.0
             if avoid:
-                g = np.zeros(n)
-                for k in range(n):
-                    lo, hi = ranges[k, 0], ranges[k, 1]
-                    if np.isfinite(lo) and np.isfinite(hi):
-                        half = (hi - lo) / 2
-                        d = (theta[k] - (lo + hi) / 2) / half
-                        a = min(max((abs(d) - zone) / (1.0 - zone), 0.0), 1.0)
-                        g[k] = -np.sign(d) * a * a
-                        w = max(w, a)
+                g, w = limit_push_one(theta, ranges, zone)
                 speed = math.sqrt(dxi[0] ** 2 + dxi[1] ** 2 + (reach * dxi[2]) ** 2)
                 td = td + mv(P, g) * (gain / reach * speed)
             if mode == 1:

@@ -6,15 +6,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from rsplan.core import budget
-from rsplan.core.errors import PlanningError, TaskError
+from rsplan.core.errors import PlanningError
 from rsplan.planar import dynamics
 from rsplan.planar.kinematics import Kinematics
 from rsplan.planar.redundancy import joint_rates
 from rsplan.planar.trajectory import (ATOL, RTOL, SINGULAR_SIGMA, JointLimitError, Segment, SingularityError,
     Trajectory, limit_events)
 from rsplan.timing.toppra import (JointLimits, SampledProfile, SigmaPath, joint_limits,  # noqa: F401
-    limits_profile)
+    limits_profile, segment_samples)
 
 
 class PlanarDynamics:
@@ -114,13 +113,7 @@ def limits_trajectory(kin: Kinematics, waypoints, theta0, psi0_start: float, lim
         prof = limits_profile(path, limits, quantum_s)
         seg = Segment(start=a, end=b, profile=prof, t0=t0)
         te = prof.duration_s
-        n = budget.samples_per_segment(t0 + te, interval_s)
-        if n > budget.MAX_SAMPLES:
-            raise TaskError("timing.law: the joint limits make the path " + budget.over(
-                f"at least {t0 + te:.4g} s long: trajectory samples at interval_s = {interval_s:g} s", n,
-                budget.MAX_SAMPLES))
-        tt = t0 + np.linspace(0.0, te, max(1, int(round(te / interval_s))) + 1)
-        tt = tt if idx == 0 else tt[1:]
+        tt = segment_samples(t0, te, interval_s, first=idx == 0)
         sol = _TimedPath(path, prof, t0)
         segs.append(seg)
         sols.append(sol)

@@ -15,24 +15,12 @@ cached on disk afterwards); RSPLAN_KERNEL=0 runs the numpy code instead.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-try:  # numba is a dependency; the integration still runs (slower) without it
-    from numba import njit
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    njit = None
+from rsplan.core.compiled import available, jit, limit_push_one  # noqa: F401  (available: the callers' test)
 
 MODE_CODES = {"pinv": 0, "min_base_rotation": 1}
-jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
-
-
-def available() -> bool:
-    """numba is installed and RSPLAN_KERNEL is not "0"."""
-    return njit is not None and os.environ.get("RSPLAN_KERNEL", "1") != "0"
-
-
 @jit
 def _quat_mat(q):
     nq = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
@@ -146,14 +134,7 @@ def rates(theta, quat, v, omega, held, mode, avoid, masses, inertias, centroids,
     td = Jp @ xd
     w = 0.0
     if avoid:
-        g = np.zeros(n)
-        for k in range(n):
-            lo, hi = ranges[k, 0], ranges[k, 1]
-            if np.isfinite(lo) and np.isfinite(hi):
-                d = (theta[k] - (lo + hi) / 2) / ((hi - lo) / 2)
-                a = min(max((abs(d) - zone) / (1.0 - zone), 0.0), 1.0)
-                g[k] = -np.sign(d) * a * a
-                w = max(w, a)
+        g, w = limit_push_one(theta, ranges, zone)
         if w > 0:
             if held:
                 speed = math.sqrt(np.dot(v, v) + reach * reach * np.dot(omega, omega))

@@ -18,8 +18,8 @@ import dataclasses
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from rsplan.core import budget, rotation
-from rsplan.core.errors import PlanningError, SingularityError, TaskError
+from rsplan.core import rotation
+from rsplan.core.errors import PlanningError, SingularityError
 from rsplan.model.dynamics import free_base, reduced_dynamics
 from rsplan.spatial.chain import SpatialChain, frames
 from rsplan.spatial.path import (
@@ -31,7 +31,7 @@ from rsplan.spatial.path import (
     rates_at,
     rates_function,
 )
-from rsplan.timing.toppra import JointLimits, SigmaPath, limits_profile
+from rsplan.timing.toppra import JointLimits, SigmaPath, limits_profile, segment_samples
 
 
 class SpatialDynamics:
@@ -44,8 +44,7 @@ class SpatialDynamics:
         self.damping = np.asarray(model.dof_damping, dtype=float)[self.fb.joint_dof].copy()
 
     def mass_matrix(self, q):
-        q = np.atleast_2d(q)
-        return reduced_dynamics(self.fb, q, np.zeros_like(q), passive=False)[0]
+        return reduced_dynamics(self.fb, np.atleast_2d(q), None)[0]
 
     def bias(self, q, qd):
         return reduced_dynamics(self.fb, q, qd, passive=False)[1]
@@ -133,13 +132,7 @@ def limits_trajectory(chain: SpatialChain, segments, theta0, quat0, limits: Join
         path = _JointPath(chain, seg, th, q, mode, avoid_limits, dynamics, t0)
         prof = limits_profile(path, limits, quantum_s)
         te = prof.duration_s
-        k = budget.samples_per_segment(t0 + te, interval_s)
-        if k > budget.MAX_SAMPLES:
-            raise TaskError("timing.law: the joint limits make the path " + budget.over(
-                f"at least {t0 + te:.4g} s long: trajectory samples at interval_s = {interval_s:g} s", k,
-                budget.MAX_SAMPLES))
-        tt = t0 + np.linspace(0.0, te, max(1, int(round(te / interval_s))) + 1)
-        tt = tt if idx == 0 else tt[1:]
+        tt = segment_samples(t0, te, interval_s, first=idx == 0)
         sol = _TimedPath(path, prof, t0)
         new.append(dataclasses.replace(seg, t0=t0, profile=prof))
         sols.append(sol)

@@ -365,3 +365,18 @@ def limits_profile(path: SigmaPath, limits: JointLimits, quantum_s: float = 0.0)
     # 1/stretch^2, so the use is scaled, not evaluated again.
     use = {k: v / (stretch if k == "speed" else stretch ** 2) for k, v in use.items()}
     return dataclasses.replace(prof, stretch=float(stretch), binding=_binding(use, path.names))
+
+
+def segment_samples(t0: float, duration_s: float, interval_s: float, first: bool) -> np.ndarray:
+    """The sample times of a ``limits`` segment from ``t0``, about ``interval_s`` apart with both
+    ends (the segment's start only for the ``first``); TaskError, one line, when the limits make
+    the path longer than the sample budget allows (rsplan.core.budget)."""
+    from rsplan.core import budget
+
+    n = budget.samples_per_segment(t0 + duration_s, interval_s)
+    if n > budget.MAX_SAMPLES:
+        raise TaskError("timing.law: the joint limits make the path " + budget.over(
+            f"at least {t0 + duration_s:.4g} s long: trajectory samples at interval_s = {interval_s:g} s", n,
+            budget.MAX_SAMPLES))
+    tt = t0 + np.linspace(0.0, duration_s, max(1, int(round(duration_s / interval_s))) + 1)
+    return tt if first else tt[1:]

@@ -33,6 +33,7 @@ def test_the_reduced_torques_give_mujocos_joint_accelerations(task_path, passive
     M, c = reduced_dynamics(fb, theta[None], theta_dot[None], passive=passive)
     tau = M[0] @ theta_dd + c[0]
     assert np.allclose(M[0], M[0].T, atol=1e-12) and np.linalg.eigvalsh(M[0]).min() > 0
+    assert np.abs(reduced_dynamics(fb, theta[None], None)[0] - M).max() < 1e-12  # M~ alone: the same
     d = mujoco.MjData(m)
     d.qpos[:] = reference_qpos(fb)
     d.qpos[fb.joint_qpos] = theta
