@@ -218,7 +218,7 @@ def a5_spread_deg() -> tuple[float, float]:
 
     from rsplan.pipeline import load_task, plan
     from rsplan.planar.drift import a5_sweep
-    from rsplan.planar.trajectory import segment_distance
+    from rsplan.planar.trajectory import path_parameter, segment_distance
     from rsplan.timing.quintic import a5_nonnegative_range
     from sim.physics.execute import simulate
 
@@ -230,20 +230,11 @@ def a5_spread_deg() -> tuple[float, float]:
               for a, b in zip(base.waypoints[:-1], base.waypoints[1:])]
     lo, hi = max(r[0] for r in ranges), min(r[1] for r in ranges)
 
-    def arc(p, t):  # sample times -> segment index + the fraction of it covered
-        s = np.empty_like(t)
-        segs = p.trajectory.segments
-        for i, sg in enumerate(segs):
-            end = sg.t0 + sg.profile.duration_s
-            sel = (t >= sg.t0) & ((t < end) | (i == len(segs) - 1))
-            s[sel] = i + sg.profile.progress(t[sel] - sg.t0)
-        return s
-
     runs = {}
     for a5 in (lo, 0.0, hi):
         p = plan(dataclasses.replace(base.task, timing=dataclasses.replace(tm, a5=a5)))
         r = simulate(p)
-        runs[a5] = (arc(p, r.t), r.base_attitude)
+        runs[a5] = (path_parameter(p.trajectory, r.t), r.base_attitude)
     s_ref, b_ref = runs[0.0]
     worst = 0.0
     for s, b in runs.values():

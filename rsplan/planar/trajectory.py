@@ -210,6 +210,19 @@ def limit_events(kin: Kinematics):
     return out
 
 
+def path_parameter(traj, t) -> np.ndarray:
+    """(k,) s = segment index + the fraction of that segment covered, at times ``t`` (k,), by the
+    trajectory's own profiles: where along the path a sample is, whatever the timing law."""
+    t = np.asarray(t, dtype=float)
+    s = np.empty_like(t)
+    segs = traj.segments
+    for i, sg in enumerate(segs):
+        end = sg.t0 + sg.profile.duration_s
+        sel = (t >= sg.t0) & ((t < end) | (i == len(segs) - 1))
+        s[sel] = i + sg.profile.progress(t[sel] - sg.t0)
+    return s
+
+
 def final_pose_error(traj: Trajectory) -> tuple[float, float]:
     """(position error m, attitude error rad) of the integrated end pose against the path end."""
     end = traj.segments[-1].end

@@ -29,6 +29,7 @@ from scipy.interpolate import CubicSpline
 
 from rsplan.planar.drift import a5_sweep, eq41_search
 from rsplan.planar.kinematics import jacobians
+from rsplan.planar.trajectory import path_parameter
 from rsplan.planners.planar import plan
 from rsplan.tasks.planar import load_task
 from rsplan.timing.quintic import a5_nonnegative_range, quintic
@@ -247,17 +248,6 @@ def _common_a5_range(p):
     return max(r[0] for r in ranges), min(r[1] for r in ranges)
 
 
-def _path_parameter(p, t):
-    """Map sample times to s = segment index + progress, with the plan's own profiles."""
-    s = np.empty_like(t)
-    segs = p.trajectory.segments
-    for i, sg in enumerate(segs):
-        end = sg.t0 + sg.profile.duration_s
-        sel = (t >= sg.t0) & ((t < end) | (i == len(segs) - 1))
-        s[sel] = i + sg.profile.progress(t[sel] - sg.t0)
-    return s
-
-
 @pytest.fixture(scope="module")
 def mujoco_sweep():
     from sim.physics.execute import simulate
@@ -273,7 +263,7 @@ def mujoco_sweep():
         np.testing.assert_allclose(p.waypoints, base.waypoints, atol=0)  # the same path
         assert all(sg.profile.coefficients[5] == a5 for sg in p.trajectory.segments)
         r = simulate(p)
-        out[a5] = (p, r.t, _path_parameter(p, r.t), r.base_attitude)
+        out[a5] = (p, r.t, path_parameter(p.trajectory, r.t), r.base_attitude)
     return out
 
 
