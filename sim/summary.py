@@ -130,7 +130,11 @@ def spatial_summary(report: dict) -> str:
     if sp:
         lines.append(f"  spatial PGRS: {sp['pgrs_cells']} of {np.prod(sp['grid_cells'])} cells ({sp['method']}), "
                      f"{sp['practical_base_attitudes']} base attitudes within {sp['ball']['angle_deg']:g} deg")
-    if report.get("path"):
+    if report.get("path") and report["path"].get("kind") == "joint path holding the base":
+        path = report["path"]
+        lines.append(f"  path: a joint path holding the base (hold planner), the end-effector travels "
+                     f"{path['ee_path_length_m']:.4f} m off the straight line, the joints {path['joint_length_deg']:.1f} deg")
+    elif report.get("path"):
         segs = report["path"]["segments"]
         lines.append(f"  path: {len(segs)} segment{'s' if len(segs) != 1 else ''}, "
                      f"{sum(s['d_linear_m'] for s in segs):.4f} m, joint rates by {report['path']['redundancy']}")

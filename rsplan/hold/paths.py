@@ -164,14 +164,14 @@ def _constraints(kin, theta_s, theta_g, q, turn, band, ranges):
                                                               half + (turn_of(b)[0][:-1] - mid)]),
              "jac": lambda b: np.concatenate([-turn_of(b)[1][:-1], turn_of(b)[1][:-1]])}]
     if ranges is not None:
-        lin = _range_rows(theta_s, theta_g, q, ranges)
+        lin = range_rows(theta_s, theta_g, q, ranges)
         if lin is not None:
             A, c0 = lin
             cons.append({"type": "ineq", "fun": lambda b: c0 + A @ b, "jac": lambda b: A})
     return cons
 
 
-def _range_rows(theta_s, theta_g, q, ranges):
+def range_rows(theta_s, theta_g, q, ranges):
     """theta(sigma) inside [lo + margin, hi - margin] at RANGE_POINTS positions: rows A b + c0 >= 0."""
     sig = np.arange(1, RANGE_POINTS) / RANGE_POINTS
     K = q.S.shape[1]

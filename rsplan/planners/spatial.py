@@ -48,7 +48,7 @@ from rsplan.spatial.reach import in_shell, wrist_centre
 from rsplan.tasks.spatial import SpatialTask
 from rsplan.core.errors import SingularityError
 
-from rsplan.core.outcome import REASON_ATTITUDE, REASON_JOINT_LIMIT, REASON_OK, REASON_SINGULAR
+from rsplan.core.outcome import REASON_ATTITUDE, REASON_HOLD, REASON_JOINT_LIMIT, REASON_OK, REASON_SINGULAR
 from rsplan.core.outcome import REASON_SPATIAL_GOAL as REASON_GOAL
 from rsplan.core.outcome import REASON_SPATIAL_GOAL_IK as REASON_GOAL_IK
 from rsplan.core.outcome import REASON_SPATIAL_NO_PATH as REASON_NO_PATH
@@ -56,6 +56,9 @@ from rsplan.core.outcome import REASON_SPATIAL_START as REASON_START
 from rsplan.core.outcome import reason_kind
 from rsplan.reports.spatial import plan_report
 
+PATH_STRAIGHT = "straight segments"
+PATH_NULL = "straight segments, joint rates in the reaction null space"
+PATH_HELD = "joint path holding the base (hold planner)"
 ORIENTATION_TOL = math.radians(0.01)  # a goal attitude this close to the start's is the same one (membership)
 
 
@@ -88,6 +91,9 @@ class SpatialPlan:
     timing_limits: JointLimits | None = None  # the joints' speed, acceleration, torque limits (rsplan.timing.toppra)
     timings_s: dict = field(default_factory=dict)
     stages_reused: tuple = ()
+    hold: object | None = None  # rsplan.hold.spatial_stage.SpatialHoldSearch: what the hold planner tried, when it ran
+    choice: str | None = None  # which path the plan's trajectory is (PATH_*), None without one
+    choice_why: str = ""  # why that one, in words
 
     pipeline = "spatial"  # which pipeline made it (rsplan.pipeline)
 
@@ -349,6 +355,8 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
     ``timings_s`` hold only what it computed itself: the null-space integration, ``attitude``,
     where the attitude-aware decision ran one; the paper planner's decision is not timed)."""
     say = progress or (lambda *a, **k: None)
+    if task.planner == "hold" or task.goal_base_quat is not None:
+        return _hold_plan(task, say)
     memo = None if shared is None else shared.bind(task)
     got = _path_stages(task, say) if memo is None else memo.get("spatial_path", lambda: _path_stages(task, say))
     ran = got.base["timings_s"]  # the stages 1-5 that ran (a refusal stops them early)
@@ -369,7 +377,7 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
 def _law_stage(task: SpatialTask, p: SpatialPlan, lap, say) -> SpatialPlan:
     """Stage 7, for ``law = "limits"``: the path decided on, re-timed by TOPP-RA under the joint
     limits (rsplan.spatial.timing): the same joint path, so the same base attitude."""
-    if task.law != "limits" or p.trajectory is None:
+    if task.law != "limits" or p.trajectory is None or p.choice == PATH_HELD:  # a hold path is timed by its stage
         return p
     from rsplan.spatial.timing import SpatialDynamics, limits_trajectory
 
@@ -387,15 +395,9 @@ def _law_stage(task: SpatialTask, p: SpatialPlan, lap, say) -> SpatialPlan:
     return dataclasses.replace(p, trajectory=traj)
 
 
-def _path_stages(task: SpatialTask, say) -> _Path:
-    """Stages 1-5 of the module docstring."""
-    times, t = {}, [time.perf_counter()]
-
-    def lap(name):
-        now = time.perf_counter()
-        times[name] = times.get(name, 0.0) + now - t[0]
-        t[0] = now
-
+def _model_stage(task: SpatialTask, times: dict, say):
+    """Stage 1: the chain, its robot and kind, the start's end-effector pose, the rates' rule; and
+    the plan's fields so far (``base``)."""
     say(f"planning: reading the spatial model {task.model_path.name}")
     chain, robot = load_task_model(task)
     tlimits = joint_limits(robot, chain, task, task.source, required=task.law == "limits")
@@ -411,11 +413,24 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     problem = kind.null_space_problem(chain.n, held, mode)
     if problem:
         raise TaskError(f"{task.source}: timing.redundancy: {problem}")
-    if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL:  # a micron, 0.01 deg
+    if np.linalg.norm(task.goal_position - p_s) < 1e-6 and turn < ORIENTATION_TOL and task.goal_base_quat is None:
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
-    lap("model")
     base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=mode, avoid_limits=avoid, timing_limits=tlimits)
+    return chain, robot, held, q_es, q_eg, turn, kind, mode, avoid, p_s, base
+
+
+def _path_stages(task: SpatialTask, say) -> _Path:
+    """Stages 1-5 of the module docstring."""
+    times, t = {}, [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    chain, robot, held, q_es, q_eg, turn, kind, mode, avoid, p_s, base = _model_stage(task, times, say)
+    lap("model")
     say(f"planning: spatial CRS and PGRS on {task.cells}^3 cells")
     sp = _spaces_stage(task, chain, kind, p_s, q_es, q_eg, turn)
     reach, grid, pgrs, prac = sp.reach, sp.grid, sp.pgrs, sp.practical
@@ -555,8 +570,13 @@ def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, 
 
 def _decide(task: SpatialTask, chain, held: bool, segs, traj: SpatialTrajectory, base: dict, lap, say) -> SpatialPlan:
     """Stage 6: the planner's decision on the integrated path's base rotation."""
-    if task.planner == "paper" or not limit_problems(task, attitude_figures(traj.quat)):
-        return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, **base)
+    if task.planner == "paper":
+        return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, choice=PATH_STRAIGHT,
+                           choice_why="the paper's planner (section III) executes the fewest-segment PGRS path as it is",
+                           **base)
+    if not limit_problems(task, attitude_figures(traj.quat)):
+        return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, choice=PATH_STRAIGHT,
+                           choice_why="its predicted base rotation stays within the limits", **base)
     tried = [base["redundancy"]]
     for mode in base["kind"].attitude_modes(chain.n, held, base["redundancy"]):  # joints to spare: the null space
         say(f"planning: the reaction null space ({mode})")
@@ -572,12 +592,66 @@ def _decide(task: SpatialTask, chain, held: bool, segs, traj: SpatialTrajectory,
         why = limit_problems(task, attitude_figures(quiet.quat)) or [_joint_range_problem(chain, quiet)]
         if why == [None]:
             base["redundancy"] = mode
-            return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, **base)
+            return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=quiet, choice=PATH_NULL,
+                               choice_why=(f"the straight path by {tried[0]} turns the base past the limit; with "
+                                           f"{mode} it stays within"), **base)
         tried.append(f"{mode}: " + "; ".join(why))
     tried[0] = f"{tried[0]}: " + "; ".join(limit_problems(task, attitude_figures(traj.quat)))
-    return SpatialPlan(realizable=False, reason=REASON_ATTITUDE, trajectory=None, detail=(
-        f"the fewest-segment PGRS path, joint rates by {'; then by '.join(tried)}; not a proof that none exists"),
-        **base)
+    straight = f"the fewest-segment PGRS path, joint rates by {'; then by '.join(tried)}"
+    return _hold_stage(task, dict(base, waypoints=base.get("waypoints"), waypoint_quats=base.get("waypoint_quats")),
+                       lap, say, straight)
+
+
+def _bracket_map(chain):
+    from rsplan.hold.spatial_brackets import spatial_bracket_map
+
+    return spatial_bracket_map(chain)
+
+
+def _hold_plan(task: SpatialTask, say) -> SpatialPlan:
+    """``planner = "hold"``, or a goal base attitude: stage 1, then the hold planner."""
+    times, t = {}, [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    base = _model_stage(task, times, say)[-1]
+    lap("model")
+    return _hold_stage(task, base, lap, say, None)
+
+
+def _hold_stage(task: SpatialTask, base: dict, lap, say, straight: str | None) -> SpatialPlan:
+    """The hold planner (rsplan.hold.spatial_stage): its path timed by the task's law, or the
+    refusal. ``straight``: what the straight path and the null space did, when they ran first."""
+    from rsplan.hold import spatial_stage as hs
+
+    chain = base["chain"]
+    say("planning: a joint path that holds the base (the hold planner)")
+    found = hs.hold_search(task, chain, bracket_map=_bracket_map, say=say)
+    lap("hold")
+    if found.path is None:
+        if straight is None:
+            return SpatialPlan(realizable=False, reason=found.reason, detail=found.detail, hold=found.search, **base)
+        detail = f"{straight}; then {found.search.summary()}: {found.reason} ({found.detail})" if \
+            found.reason != REASON_HOLD else f"{straight}; nor did {found.detail}"
+        return SpatialPlan(realizable=False, reason=REASON_ATTITUDE if found.reason == REASON_HOLD else found.reason,
+                           detail=detail, hold=found.search, **base)
+    dyn = None
+    if task.law == "limits":
+        from rsplan.spatial.timing import SpatialDynamics
+
+        say("planning: timing the hold path by the joint limits (TOPP-RA)")
+        dyn = SpatialDynamics(base["robot"].model, base["robot"].base, chain.joint_names)
+    traj = hs.timed(task, chain, found.path, base["timing_limits"], dyn)
+    lap("timing_law" if task.law == "limits" else "hold")
+    why = ("the base held within the limits by a joint path, the end-effector off straight lines"
+           + (f" ({straight})" if straight else "")) if getattr(task, "goal_base_quat", None) is None else \
+        "the base turned to the goal's attitude by arm motion alone, the end-effector off straight lines"
+    base = dict(base, waypoints=hs.waypoints_of(chain, found.path), waypoint_quats=None, redundancy="hold")
+    return SpatialPlan(realizable=True, reason=REASON_OK, trajectory=traj, hold=found.search, choice=PATH_HELD,
+                       choice_why=why, detail=why, **base)
 
 
 def _fewest_segments(cert: _Certifier, route, q_es, q_eg, held: bool):

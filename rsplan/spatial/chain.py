@@ -148,7 +148,7 @@ def quat_to_mat(q) -> np.ndarray:
 def axis_angle_mat(axis, angle) -> np.ndarray:
     """(..., 3, 3) rotations by ``angle`` (...) rad about the unit ``axis`` (3,) (Rodrigues)."""
     k = np.asarray(axis, dtype=float)
-    angle = np.asarray(angle, dtype=float)
+    angle = np.asarray(angle, dtype=complex if np.iscomplexobj(angle) else float)
     K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     s, c = np.sin(angle)[..., None, None], np.cos(angle)[..., None, None]
     return np.eye(3) + s * K + (1.0 - c) * (K @ K)
@@ -156,8 +156,8 @@ def axis_angle_mat(axis, angle) -> np.ndarray:
 
 def skew(v) -> np.ndarray:
     """(..., 3, 3) the cross-product matrix [v]x of (..., 3) vectors: [v]x u = v x u."""
-    v = np.asarray(v, dtype=float)
-    z = np.zeros(v.shape[:-1])
+    v = np.asarray(v, dtype=complex if np.iscomplexobj(v) else float)
+    z = np.zeros(v.shape[:-1], dtype=v.dtype)
     x, y, w = v[..., 0], v[..., 1], v[..., 2]
     return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2)
 
@@ -313,7 +313,9 @@ class SpatialFrames:
 
 
 def _check_config(chain: SpatialChain, theta, quat) -> tuple[np.ndarray, np.ndarray]:
-    theta = np.asarray(theta, dtype=float)
+    # complex joint angles pass through: the kinematics are analytic in theta, so the complex-step
+    # derivative Im f(theta + i h e_j) / h is exact to rounding (rsplan.hold.spatial_paths)
+    theta = np.asarray(theta, dtype=complex if np.iscomplexobj(theta) else float)
     quat = np.asarray(quat, dtype=float)
     if theta.shape[-1:] != (chain.n,):
         raise ValueError(f"theta has shape {theta.shape}; expected (..., {chain.n})")

@@ -5,7 +5,8 @@ Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions
 
     name = "spatial-6dof-reach"
     model = "../mjcf/spatial_6dof.xml"
-    planner = "attitude"               # or "paper": the plain path, no attitude-aware retry
+    planner = "attitude"               # or "paper": the plain path, no attitude-aware retry; or "hold":
+                                       # a joint path that holds the base (rsplan.hold.spatial_stage)
 
     [start]
     joints_deg = [...]                 # n values
@@ -14,6 +15,9 @@ Keys (angles in degrees at the edge, as everywhere; radians and unit quaternions
     [goal]
     position_m = [x, y, z]             # end-effector, inertial frame at the system's CoM
     orientation_rpy_deg = [r, p, y]    # held along the path, slerp from the start's; or orientation = "free"
+    base_attitude_rpy_deg = [r, p, y]  # optional: the base attitude to end in (or base_attitude_quat =
+                                       # [w, x, y, z], unit), reached by arm motion alone (the hold planner)
+    base_attitude_tol_deg = 0.01       # how far from it the base may end (with base_attitude_*)
 
     [limits]
     base_rotation_deg = 2.0            # angle of the base's rotation from its start attitude, > 0
@@ -72,15 +76,17 @@ from rsplan.model.robot import RobotSpec
 from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, file_problem, model_file, robot_table,
     sim_perturb, sim_setting_problems, task_name, timing_limit)
 
-PLANNERS = ("attitude", "paper")
+PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, holding the base
 REDUNDANCY = ("pinv", "min_base_rotation", "auto")  # auto: min_base_rotation with joints to spare
 UNIT_TOL = 1e-6  # how far from 1 a quaternion's norm may be
+GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
 
 _SCHEMA = {
     "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect", "sweep", "robot"},
     "robot": ROBOT_KEYS,
     "start": {"joints_deg", "base_attitude_rpy_deg", "base_attitude_quat"},
-    "goal": {"position_m", "orientation_rpy_deg", "orientation"},
+    "goal": {"position_m", "orientation_rpy_deg", "orientation", "base_attitude_rpy_deg", "base_attitude_quat",
+             "base_attitude_tol_deg"},
     "limits": {"base_rotation_deg", "roll_deg", "pitch_deg", "yaw_deg"},
     "grid": {"cells", "ball_axes", "ball_levels", "samples"},
     "timing": {"segment_duration_s", "interval_s", "redundancy", "avoid_joint_limits", "law", "joint_speed_deg_s",
@@ -152,6 +158,8 @@ class SpatialTask:
     expect: dict = field(default_factory=dict)
     sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (`rsplan sweep`, sim.campaign.spatial)
     robot: RobotSpec = field(default_factory=RobotSpec)  # [robot]: the model's names, the locked joints
+    goal_base_quat: np.ndarray | None = None  # [goal] base_attitude_*: the base attitude to end in (wxyz), or None
+    goal_base_tol: float = math.radians(GOAL_ATTITUDE_TOL_DEG)  # [goal] base_attitude_tol_deg, rad
 
 
 class _SpatialReader(Reader):
@@ -280,6 +288,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
     if not 0.0 < a <= 180.0:
         r.fail("limits.base_rotation_deg", f"expected an angle in (0, 180] deg, got {a}")
     axes = {k[:-4]: _bounds(r, limits, k) for k in ("roll_deg", "pitch_deg", "yaw_deg") if k in limits}
+    goal_base, goal_tol = _goal_base(r, goal, planner)
     grid = r.table(data, "grid")
     timing = r.table(data, "timing")
     duration = r.number(timing, "timing", "segment_duration_s", positive=True, default=10.0)
@@ -294,6 +303,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
     sim = _sim(r, r.table(data, "sim"), len(joints), base_dir)
     for key, msg in sim_setting_problems(integrator=sim.integrator, timestep_s=sim.timestep_s):
         r.fail(f"sim.{key}", msg)
+    _limit_problems(r, a, axes, sim)
     steps_per_segment = budget.physics_steps(duration, sim.timestep_s)
     if steps_per_segment > budget.MAX_PHYSICS_STEPS:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
@@ -313,7 +323,45 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         law=_choice(r, timing, "timing", "law", LAWS, "quintic"),
         joint_speed_deg_s=timing_limit(r, timing, "joint_speed_deg_s"),
         joint_accel_deg_s2=timing_limit(r, timing, "joint_accel_deg_s2"), sim=sim, expect=dict(expect),
-        sweep=sweep, robot=robot_table(r, data))
+        sweep=sweep, robot=robot_table(r, data), goal_base_quat=goal_base, goal_base_tol=goal_tol)
+
+
+def _goal_base(r: Reader, goal: dict, planner: str):
+    """``[goal] base_attitude_rpy_deg`` / ``base_attitude_quat`` and ``base_attitude_tol_deg``:
+    (the attitude, wxyz, or None; the tolerance, rad)."""
+    if "base_attitude_rpy_deg" in goal and "base_attitude_quat" in goal:
+        r.fail("goal.base_attitude_quat", "give base_attitude_rpy_deg or base_attitude_quat, not both")
+    q = None
+    if "base_attitude_quat" in goal:
+        q = _quat(r, goal, "goal", "base_attitude_quat")
+    elif "base_attitude_rpy_deg" in goal:
+        q = _rpy(r, goal, "goal", "base_attitude_rpy_deg")
+    tol = GOAL_ATTITUDE_TOL_DEG
+    if "base_attitude_tol_deg" in goal:
+        if q is None:
+            r.fail("goal.base_attitude_tol_deg", "a tolerance without [goal] base_attitude_rpy_deg or base_attitude_quat")
+        tol = r.number(goal, "goal", "base_attitude_tol_deg", positive=True)
+        if tol > 10.0:
+            r.fail("goal.base_attitude_tol_deg", f"expected a value in (0, 10] deg, got {tol}")
+    if q is not None and planner == "paper":
+        key = "base_attitude_quat" if "base_attitude_quat" in goal else "base_attitude_rpy_deg"
+        r.fail(f"goal.{key}", "the paper planner cannot aim the base; use planner = \"attitude\" or \"hold\"")
+    return q, math.radians(tol)
+
+
+def _limit_problems(r: Reader, limit_deg: float, axes: dict, sim) -> None:
+    """A rotation limit or an axis band narrower than the task's integrator holds the base
+    (rsplan.tasks.planar.hold_resolution_deg, measured for the planar hold)."""
+    from rsplan.tasks.planar import HOLD_STEP_MAX_S, hold_resolution_deg
+
+    res = hold_resolution_deg(sim) if sim.timestep_s <= HOLD_STEP_MAX_S else 0.0
+    if limit_deg < res:
+        r.fail("limits.base_rotation_deg", f"a limit of {limit_deg:.3g} deg is narrower than {sim.integrator} at "
+                                           f"{sim.timestep_s:g} s holds the base (about {res:.2g} deg); widen it")
+    for axis, (lo, hi) in axes.items():
+        if math.degrees(hi - lo) < res:
+            r.fail(f"limits.{axis}_deg", f"a band of {math.degrees(hi - lo):.3g} deg is narrower than {sim.integrator} "
+                                         f"at {sim.timestep_s:g} s holds the base (about {res:.2g} deg); widen it")
 
 
 def load_spatial_task(path) -> SpatialTask:

@@ -1,0 +1,398 @@
+"""Holding the base of a spatial chain: joint paths whose base rotation stays inside its ball
+(and the roll, pitch, yaw bounds) at every instant, ending at the goal pose.
+
+The spatial counterpart of rsplan.hold.paths, by optimal control in direct form:
+
+- the joint path is theta(sigma) = theta_s + (theta_g - theta_s) sigma + sum_k b_k sin(k pi sigma)
+  (rsplan.hold.paths.joint_path), sigma in [0, 1], ending exactly at theta_g, an inverse-kinematics
+  solution of the goal pose at the final base attitude R_f (rsplan.spatial.ik);
+- the base attitude along it follows dR/dsigma = R [A(theta) theta']x with the body-frame
+  connection A(theta) = J_b(theta, I) (the rotational rows of Eq. 53 at zero momentum,
+  rsplan.spatial.chain.spatial_jacobians; J_b(theta, R) = R A(theta)). Time does not enter: the
+  system is driftless, so the attitude reached is the same for any timing of the same path. It is
+  propagated on :data:`PANELS` panels by the fourth-order Magnus step with two Gauss points,
+  R_{i+1} = R_i exp(h/2 (w_1 + w_2) + sqrt(3)/12 h^2 w_1 x w_2), w_g = A(theta_g) theta'_g;
+- minimise the path energy int |theta'|^2 d sigma (= |theta_g - theta_s|^2 + sum_k (k pi)^2 |b_k|^2 / 2)
+  subject to the final attitude log(R_N R_f^T) = 0, the rotation from the start
+  |log(R_m R_0^T)| <= BAND_SHARE x the limit at every panel end (and the roll, pitch, yaw bounds
+  there, BAND_SHARE of each half-width about its middle), and the joint ranges (linear in b,
+  rsplan.hold.paths.range_rows): SciPy's SLSQP with exact gradients. dA/dtheta is the complex-step
+  derivative, exact to rounding (the kinematics are analytic in theta); the variation of the product
+  of exponentials is delta phi_m = sum_{i <= m} R_i J_r(Omega_i) delta Omega_i (inertial frame, J_r
+  the right Jacobian of SO(3)); d |rho|^2 = 2 rho . delta phi for rho = log(R R_0^T).
+
+The path found is then checked on its own (:func:`check_path`): the attitude integrated anew by
+DOP853 (rtol 1e-12) along the exact theta(sigma), its dense solution sampled at
+:data:`CHECK_SAMPLES` points for the ball, the bounds, the joint ranges and the singular-value
+margin of the Jacobian the task uses. The end-effector is free to leave straight lines.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize
+
+from rsplan.core import rotation
+from rsplan.hold.paths import LIMIT_MARGIN, joint_path, range_rows
+from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, skew, spatial_jacobians
+
+HARMONICS = 6  # sine terms per joint
+PANELS = 64  # Magnus steps of the attitude; the ball is imposed at their ends
+BAND_SHARE = 0.9  # of the limit the optimiser may use (the rest for what happens between panel ends)
+SEEDS = 2  # starts per goal configuration: the straight joint path, then a fixed-seed perturbation
+SEED_SCALE = 0.2  # rad
+MAX_ITER = 200
+FEASIBLE_TURN = 1e-9  # rad: the optimiser's final attitude against the one asked for
+FEASIBLE_SHARE = 1e-3  # of the limit: how far a solution may pass the ball at a panel end
+CHECK_SAMPLES = 2001  # the final checks along the path
+CHECK_RTOL, CHECK_ATOL = 1e-12, 1e-14
+COMPLEX_STEP = 1e-20
+RPY_STEP = 1e-6  # rad: central differences of roll, pitch, yaw under a small inertial rotation
+AXES = ("roll", "pitch", "yaw")
+
+
+# --- rotations (matrices; the quaternion algebra is rsplan.core.rotation's) -------------------------
+
+def _exp(v) -> np.ndarray:
+    """(..., 3, 3) exp([v]x) by Rodrigues, exact near zero."""
+    v = np.asarray(v, float)
+    t = np.linalg.norm(v, axis=-1)[..., None, None]
+    K = skew(v)
+    small = t < 1e-8
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 1.0 - t ** 2 / 6, np.sin(ts) / ts)
+    b = np.where(small, 0.5 - t ** 2 / 24, (1 - np.cos(ts)) / ts ** 2)
+    return np.eye(3) + a * K + b * (K @ K)
+
+
+def _log(R) -> np.ndarray:
+    """(..., 3) the rotation vectors of rotation matrices (..., 3, 3)."""
+    return rotation.log(_quat(R))
+
+
+def _quat(R) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    R = np.asarray(R, float)
+    return rotation.from_xyzw(Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()).reshape(R.shape[:-2] + (4,))
+
+
+def right_jacobian(v) -> np.ndarray:
+    """(..., 3, 3) J_r(v): exp(v + dv) = exp(v) exp(J_r(v) dv) to first order."""
+    v = np.asarray(v, float)
+    t = np.linalg.norm(v, axis=-1)[..., None, None]
+    K = skew(v)
+    small = t < 1e-6
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 0.5 - t ** 2 / 24, (1 - np.cos(ts)) / ts ** 2)
+    b = np.where(small, 1.0 / 6 - t ** 2 / 120, (ts - np.sin(ts)) / ts ** 3)
+    return np.eye(3) - a * K + b * (K @ K)
+
+
+def left_jacobian_inv(v) -> np.ndarray:
+    """(..., 3, 3) J_l(v)^-1: log(exp(dphi) exp(v)) = v + J_l^-1 dphi to first order."""
+    v = np.asarray(v, float)
+    t = np.linalg.norm(v, axis=-1)[..., None, None]
+    K = skew(v)
+    small = t < 1e-6
+    ts = np.where(small, 1.0, t)
+    c = np.where(small, 1.0 / 12 + t ** 2 / 720, 1 / ts ** 2 - (1 + np.cos(ts)) / (2 * ts * np.sin(ts)))
+    return np.eye(3) - 0.5 * K + c * (K @ K)
+
+
+# --- the connection and the attitude along a path ---------------------------------------------------
+
+def connection(chain: SpatialChain, theta) -> tuple[np.ndarray, np.ndarray]:
+    """(A (k, 3, n), dA (k, 3, n, n)): the body-frame connection A = J_b(theta, I) at joint states
+    ``theta`` (k, n) and dA[..., a, i, j] = d A_ai / d theta_j by the complex step (exact to rounding)."""
+    theta = np.atleast_2d(np.asarray(theta, float))
+    k, n = theta.shape
+    I = np.array([1.0, 0.0, 0.0, 0.0])
+    A = spatial_jacobians(chain, theta, I).Jb
+    pert = theta[:, None, :] + 1j * COMPLEX_STEP * np.eye(n)[None]  # (k, n, n): state, direction
+    dA = spatial_jacobians(chain, pert.reshape(-1, n), I).Jb.imag.reshape(k, n, 3, n) / COMPLEX_STEP
+    return A, np.transpose(dA, (0, 2, 3, 1))
+
+
+@dataclass(frozen=True)
+class Rule:
+    """Two Gauss points per panel: ``sigma`` (P, 2), the panel width ``h``, and the sine tables
+    S, C (P, 2, K): sin(k pi sigma) and its derivative in sigma."""
+
+    sigma: np.ndarray
+    h: float
+    S: np.ndarray
+    C: np.ndarray
+
+    @property
+    def panels(self) -> int:
+        return len(self.sigma)
+
+
+def rule(harmonics: int = HARMONICS, panels: int = PANELS) -> Rule:
+    h = 1.0 / panels
+    c = (np.arange(panels) + 0.5) * h
+    sig = np.stack([c - h * math.sqrt(3) / 6, c + h * math.sqrt(3) / 6], axis=1)
+    k = np.arange(1, harmonics + 1) * np.pi
+    return Rule(sigma=sig, h=h, S=np.sin(sig[..., None] * k), C=k * np.cos(sig[..., None] * k))
+
+
+@dataclass(frozen=True)
+class Attitudes:
+    """The attitude at the panel ends of one path: R (P + 1, 3, 3) from R_0, and with gradients
+    dphi (P + 1, 3, K n): the inertial rotation of each R per unit change of the coefficients b."""
+
+    R: np.ndarray
+    dphi: np.ndarray | None = None
+
+
+def attitudes(chain: SpatialChain, theta_s, theta_g, b, R0, r: Rule, gradient: bool = True) -> Attitudes:
+    """The attitude at the panel ends along theta(sigma) with coefficients b (K, n) from R0 (3, 3)
+    (the module docstring's Magnus step) and, with ``gradient``, its exact derivative in b."""
+    b = np.asarray(b, float)
+    K, n = b.shape
+    P = r.panels
+    sig = r.sigma.reshape(-1)
+    th, td, _ = joint_path(theta_s, theta_g, b, sig)
+    if gradient:
+        A, dA = connection(chain, th)
+    else:
+        A, dA = spatial_jacobians(chain, th, np.array([1.0, 0, 0, 0])).Jb, None
+    w = np.einsum("kai,ki->ka", A, td).reshape(P, 2, 3)
+    c = math.sqrt(3) / 12 * r.h ** 2
+    Om = r.h / 2 * (w[:, 0] + w[:, 1]) + c * np.cross(w[:, 0], w[:, 1])
+    E = _exp(Om)
+    R = np.empty((P + 1, 3, 3))
+    R[0] = R0
+    for i in range(P):
+        R[i + 1] = R[i] @ E[i]
+    if not gradient:
+        return Attitudes(R)
+    # d w_g / d b[k, j] = A[:, j] C[g, k] + (dA[:, :, j] . theta'_g) S[g, k]
+    G = np.einsum("kaij,ki->kaj", dA, td)  # (P*2, 3, n)
+    S, C = r.S.reshape(P * 2, K), r.C.reshape(P * 2, K)
+    dw = (A[:, :, None, :] * C[:, None, :, None] + G[:, :, None, :] * S[:, None, :, None]).reshape(P, 2, 3, K * n)
+    dOm = r.h / 2 * (dw[:, 0] + dw[:, 1]) + c * (np.cross(dw[:, 0], w[:, 1][:, :, None], axis=1)
+                                                 + np.cross(w[:, 0][:, :, None], dw[:, 1], axis=1))
+    inc = np.einsum("pab,pbc,pcm->pam", R[1:], right_jacobian(Om), dOm)
+    dphi = np.concatenate([np.zeros((1, 3, K * n)), np.cumsum(inc, axis=0)])
+    return Attitudes(R, dphi)
+
+
+# --- the optimisation ----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Band:
+    """What the base may do: rotate at most ``limit`` (rad) from R0, its roll, pitch and yaw inside
+    ``axes`` {name: (lo, hi) rad} (absolute), and end at R_f."""
+
+    R0: np.ndarray
+    Rf: np.ndarray
+    limit: float
+    axes: dict
+
+
+def _rpy(R) -> np.ndarray:
+    return np.radians(rotation.rpy_deg(_quat(R)))
+
+
+def _rpy_gradient(R) -> np.ndarray:
+    """(m, 3, 3) d (roll, pitch, yaw) / d phi for an inertial rotation phi of each R (m, 3, 3),
+    central differences of RPY_STEP (the angles are smooth away from pitch +-90 deg)."""
+    out = np.empty(R.shape[:-2] + (3, 3))
+    for a in range(3):
+        e = np.zeros(3)
+        e[a] = RPY_STEP
+        d = _rpy(_exp(e) @ R) - _rpy(_exp(-e) @ R)
+        out[..., :, a] = (d + np.pi) % (2 * np.pi) - np.pi
+    return out / (2 * RPY_STEP)
+
+
+class _Problem:
+    """SLSQP's functions for one (start, goal configuration, band), evaluated once per b."""
+
+    def __init__(self, chain, theta_s, theta_g, band: Band, ranges, harmonics: int):
+        self.chain, self.theta_s, self.theta_g, self.band = chain, np.asarray(theta_s, float), np.asarray(theta_g, float), band
+        self.K, self.n = harmonics, chain.n
+        self.r = rule(harmonics)
+        self.key, self.val = None, None
+        self.lin = None if ranges is None else range_rows(self.theta_s, self.theta_g, _Sines(self.r), ranges)
+
+    def at(self, b):
+        key = b.tobytes()
+        if key != self.key:
+            att = attitudes(self.chain, self.theta_s, self.theta_g, b.reshape(self.K, self.n), self.band.R0, self.r)
+            self.key, self.val = key, att
+        return self.val
+
+    def final(self, b):
+        att = self.at(b)
+        e = _log(att.R[-1] @ self.band.Rf.T)
+        return e, left_jacobian_inv(e) @ att.dphi[-1]
+
+    def ball(self, b):
+        att = self.at(b)
+        rho = _log(att.R[1:-1] @ self.band.R0.T)  # the final end is the equality's
+        lim2 = (BAND_SHARE * self.band.limit) ** 2
+        val = (lim2 - np.sum(rho * rho, axis=-1)) / lim2
+        grad = -2 * np.einsum("pa,pam->pm", rho, att.dphi[1:-1]) / lim2
+        return val, grad
+
+    def axes(self, b):
+        att = self.at(b)
+        R, dphi = att.R[1:], att.dphi[1:]
+        rpy, D = _rpy(R), _rpy_gradient(R)
+        vals, grads = [], []
+        for i, name in enumerate(AXES):
+            if name not in self.band.axes:
+                continue
+            lo, hi = self.band.axes[name]
+            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * BAND_SHARE
+            x = (rpy[:, i] - mid + np.pi) % (2 * np.pi) - np.pi
+            g = np.einsum("pa,pam->pm", D[:, i], dphi)
+            vals += [(half - x) / half, (half + x) / half]
+            grads += [-g / half, g / half]
+        return np.concatenate(vals), np.concatenate(grads)
+
+    def constraints(self) -> list:
+        cons = [{"type": "eq", "fun": lambda b: self.final(b)[0], "jac": lambda b: self.final(b)[1]},
+                {"type": "ineq", "fun": lambda b: self.ball(b)[0], "jac": lambda b: self.ball(b)[1]}]
+        if self.band.axes:
+            cons.append({"type": "ineq", "fun": lambda b: self.axes(b)[0], "jac": lambda b: self.axes(b)[1]})
+        if self.lin is not None:
+            A, c0 = self.lin
+            cons.append({"type": "ineq", "fun": lambda b: c0 + A @ b, "jac": lambda b: A})
+        return cons
+
+
+class _Sines:
+    """The sine table range_rows asks for (its ``S`` has the harmonics' count as its width)."""
+
+    def __init__(self, r: Rule):
+        self.S = r.S.reshape(-1, r.S.shape[-1])
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One optimisation: which goal configuration, which start, and how it ended (in words)."""
+
+    goal: int
+    seed: int
+    converged: bool
+    energy: float
+    iterations: int
+    message: str
+
+
+def optimise(chain: SpatialChain, theta_s, theta_g, band: Band, ranges, seed: int,
+             harmonics: int = HARMONICS) -> tuple[np.ndarray, object, bool]:
+    """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
+    (b (K, n), scipy's result, whether b meets every constraint)."""
+    n = chain.n
+    prob = _Problem(chain, theta_s, theta_g, band, ranges, harmonics)
+    weights = np.repeat((np.arange(1, harmonics + 1) * np.pi) ** 2, n)
+    b0 = np.zeros(harmonics * n) if seed == 0 else \
+        SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n) / np.repeat(np.arange(1, harmonics + 1), n)
+    cons = prob.constraints()
+    res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
+                   constraints=cons, options={"maxiter": MAX_ITER, "ftol": 1e-12})
+    eq = float(np.abs(cons[0]["fun"](res.x)).max())
+    ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:])
+    return res.x.reshape(harmonics, n), res, eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE
+
+
+# --- the independent check --------------------------------------------------------------------------
+
+def quat_along(chain: SpatialChain, theta_s, theta_g, b, q0):
+    """The base attitude q(sigma) (wxyz) along the path integrated anew: DOP853 on
+    dq/dsigma = 1/2 q [0, A(theta) theta'] with the exact theta(sigma), rtol CHECK_RTOL; a callable
+    on sigma returning (k, 4), unit quaternions."""
+    I = np.array([1.0, 0.0, 0.0, 0.0])
+
+    def rhs(s, q):
+        th, td, _ = joint_path(theta_s, theta_g, b, np.array([s]))
+        w = spatial_jacobians(chain, th[0], I).Jb @ td[0]
+        return 0.5 * rotation.mul(q, np.concatenate([[0.0], w]))
+
+    sol = solve_ivp(rhs, (0.0, 1.0), np.asarray(q0, float), method="DOP853", rtol=CHECK_RTOL, atol=CHECK_ATOL,
+                    dense_output=True)
+
+    def at(sig):
+        y = sol.sol(np.clip(np.atleast_1d(np.asarray(sig, float)), 0.0, 1.0)).T
+        return y / np.linalg.norm(y, axis=1)[:, None]
+
+    return at
+
+
+@dataclass(frozen=True)
+class SpatialHoldPath:
+    """A joint path from the start to a goal configuration with the base inside its ball.
+
+    Attributes:
+      theta_s, theta_g: (n,) the ends, rad; b: (K, n) the sine coefficients; goal: which goal configuration.
+      quat: the dense solution of q(sigma) (callable, (k, 4) wxyz); q0, q_end: the attitude at the ends.
+      energy: int |theta'|^2 d sigma, rad^2; joint_length: int |theta'| d sigma, rad.
+      peak: the largest rotation from q0 on the check grid, rad; final_turn: of q_end from the
+        attitude asked for, rad; sigma_min: smallest singular value of the task's Jacobian there;
+      ee_length_m: the end-effector's path length, m; ee_final_error_m: of its end from the goal, m.
+      rpy_range: ((3,), (3,)) min and max roll, pitch, yaw on the check grid, rad; theta_range: ((n,), (n,)).
+    """
+
+    theta_s: np.ndarray
+    theta_g: np.ndarray
+    b: np.ndarray
+    goal: int
+    quat: object
+    q0: np.ndarray
+    q_end: np.ndarray
+    energy: float
+    joint_length: float
+    peak: float
+    final_turn: float
+    sigma_min: float
+    ee_length_m: float
+    ee_final_error_m: float
+    rpy_range: tuple
+    theta_range: tuple
+
+    def at(self, sigma):
+        """(theta, theta', theta'', q) at path positions ``sigma`` (k,)."""
+        sigma = np.clip(np.atleast_1d(np.asarray(sigma, float)), 0.0, 1.0)
+        th, td, tdd = joint_path(self.theta_s, self.theta_g, self.b, sigma)
+        return th, td, tdd, self.quat(sigma)
+
+
+def check_path(chain: SpatialChain, theta_s, theta_g, b, goal: int, q0, q_final, held: bool,
+               goal_position) -> SpatialHoldPath:
+    """The path's figures on a dense grid (:data:`CHECK_SAMPLES`), the attitude integrated anew."""
+    sol = quat_along(chain, theta_s, theta_g, b, q0)
+    sigma = np.linspace(0.0, 1.0, CHECK_SAMPLES)
+    th, td, _ = joint_path(theta_s, theta_g, b, sigma)
+    q = sol(sigma)
+    jac = spatial_jacobians(chain, th, q)
+    J = jac.Jg if held else jac.Jg[:, :3]
+    ee = frames(chain, th, q).ee_pos
+    speed = np.linalg.norm(td, axis=-1)
+    rot = np.linalg.norm(rotation.log(rotation.mul(q, rotation.conj(q0))), axis=-1)
+    rpy = np.radians(rotation.rpy_deg(q))
+    return SpatialHoldPath(theta_s=np.asarray(theta_s, float), theta_g=np.asarray(theta_g, float), b=b, goal=goal,
+                           quat=sol, q0=np.asarray(q0, float), q_end=q[-1], energy=float(np.trapezoid(speed ** 2, sigma)),
+                           joint_length=float(np.trapezoid(speed, sigma)), peak=float(rot.max()),
+                           final_turn=float(np.linalg.norm(rotation.log(rotation.mul(q[-1], rotation.conj(q_final))))),
+                           sigma_min=float(np.linalg.svd(J, compute_uv=False)[:, -1].min()),
+                           ee_length_m=float(np.linalg.norm(np.diff(ee, axis=0), axis=1).sum()),
+                           ee_final_error_m=float(np.linalg.norm(ee[-1] - np.asarray(goal_position, float))),
+                           rpy_range=(rpy.min(axis=0), rpy.max(axis=0)), theta_range=(th.min(axis=0), th.max(axis=0)))
+
+
+def band_of(q0, q_final, limit: float, axes: dict) -> Band:
+    """The Band of a start attitude, a final one (wxyz), the rotation limit and the axis bounds (rad)."""
+    return Band(R0=quat_to_mat(np.asarray(q0, float)), Rf=quat_to_mat(np.asarray(q_final, float)), limit=float(limit),
+                axes=dict(axes))
+
+
+__all__ = ["Attempt", "Band", "SpatialHoldPath", "attitudes", "band_of", "check_path", "connection", "optimise",
+           "quat_along", "rule", "LIMIT_MARGIN"]
