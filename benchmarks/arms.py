@@ -71,6 +71,12 @@ ORIENTATIONS = ("held", "free")
 LIMITS_DEG = (5.0, 1.0)
 SEGMENT_S = {0.3: 10.0, 0.6: 20.0}  # the quintic segment's duration: the same mean speed, 3 cm/s
 GRID = {"cells": 24, "samples": 40000, "ball_axes": 16, "ball_levels": 2}
+# Beyond the grid of 48 (what the hold planner does that straight paths cannot), per arm:
+# the 0.6 m reach on the 500 kg bus at 0.5 deg, and a turn of the 60 kg bus by 10 deg about z with the
+# end-effector back at its start pose (arm motion alone: [goal] base_attitude_rpy_deg).
+HOLD_LIMIT_DEG = 0.5
+TURN_DEG = 10.0
+TURN_LIMIT_DEG = 12.0
 PAPER_TASK = ROOT / "tasks" / "paper_3dof.toml"
 
 
@@ -78,8 +84,12 @@ def task_name(arm: str, bus: int, reach: float, orientation: str, limit: float) 
     return f"{arm}-bus{bus}-reach{round(reach * 100)}-{orientation}-{limit:g}deg"
 
 
-def _fmt(v) -> str:
-    return "[" + ", ".join(f"{x:.4f}" if isinstance(x, float) else str(x) for x in v) + "]"
+def turn_name(arm: str, bus: int = 60) -> str:
+    return f"{arm}-bus{bus}-turn{TURN_DEG:g}deg"
+
+
+def _fmt(v, digits: int = 4) -> str:
+    return "[" + ", ".join(f"{x:.{digits}f}" if isinstance(x, float) else str(x) for x in v) + "]"
 
 
 def _start_pose(arm: Arm, bus: int) -> tuple[np.ndarray, np.ndarray]:
@@ -104,11 +114,12 @@ def _start_pose(arm: Arm, bus: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _task_text(arm: Arm, bus: int, reach: float, orientation: str, limit: float, *, goal, rpy,
-               expect: dict | None = None) -> str:
-    name = task_name(arm.stem, bus, reach, orientation, limit)
+               expect: dict | None = None, turn_deg: float | None = None) -> str:
+    name = task_name(arm.stem, bus, reach, orientation, limit) if turn_deg is None else turn_name(arm.stem, bus)
+    what = (f"a reach of {reach:g} m with the end-effector's\n# attitude {orientation}" if turn_deg is None else
+            f"the bus turned {turn_deg:g} deg about z by arm motion\n# alone, the end-effector back at its start pose")
     lines = ["# Benchmark task written by benchmarks/arms.py (do not edit; rerun the script): the published",
-             f"# {arm.stem} ({arm.source}) on a {bus} kg bus, a reach of {reach:g} m with the end-effector's",
-             f"# attitude {orientation}, the base's rotation limited to {limit:g} deg.",
+             f"# {arm.stem} ({arm.source}) on a {bus} kg bus, {what}, the base's rotation limited to {limit:g} deg.",
              f'name = "{name}"', f'model = "../../mjcf/arms/{arm.stem}_bus{bus}.xml"', "",
              "[robot]", 'base_body = "bus"', f'end_effector = "{arm.end_effector}"']
     if arm.offset_m is not None:
@@ -116,8 +127,10 @@ def _task_text(arm: Arm, bus: int, reach: float, orientation: str, limit: float,
     if arm.locked:
         lines.append("locked_joints = {" + ", ".join(f"{k} = {v:g}" for k, v in arm.locked.items()) + "}")
     lines += ["", "[start]", f"joints_deg = {_fmt(arm.home_deg)}", "base_attitude_rpy_deg = [0.0, 0.0, 0.0]", "",
-              "[goal]", f"position_m = {_fmt([float(x) for x in goal])}"]
+              "[goal]", f"position_m = {_fmt([float(x) for x in goal], 4 if turn_deg is None else 6)}"]
     lines.append('orientation = "free"' if rpy is None else f"orientation_rpy_deg = {_fmt([float(x) for x in rpy])}")
+    if turn_deg is not None:
+        lines.append(f"base_attitude_rpy_deg = [0.0, 0.0, {turn_deg:.1f}]")
     lines += ["", "[limits]", f"base_rotation_deg = {limit:g}", "", "[grid]"]
     lines += [f"{k} = {v}" for k, v in GRID.items()]
     lines += ["", "[timing]", f"segment_duration_s = {SEGMENT_S[reach]:g}", "interval_s = 0.05",
@@ -149,7 +162,25 @@ def write_tasks(arms, expects: dict) -> dict[str, Path]:
                         path = TASK_DIR / f"{name.replace('-', '_')}.toml"
                         path.write_text(text)
                         paths[name] = path
+        for name, text in _hold_texts(arm, expects):
+            path = TASK_DIR / f"{name.replace('-', '_')}.toml"
+            path.write_text(text)
+            paths[name] = path
     return paths
+
+
+def _hold_texts(arm: Arm, expects: dict):
+    """(name, text) of the arm's two tasks beyond the grid (HOLD_LIMIT_DEG, TURN_DEG)."""
+    d = np.asarray(arm.direction, dtype=float)
+    d /= np.linalg.norm(d)
+    pos, rpy = _start_pose(arm, 500)
+    name = task_name(arm.stem, 500, 0.6, "held", HOLD_LIMIT_DEG)
+    yield name, _task_text(arm, 500, 0.6, "held", HOLD_LIMIT_DEG, goal=np.round(pos + 0.6 * d, 4), rpy=np.round(rpy, 4),
+                           expect=expects.get(name))
+    pos, rpy = _start_pose(arm, 60)
+    name = turn_name(arm.stem, 60)
+    yield name, _task_text(arm, 60, 0.3, "held", TURN_LIMIT_DEG, goal=np.round(pos, 6), rpy=np.round(rpy, 4),
+                           expect=expects.get(name), turn_deg=TURN_DEG)
 
 
 def _plan_once(task):

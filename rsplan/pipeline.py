@@ -92,6 +92,10 @@ def with_planner(task: Task | SpatialTask, planner: str | None) -> Task | Spatia
     if planner not in pipe.planners:
         words = " or ".join(pipe.planners)
         raise TaskError(f"--planner {planner}: a {pipe.name} task is planned by {words}")
+    aims = getattr(task, "goal_base_attitude", None) if pipe is PLANAR else getattr(task, "goal_base_quat", None)
+    if planner == "paper" and aims is not None:
+        raise TaskError(f"--planner paper: {task.source}: the task's goal has a base attitude, which the paper planner "
+                        "cannot aim; use attitude or hold")
     return dataclasses.replace(task, planner=planner)
 
 

@@ -171,9 +171,9 @@ def _constraints(kin, theta_s, theta_g, q, turn, band, ranges):
     return cons
 
 
-def range_rows(theta_s, theta_g, q, ranges):
-    """theta(sigma) inside [lo + margin, hi - margin] at RANGE_POINTS positions: rows A b + c0 >= 0."""
-    sig = np.arange(1, RANGE_POINTS) / RANGE_POINTS
+def range_rows(theta_s, theta_g, q, ranges, points: int = RANGE_POINTS):
+    """theta(sigma) inside [lo + margin, hi - margin] at ``points`` positions: rows A b + c0 >= 0."""
+    sig = np.arange(1, points) / points
     K = q.S.shape[1]
     S = np.sin(np.outer(sig, np.arange(1, K + 1) * np.pi))
     base = theta_s + np.outer(sig, np.asarray(theta_g) - theta_s)

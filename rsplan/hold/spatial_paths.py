@@ -17,7 +17,7 @@ The spatial counterpart of rsplan.hold.paths, by optimal control in direct form:
   |log(R_m R_0^T)| <= BAND_SHARE x the limit at every panel end (and the roll, pitch, yaw bounds
   there, BAND_SHARE of each half-width about its middle), and the joint ranges (linear in b,
   rsplan.hold.paths.range_rows): SciPy's SLSQP with exact gradients. dA/dtheta is the complex-step
-  derivative, exact to rounding (the kinematics are analytic in theta); the variation of the product
+  derivative, exact to rounding (rsplan.hold.spatial_brackets.connection); the variation of the product
   of exponentials is delta phi_m = sum_{i <= m} R_i J_r(Omega_i) delta Omega_i (inertial frame, J_r
   the right Jacobian of SO(3)); d |rho|^2 = 2 rho . delta phi for rho = log(R R_0^T).
 
@@ -37,6 +37,7 @@ from scipy.optimize import minimize
 
 from rsplan.core import rotation
 from rsplan.hold.paths import LIMIT_MARGIN, joint_path, range_rows
+from rsplan.hold.spatial_brackets import connection
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, skew, spatial_jacobians
 
 HARMONICS = 6  # sine terms per joint
@@ -44,12 +45,13 @@ PANELS = 64  # Magnus steps of the attitude; the ball is imposed at their ends
 BAND_SHARE = 0.9  # of the limit the optimiser may use (the rest for what happens between panel ends)
 SEEDS = 2  # starts per goal configuration: the straight joint path, then a fixed-seed perturbation
 SEED_SCALE = 0.2  # rad
-MAX_ITER = 200
+MAX_ITER = 150
+RANGE_POINTS = 128  # path positions where the joint ranges are imposed (linear rows, cheap): at 32 the
+# sine terms of an iiwa's path took joint 4 past its range between two of them
 FEASIBLE_TURN = 1e-9  # rad: the optimiser's final attitude against the one asked for
 FEASIBLE_SHARE = 1e-3  # of the limit: how far a solution may pass the ball at a panel end
 CHECK_SAMPLES = 2001  # the final checks along the path
 CHECK_RTOL, CHECK_ATOL = 1e-12, 1e-14
-COMPLEX_STEP = 1e-20
 RPY_STEP = 1e-6  # rad: central differences of roll, pitch, yaw under a small inertial rotation
 AXES = ("roll", "pitch", "yaw")
 
@@ -104,18 +106,6 @@ def left_jacobian_inv(v) -> np.ndarray:
 
 
 # --- the connection and the attitude along a path ---------------------------------------------------
-
-def connection(chain: SpatialChain, theta) -> tuple[np.ndarray, np.ndarray]:
-    """(A (k, 3, n), dA (k, 3, n, n)): the body-frame connection A = J_b(theta, I) at joint states
-    ``theta`` (k, n) and dA[..., a, i, j] = d A_ai / d theta_j by the complex step (exact to rounding)."""
-    theta = np.atleast_2d(np.asarray(theta, float))
-    k, n = theta.shape
-    I = np.array([1.0, 0.0, 0.0, 0.0])
-    A = spatial_jacobians(chain, theta, I).Jb
-    pert = theta[:, None, :] + 1j * COMPLEX_STEP * np.eye(n)[None]  # (k, n, n): state, direction
-    dA = spatial_jacobians(chain, pert.reshape(-1, n), I).Jb.imag.reshape(k, n, 3, n) / COMPLEX_STEP
-    return A, np.transpose(dA, (0, 2, 3, 1))
-
 
 @dataclass(frozen=True)
 class Rule:
@@ -219,7 +209,8 @@ class _Problem:
         self.K, self.n = harmonics, chain.n
         self.r = rule(harmonics)
         self.key, self.val = None, None
-        self.lin = None if ranges is None else range_rows(self.theta_s, self.theta_g, _Sines(self.r), ranges)
+        self.lin = None if ranges is None else range_rows(self.theta_s, self.theta_g, _Sines(self.r), ranges,
+                                                           RANGE_POINTS)
 
     def at(self, b):
         key = b.tobytes()
@@ -394,5 +385,5 @@ def band_of(q0, q_final, limit: float, axes: dict) -> Band:
                 axes=dict(axes))
 
 
-__all__ = ["Attempt", "Band", "SpatialHoldPath", "attitudes", "band_of", "check_path", "connection", "optimise",
+__all__ = ["Attempt", "Band", "SpatialHoldPath", "attitudes", "band_of", "check_path", "optimise",
            "quat_along", "rule", "LIMIT_MARGIN"]

@@ -36,7 +36,7 @@ from rsplan.spatial.path import SINGULAR_SIGMA, SpatialTrajectory
 from rsplan.timing.quintic import quintic
 from rsplan.timing.toppra import SigmaPath, limits_profile, segment_samples
 
-GOALS = 3  # goal configurations tried, nearest the start first
+GOALS = 2  # goal configurations tried, nearest the start first (with SEEDS starts each: the planning budget)
 GOAL_RESTARTS = 8  # inverse-kinematics restarts for them
 DISTINCT_RAD = 1e-3  # two goal configurations closer than this (max over joints) are one
 WAYPOINTS = 101  # end-effector positions along a hold path, for the report and the recordings

@@ -368,6 +368,10 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
         times[name] = times.get(name, 0.0) + now - t[0]
         t[0] = now
 
+    if got.early is not None and got.early.reason == REASON_JOINT_LIMIT and task.planner == "attitude":
+        # the straight path takes a joint past its range: a joint path of the hold planner may not
+        base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
+        return _hold_stage(task, base, lap, say, f"the fewest-segment PGRS path: {got.early.detail}")
     if got.early is not None:
         return dataclasses.replace(got.early, task=task, timings_s=times, stages_reused=reused)
     base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
@@ -636,7 +640,8 @@ def _hold_stage(task: SpatialTask, base: dict, lap, say, straight: str | None) -
             return SpatialPlan(realizable=False, reason=found.reason, detail=found.detail, hold=found.search, **base)
         detail = f"{straight}; then {found.search.summary()}: {found.reason} ({found.detail})" if \
             found.reason != REASON_HOLD else f"{straight}; nor did {found.detail}"
-        return SpatialPlan(realizable=False, reason=REASON_ATTITUDE if found.reason == REASON_HOLD else found.reason,
+        first = REASON_JOINT_LIMIT if straight.startswith("the fewest-segment PGRS path:") else REASON_ATTITUDE
+        return SpatialPlan(realizable=False, reason=first if found.reason == REASON_HOLD else found.reason,
                            detail=detail, hold=found.search, **base)
     dyn = None
     if task.law == "limits":

@@ -93,7 +93,8 @@ _SCHEMA = {
                "joint_accel_deg_s2"},
     "sim": {"integrator", "timestep_s", "kp", "kd", "linear_momentum_tol", "angular_momentum_tol",
             "ee_position_tol_m", "rotation_tol_deg", "controller_model", "perturb", "start_joints_offset_deg"},
-    "expect": {"verdict", "reason", "verdict_paper", "reason_paper", "failures", "failures_paper"},
+    "expect": {"verdict", "reason", "verdict_paper", "reason_paper", "failures", "failures_paper", "verdict_hold",
+               "reason_hold", "failures_hold"},
 }
 _REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints_deg"},
              "goal": {"position_m"}, "limits": {"base_rotation_deg"}}

@@ -50,8 +50,10 @@ def test_plan_with_another_planner_and_a_refusal():
     assert paper.task.planner == "paper" and task.planner == "attitude"  # the task itself is unchanged
     refused = rsplan.plan(rsplan.load_task(ROOT / "tasks" / "goal_outside_mrs.toml"))
     assert not refused.realizable and refused.reason == "goal outside MRS" and refused.reason_kind == "proof"
-    with pytest.raises(TaskError, match="a spatial task is planned by attitude or paper"):
-        rsplan.plan(rsplan.load_task(SPATIAL), planner="hold")
+    with pytest.raises(TaskError, match="a spatial task is planned by attitude or paper or hold"):
+        rsplan.plan(rsplan.load_task(SPATIAL), planner="holding")
+    with pytest.raises(TaskError, match="--planner paper: .* the paper planner cannot aim"):
+        rsplan.plan(rsplan.load_task(ROOT / "tasks" / "arms" / "ur5e_bus60_turn10deg.toml"), planner="paper")
 
 
 def test_sim_run_of_a_task_and_of_its_plan(tmp_path):
@@ -66,7 +68,7 @@ def test_sim_run_of_a_task_and_of_its_plan(tmp_path):
     with pytest.raises(TaskError):
         sim.run(p, planner="paper")
     with pytest.raises(TaskError, match="planned by"):
-        sim.run(rsplan.load_task(SPATIAL), out=tmp_path / "c", planner="hold", record=False)
+        sim.run(rsplan.load_task(SPATIAL), out=tmp_path / "c", planner="holding", record=False)
     assert not (tmp_path / "c").exists() or not any((tmp_path / "c").iterdir())
 
 
