@@ -153,6 +153,7 @@ class SpatialRun:
     passive: dict | None = None  # sim.physics.control.joint_passive of the executed plant
     joint_rate_max: np.ndarray | None = None  # (n,) each joint's peak |theta_dot| over every step, rad/s
     joint_torque_max: np.ndarray | None = None  # (n,) each joint's peak |actuator torque| over every step, N m
+    final_quat: np.ndarray | None = None  # (4,) the base attitude after the last step, wxyz
 
     def report(self) -> dict:
         return {"base_rotation_deg_max": self.rotation_deg_max,
@@ -245,7 +246,7 @@ def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, 
     nq = plant.model.nq
     rate_max = np.abs(states[:, 1 + nq + plant.joint_dof]).max(axis=0)  # FULLPHYSICS: time, qpos, qvel, ...
     torque_max = np.abs(sens[:, sl["torque"]]).max(axis=0)
-    return SpatialRun(joint_rate_max=rate_max, joint_torque_max=torque_max,sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
+    return SpatialRun(joint_rate_max=rate_max, joint_torque_max=torque_max, final_quat=quat[-1], sample_t=t[keep], body_pos=body_pos, body_quat=body_quat, ee_pos=s[:, sl["ee_pos"]],
                       planned_ee=planned, sample_rotation_deg=rot[keep], sample_predicted_deg=pred_rot[keep],
                       sample_rpy_deg=rpy[keep], sample_diff_deg=diff[keep],
                       rotation_deg_max=float(rot.max()),
@@ -268,9 +269,19 @@ def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:
     return out
 
 
-def measured_of(r) -> dict:
+def measured_of(r, task=None) -> dict:
     """The report's ``measured`` block of a sim.physics.spatial.SpatialRun (``rsplan run`` and each
-    sample of ``rsplan sweep``)."""
+    sample of ``rsplan sweep``); with ``task`` whose goal has a base attitude, also the final base
+    attitude and its angle from the goal's (``final_base_attitude_error_deg``)."""
+    out = _measured(r)
+    goal = getattr(task, "goal_base_quat", None)
+    if goal is not None and r.final_quat is not None:
+        out["final_base_attitude_rpy_deg"] = [float(x) for x in rotation.rpy_deg(r.final_quat)]
+        out["final_base_attitude_error_deg"] = float(rotation_angle_deg(r.final_quat, goal))
+    return out
+
+
+def _measured(r) -> dict:
     return {"base_rotation_deg_max": r.rotation_deg_max, "final_base_rotation_deg": r.final_rotation_deg,
             "base_attitude_rpy_deg": r.base_rpy_deg, "base_rotation_diff_from_predicted_deg_max": r.diff_deg_max,
             "linear_momentum_max": r.linear_momentum_max, "angular_momentum_max": r.angular_momentum_max,
@@ -292,6 +303,10 @@ def judge(p, measured: dict) -> list[str]:
               ("angular momentum", measured["angular_momentum_max"], sim.angular_momentum_tol, "kg m^2/s"),
               ("end-effector position error", measured["ee_position_error_m_max"], sim.ee_position_tol_m, "m")]
     out += [f"{what} {value:.3g} {unit} > {limit:g} {unit}" for what, value, limit, unit in checks if value > limit]
+    err = measured.get("final_base_attitude_error_deg")
+    if err is not None and err > math.degrees(t.goal_base_tol):
+        out.append(f"final base attitude {err:.3g} deg from the goal's > base_attitude_tol_deg "
+                   f"{math.degrees(t.goal_base_tol):g} deg")
     lim = getattr(p, "timing_limits", None)
     if lim is not None and measured.get("joint_rate_deg_s_max") is not None:  # the joints' limits, as a planar run's
         from sim.physics.verdict import joint_limit_checks

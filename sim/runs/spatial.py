@@ -47,7 +47,7 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
             r = execute(task.model_path, p.trajectory, integrator=sim.integrator, timestep_s=sim.timestep_s,
                         kp=sim.kp, kd=sim.kd, controller_path=sim.controller_model, changes=sim.perturb,
                         joint_offsets_deg=sim.start_joints_offset_deg, robot=task.robot)
-            measured = measured_of(r)
+            measured = measured_of(r, task)
             failures = judge(p, measured)
             report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
                           sim={"integrator": sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,

@@ -35,6 +35,35 @@ def test_an_arm_task_runs_as_its_file_expects(name, tmp_path):
         assert m["base_rotation_diff_from_predicted_deg_max"] < 1e-4 and m["ee_position_error_m_max"] < 1e-5
         if name.startswith(("ur5e", "panda")):  # published with joint damping: named, and compensated
             assert rep["sim"]["joint_passive"]["damping_nms_per_rad"]
+        if rep["planner_choice"]["path"] == "joint path holding the base (hold planner)":
+            _hold_figures_hold(rep)  # the default planner held the base where the straight path could not
+
+
+def _hold_figures_hold(rep: dict) -> None:
+    """What a hold path must show in MuJoCo: measured = predicted to 1e-6 deg, momentum below 1e-6 SI."""
+    m = rep["measured"]
+    assert rep["path"]["kind"] == "joint path holding the base"
+    assert rep["planner_choice"]["path"] == "joint path holding the base (hold planner)"
+    assert m["base_rotation_diff_from_predicted_deg_max"] < 1e-6
+    assert m["linear_momentum_max"] < 1e-6 and m["angular_momentum_max"] < 1e-6
+    assert m["base_rotation_deg_max"] <= rep["limits"]["base_rotation_deg"]
+
+
+def test_the_hold_planner_turns_the_bus_by_arm_motion_alone_in_mujoco(tmp_path):
+    """The UR5e turns its 60 kg bus by 10 deg about z and brings the end-effector back to its start pose."""
+    task = rsplan.load_task(ARMS / "ur5e_bus60_turn10deg.toml")
+    p = rsplan.plan(task)
+    run = sim.run(p, out=tmp_path, record=False)
+    rep = run.report()
+    assert run.verdict == "pass", rep["failures"]
+    _hold_figures_hold(rep)
+    m = rep["measured"]
+    assert m["final_base_attitude_error_deg"] < 1e-4  # measured in MuJoCo, against the goal's attitude
+    assert abs(m["final_base_attitude_rpy_deg"][2] - 10.0) < 1e-4 and m["final_base_rotation_deg"] > 9.99
+    assert rep["hold"]["ee_final_error_m"] < 1e-6 and rep["hold"]["distribution"]["reorientable"]
+    assert m["ee_position_error_m_max"] < 1e-6
+    tr = p.trajectory
+    assert np.linalg.norm(tr.ee_pos[-1] - task.goal_position) < 1e-6 and np.linalg.norm(task.goal_position - tr.ee_pos[0]) < 1e-6
 
 
 def _limits_task(tmp_path, extra: str) -> Path:
