@@ -218,7 +218,11 @@ def _figures(report: dict, plan) -> dict:
     segs = path.get("segments") or []
     return {"verdict": report["verdict"], "reason": report["reason"], "reason_kind": report.get("reason_kind"),
             "detail": report.get("detail", ""), "failures": report.get("failures", []),
-            "redundancy": path.get("redundancy"), "segments": len(segs),
+            "redundancy": path.get("redundancy"), "segments": len(segs), "path_kind": path.get("kind"),
+            "planner_path": (report.get("planner_choice") or {}).get("path"),
+            "ee_path_length_m": (report.get("planner_choice") or {}).get("length_m"),
+            "hold_attempts": len((report.get("hold") or {}).get("attempts") or []),
+            "final_base_attitude_error_deg": meas.get("final_base_attitude_error_deg"),
             "path_length_m": float(sum(s["d_linear_m"] for s in segs)) if segs else None,
             "duration_s": None if plan.trajectory is None else float(plan.trajectory.duration_s),
             "predicted_peak_deg": pred.get("base_rotation_deg_max"),

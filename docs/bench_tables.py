@@ -300,6 +300,17 @@ def _arm_row_name(name: str) -> str:
         "-free", " cm free").replace("deg", "°").replace("-", " · ")
 
 
+def _arm_path(r: dict) -> str:
+    """The path column: straight segments (with the null space where it was spent), or the hold
+    planner's joint path with the end-effector's length along it."""
+    if r["path_length_m"] is None:
+        return DASH
+    if r.get("path_kind") == "joint path holding the base":
+        return f"hold: EE {r['ee_path_length_m']:.3f} m"
+    null = ", null space" if (r.get("planner_path") or "").endswith("reaction null space") else ""
+    return f"{r['path_length_m']:.3f} m, {r['segments']} seg.{null}"
+
+
 def render_arms(data: dict) -> str:
     """Per task of tasks/arms/: planning (median, and its ratio to the planar paper task planned in
     the same run), the path, the predicted and measured peak base rotation, measured − predicted,
@@ -312,7 +323,7 @@ def render_arms(data: dict) -> str:
         verdict = r["verdict"].upper() if r["verdict"] != "unrealizable" else f"UNREALIZABLE: {r['reason']}"
         rows.append([
             f"`{name}`", f"{r['plan_s_median']:.2f} s ({r['ratio_to_paper']:.1f}×)",
-            f"{r['path_length_m']:.3f} m, {r['segments']} seg." if r["path_length_m"] is not None else DASH,
+            _arm_path(r),
             f"{r['duration_s']:.1f} s" if ran else DASH,
             f"{r['predicted_peak_deg']:.4f}°" if ran else DASH, f"{r['measured_peak_deg']:.4f}°" if ran else DASH,
             f"{_sci(r['meas_minus_pred_deg'])}°" if ran else DASH,
@@ -357,6 +368,39 @@ def render_arm_models(data: dict) -> str:
     return _table(header, rows)
 
 
+def render_arm_holds(data: dict) -> str:
+    """The tasks of tasks/arms/ whose path is the hold planner's: planning time, the end-effector's
+    path, the peak base rotation predicted and measured in MuJoCo, measured − predicted, momentum,
+    the end-effector error and, for a turn, the measured final base attitude's error."""
+    header = ["task", "plan", "EE path", "duration", "peak rotation, predicted", "measured", "measured − predicted",
+              "momentum max (lin, ang)", "EE error max", "final base attitude error", "verdict"]
+    rows = []
+    for name, r in data["tasks"].items():
+        if r.get("path_kind") != "joint path holding the base":
+            continue
+        err = r.get("final_base_attitude_error_deg")
+        rows.append([f"`{name}`", f"{r['plan_s_median']:.1f} s", f"{r['ee_path_length_m']:.3f} m",
+                     f"{r['duration_s']:.1f} s", f"{r['predicted_peak_deg']:.4f}°", f"{r['measured_peak_deg']:.4f}°",
+                     f"{_sci(r['meas_minus_pred_deg'])}°",
+                     f"{_sci(r['linear_momentum_max'])}, {_sci(r['angular_momentum_max'])}",
+                     f"{_sci(r['ee_error_m'])} m", DASH if err is None else f"{_sci(err)}°", r["verdict"].upper()])
+    return _table(header, rows)
+
+
+def render_spatial_brackets(data: dict) -> str:
+    """Per arm model: the rank of the base connection's curvature (the first brackets of the joint
+    motions at zero momentum) and of the depth-3 brackets over sampled joint space, and kappa."""
+    rows = []
+    for m in data["models"].values():
+        k = m["kappa_per_rad"]
+        rows.append([m["arm"], m["bus"].removeprefix("bus") + " kg", str(m["joints"]), str(m["samples"]),
+                     f"{m['rank2_min']}–{m['rank2_max']}", f"{100 * m['rank2_deficient_share']:.1f} %",
+                     str(m["rank3_min"]), _sig(k["median"]), _sci(k["min"]),
+                     "yes" if m["reorientable"] and m["bracket_generating"] else "no", f"{m['time_s']:.2f} s"])
+    return _table(["arm", "bus", "joints", "samples", "rank, depth 2", "rank < 3", "rank, depth 3",
+                   "κ median /rad", "κ min /rad", "reorients", "time"], rows)
+
+
 TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
     "performance": ("results.json", render_performance),
     "step3": ("results.json", render_step3),
@@ -373,6 +417,8 @@ TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
     "arms": ("arms.json", render_arms),
     "arm_summary": ("arms.json", render_arm_summary),
     "arm_models": ("arms.json", render_arm_models),
+    "spatial_brackets": ("spatial_brackets.json", render_spatial_brackets),
+    "arm_holds": ("arms.json", render_arm_holds),
 }
 
 

@@ -130,6 +130,8 @@ def _check_arms(rows, d):
         assert row[-1] == (r["verdict"].upper() if r["verdict"] != "unrealizable" else f"UNREALIZABLE: {r['reason']}")
         if r["measured_peak_deg"] is not None:
             assert row[5] == f"{r['measured_peak_deg']:.4f}°"
+        if r.get("path_kind") == "joint path holding the base":
+            assert row[2] == f"hold: EE {r['ee_path_length_m']:.3f} m"
 
 
 def _check_arm_summary(rows, d):
@@ -143,6 +145,20 @@ def _check_arm_models(rows, d):
         assert row[1] == a["source"]
         if f"{arm}-free" in d["miss_rates"]:
             assert f"{100 * d['miss_rates'][f'{arm}-free']['rate']:.1f} %" in row[-1]
+
+
+def _check_arm_holds(rows, d):
+    held = {n: r for n, r in d["tasks"].items() if r.get("path_kind") == "joint path holding the base"}
+    assert [r[0] for r in rows] == [f"`{n}`" for n in held]
+    for row, r in zip(rows, held.values()):
+        assert row[5] == f"{r['measured_peak_deg']:.4f}°" and row[-1] == r["verdict"].upper()
+
+
+def _check_spatial_brackets(rows, d):
+    assert len(rows) == len(d["models"])
+    for row, m in zip(rows, d["models"].values()):
+        assert row[0] == m["arm"] and row[2] == str(m["joints"]) and row[4] == f"{m['rank2_min']}–{m['rank2_max']}"
+        assert row[9] == ("yes" if m["bracket_generating"] else "no")
 
 
 CHECKS = {name[len("_check_"):]: fn for name, fn in globals().items() if name.startswith("_check_")}
