@@ -19,6 +19,36 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 jit = njit(cache=True, error_model="numpy") if njit is not None else (lambda f: f)
 
 
+def uncached(*kernels) -> list[str]:
+    """The names of the compiled ``kernels`` (numba dispatchers) that numba's cache holds nothing
+    for (the source changed, or this is the first run): numba compiles those on their first call,
+    for seconds. Read from numba's own cache index (a private interface, so any surprise there
+    reads as "cached"); [] without numba."""
+    if not available():
+        return []
+    out = []
+    for f in kernels:
+        try:
+            if not f._cache._cache_file._load_index():
+                out.append(f"{f.py_func.__module__}.{f.py_func.__name__}")
+        except Exception:  # numba's internals moved: assume cached
+            continue
+    return out
+
+
+FIRST_COMPILE_S = {"planar": 12, "spatial": 32}  # numba's first compile of each pipeline's kernels, CPU s,
+# measured on the 2-core machine (NUMBA_CACHE_DIR empty: the paper task, then tasks/spatial/spatial_6dof_reach.toml)
+
+
+def compile_note(pipeline: str, *kernels) -> str:
+    """The status line for a first compile of ``kernels`` (those a plan calls), or "" when numba
+    has them cached."""
+    if not uncached(*kernels):
+        return ""
+    return (f"planning: compiling the {pipeline} kernels with numba (the first run after an install or a change; "
+            f"about {FIRST_COMPILE_S[pipeline]} s, cached after)")
+
+
 def available() -> bool:
     """numba is installed and RSPLAN_KERNEL is not "0"."""
     return njit is not None and os.environ.get("RSPLAN_KERNEL", "1") != "0"

@@ -479,6 +479,12 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     say(f"planning: reading the model {task.model_path.name}")
     chain, robot, kin, an, tlimits = memo.get("model", lambda: _model_stage(task))
     clock.lap("model")
+    from rsplan.core import compiled
+    from rsplan.planar import edge_kernel
+
+    note = compiled.compile_note("planar", edge_kernel.joint_rates_one, edge_kernel.rates)
+    if note:
+        say(note)
     ends = memo.get("ranges", lambda: ranges_stage(task, kin, an))
     clock.lap("ranges")
     say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")

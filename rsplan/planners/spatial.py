@@ -421,6 +421,12 @@ def _model_stage(task: SpatialTask, times: dict, say):
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=mode, avoid_limits=avoid, timing_limits=tlimits)
+    from rsplan.core import compiled
+    from rsplan.spatial import kernel
+
+    note = compiled.compile_note("spatial", kernel.rates)
+    if note:
+        say(note)
     return chain, robot, held, q_es, q_eg, turn, kind, mode, avoid, p_s, base
 
 

@@ -192,14 +192,20 @@ def _backend(backend, address) -> str:
 
 
 def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=None, resume=False,
-              backend=None, address=None) -> dict:
+              backend=None, address=None, unperturbed: bool = False) -> dict:
     """Plan ``task`` once and execute its sweep (``resume``: continue the unfinished one in
     ``out_dir``, sim.campaign.resume) on ``backend`` ("local" threads, or "ray": a local Ray cluster,
     or the one at ``address``); write the files and return the summary (with ``files``) or, for a
-    task that is not realizable, ``{"verdict": "unrealizable", ...}``."""
+    task that is not realizable, ``{"verdict": "unrealizable", ...}``. A sweep that perturbs
+    nothing (every sample the same run) is a TaskError unless ``unperturbed``."""
     from rsplan.pipeline import plan
 
     spec = _spec(task, samples, seed)
+    if not spec.perturb and not unperturbed and spec.samples > 1:
+        where = "has no [sweep] table" if task.sweep is None else "has no [sweep.perturb] keys"
+        raise TaskError(f"sweep: {task.source} {where}: nothing is perturbed, so all {spec.samples} samples would be "
+                        "the same run; add [sweep.perturb] keys (docs/campaigns.md), or give --unperturbed to repeat "
+                        "the nominal run")
     backend = _backend(backend, address)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise TaskError(f"--workers: expected a positive number of {'threads' if backend == 'local' else 'CPUs'}, "

@@ -1,5 +1,5 @@
 """``rsplan sweep [TASK] [--samples N] [--seed S] [--workers K] [--backend local|ray] [--address ADDR]
-[--out DIR] [--resume]``: a Monte Carlo campaign (sim.campaign.sweep), and its summary on the console.
+[--out DIR] [--resume] [--unperturbed]``: a Monte Carlo campaign (sim.campaign.sweep), and its summary on the console.
 
 Exit codes: 0 pass rate met, 1 not met, 2 bad input, 3 the nominal plan is not realizable.
 """
@@ -15,7 +15,7 @@ def build(subparsers):
     """Register ``sweep`` on the ``rsplan`` command's subparsers."""
     p = subparsers.add_parser("sweep", help="Monte Carlo campaign: one plan, many perturbed executions ([sweep])")
     p.add_argument("task", nargs="?", help="task file (TOML) with a [sweep] table; default: the embedded paper "
-                                           "example with an empty [sweep]")
+                                           "example, which perturbs nothing (so it needs --unperturbed)")
     p.add_argument("--samples", type=int, help="number of samples (overrides [sweep] samples)")
     p.add_argument("--seed", type=int, help="seed of the draws (overrides [sweep] seed)")
     p.add_argument("--workers", type=int, default=None, help="threads of mujoco.rollout, or Ray CPUs with --backend "
@@ -25,6 +25,8 @@ def build(subparsers):
     p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
                                      "--backend ray; without it --backend ray starts a local cluster")
     p.add_argument("--out", default="logs", help="output folder (default logs/)")
+    p.add_argument("--unperturbed", action="store_true", help="run a sweep that perturbs nothing (every sample the "
+                                                              "nominal run) instead of refusing it")
     p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
                                                          "(interrupted or crashed): same figures as one run")
     p.set_defaults(func=cmd_sweep, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline", "sim.api", "sim.campaign.batch", "sim.campaign.resume",
@@ -39,7 +41,8 @@ def cmd_sweep(args) -> int:
     status = args.status
     try:
         report = run_sweep(task, args.out, samples=args.samples, seed=args.seed, workers=args.workers,
-                           progress=status, resume=args.resume, backend=args.backend, address=args.address)
+                           progress=status, resume=args.resume, backend=args.backend, address=args.address,
+                           unperturbed=args.unperturbed)
     finally:
         status.close()
     if report["verdict"] == UNREALIZABLE:

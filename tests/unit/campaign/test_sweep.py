@@ -243,6 +243,8 @@ def test_exit_code_from_require_pass_rate(tmp_path, rate, code, capsys):
     ("\n[sweep]\nsamples = 0\n", [], "sweep.samples"),
     ("\n[sweep]\nsamples = 2\n", ["--samples", "0"], "--samples"),
     ("\n[sweep.perturb]\nmass_kg = {body = 'link1', normal_sd = 1}\n", [], "refused, not clipped"),
+    ("", [], "has no [sweep] table: nothing is perturbed, so all 100 samples would be the same run"),
+    ("\n[sweep]\nsamples = 3\n", [], "has no [sweep.perturb] keys: nothing is perturbed, so all 3 samples"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args, words):
     from sim.cli.main import main
@@ -252,6 +254,15 @@ def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rsplan: error: ") and words in err[0], err
     assert not out.exists() or not list(out.iterdir())
+
+
+def test_an_unperturbed_sweep_runs_when_asked_for(tmp_path, capsys):
+    from sim.cli.main import main
+
+    out = tmp_path / "o"
+    assert main(["sweep", str(_short(tmp_path, sweep="\n[sweep]\nsamples = 2\n")), "--out", str(out),
+                 "--unperturbed"]) == 0
+    assert "2/2 samples pass" in capsys.readouterr().out
 
 
 # --- the histogram (sim.campaign.plot) and the Rerun overlay (sim.campaign.rrd) ---------------------------
