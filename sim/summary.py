@@ -27,14 +27,14 @@ def view_command(path) -> str:
 
 
 def _fmt_ranges(rs) -> str:
-    return ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in rs) or "none"
+    return ", ".join(f"[{lo:.4f}, {hi:.4f}] deg" for lo, hi in rs) or "none (outside MRS: no base attitude reaches it)"
 
 
 def _header(report: dict) -> list[str]:
     """The verdict with the path's origin (planner_choice): which planner, which path, why."""
     choice = report.get("planner_choice") or {}
     if not report["realizable"]:
-        return [f"task {report['name']}: NOT REALIZABLE ({report['reason']}"
+        return [f"task {report['name']}: UNREALIZABLE ({report['reason']}"
                 f"{': ' + report['detail'] if report.get('detail') else ''})"]
     lines = [f"task {report['name']}: REALIZABLE ({choice.get('path') or 'a path'}, "
              f"{planner_words(report.get('planner'))} planner)"]
@@ -60,13 +60,15 @@ def plan_summary(report: dict) -> str:
     for key in ("start", "goal"):
         p = report[key]["pose"]
         lines.append(f"  {key}: ({p[0]:.6f} m, {p[1]:.6f} m, {p[2]:.4f} deg), base attitude range "
-                     f"{_fmt_ranges(report[key]['base_attitude_ranges_deg'])} deg")
+                     f"{_fmt_ranges(report[key]['base_attitude_ranges_deg'])}")
     pr = report["practical_range_deg"]
     lines.append(f"  practical range: {'none' if pr is None else f'[{pr[0]:.4f}, {pr[1]:.4f}] deg'}")
     c = report["cells"]
     if "mrs" in c:
         lines.append(f"  cells: total {c['total']}, MRS {c['mrs']}, GRS {c['grs']}, PGRS {c['pgrs']}")
-    if report.get("path"):
+    if report.get("path") and not report["path"]["segments"]:
+        lines.append(f"  path: none joins the {len(report['path']['waypoints'])} poses (start, via poses, goal)")
+    elif report.get("path"):
         segs = report["path"]["segments"]
         dur = report["path"].get("duration_s")
         law = (report.get("timing") or {}).get("law", "quintic")

@@ -32,9 +32,9 @@ class JointLimitError(PlanningError):
     """A joint would leave its range (the MJCF ``range`` of a limited joint) on the path; the
     integration stopped where it reached the end of the range."""
 
-    def __init__(self, t: float, joint: int, name: str, bound: float, side: str):
+    def __init__(self, t: float, joint: int, name: str, bound: float, side: str, where: str | None = None):
         super().__init__(f"joint {joint + 1} ('{name}') would leave its range at its {side} end "
-                         f"{math.degrees(bound):.4f} deg at t = {t:.3f} s")
+                         f"{math.degrees(bound):.4f} deg " + (where or f"at t = {t:.3f} s"))
         self.t = t
         self.joint = joint
         self.name = name

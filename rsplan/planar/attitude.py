@@ -148,6 +148,21 @@ def base_attitude_ranges(an: Annulus, pose) -> list[tuple[float, float]]:
     return normalize_intervals(arcs)
 
 
+def outside_mrs_detail(an: Annulus, pose) -> str:
+    """Why ``pose`` is outside MRS, in figures (Eq. 31): its wrist point W (the pose less the last
+    link l^_n) lies |W| from the system's centre of mass; the base joint turns on a circle of L0 about
+    it, so |W - B| spans [| |W| - L0 |, |W| + L0] over every base attitude, and the middle links
+    reach [r_in, r_out]: the two never meet."""
+    wx, wy = wrist(an, np.asarray(pose, dtype=float))
+    rw = float(np.hypot(wx, wy))
+    lo, hi = abs(rw - an.L0), rw + an.L0
+    side = "beyond" if lo > an.r_out else "inside"
+    return (f"its wrist point (the pose less the last link) is {rw:.4f} m from the system's centre of mass, so over "
+            f"every base attitude it lies [{lo:.4f}, {hi:.4f}] m from the base joint, {side} the "
+            f"[{an.r_in:.4f}, {an.r_out:.4f}] m the Virtual Manipulator's middle links reach (Eq. 31): no base "
+            "attitude reaches it")
+
+
 def intersect_intervals(a, b) -> list[tuple[float, float]]:
     """Intersection of two sorted disjoint interval lists."""
     out = []

@@ -60,7 +60,9 @@ class _JointPath(SigmaPath):
         if sol.status == 1:
             k = next(i for i, te_ in enumerate(sol.t_events) if len(te_))
             j, side, bound = events[k][1]
-            raise JointLimitError(t0, j, kin.chain.joint_names[j], bound, side)
+            raise JointLimitError(t0, j, kin.chain.joint_names[j], bound, side,
+                                  where=f"at {100 * float(sol.t_events[k][0]):.1f} % of the segment that starts at "
+                                        f"t = {t0:.3f} s (timed by the joint limits)")
         if not sol.success:
             raise PlanningError(f"integration of a segment's joint path failed: {sol.message}")
         self.sol = sol.sol

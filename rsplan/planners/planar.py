@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rsplan.planar.advice import plan_warnings
-from rsplan.planar.attitude import Annulus, annulus, base_attitude_ranges, practical_range
+from rsplan.planar.attitude import Annulus, annulus, base_attitude_ranges, outside_mrs_detail, practical_range
 from rsplan.planar.attitude_search import SearchBudgetExceeded, attitude_route
 from rsplan.planar.kinds import make_kinematics
 from rsplan.planar.crosscheck import CrossCheck, cross_check
@@ -234,9 +234,9 @@ def ranges_stage(task: Task, kin: Kinematics, an: Annulus) -> Ends:
         practical = practical_range(s_ranges, g_ranges, task.limits, task.start_base_attitude)
     refusal = None
     if not s_ranges:
-        refusal = refused(REASON_START_MRS)
+        refusal = refused(REASON_START_MRS, "the start: " + outside_mrs_detail(an, start))
     elif not g_ranges:
-        refusal = refused(REASON_GOAL_MRS)
+        refusal = refused(REASON_GOAL_MRS, "the goal: " + outside_mrs_detail(an, goal))
     elif practical is None:
         refusal = refused(REASON_EMPTY_RANGE, "start range, goal range and the allowed deflection share no "
                                               "interval containing the start's base attitude")
@@ -264,6 +264,12 @@ def timing_stage(task: Task, kin: Kinematics, waypoints, limits: JointLimits | N
     except SingularityError as exc:
         return Timed(None, singular=exc)
     except JointLimitError as exc:
+        if limits is None and task.timing.law == "limits":  # the quintic's path, checked before the law times it
+            dur = float(task.timing.segment_duration_s)
+            k = min(int(exc.t // dur), max(len(waypoints) - 2, 0))
+            exc = JointLimitError(exc.t, exc.joint, exc.name, exc.bound, exc.side,
+                                  where=f"on segment {k + 1} of {len(waypoints) - 1}, at {100 * (exc.t - k * dur) / dur:.1f} % "
+                                        "of its quintic timing (the path's geometry, checked before the limits law times it)")
         return Timed(None, limit_hit=exc)
 
 

@@ -74,7 +74,7 @@ def _load_suite(files) -> tuple[dict, list[dict]]:
 
 
 def _error_row(task: str, planner: str, message: str) -> dict:
-    return {"task": task, "planner": planner, "expected": "-", "verdict": "error", "reason": message,
+    return {"task": task, "planner": planner, "expected": "-", "verdict": "error", "reason": message, "failures": [],
             "predicted_peak_deg": None, "measured_peak_deg": None, "path_length_m": None, "segments": 0,
             "planning_s": 0.0, "problems": [message], "path": None, "report": None}
 
@@ -101,7 +101,7 @@ def _row(path: Path, task, planner: str, suffix: str, out_dir, shared=None) -> d
     segs = (report.get("path") or {}).get("segments") or []
     return {
         "task": path.name, "planner": planner, "expected": task.expect.get("verdict" + suffix, "-"),
-        "verdict": report["verdict"], "reason": report["reason"],
+        "verdict": report["verdict"], "reason": report["reason"], "failures": list(report.get("failures") or []),
         "predicted_peak_deg": pipe.peak(report.get("predicted")), "measured_peak_deg": pipe.peak(report.get("measured")),
         "path_length_m": sum(s["d_linear_m"] for s in segs) if segs else None,
         "segments": len(segs), "planning_s": sum(v for k, v in report["timings_s"].items()),
@@ -350,8 +350,17 @@ def format_row(r, width: int = 28) -> str:
     line = (f"{r['task']:{width}s} {r['planner']:8s} {r['expected']:12s} {r['verdict']:12s} {path:8s} "
             f"{_f(r['predicted_peak_deg'], '11.4f')} {_f(r['measured_peak_deg'], '11.4f')} "
             f"{_f(r['path_length_m'], '9.4f')} {r['segments']:4d} {r['planning_s']:7.2f} "
-            f"{'yes' if not r['problems'] else 'NO':3s} {r['reason']}")
+            f"{'yes' if not r['problems'] else 'NO':3s} {_why(r)}")
     return "\n".join([line] + [f"    differs: {problem}" for problem in r["problems"] if problem != r["reason"]])
+
+
+def _why(r) -> str:
+    """A row's last column: the reason of a refusal, the first figure that failed (of how many), or
+    the plan's reason."""
+    fails = r.get("failures") or []
+    if r["verdict"] == "fail" and fails:
+        return f"failed: {fails[0]}" + (f" (and {len(fails) - 1} more)" if len(fails) > 1 else "")
+    return r["reason"]
 
 
 def markdown_table(rows) -> str:

@@ -50,7 +50,7 @@ def cmd_plan(args) -> int:
     write_json_atomic(out, report)
     args.status.close()
     print(pipe.plan_summary(report))
-    print(f"  verdict: {'REALIZABLE' if p.realizable else 'NOT REALIZABLE'}")
+    print(f"  verdict: {'REALIZABLE' if p.realizable else 'UNREALIZABLE'}")
     print(f"  report: {out}")
     if p.realizable:
         print("  next: rsplan run" + ("" if args.task is None else f" {shlex.quote(args.task)}")

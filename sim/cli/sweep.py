@@ -46,7 +46,7 @@ def cmd_sweep(args) -> int:
     finally:
         status.close()
     if report["verdict"] == UNREALIZABLE:
-        print(f"  verdict: NOT REALIZABLE ({report['reason']}); nothing to sweep")
+        print(f"  verdict: UNREALIZABLE ({report['reason']}); nothing to sweep")
         return EXIT_UNREALIZABLE
     lo, hi = report["pass_rate_wilson95"]
     peak = report["figures"][report["peak_figure"]]

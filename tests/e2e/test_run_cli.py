@@ -121,7 +121,7 @@ def test_another_planner_writes_its_own_files(tmp_path, capsys):
     rep = _report(out_dir, "paper-3dof.paper")
     assert rep["name"] == "paper-3dof" and rep["planner"] == "paper"
     assert rep["planner_choice"]["planner"] == "paper" and rep["planner_choice"]["path"] is None
-    assert "task paper-3dof: NOT REALIZABLE (goal outside MRS" in out
+    assert "task paper-3dof: UNREALIZABLE (goal outside MRS" in out
     assert out.splitlines()[-1] == f"  report: {out_dir / 'paper-3dof.paper.json'}"
 
 

@@ -192,7 +192,7 @@ def test_default_plan_exits_0(default_run):
     rc, out, err, rep, _ = default_run
     assert rc == 0
     assert err == ""  # called from Python, not the console: no status lines
-    assert "REALIZABLE" in out and "NOT REALIZABLE" not in out
+    assert "REALIZABLE" in out and "UNREALIZABLE" not in out
     assert rep["name"] == "paper-3dof" and rep["realizable"] is True
     # Which planner, which path and why, in the report and on the console; it ends with the
     # verdict, the file and what to run next.
@@ -303,7 +303,7 @@ def test_unrealizable_exits_3(tmp_path, capsys, monkeypatch, case, edit, reason)
     rc, out, err = run_plan([str(task), "--json", str(out_json)], capsys, monkeypatch, tmp_path)
     assert rc == 3, err
     assert err == ""
-    assert "NOT REALIZABLE" in out and reason in out
+    assert "UNREALIZABLE" in out and reason in out
     rep = read_report(out_json)
     check_contract(rep, False)
     assert rep["reason"].startswith(reason)
