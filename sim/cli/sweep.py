@@ -55,7 +55,14 @@ def cmd_sweep(args) -> int:
           f"95 % interval {100 * lo:.1f}-{100 * hi:.1f} %; required {100 * report['require_pass_rate']:.1f} %)")
     if peak["max"] is not None:
         print(f"  {words}: p50 {peak['p50']:.4f}, p99 {peak['p99']:.4f}, max {peak['max']:.4f} deg")
+    worst = report.get("worst") or {}
+    if report["verdict"] != "pass" and worst.get("failures"):
+        failed = report["samples"] - report["passed"]
+        print(f"  failed: {failed} sample{'s' if failed != 1 else ''}; the worst, sample {worst['sample']}: "
+              + "; ".join(worst["failures"]))
     print(f"  verdict: {report['verdict'].upper()}")
     for suffix, path in report["files"].items():
         print(f"  {suffix.lstrip('.')}: {path}")
+    if report["verdict"] != "pass" and ".worst.toml" in report["files"]:
+        print(f"  replay the worst: rsplan run {report['files']['.worst.toml']}")
     return exit_code(report["verdict"])

@@ -235,7 +235,12 @@ def test_exit_code_from_require_pass_rate(tmp_path, rate, code, capsys):
 
     sweep = SWEEP.replace("samples = 8", "samples = 2").replace("ee_position_tol_m = 0.05", "ee_position_tol_m = 1e-9")
     assert main(["sweep", str(_short(tmp_path, rate, sweep=sweep)), "--out", str(tmp_path / "o")]) == code
-    assert "verdict: " + ("PASS" if code == 0 else "FAIL") in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "verdict: " + ("PASS" if code == 0 else "FAIL") in out
+    if code == 1:  # a failed sweep names the figure that failed, its value and limit, and the replay command
+        assert "failed: 2 samples; the worst, sample" in out and "end-effector position error max" in out
+        assert "exceeds its tolerance 1e-09 m" in out
+        assert f"replay the worst: rsplan run {tmp_path / 'o'}" in out and ".worst.toml" in out
 
 
 @pytest.mark.parametrize("sweep, args, words", [
