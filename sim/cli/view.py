@@ -216,9 +216,15 @@ def web_message(path: Path, web: int, grpc: int, bind: str) -> str:
 
 
 def headless_message(path: Path) -> str:
+    q = shlex.quote(str(path))
+    if Path(path).suffix == ".mcap":  # plain `rerun x.mcap` would show its log times as 1970 dates
+        rrd = shlex.quote(str(Path(path).with_suffix(".from-mcap.rrd").name))
+        run = f"    rerun mcap convert --timeline-type duration {q} -o {rrd} && rerun {rrd}\n"
+    else:
+        run = f"    rerun {q}\n"
     return (f"rsplan view: no display here (DISPLAY and WAYLAND_DISPLAY are unset), so no viewer was opened.\n"
             f"  On a machine with a display (pip install 'rerun-sdk>=0.41,<0.42'), run:\n"
-            f"    rerun {shlex.quote(str(path))}\n"
+            + run +
             f"  or serve it to a browser from here (it prints the address and the ssh line):\n"
             f"    rsplan view --web {shlex.quote(str(path))}")
 

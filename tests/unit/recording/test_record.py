@@ -433,6 +433,12 @@ def test_view_without_display_says_so_and_exits_0(run, monkeypatch, capsys):
     assert main(["view", str(run["paths"]["rrd"])]) == 0
     err = capsys.readouterr().err
     assert "no display" in err and f"rerun {run['paths']['rrd'].resolve()}" in err
+    # an .mcap: the command converts it with durations first (plain `rerun x.mcap` shows 1970 dates)
+    assert main(["view", str(run["paths"]["mcap"])]) == 0
+    err = capsys.readouterr().err
+    stem = run["paths"]["mcap"].stem
+    assert f"rerun mcap convert --timeline-type duration {run['paths']['mcap'].resolve()} -o {stem}.from-mcap.rrd" in err
+    assert f"&& rerun {stem}.from-mcap.rrd" in err
 
 
 def test_view_opens_the_viewer_on_rrd_and_mcap(run, monkeypatch):
