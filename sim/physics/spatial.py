@@ -166,6 +166,9 @@ class SpatialRun:
                 "timestep_s": self.timestep_s, "wall_s": self.wall_s}
 
 
+PROGRESS_CHUNKS = 50  # pieces of a rollout that reports its progress
+
+
 def executed_start(traj: SpatialTrajectory, joint_offsets_deg=None) -> tuple[np.ndarray, np.ndarray]:
     """(theta, base quaternion) an execution starts from: the plan's start, the joints moved by
     ``joint_offsets_deg`` (a sweep sample's draws, or ``[sim] start_joints_offset_deg``)."""
@@ -177,14 +180,16 @@ def executed_start(traj: SpatialTrajectory, joint_offsets_deg=None) -> tuple[np.
 
 def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
             kp: float = 100.0, kd: float = 20.0, controller_path=None, changes=(),
-            joint_offsets_deg=None, robot=None) -> SpatialRun:
+            joint_offsets_deg=None, robot=None, progress=None) -> SpatialRun:
     """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring).
 
     ``controller_path``: the MJCF the controller (feedforward, gains) is computed on (default:
     ``path``); ``changes``: edits of the executed model, sim.physics.execute.perturbed_plant's (label,
     values) pairs; ``joint_offsets_deg``: added to the executed start's joints. With all three,
     the execution is a sweep sample's (sim.campaign.spatial), bit for bit. ``robot``: the task's
-    ``[robot]`` (rsplan.model.robot.RobotSpec) both models are read with."""
+    ``[robot]`` (rsplan.model.robot.RobotSpec) both models are read with. ``progress(fraction,
+    t_sim_s)``: called as the simulation advances (it then runs in :data:`PROGRESS_CHUNKS` pieces,
+    each continuing from the state the last ended in: the same steps, the same states)."""
     import time
 
     import mujoco
@@ -207,14 +212,25 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     m = plant.model
     d = mujoco.MjData(m)
     state0 = start_state(plant, d, *executed_start(traj, joint_offsets_deg))
-    out, sens = mujoco.rollout.rollout(m, d, state0[None], table.ctrl[None],
-                                       control_spec=int(mujoco.mjtState.mjSTATE_CTRL), nstep=nsteps)
-    states = np.vstack([state0[None], out[0]])  # (nsteps + 1, nstate): the start, then after each step
+    spec = int(mujoco.mjtState.mjSTATE_CTRL)
+    if progress is None:
+        out, sens = mujoco.rollout.rollout(m, d, state0[None], table.ctrl[None], control_spec=spec, nstep=nsteps)
+        out, sens = out[0], sens[0]
+    else:
+        outs, senss, state, done = [], [], state0, 0
+        for k in np.array_split(np.arange(nsteps), min(PROGRESS_CHUNKS, nsteps)):
+            o, sd = mujoco.rollout.rollout(m, d, state[None], table.ctrl[None, k], control_spec=spec, nstep=len(k))
+            outs.append(o[0])
+            senss.append(sd[0])
+            state, done = o[0, -1], done + len(k)
+            progress(done / nsteps, done * dt)
+        out, sens = np.concatenate(outs), np.concatenate(senss)
+    states = np.vstack([state0[None], out])  # (nsteps + 1, nstate): the start, then after each step
     if not np.all(np.isfinite(states)):
         raise SimError("the simulation diverged (NaN or infinite state)")
     import dataclasses
 
-    return dataclasses.replace(measure_run(plant, traj, states, sens[0], dt, t_wall), passive=joint_passive(plant))
+    return dataclasses.replace(measure_run(plant, traj, states, sens, dt, t_wall), passive=joint_passive(plant))
 
 
 def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, t_wall: float | None = None) -> SpatialRun:

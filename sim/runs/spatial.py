@@ -20,6 +20,12 @@ from rsplan.pipeline import with_planner
 from sim.recording.files import RunFiles, run_name
 
 
+def _sim_progress(progress, duration_s: float):
+    from sim.runs.planar import SimProgress
+
+    return SimProgress(progress, duration_s)
+
+
 def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = True, progress=None,
         on_plan=None, shared=None) -> dict:
     """Plan (or take ``plan``, a rsplan.planners.spatial.SpatialPlan of it), execute and judge a
@@ -46,7 +52,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
             sim = task.sim
             r = execute(task.model_path, p.trajectory, integrator=sim.integrator, timestep_s=sim.timestep_s,
                         kp=sim.kp, kd=sim.kd, controller_path=sim.controller_model, changes=sim.perturb,
-                        joint_offsets_deg=sim.start_joints_offset_deg, robot=task.robot)
+                        joint_offsets_deg=sim.start_joints_offset_deg, robot=task.robot,
+                        progress=None if progress is None else _sim_progress(progress, p.trajectory.duration_s))
             measured = measured_of(r, task)
             failures = judge(p, measured)
             report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
