@@ -14,7 +14,8 @@ from sim.cli.codes import EXIT_FAIL, EXIT_OK
 def build(subparsers):
     p = subparsers.add_parser("verify", help="run every task of a suite and check the expected verdicts")
     p.add_argument("dir", nargs="?", default="tasks", help="folder of task files (default tasks/)")
-    p.add_argument("--out", default="logs/verify", help="where the reports go (default logs/verify)")
+    p.add_argument("--out", default=None, help="where the reports go (default logs/verify/<the suite's folder, "
+                                               "its parts joined by '-'>, e.g. logs/verify/tasks-spatial)")
     p.add_argument("--markdown", help="also write the table as Markdown to this file")
     p.add_argument("--allow-no-expect", action="store_true",
                    help="run tasks without [expect] too, instead of counting them as failures")
@@ -44,9 +45,23 @@ def _write_text_atomic(path: Path, text: str):
         raise
 
 
+def default_out(suite) -> Path:
+    """logs/verify/<the suite's folder>: its path from here, parts joined by "-" (its own name when
+    it lies elsewhere), so that two suites never write one verify.json."""
+    path = Path(suite)
+    try:
+        parts = path.resolve().relative_to(Path.cwd().resolve()).parts
+    except ValueError:
+        parts = (path.resolve().name,)
+    return Path("logs") / "verify" / ("-".join(parts) or "suite")
+
+
 def cmd_verify(args) -> int:
     from sim.campaign.verify import markdown_table, verify
     from sim.recording.files import check_folder
+
+    if args.out is None:
+        args.out = str(default_out(args.dir))
 
     check_folder(Path(args.out), "verify.json")
     if args.markdown:
