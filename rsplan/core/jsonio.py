@@ -24,6 +24,20 @@ def json_text(data: dict) -> str:
     return json.dumps(data, indent=2, allow_nan=False, default=_json_default) + "\n"
 
 
+WALL_KEYS = ("timings_s",)  # a report's top-level keys that hold wall-clock times
+SIM_WALL_KEYS = ("wall_s", "real_time_factor", "timings_s")  # and those of its ``sim`` block
+
+
+def without_wall_times(report: dict) -> dict:
+    """``report`` less what the wall clock decides (the planning stages' times, the simulation's wall
+    time and real-time factor): the copy the recordings attach, so that two runs of one task write
+    identical recordings. Everything else is the report's."""
+    out = {k: v for k, v in report.items() if k not in WALL_KEYS}
+    if isinstance(out.get("sim"), dict):
+        out["sim"] = {k: v for k, v in out["sim"].items() if k not in SIM_WALL_KEYS}
+    return out
+
+
 def write_json_atomic(path: str | Path, data: dict) -> Path:
     """Write JSON to a temporary file beside ``path`` and rename it into place."""
     path = Path(path)

@@ -32,6 +32,7 @@ import numpy as np
 from rsplan.core import rotation
 
 from rsplan.core.jsonio import json_text as report_json
+from rsplan.core.jsonio import without_wall_times
 
 from sim.recording.rundata import ordinal, psi_colors
 
@@ -475,7 +476,7 @@ def write_mcap(data, path: Path) -> None:
         w.add_attachment(create_time=0, log_time=0, name=f"{data.name}.toml", media_type="application/toml",
                          data=data.task_text.encode("utf-8"))
         w.add_attachment(create_time=0, log_time=end, name=f"{data.name}.json", media_type="application/json",
-                         data=report_json(data.report).encode("utf-8"))
+                         data=report_json(without_wall_times(data.report)).encode("utf-8"))
         w.add_metadata("rsplan.recording", data.metadata())
         w.add_metadata("rsplan.run", _run_summary(data.report))
         w.finish()

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core.jsonio import json_text as report_json
+from rsplan.core.jsonio import without_wall_times
 
 from sim.recording.rundata import psi_colors
 
@@ -230,7 +231,7 @@ def _log_all(rr, rec, data):
     _log_rs_axes(rr, rec, data)
     _log_series(rr, rec, data, times)
     rec.log("/run/task", rr.TextDocument(f"```toml\n{data.task_text}\n```", media_type="text/markdown"), static=True)
-    rec.log("/run/report", rr.TextDocument(report_markdown(data.report), media_type="text/markdown"), static=True)
+    rec.log("/run/report", rr.TextDocument(report_markdown(without_wall_times(data.report)), media_type="text/markdown"), static=True)
 
 
 def _log_robot(rr, rec, data, times):

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core import rotation
-from rsplan.core.jsonio import json_text
+from rsplan.core.jsonio import json_text, without_wall_times
 
 from sim.recording.mcapfile import cloud_message, foxglove_classes, message_classes, pose_tf, registrar, scene_robot
 from sim.recording.rrd import TIMELINE, geom_archetype
@@ -115,7 +115,8 @@ def _log(rr, rec, plan, run, plant, report):
             for side, v in zip(("min", "max"), plan.task.axis_limits[axis]):
                 _series(rr, rec, f"/plots/base_rpy_deg/{axis}_{side}", times, np.full(len(run.sample_t), math.degrees(v)),
                         f"{axis} {side}", (150, 150, 150))
-    rec.log("/run/report", rr.TextDocument(f"```json\n{json.dumps(report, indent=2)}\n```", media_type="text/markdown"),
+    rec.log("/run/report", rr.TextDocument(f"```json\n{json.dumps(without_wall_times(report), indent=2)}\n```",
+                                           media_type="text/markdown"),
             static=True)
 
 
@@ -162,7 +163,7 @@ def write_spatial_mcap(path: Path, plan, run, plant, report: dict) -> None:
         w.add_attachment(create_time=0, log_time=0, name=f"{plan.task.name}.toml", media_type="application/toml",
                          data=plan.task.text.encode("utf-8"))
         w.add_attachment(create_time=0, log_time=end, name=f"{plan.task.name}.json", media_type="application/json",
-                         data=json_text(report).encode("utf-8"))
+                         data=json_text(without_wall_times(report)).encode("utf-8"))
         w.add_metadata("rsplan.run", {"kind": "spatial", "verdict": str(report.get("verdict")),
                                       "base_rotation_deg_max": str(run.rotation_deg_max)})
         w.finish()
