@@ -222,11 +222,11 @@ def headless_message(path: Path) -> str:
         run = f"    rerun mcap convert --timeline-type duration {q} -o {rrd} && rerun {rrd}\n"
     else:
         run = f"    rerun {q}\n"
-    return (f"rsplan view: no display here (DISPLAY and WAYLAND_DISPLAY are unset), so no viewer was opened.\n"
-            f"  On a machine with a display (pip install 'rerun-sdk>=0.41,<0.42'), run:\n"
+    return ("rsplan view: no display here (DISPLAY and WAYLAND_DISPLAY are unset), so no viewer was opened.\n"
+            "  On a machine with a display (pip install 'rerun-sdk>=0.41,<0.42'), run:\n"
             + run +
-            f"  or serve it to a browser from here (it prints the address and the ssh line):\n"
-            f"    rsplan view --web {shlex.quote(str(path))}")
+            "  or serve it to a browser from here (it prints the address and the ssh line):\n"
+            f"    rsplan view --web {q}")
 
 
 def mcap_as_rrd(path: Path, folder: Path) -> Path:
