@@ -290,6 +290,12 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         r.fail("limits.base_rotation_deg", f"expected an angle in (0, 180] deg, got {a}")
     axes = {k[:-4]: _bounds(r, limits, k) for k in ("roll_deg", "pitch_deg", "yaw_deg") if k in limits}
     goal_base, goal_tol = _goal_base(r, goal, planner)
+    rpy0 = rotation.rpy_deg(q0)
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        if axis in axes:
+            lo, hi = (math.degrees(x) for x in axes[axis])
+            if not lo <= rpy0[i] <= hi:
+                r.fail(f"limits.{axis}_deg", f"the start's base {axis} {rpy0[i]:.4f} deg lies outside [{lo:g}, {hi:g}] deg")
     grid = r.table(data, "grid")
     timing = r.table(data, "timing")
     duration = r.number(timing, "timing", "segment_duration_s", positive=True, default=10.0)
@@ -315,7 +321,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         name=name, model_path=model_path, source=origin, text=text, start_joints=joints, start_quat=q0,
         goal_position=position, goal_quat=goal_quat, rotation_limit=math.radians(a), axis_limits=axes,
         planner=planner, cells=_count(r, grid, "grid", "cells", 32, 4, 96),
-        ball_axes=_count(r, grid, "grid", "ball_axes", 96, 1, 4096),
+        ball_axes=_count(r, grid, "grid", "ball_axes", 96, 4, 4096),
         ball_levels=_count(r, grid, "grid", "ball_levels", 4, 1, 64),
         samples=_count(r, grid, "grid", "samples", 40_000, 1000, 2_000_000),
         segment_duration_s=duration, interval_s=interval,

@@ -56,6 +56,8 @@ def test_rpy_round_trips():
     ("[timing]", "[timing]\nredundancy = \"hold\"", "timing.redundancy"),
     ("segment_duration_s = 10.0", "segment_duration_s = 1e7", "timing.interval_s"),
     ("[timing]", "[sim]\ntimestep_s = 1e-7\n[timing]", "sim.timestep_s"),
+    ("cells = 32", "cells = 32\nball_axes = 3", "grid.ball_axes"),
+    ("base_rotation_deg = 2.0", "base_rotation_deg = 2.0\nyaw_deg = [1.0, 2.0]", "limits.yaw_deg"),
 ])
 def test_bad_spatial_keys_are_one_line_naming_the_key(old, new, key):
     assert old in REACH
