@@ -118,6 +118,9 @@ def _read(path: Path):
     try:
         with captured_warnings():
             if kind == "URDF":
+                from rsplan.model.urdf_check import check_urdf
+
+                check_urdf(path)  # before MuJoCo reads it (its size, its numbers, its limits)
                 spec = mujoco.MjSpec.from_string(_urdf_text(path))
                 spec.modelfiledir = str(path.parent)
                 return spec, kind
