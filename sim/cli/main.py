@@ -30,8 +30,17 @@ def _version() -> str:
         return "(not installed)"
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with its errors on one line (the command, the message, where the options are),
+    exit 2, without the usage block: as every other bad input."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"rsplan: error: {self.prog}: {' '.join(message.split())} "
+                                  f"(see {self.prog} -h)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="rsplan", description="Representation-space planning for free-floating space manipulators, verified "
         "in MuJoCo.", formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="exit codes: 0 realizable / pass, 1 fail, 2 bad input, 3 not realizable\n"

@@ -68,7 +68,47 @@ def check_log(path) -> Path:
         raise ViewError(f"{path}: not a recording (expected a .rrd or .mcap file)")
     if not p.is_file():
         raise ViewError(f"{path}: no such recording")
+    check_whole(p)
     return p.resolve()
+
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def check_whole(path: Path) -> None:
+    """ViewError unless the recording is whole: an .mcap with both magics, a summary and its
+    messages readable; an .rrd that Rerun's ``rrd verify`` passes (its footer and every chunk)."""
+    if path.suffix.lower() == ".mcap":
+        from mcap.reader import make_reader
+
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+            f.seek(max(0, size - len(MCAP_MAGIC)))
+            tail = f.read()
+        if head != MCAP_MAGIC or tail != MCAP_MAGIC:
+            raise ViewError(f"{path}: not a whole MCAP file ({'no MCAP header' if head != MCAP_MAGIC else 'cut short: no footer'})")
+        try:
+            with open(path, "rb") as f:
+                reader = make_reader(f)
+                summary = reader.get_summary()
+                count = sum(1 for _ in reader.iter_messages())
+        except Exception as exc:  # the mcap package raises several kinds for a damaged file
+            raise ViewError(f"{path}: not a whole MCAP file ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})") from None
+        if summary is None or count == 0:
+            raise ViewError(f"{path}: an MCAP file without messages")
+        return
+    try:
+        done = subprocess.run(rerun_program() + ["rrd", "verify", str(path)], capture_output=True, text=True,
+                              env=dict(os.environ, RUST_LOG="warn"), timeout=120)
+    except FileNotFoundError:
+        raise ViewError(f"cannot start Rerun to check {path}; install rerun-sdk>=0.41,<0.42") from None
+    except subprocess.TimeoutExpired:
+        raise ViewError(f"{path}: Rerun's rrd verify did not finish in 120 s") from None
+    if done.returncode != 0:
+        lines = [x.strip() for x in (done.stderr + done.stdout).splitlines() if x.strip()]
+        why = next((x for x in lines if not x.startswith("Error:")), lines[0] if lines else "no message")
+        raise ViewError(f"{path}: not a whole Rerun recording ({why[:200]})")
 
 
 def web_address(web_port: int, grpc_port: int, host: str = "localhost") -> str:
@@ -240,7 +280,18 @@ def mcap_as_rrd(path: Path, folder: Path) -> Path:
     return out
 
 
+def check_bind(bind: str) -> None:
+    """ViewError naming --bind unless ``bind`` is an address this machine can listen on."""
+    try:
+        infos = socket.getaddrinfo(bind, None, type=socket.SOCK_STREAM)
+        with socket.socket(infos[0][0], socket.SOCK_STREAM) as s:
+            s.bind((infos[0][4][0], 0))
+    except (OSError, UnicodeError, IndexError) as exc:
+        raise ViewError(f"--bind {bind[:100]!r}: not an address this machine can listen on ({exc})") from None
+
+
 def _serve(path: Path, args) -> int:
+    check_bind(args.bind)
     proc, web, grpc = start_web(path, web_port=args.port, grpc_port=args.grpc_port, bind=args.bind)
     try:
         print(web_message(path, web, grpc, args.bind), file=sys.stderr, flush=True)

@@ -6,6 +6,7 @@ the schema data stored in the MCAP itself, and the RRD is checked with ``rerun r
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
@@ -530,3 +531,34 @@ def test_failed_worker_write_leaves_no_file(run, tmp_path):
     finally:
         worker.close()
     assert _only_finals(tmp_path) == []
+
+
+@pytest.mark.parametrize("kind, cut, words", [
+    ("rrd", 0.4, "not a whole Rerun recording"),
+    ("mcap", 0.5, "not a whole MCAP file (cut short: no footer)"),
+    ("mcap", None, "not a whole MCAP file (no MCAP header)"),
+])
+def test_view_refuses_a_recording_that_is_not_whole(run, tmp_path, capsys, kind, cut, words):
+    """A truncated or garbage recording is one line and exit 2, with or without a display, and
+    with --web it is not served."""
+    from sim.cli.main import main
+
+    data = run["paths"][kind].read_bytes()
+    bad = tmp_path / f"bad.{kind}"
+    bad.write_bytes(data[: int(len(data) * cut)] if cut else bytes(range(256)) * 8)
+    for extra in ([], ["--web"]):
+        assert main(["view", str(bad), *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+
+
+def test_view_option_errors_are_one_line(run, capsys):
+    from sim.cli.main import main
+
+    for args, words in ((["--port", "70000"], "argument --port: port out of range (0 to 65535): 70000"),
+                        (["--web", "--bind", "not-an-ip"], "--bind 'not-an-ip': not an address this machine can")):
+        with pytest.raises(SystemExit) if "--port" in args else contextlib.nullcontext():
+            rc = main(["view", str(run["paths"]["rrd"]), *args])
+            assert rc == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
