@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.recording.files import check_folder, temp_beside
+from sim.recording.files import WriterLock, check_folder, remove_made, temp_beside
 
 FIGURES = {"peak_base_attitude_deg": "deg", "ee_position_error_m_max": "m", "ee_attitude_error_deg_max": "deg",
            "linear_momentum_max": "kg m/s", "angular_momentum_max": "kg m^2/s"}
@@ -79,8 +79,24 @@ class SweepFiles:
         return self.out_dir / f"{self.name}{suffix}"
 
     def check(self):
+        """Before any work: the folder takes the sweep's files, and no other command writes this
+        sweep's files there now (sim.recording.files.WriterLock). The folder is made here; the
+        folders made are removed again by :meth:`release` when the sweep wrote nothing."""
         check_folder(self.out_dir, f"{self.name}.sweep.partial.series")
+        self.lock = WriterLock(self.out_dir, f"{self.name}.sweep", "sweep").acquire()
+        missing, self.made = self.out_dir, []
+        while not missing.exists() and missing != missing.parent:
+            self.made.append(missing)
+            missing = missing.parent
         self.out_dir.mkdir(parents=True, exist_ok=True)
+
+    def release(self):
+        """The sweep is over, however it ended: the folders it made and left empty go, the lock too."""
+        remove_made(getattr(self, "made", []))
+        self.made = []
+        lock = getattr(self, "lock", None)
+        if lock is not None:
+            lock.release()
 
     def temp(self, suffix: str) -> Path:
         if suffix not in self.temps:

@@ -198,8 +198,6 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
     or the one at ``address``); write the files and return the summary (with ``files``) or, for a
     task that is not realizable, ``{"verdict": "unrealizable", ...}``. A sweep that perturbs
     nothing (every sample the same run) is a TaskError unless ``unperturbed``."""
-    from rsplan.pipeline import plan
-
     spec = _spec(task, samples, seed)
     if not spec.perturb and not unperturbed and spec.samples > 1:
         where = "has no [sweep] table" if task.sweep is None else "has no [sweep.perturb] keys"
@@ -218,6 +216,16 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
             sweep_ray.probe(address)
     files = SweepFiles(out_dir, task.name)
     files.check()
+    try:
+        return _planned(task, spec, files, workers, progress, resume, backend, address)
+    finally:
+        files.release()  # however it ended: a folder it made and left empty goes, and the lock
+
+
+def _planned(task, spec, files, workers, progress, resume, backend, address) -> dict:
+    """run_sweep after its checks: the plan, then the campaign on its backend."""
+    from rsplan.pipeline import plan
+
     if resume:  # before the plan: a wrong --resume is bad input, said at once
         from sim.campaign.resume import STATE, check_resumable, fingerprint
 

@@ -57,13 +57,22 @@ def default_out(suite) -> Path:
 
 
 def cmd_verify(args) -> int:
-    from sim.campaign.verify import markdown_table, verify
-    from sim.recording.files import check_folder
+    from sim.recording.files import WriterLock, check_folder
 
     if args.out is None:
         args.out = str(default_out(args.dir))
-
     check_folder(Path(args.out), "verify.json")
+    lock = WriterLock(Path(args.out), "verify.json", "verify").acquire()  # one verify per folder at a time
+    try:
+        return _verify(args)
+    finally:
+        lock.release()
+
+
+def _verify(args) -> int:
+    from sim.campaign.verify import markdown_table, verify
+    from sim.recording.files import check_folder
+
     if args.markdown:
         check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
     if args.workers is not None and args.workers < 1:

@@ -16,9 +16,11 @@ report names the recordings beside it. :class:`RunFiles` keeps them so:
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import secrets
 import stat
+import tempfile
 from pathlib import Path
 
 from sim.errors import SimError
@@ -75,6 +77,49 @@ def check_folder(folder: Path, longest_name: str, what: str = "--out") -> None:
                 pass
 
 
+LOCK_DIR = "rsplan-locks"  # in the system's temporary folder: nothing of the lock lands in the output folder
+
+
+class WriterLock:
+    """An exclusive lock on one set of files (``name`` in ``out_dir``) while a command writes it:
+    a second command that would write the same set at the same time is refused with one line
+    (two sweeps into one --out otherwise mixed their files). ``fcntl.flock`` on a file under the
+    system's temporary folder, keyed by the set's resolved path; the kernel releases it when the
+    process ends, however it ends. Where flock is missing the lock is a no-op."""
+
+    def __init__(self, out_dir, name: str, what: str):
+        self.out_dir, self.name, self.what, self.fd = Path(out_dir), name, what, None
+
+    def acquire(self) -> WriterLock:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX
+            return self
+        key = hashlib.sha256(str(self.out_dir.resolve() / self.name).encode()).hexdigest()[:24]
+        folder = Path(tempfile.gettempdir()) / LOCK_DIR
+        try:
+            folder.mkdir(mode=0o777, exist_ok=True)
+            fd = os.open(folder / f"{key}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError:  # no lock where none can be made: the files stay a transaction each
+            return self
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            other = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise SimError(f"--out: another rsplan command (pid {other}) is writing {self.name}'s files in "
+                           f"{self.out_dir}; wait for it to end, or give this {self.what} another --out") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self.fd = fd
+        return self
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # closing the descriptor releases the flock
+            self.fd = None
+
+
 class RunFiles:
     """The report and recordings of one run in ``out_dir`` under ``name`` (see the module doc)."""
 
@@ -82,10 +127,13 @@ class RunFiles:
         self.out_dir = Path(out_dir)
         self.finals = {k: self.out_dir / f"{name}{SUFFIXES[k]}" for k in keys}
         self.temps: dict[str, Path] = {}
+        self.lock = WriterLock(self.out_dir, name, "run")
+        self.made: list[Path] = []  # the folders this run made, removed again when it writes nothing
 
     def check(self) -> None:
         longest = max((p.name for p in self.finals.values()), key=len)
         check_folder(self.out_dir, longest)
+        self.lock.acquire()
         for path in self.finals.values():
             try:
                 mode = path.lstat().st_mode
@@ -97,6 +145,10 @@ class RunFiles:
     def temp(self, key: str) -> Path:
         """A fresh temporary for the file ``key`` ("json", "mcap", "rrd")."""
         try:
+            missing = self.out_dir
+            while not missing.exists() and missing != missing.parent:
+                self.made.append(missing)
+                missing = missing.parent
             self.out_dir.mkdir(parents=True, exist_ok=True)
             temp_beside(self.finals[key], register=lambda path: self.temps.__setitem__(key, path))
         except OSError as exc:
@@ -130,14 +182,27 @@ class RunFiles:
         for _, old in moved:
             _unlink(old)
         written = {key: self.finals[key] for key in self.temps}
-        self.temps = {}
+        self.temps, self.made = {}, []
+        self.lock.release()
         return written
 
     def discard(self) -> None:
-        """Remove every temporary not committed."""
+        """Remove every temporary not committed, and the folders this run made when they are empty."""
         for tmp in self.temps.values():
             _unlink(tmp)
         self.temps = {}
+        remove_made(self.made)
+        self.made = []
+        self.lock.release()
+
+
+def remove_made(made) -> None:
+    """Remove the folders of ``made`` (innermost first) that are empty."""
+    for p in made:
+        try:
+            p.rmdir()
+        except OSError:
+            pass
 
 
 def _unlink(path: Path) -> None:

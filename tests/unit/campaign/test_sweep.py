@@ -258,7 +258,24 @@ def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args
     assert main(["sweep", str(_short(tmp_path, sweep=sweep)), "--out", str(out), *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rsplan: error: ") and words in err[0], err
-    assert not out.exists() or not list(out.iterdir())
+    assert not out.exists()  # nothing new: not even the folder
+
+
+def test_a_second_command_writing_the_same_sweep_is_refused(tmp_path, capsys):
+    """While one sweep writes its files into a folder, another of the same task there is one line and
+    exit 2, and leaves the first one's files alone."""
+    from sim.cli.main import main
+    from sim.recording.files import WriterLock
+
+    out = tmp_path / "o"
+    lock = WriterLock(out, "paper-3dof.sweep", "sweep").acquire()  # as a running sweep holds it
+    try:
+        assert main(["sweep", str(_short(tmp_path)), "--out", str(out)]) == 2
+    finally:
+        lock.release()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "another rsplan command (pid" in err[0] and "is writing paper-3dof.sweep's files" in err[0]
+    assert not out.exists()
 
 
 def test_an_unperturbed_sweep_runs_when_asked_for(tmp_path, capsys):
