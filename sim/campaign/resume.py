@@ -57,6 +57,22 @@ def outcome_of(line: dict):
                    line["measured"], tuple(line["failures"]))
 
 
+def _line_ok(raw: bytes, index: int) -> bool:
+    """Whether ``raw`` is sample ``index``'s complete line as :func:`line_of` writes it (every key,
+    of its type): a line that is not is where the unfinished sweep is cut, and redone from."""
+    try:
+        line = json.loads(raw)
+        ok = (isinstance(line, dict) and line.get("sample") == index and type(line["sample"]) is int
+              and isinstance(line["passed"], bool) and isinstance(line["diverged"], bool)
+              and isinstance(line["values"], dict) and isinstance(line["figures"], dict)
+              and isinstance(line["measured"], dict) and isinstance(line["failures"], list))
+        if ok:
+            outcome_of(line)
+        return ok
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return False
+
+
 def check_resumable(folder: Path, state_name: str, print_: str, where: str) -> None:
     """Before any work: ``folder`` holds an unfinished sweep of fingerprint ``print_``; TaskError
     with one line otherwise."""
@@ -100,10 +116,7 @@ class Partial:
             for raw in fh:
                 if not raw.endswith(b"\n") or done >= samples:
                     break
-                try:
-                    if json.loads(raw)["sample"] != done:
-                        break
-                except (ValueError, KeyError, TypeError):
+                if not _line_ok(raw, done):
                     break
                 done, size = done + 1, size + len(raw)
         rows = self.series.stat().st_size // (8 * self.row_len) if self.series.is_file() else 0

@@ -373,6 +373,37 @@ def test_resume_after_an_interruption_gives_the_same_files_bit_for_bit(runs, tmp
     assert not list(out.glob("*.partial*")) and not list(out.glob(".*"))
 
 
+@pytest.mark.parametrize("damage", [
+    lambda d: d.pop("measured"),  # a key missing
+    lambda d: d.__setitem__("failures", "none"),  # a key of the wrong type
+    lambda d: d.__setitem__("values", None),
+])
+def test_resume_redoes_from_a_line_with_missing_keys_or_wrong_types(runs, tmp_path, damage):
+    import json
+
+    from sim.campaign.sweep import RUN_KEYS, run_sweep
+
+    tmp, task, reports = runs
+    out = tmp_path / "r"
+
+    def stop(msg, *args):
+        if msg.startswith("sweep: 4/"):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(task, out, workers=1, progress=stop)
+    partial = out / "paper-3dof.sweep.partial.jsonl"
+    lines = partial.read_text().splitlines()
+    third = json.loads(lines[2])
+    damage(third)
+    partial.write_text("\n".join(lines[:2] + [json.dumps(third)] + lines[3:]) + "\n")
+    again = run_sweep(task, out, workers=1, resume=True)
+    assert again["resumed_from"] == 2  # the damaged line and those after it are done again
+    assert json.dumps({k: v for k, v in again.items() if k not in RUN_KEYS}) == \
+        json.dumps({k: v for k, v in reports[1].items() if k not in RUN_KEYS})
+    assert not list(out.glob("*.partial*")) and not list(out.glob(".*"))
+
+
 def test_resume_without_an_unfinished_sweep_is_one_line_exit_2(tmp_path, capsys):
     from sim.cli.main import main
 
