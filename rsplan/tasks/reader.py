@@ -17,6 +17,7 @@ from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS
 
 LAWS = ("quintic", "limits")  # [timing] law: the paper's quintic, or TOPP-RA under the joint limits
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+MAX_OFFSET_M = 100.0  # [robot] end_effector_offset_m, each coordinate
 ROBOT_KEYS = {"base_body", "end_effector", "end_effector_offset_m", "locked_joints"}  # [robot], every schema
 MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
 
@@ -212,6 +213,9 @@ def robot_table(r: Reader, data: dict) -> RobotSpec:
         if "end_effector" not in rt:
             r.fail("robot.end_effector_offset_m", "an offset needs [robot] end_effector, the body it is in")
         offset = tuple(r.vector(rt, "robot", "end_effector_offset_m", 3))
+        if max(abs(x) for x in offset) > MAX_OFFSET_M:
+            r.fail("robot.end_effector_offset_m", f"{max(abs(x) for x in offset):.3g} m is farther than {MAX_OFFSET_M:g} m "
+                                                  "from the body (an end-effector is on its arm)")
     locked = []
     if "locked_joints" in rt:
         table = rt["locked_joints"]

@@ -60,8 +60,14 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+MAX_LINE = 600  # characters of an error line; a longer one (a 100 kB name echoed) is cut, and says so
+
+
 def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if len(text) > MAX_LINE:
+        text = f"{text[:MAX_LINE]} ... ({len(text) - MAX_LINE} more characters)"
+    return text
 
 
 @contextlib.contextmanager
