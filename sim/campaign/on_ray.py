@@ -11,7 +11,7 @@ gives the local sweep's figures bit for bit, whatever the chunking or the cluste
 - Without ``--address``: a local Ray cluster of ``--workers`` CPUs (default: every core), started
   for the sweep and shut down after it.
 - With ``--address HOST:PORT`` (or ``ray://HOST:PORT``, or ``auto``): an existing cluster. The
-  address is probed first (TCP, :data:`PROBE_S`), so that an unreachable one is one line and
+  address is probed first (TCP, then an HTTP/2 preface that a Ray head's gRPC answers, :data:`PROBE_S`), so that an unreachable one, or a port that is not Ray's, is one line and
   exit 2 at once instead of Ray's own retries; ``--workers`` defaults to the cluster's CPUs.
   The ``rsplan`` and ``sim`` packages travel to the cluster with the job (Ray's ``py_modules``);
   the nodes need the packages rsplan needs (``pip install mujoco numpy scipy``) at the versions
@@ -63,10 +63,27 @@ def probe(address: str) -> None:
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise TaskError(f"--address: expected HOST:PORT, ray://HOST:PORT or auto, got {address!r}")
     try:
-        socket.create_connection((host.strip("[]"), int(port)), timeout=PROBE_S).close()
+        conn = socket.create_connection((host.strip("[]"), int(port)), timeout=PROBE_S)
     except OSError as exc:
         why = exc.strerror or str(exc) or type(exc).__name__
         raise TaskError(f"--address: no Ray cluster answers at {address} ({why})") from None
+    # Ray's head (its GCS, or the Ray client server of ray://) speaks gRPC over HTTP/2: to a client's
+    # connection preface it answers with a SETTINGS frame. Anything else there (another server, or
+    # one that says nothing) would leave ray.init waiting for ever.
+    try:
+        with conn:
+            conn.sendall(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0]))
+            head = b""
+            while len(head) < 9:
+                chunk = conn.recv(9 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except OSError:
+        head = b""
+    if len(head) < 9 or head[3] != 4:
+        raise TaskError(f"--address: the server at {address} does not speak Ray's protocol (gRPC): no answer to an "
+                        f"HTTP/2 preface within {PROBE_S:g} s; is it a Ray head's port (6379, or 10001 for ray://)?")
 
 
 @contextlib.contextmanager
