@@ -33,6 +33,13 @@ from rsplan.tasks.sweep import MAX_SAMPLES, check_against_model
 
 from sim.campaign.files import SweepFiles, stats, wilson, worst_task_text, worst_xml, write_table
 
+WORKERS_PER_CPU = 4  # the --workers budget of a sweep or a verify on this machine: per core, at least 16
+
+
+def max_workers() -> int:
+    return max(16, WORKERS_PER_CPU * (os.cpu_count() or 1))
+
+
 def _spec(task, samples, seed):
     from rsplan.tasks.sweep import SweepSpec
 
@@ -208,6 +215,9 @@ def run_sweep(task, out_dir, *, samples=None, seed=None, workers=None, progress=
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise TaskError(f"--workers: expected a positive number of {'threads' if backend == 'local' else 'CPUs'}, "
                         f"got {workers}")
+    if workers is not None and address is None and workers > max_workers():
+        raise TaskError(f"--workers: {workers} is over the budget of {max_workers()} here ({WORKERS_PER_CPU} per core, "
+                        "at least 16): each worker holds its own MuJoCo data, and more than the cores only wait")
     if backend == "ray":
         from sim.campaign import on_ray as sweep_ray
 

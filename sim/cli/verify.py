@@ -77,6 +77,11 @@ def _verify(args) -> int:
         check_folder(Path(args.markdown).parent, Path(args.markdown).name, "--markdown")
     if args.workers is not None and args.workers < 1:
         raise RsplanError(f"--workers: expected at least 1, got {args.workers}")
+    from sim.campaign.sweep import WORKERS_PER_CPU, max_workers
+
+    if args.workers is not None and args.address is None and args.workers > max_workers():
+        raise RsplanError(f"--workers: {args.workers} is over the budget of {max_workers()} here ({WORKERS_PER_CPU} per "
+                          "core, at least 16): each is a process with its own MuJoCo, and more than the cores only wait")
     if args.address is not None and args.backend == "local":
         raise RsplanError("--address names a Ray cluster: it needs --backend ray (or no --backend)")
     backend = "ray" if args.address is not None else (args.backend or "local")

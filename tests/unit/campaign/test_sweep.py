@@ -249,6 +249,7 @@ def test_exit_code_from_require_pass_rate(tmp_path, rate, code, capsys):
     ("\n[sweep]\nsamples = 2\n", ["--samples", "0"], "--samples"),
     ("\n[sweep.perturb]\nmass_kg = {body = 'link1', normal_sd = 1}\n", [], "refused, not clipped"),
     ("", [], "has no [sweep] table: nothing is perturbed, so all 100 samples would be the same run"),
+    ("\n[sweep]\nsamples = 2\n", ["--workers", "1000", "--unperturbed"], "--workers: 1000 is over the budget of"),
     ("\n[sweep]\nsamples = 3\n", [], "has no [sweep.perturb] keys: nothing is perturbed, so all 3 samples"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_files(tmp_path, capsys, sweep, args, words):
