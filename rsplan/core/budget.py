@@ -13,6 +13,10 @@ trajectory samples    segments x (segment_duration / interval)   200 000      80
 physics steps         path duration / [sim] timestep_s           2 000 000    40 000
 via poses             [path] via (consecutive repeats merged)    64           1
 joints                hinges of the chain (rsplan.planar.chain)         8            3
+ball attitudes        a spatial task's rotation ball samples     20 000       (181: spatial
+                                                                              suite default)
+exact 3-D membership  cells^3 x ball attitudes                   5e8          (2.5e6)
+sampled membership    samples x ball attitudes                   1e8          (7.2e6)
 ====================  =========================================  ===========  ==============
 
 On this 2-core machine the budgets keep a run under about a minute and 2 GB (measured in the
@@ -28,6 +32,14 @@ MAX_SAMPLES = 200_000
 MAX_PHYSICS_STEPS = 2_000_000
 MAX_VIA = 64
 MAX_JOINTS = 8
+MAX_BALL = 20_000  # sampled base attitudes of a spatial task's rotation ball ([grid] ball_axes, ball_levels)
+MAX_SHELL_TESTS = 500_000_000  # exact spatial membership: cells^3 x ball attitudes (0.72 s at 2e7 here)
+MAX_SAMPLED_TESTS = 100_000_000  # sampled spatial membership: samples x ball attitudes (2.1 s at 7.2e6 here)
+
+
+def ball_size(axes: int, levels: int) -> int:
+    """The rotation ball's sample count (rsplan.spatial.spaces.rotation_ball), without building it."""
+    return 1 + sum(max(4, math.ceil(axes * (i / levels) ** 2)) for i in range(1, levels + 1))
 
 
 def attitude_samples(base_step_rad: float) -> int:

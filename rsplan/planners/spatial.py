@@ -546,12 +546,34 @@ class _Spaces:
     start_theta: np.ndarray | None = None
 
 
+def _check_spaces_budget(task: SpatialTask, kind: SpatialKind, chain, held: bool) -> None:
+    """The spaces stage's work within rsplan.core.budget, before any of it: the ball's attitudes,
+    and the membership tests they multiply (exact: cells^3 each; sampled: the samples each)."""
+    from rsplan.core import budget
+
+    ball = budget.ball_size(task.ball_axes, task.ball_levels)
+    if ball > budget.MAX_BALL:
+        raise TaskError(f"{task.source}: grid.ball_axes: " + budget.over(
+            "the rotation ball's attitudes (ball_axes, ball_levels)", ball, budget.MAX_BALL))
+    from rsplan.spatial.kinds import SpatialShell
+
+    if not (isinstance(kind, SpatialShell) and held):  # the kind's rule (rsplan.spatial.kinds): sampled membership
+        work, what, cap, key = ball * task.samples, "sampled membership tests (samples x ball attitudes)", \
+            budget.MAX_SAMPLED_TESTS, "grid.samples"
+    else:
+        work, what, cap, key = ball * task.cells ** 3, "membership tests (cells^3 x ball attitudes)", \
+            budget.MAX_SHELL_TESTS, "grid.cells"
+    if work > cap:
+        raise TaskError(f"{task.source}: {key}: " + budget.over(what, work, cap))
+
+
 def _spaces_stage(task: SpatialTask, chain, kind: SpatialKind, p_s, q_es, q_eg, turn: float) -> _Spaces:
     """Stage 2. With sampled membership Eq. 20's filter is decided by inverse kinematics (a joint
     solution for the start and one for the goal at each ball attitude: rsplan.spatial.ik), so
     that the sampled map, which misses cells, never refuses a reachable start or goal; the map
     gives the PGRS cells the search runs on."""
     held = q_eg is not None
+    _check_spaces_budget(task, kind, chain, held)
     reach = kind.reach(chain, quat_to_mat(q_eg) if held else "free", samples=task.samples)
     if isinstance(reach, ss.SampledReach) and held and turn > ORIENTATION_TOL:
         rpy = rotation.rpy_deg(q_es)

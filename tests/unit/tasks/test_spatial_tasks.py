@@ -142,3 +142,25 @@ def test_axis_bounds_narrow_the_practical_set():
     assert 1 < len(kept.quats) < len(ball.quats) and np.all(np.abs(yaw) <= 0.5)
     assert np.abs(rotation.rpy_deg(ball.quats)[:, 2]).max() > 1.0  # the ball itself reaches past the bound
     assert np.allclose(kept.quats[0], t.start_quat)
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("cells = 32", "cells = 4\nball_axes = 4096\nball_levels = 64", "grid.ball_axes: the rotation ball's attitudes"),
+    ("cells = 32", "cells = 96\nball_axes = 2048\nball_levels = 8", "grid.cells: membership tests (cells^3 x ball"),
+    ("cells = 32", "cells = 32\nsamples = 2000000", "grid.samples: sampled membership tests (samples x ball"),
+])
+def test_spatial_work_past_its_budget_is_one_line_before_the_work(tmp_path, capsys, old, new, words):
+    import time
+
+    from sim.cli.main import main
+
+    path = tmp_path / "t.toml"
+    text = REACH.replace(old, new, 1)
+    if "samples = 2000000" in new:  # sampled membership: the end-effector's attitude free
+        text = text.replace("orientation_rpy_deg = [-59.903, 25.3567, 95.6401]", 'orientation = "free"')
+    path.write_text(text)
+    t0 = time.perf_counter()
+    assert main(["plan", str(path), "--json", str(tmp_path / "p.json")]) == 2
+    assert time.perf_counter() - t0 < 10  # refused before the spaces are built
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0] and "is over the budget of" in err[0], err
