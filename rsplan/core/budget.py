@@ -13,10 +13,9 @@ trajectory samples    segments x (segment_duration / interval)   200 000      80
 physics steps         path duration / [sim] timestep_s           2 000 000    40 000
 via poses             [path] via (consecutive repeats merged)    64           1
 joints                hinges of the chain (rsplan.planar.chain)         8            3
-ball attitudes        a spatial task's rotation ball samples     20 000       (181: spatial
-                                                                              suite default)
-exact 3-D membership  cells^3 x ball attitudes                   5e8          (2.5e6)
-sampled membership    samples x ball attitudes                   1e8          (7.2e6)
+ball attitudes        a spatial task's rotation ball samples     20 000       (181: spatial_6dof_reach)
+exact 3-D membership  cells^3 x ball attitudes                   5e8          (5.9e6: the same)
+sampled membership    samples x ball attitudes                   1e8          (8.4e5: spatial_7dof_reach)
 ====================  =========================================  ===========  ==============
 
 On this 2-core machine the budgets keep a run under about a minute and 2 GB (measured in the
