@@ -58,16 +58,35 @@ AXES = ("roll", "pitch", "yaw")
 
 # --- rotations (matrices; the quaternion algebra is rsplan.core.rotation's) -------------------------
 
-def _exp(v) -> np.ndarray:
-    """(..., 3, 3) exp([v]x) by Rodrigues, exact near zero."""
+def _so3(v, a_of, b_of, small_at: float, sign: float = 1.0) -> np.ndarray:
+    """(..., 3, 3) I + sign a(t) [v]x + b(t) [v]x^2, t = |v|, the coefficient functions ``a_of`` and
+    ``b_of`` of (t, exact), each given its series where t < ``small_at`` (exact = False there)."""
     v = np.asarray(v, float)
     t = np.linalg.norm(v, axis=-1)[..., None, None]
     K = skew(v)
-    small = t < 1e-8
-    ts = np.where(small, 1.0, t)
-    a = np.where(small, 1.0 - t ** 2 / 6, np.sin(ts) / ts)
-    b = np.where(small, 0.5 - t ** 2 / 24, (1 - np.cos(ts)) / ts ** 2)
-    return np.eye(3) + a * K + b * (K @ K)
+    small = t < small_at
+    ts = np.where(small, 1.0, t)  # any value where the series is taken
+    a = np.where(small, a_of(t, False), a_of(ts, True))
+    b = np.where(small, b_of(t, False), b_of(ts, True))
+    return np.eye(3) + sign * a * K + b * (K @ K)
+
+
+def _exp(v) -> np.ndarray:
+    """(..., 3, 3) exp([v]x) by Rodrigues, exact near zero."""
+    return _so3(v, lambda t, x: np.sin(t) / t if x else 1.0 - t ** 2 / 6,
+                lambda t, x: (1 - np.cos(t)) / t ** 2 if x else 0.5 - t ** 2 / 24, 1e-8)
+
+
+def right_jacobian(v) -> np.ndarray:
+    """(..., 3, 3) J_r(v): exp(v + dv) = exp(v) exp(J_r(v) dv) to first order."""
+    return _so3(v, lambda t, x: (1 - np.cos(t)) / t ** 2 if x else 0.5 - t ** 2 / 24,
+                lambda t, x: (t - np.sin(t)) / t ** 3 if x else 1.0 / 6 - t ** 2 / 120, 1e-6, sign=-1.0)
+
+
+def left_jacobian_inv(v) -> np.ndarray:
+    """(..., 3, 3) J_l(v)^-1: log(exp(dphi) exp(v)) = v + J_l^-1 dphi to first order."""
+    return _so3(v, lambda t, x: 0.5, lambda t, x: 1 / t ** 2 - (1 + np.cos(t)) / (2 * t * np.sin(t)) if x
+                else 1.0 / 12 + t ** 2 / 720, 1e-6, sign=-1.0)
 
 
 def _log(R) -> np.ndarray:
@@ -80,29 +99,6 @@ def _quat(R) -> np.ndarray:
 
     R = np.asarray(R, float)
     return rotation.from_xyzw(Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()).reshape(R.shape[:-2] + (4,))
-
-
-def right_jacobian(v) -> np.ndarray:
-    """(..., 3, 3) J_r(v): exp(v + dv) = exp(v) exp(J_r(v) dv) to first order."""
-    v = np.asarray(v, float)
-    t = np.linalg.norm(v, axis=-1)[..., None, None]
-    K = skew(v)
-    small = t < 1e-6
-    ts = np.where(small, 1.0, t)
-    a = np.where(small, 0.5 - t ** 2 / 24, (1 - np.cos(ts)) / ts ** 2)
-    b = np.where(small, 1.0 / 6 - t ** 2 / 120, (ts - np.sin(ts)) / ts ** 3)
-    return np.eye(3) - a * K + b * (K @ K)
-
-
-def left_jacobian_inv(v) -> np.ndarray:
-    """(..., 3, 3) J_l(v)^-1: log(exp(dphi) exp(v)) = v + J_l^-1 dphi to first order."""
-    v = np.asarray(v, float)
-    t = np.linalg.norm(v, axis=-1)[..., None, None]
-    K = skew(v)
-    small = t < 1e-6
-    ts = np.where(small, 1.0, t)
-    c = np.where(small, 1.0 / 12 + t ** 2 / 720, 1 / ts ** 2 - (1 + np.cos(ts)) / (2 * ts * np.sin(ts)))
-    return np.eye(3) - 0.5 * K + c * (K @ K)
 
 
 # --- the connection and the attitude along a path ---------------------------------------------------

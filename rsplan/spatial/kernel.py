@@ -32,6 +32,9 @@ def _quat_mat(q):
     return R
 
 
+quat_mat = _quat_mat  # (3, 3) of a wxyz quaternion, normalized first: for other compiled code (benchmarks/spatial_hold.py)
+
+
 @jit
 def _axis_angle(k, angle):
     K = np.zeros((3, 3))
