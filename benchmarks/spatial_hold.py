@@ -664,6 +664,9 @@ def parse_args(argv):
     ap.add_argument("--goal-tol-deg", type=float, default=2.0)
     ap.add_argument("--kpiece-cell", type=float, default=0.05, help="KPIECE1 projection cell, m")
     ap.add_argument("--kpiece-cell-deg", type=float, default=1.0, help="KPIECE1 cell of the base rotation (turn), deg")
+    ap.add_argument("--reuse-ompl", type=Path, metavar="JSON",
+                    help="take the OMPL runs from an earlier JSON of this script (they do not depend on rsplan's "
+                         "planners; its settings, tasks and OMPL version must be this run's) and run rsplan's anew")
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -726,6 +729,17 @@ def main(argv=None) -> int:
             for planner in OMPL_PLANNERS:
                 runs.append({"method": f"OMPL {planner}", "task": name, "available": False, "solved": False,
                              "note": note})
+    elif args.reuse_ompl is not None:
+        old = json.loads(args.reuse_ompl.read_text())
+        same = (old["settings"].get("tasks") == tasks and old["settings"].get("seeds") == args.seeds
+                and all(old["settings"].get(k) == v for k, v in s.items())
+                and old["machine"]["versions"].get("ompl") == info["versions"].get("ompl"))
+        if not same:
+            raise SystemExit(f"--reuse-ompl: {args.reuse_ompl} was run with other settings, tasks or OMPL version")
+        runs += [r for r in old["runs"] if r["method"].startswith("OMPL")]
+        info["ompl_runs_from"] = {"file": str(args.reuse_ompl), "machine": old["machine"],
+                                  "load_average_at_end": old.get("load_average_at_end")}
+        log(f"OMPL: {sum(r['method'].startswith('OMPL') for r in runs)} runs taken from {args.reuse_ompl}")
     else:
         runs += ompl_runs(tasks, args.seeds, s, python, log)
     rows = [summarize([r for r in runs if r["task"] == name and r["method"] == m]) | {"group": group_of.get(name)}

@@ -387,6 +387,30 @@ def render_arm_holds(data: dict) -> str:
     return _table(header, rows)
 
 
+def render_spatial_hold(data: dict) -> str:
+    """Per task and method (the reaction null space, rsplan's hold planner, OMPL's RRT and KPIECE1):
+    solved runs, planning time (median), peak base rotation, end-effector path length and the final
+    errors; OMPL rows without a solution give its closest approaches, marked so."""
+    header = ["task", "method", "solved", "planning (median)", "peak rotation", "EE path", "final EE error",
+              "final base error", "note"]
+    rows = []
+    for r in data["rows"]:
+        if not r["available"]:
+            rows.append([f"`{r['task']}`", r["method"], DASH, DASH, DASH, DASH, DASH, DASH, r.get("note", "")])
+            continue
+        closest = " (closest)" if r.get("metrics_over") == "closest" else ""
+        peak = r.get("peak_base_rotation_deg")
+        pos = r.get("final_ee_pos_err_m")
+        base = r.get("final_base_att_err_deg")
+        note = (r.get("note") or "").replace("|", "/")
+        rows.append([f"`{r['task']}`", r["method"], f"{r['solved']}/{r['runs']}", f"{r['time_s_median']:.1f} s",
+                     DASH if peak is None else f"{peak:.3f}°{closest}",
+                     DASH if r.get("ee_path_length_m") is None else f"{r['ee_path_length_m']:.2f} m",
+                     DASH if pos is None else f"{_sci(pos)} m", DASH if base is None else f"{_sig(base, 3)}°",
+                     note[:120]])
+    return _table(header, rows)
+
+
 def render_spatial_brackets(data: dict) -> str:
     """Per arm model: the rank of the base connection's curvature (the first brackets of the joint
     motions at zero momentum) and of the depth-3 brackets over sampled joint space, and kappa."""
@@ -419,6 +443,7 @@ TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
     "arm_models": ("arms.json", render_arm_models),
     "spatial_brackets": ("spatial_brackets.json", render_spatial_brackets),
     "arm_holds": ("arms.json", render_arm_holds),
+    "spatial_hold": ("spatial_hold.json", render_spatial_hold),
 }
 
 

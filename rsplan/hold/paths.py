@@ -44,6 +44,8 @@ BAND_SHARE = 0.9  # of the band's half-width the optimiser may use
 SEEDS = 3  # starts per goal configuration: the straight joint path, then fixed-seed perturbations
 SEED_SCALE = 0.3  # rad
 MAX_ITER = 300
+ITERATION_BUDGET = 1500  # SLSQP iterations of one hold search, all its attempts together (the planner's time
+# budget: a 0.01 deg band on the 5-joint servicer ran its 12 attempts for more than 150 s)
 FEASIBLE_TURN = 1e-10  # rad: the final base attitude of a solution, against the one asked for
 FEASIBLE_SHARE = 1e-3  # of the band's half-width: how far a solution may pass the band at a panel end
 LIMIT_MARGIN = np.radians(0.5)  # kept inside a joint range
@@ -193,7 +195,7 @@ def range_rows(theta_s, theta_g, q, ranges, points: int = RANGE_POINTS):
 
 
 def optimise(kin: Kinematics, theta_s, theta_g, turn: float, band, ranges, seed: int,
-             harmonics: int = HARMONICS) -> tuple[np.ndarray, object, bool]:
+             harmonics: int = HARMONICS, max_iter: int = MAX_ITER) -> tuple[np.ndarray, object, bool]:
     """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
     (b (K, n), scipy's result, whether b meets every constraint). ``band``: (lo, hi) of
     Psi0 - Psi0_s, rad."""
@@ -203,7 +205,7 @@ def optimise(kin: Kinematics, theta_s, theta_g, turn: float, band, ranges, seed:
     b0 = np.zeros(harmonics * n) if seed == 0 else SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n)
     cons = _constraints(kin, np.asarray(theta_s, float), theta_g, q, turn, band, ranges)
     res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
-                   constraints=cons, options={"maxiter": MAX_ITER, "ftol": 1e-12})
+                   constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12})
     # SLSQP can stop at a feasible optimum with "positive directional derivative" (its line
     # search at a tolerance it cannot meet): such a point counts when it meets every constraint.
     eq = float(np.abs(cons[0]["fun"](res.x)).max())

@@ -45,7 +45,9 @@ PANELS = 64  # Magnus steps of the attitude; the ball is imposed at their ends
 BAND_SHARE = 0.9  # of the limit the optimiser may use (the rest for what happens between panel ends)
 SEEDS = 2  # starts per goal configuration: the straight joint path, then a fixed-seed perturbation
 SEED_SCALE = 0.2  # rad
-MAX_ITER = 150
+MAX_ITER = 250  # SLSQP iterations of one attempt
+ITERATION_BUDGET = 600  # of one hold search, its attempts together: the planning time's budget (about 50 s
+# for a 7-joint arm here)
 RANGE_POINTS = 128  # path positions where the joint ranges are imposed (linear rows, cheap): at 32 the
 # sine terms of an iiwa's path took joint 4 past its range between two of them
 FEASIBLE_TURN = 1e-9  # rad: the optimiser's final attitude against the one asked for
@@ -208,30 +210,39 @@ class _Problem:
         self.lin = None if ranges is None else range_rows(self.theta_s, self.theta_g, _Sines(self.r), ranges,
                                                            RANGE_POINTS)
 
-    def at(self, b):
+    def at(self, b, grad: bool):
+        """The attitudes at b; their gradient only when ``grad`` (SLSQP's line search asks for
+        values alone, and the gradient costs the complex-step evaluations, n + 1 times more)."""
         key = b.tobytes()
-        if key != self.key:
-            att = attitudes(self.chain, self.theta_s, self.theta_g, b.reshape(self.K, self.n), self.band.R0, self.r)
-            self.key, self.val = key, att
+        if key != self.key or (grad and self.val.dphi is None):
+            self.key = key
+            self.val = attitudes(self.chain, self.theta_s, self.theta_g, b.reshape(self.K, self.n), self.band.R0,
+                                 self.r, gradient=grad)
         return self.val
 
-    def final(self, b):
-        att = self.at(b)
+    def final(self, b, grad: bool = True):
+        """The final attitude's error, rad, and its gradient (None without ``grad``)."""
+        att = self.at(b, grad)
         e = _log(att.R[-1] @ self.band.Rf.T)
-        return e, left_jacobian_inv(e) @ att.dphi[-1]
+        return e, (left_jacobian_inv(e) @ att.dphi[-1]) if grad else None
 
-    def ball(self, b):
-        att = self.at(b)
+    def final_scaled(self, b, grad: bool = True):
+        """:meth:`final` over the limit: the same order as the ball's rows (SLSQP weighs them alike)."""
+        e, g = self.final(b, grad)
+        return e / self.band.limit, None if g is None else g / self.band.limit
+
+    def ball(self, b, grad: bool = True):
+        att = self.at(b, grad)
         rho = _log(att.R[1:-1] @ self.band.R0.T)  # the final end is the equality's
         lim2 = (BAND_SHARE * self.band.limit) ** 2
         val = (lim2 - np.sum(rho * rho, axis=-1)) / lim2
-        grad = -2 * np.einsum("pa,pam->pm", rho, att.dphi[1:-1]) / lim2
-        return val, grad
+        return val, (-2 * np.einsum("pa,pam->pm", rho, att.dphi[1:-1]) / lim2) if grad else None
 
-    def axes(self, b):
-        att = self.at(b)
-        R, dphi = att.R[1:], att.dphi[1:]
-        rpy, D = _rpy(R), _rpy_gradient(R)
+    def axes(self, b, grad: bool = True):
+        att = self.at(b, grad)
+        R = att.R[1:]
+        rpy = _rpy(R)
+        D = _rpy_gradient(R) if grad else None
         vals, grads = [], []
         for i, name in enumerate(AXES):
             if name not in self.band.axes:
@@ -239,16 +250,17 @@ class _Problem:
             lo, hi = self.band.axes[name]
             mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * BAND_SHARE
             x = (rpy[:, i] - mid + np.pi) % (2 * np.pi) - np.pi
-            g = np.einsum("pa,pam->pm", D[:, i], dphi)
             vals += [(half - x) / half, (half + x) / half]
-            grads += [-g / half, g / half]
-        return np.concatenate(vals), np.concatenate(grads)
+            if grad:
+                g = np.einsum("pa,pam->pm", D[:, i], att.dphi[1:])
+                grads += [-g / half, g / half]
+        return np.concatenate(vals), np.concatenate(grads) if grad else None
 
     def constraints(self) -> list:
-        cons = [{"type": "eq", "fun": lambda b: self.final(b)[0], "jac": lambda b: self.final(b)[1]},
-                {"type": "ineq", "fun": lambda b: self.ball(b)[0], "jac": lambda b: self.ball(b)[1]}]
+        cons = [{"type": "eq", "fun": lambda b: self.final_scaled(b, False)[0], "jac": lambda b: self.final_scaled(b)[1]},
+                {"type": "ineq", "fun": lambda b: self.ball(b, False)[0], "jac": lambda b: self.ball(b)[1]}]
         if self.band.axes:
-            cons.append({"type": "ineq", "fun": lambda b: self.axes(b)[0], "jac": lambda b: self.axes(b)[1]})
+            cons.append({"type": "ineq", "fun": lambda b: self.axes(b, False)[0], "jac": lambda b: self.axes(b)[1]})
         if self.lin is not None:
             A, c0 = self.lin
             cons.append({"type": "ineq", "fun": lambda b: c0 + A @ b, "jac": lambda b: A})
@@ -275,7 +287,7 @@ class Attempt:
 
 
 def optimise(chain: SpatialChain, theta_s, theta_g, band: Band, ranges, seed: int,
-             harmonics: int = HARMONICS) -> tuple[np.ndarray, object, bool]:
+             harmonics: int = HARMONICS, max_iter: int = MAX_ITER) -> tuple[np.ndarray, object, bool]:
     """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
     (b (K, n), scipy's result, whether b meets every constraint)."""
     n = chain.n
@@ -285,8 +297,8 @@ def optimise(chain: SpatialChain, theta_s, theta_g, band: Band, ranges, seed: in
         SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n) / np.repeat(np.arange(1, harmonics + 1), n)
     cons = prob.constraints()
     res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
-                   constraints=cons, options={"maxiter": MAX_ITER, "ftol": 1e-12})
-    eq = float(np.abs(cons[0]["fun"](res.x)).max())
+                   constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12})
+    eq = float(np.abs(prob.final(res.x, False)[0]).max())
     ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:])
     return res.x.reshape(harmonics, n), res, eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE
 

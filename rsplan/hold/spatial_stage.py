@@ -178,10 +178,15 @@ def hold_search(task, chain: SpatialChain, bracket_map=None, say=None) -> HoldFo
     band = hp.band_of(q_s, q_f, task.rotation_limit, task.axis_limits)
     held = task.goal_quat is not None
     attempts = []
+    left = hp.ITERATION_BUDGET
     for g, goal in enumerate(goals):
         for seed in range(hp.SEEDS):
+            if left <= 0:
+                break
             say(f"planning: the hold planner, goal configuration {g + 1} of {len(goals)}, start {seed + 1}")
-            b, res, ok = hp.optimise(chain, task.start_joints, goal, band, chain.joint_ranges, seed)
+            b, res, ok = hp.optimise(chain, task.start_joints, goal, band, chain.joint_ranges, seed,
+                                     max_iter=min(hp.MAX_ITER, left))
+            left -= int(res.nit)
             msg = "converged" if ok else f"no solution: {res.message}"
             path = hp.check_path(chain, task.start_joints, goal, b, g, q_s, q_f, held, task.goal_position) if ok else None
             if path is not None:
@@ -191,7 +196,8 @@ def hold_search(task, chain: SpatialChain, bracket_map=None, say=None) -> HoldFo
                 search = dataclasses.replace(empty, goals=goals, attempts=tuple(attempts), chosen=len(attempts) - 1)
                 return HoldFound("", "", search, path)
     search = dataclasses.replace(empty, goals=goals, attempts=tuple(attempts))
-    return HoldFound(REASON_HOLD, f"{search.summary()} found none: not a proof that none exists", search)
+    spent = "" if left > 0 else f" within its budget of {hp.ITERATION_BUDGET} iterations"
+    return HoldFound(REASON_HOLD, f"{search.summary()} found none{spent}: not a proof that none exists", search)
 
 
 # --- the trajectory -------------------------------------------------------------------------------

@@ -120,9 +120,14 @@ def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, 
     rel = (band[0] - psi_s, band[1] - psi_s)
     sigma_req = float(task.constraints.min_singular_value)
     attempts = []
+    left = hold.ITERATION_BUDGET
     for elbow, goal in goals:
         for seed in range(hold.SEEDS):
-            b, res, ok = hold.optimise(kin, task.start_joints, goal, psi_f - psi_s, rel, kin.chain.joint_ranges, seed)
+            if left <= 0:
+                break
+            b, res, ok = hold.optimise(kin, task.start_joints, goal, psi_f - psi_s, rel, kin.chain.joint_ranges, seed,
+                                       max_iter=min(hold.MAX_ITER, left))
+            left -= int(res.nit)
             msg = "converged" if ok else f"no solution: {res.message}"
             path = hold.check_path(kin, task.start_joints, goal, b, elbow, psi_s) if ok else None
             if path is not None:
@@ -134,7 +139,8 @@ def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, 
                                             f"[{math.degrees(band[0]):.4f}, {math.degrees(band[1]):.4f}] deg, the "
                                             "end-effector off straight lines"), search, path
     search = HoldSearch(band, psi_f, tuple(attempts), distribution=dist)
-    return refused(REASON_HOLD, f"{search.summary()} found none: not a proof that none exists"), search, None
+    spent = "" if left > 0 else f" within its budget of {hold.ITERATION_BUDGET} iterations"
+    return refused(REASON_HOLD, f"{search.summary()} found none{spent}: not a proof that none exists"), search, None
 
 
 # --- the trajectory -------------------------------------------------------------------------------

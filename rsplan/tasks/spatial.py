@@ -290,12 +290,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         r.fail("limits.base_rotation_deg", f"expected an angle in (0, 180] deg, got {a}")
     axes = {k[:-4]: _bounds(r, limits, k) for k in ("roll_deg", "pitch_deg", "yaw_deg") if k in limits}
     goal_base, goal_tol = _goal_base(r, goal, planner)
-    rpy0 = rotation.rpy_deg(q0)
-    for i, axis in enumerate(("roll", "pitch", "yaw")):
-        if axis in axes:
-            lo, hi = (math.degrees(x) for x in axes[axis])
-            if not lo <= rpy0[i] <= hi:
-                r.fail(f"limits.{axis}_deg", f"the start's base {axis} {rpy0[i]:.4f} deg lies outside [{lo:g}, {hi:g}] deg")
+    _start_inside(r, axes, q0)
     grid = r.table(data, "grid")
     timing = r.table(data, "timing")
     duration = r.number(timing, "timing", "segment_duration_s", positive=True, default=10.0)
@@ -331,6 +326,16 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         joint_speed_deg_s=timing_limit(r, timing, "joint_speed_deg_s"),
         joint_accel_deg_s2=timing_limit(r, timing, "joint_accel_deg_s2"), sim=sim, expect=dict(expect),
         sweep=sweep, robot=robot_table(r, data), goal_base_quat=goal_base, goal_base_tol=goal_tol)
+
+
+def _start_inside(r: Reader, axes: dict, q0) -> None:
+    """The start's base attitude inside the roll, pitch, yaw bounds (the practical set's centre)."""
+    rpy0 = rotation.rpy_deg(q0)
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        if axis in axes:
+            lo, hi = (math.degrees(x) for x in axes[axis])
+            if not lo <= rpy0[i] <= hi:
+                r.fail(f"limits.{axis}_deg", f"the start's base {axis} {rpy0[i]:.4f} deg lies outside [{lo:g}, {hi:g}] deg")
 
 
 def _goal_base(r: Reader, goal: dict, planner: str):

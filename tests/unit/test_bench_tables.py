@@ -154,6 +154,14 @@ def _check_arm_holds(rows, d):
         assert row[5] == f"{r['measured_peak_deg']:.4f}°" and row[-1] == r["verdict"].upper()
 
 
+def _check_spatial_hold(rows, d):
+    assert len(rows) == len(d["rows"])
+    for row, r in zip(rows, d["rows"]):
+        assert row[0] == f"`{r['task']}`" and row[1] == r["method"]
+        if r["available"]:
+            assert row[2] == f"{r['solved']}/{r['runs']}" and row[3] == f"{r['time_s_median']:.1f} s"
+
+
 def _check_spatial_brackets(rows, d):
     assert len(rows) == len(d["models"])
     for row, m in zip(rows, d["models"].values()):

@@ -180,7 +180,11 @@ def test_mcap_holds_the_task_file_and_report(run, mcap_data):
     name = run["plan"].task.name
     assert att[f"{name}.toml"].data.decode() == run["plan"].task.text
     assert att[f"{name}.toml"].media_type == "application/toml"
-    assert json.loads(att[f"{name}.json"].data) == json.loads(json.dumps(run["report"]))
+    from rsplan.core.jsonio import without_wall_times
+
+    attached = json.loads(att[f"{name}.json"].data)
+    assert attached == json.loads(json.dumps(without_wall_times(run["report"])))  # the report, less its wall times
+    assert "timings_s" not in attached and "wall_s" not in attached["sim"] and "timings_s" in run["report"]
     assert meta["rsplan.run"]["name"] == name
     assert "decimation" in meta["rsplan.recording"]
 

@@ -119,14 +119,16 @@ def test_a_pure_turn_is_planned_and_followed():
     assert np.abs(p.trajectory.ee_pos - p.start_position).max() < 1e-8
 
 
-def test_the_planar_loader_names_a_spatial_file_and_hold_is_refused(tmp_path, capsys):
+def test_the_planar_loader_names_a_spatial_file_and_an_unknown_planner_is_refused(tmp_path, capsys):
     from rsplan.tasks.planar import load_task
     from sim.cli.main import main
 
     with pytest.raises(TaskError, match="goal.position_m: a spatial task"):
         load_task(SUITE / "spatial_6dof_reach.toml")
-    assert main(["run", str(SUITE / "spatial_6dof_reach.toml"), "--planner", "hold", "--out", str(tmp_path)]) == 2
-    assert "planned by attitude or paper" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as ei:
+        main(["run", str(SUITE / "spatial_6dof_reach.toml"), "--planner", "nope", "--out", str(tmp_path)])
+    assert ei.value.code == 2 and "invalid choice: 'nope'" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
 
 
 def test_axis_bounds_narrow_the_practical_set():
