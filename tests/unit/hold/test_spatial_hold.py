@@ -168,3 +168,27 @@ def test_bad_hold_input_is_one_line_and_exit_2(tmp_path, extra, planner, limit, 
     err = [line for line in r.stderr.splitlines() if line.strip() and "loading" not in line]
     assert len(err) == 1 and words in err[0], r.stderr
     assert not (tmp_path / "p.json").exists()
+
+
+def test_a_flat_connection_refuses_a_goal_attitude_as_a_proof():
+    """Coaxial rotors (tests/unit/hold/test_spatial_brackets.py): the base attitude is a function of the
+    joint angles, so a turn of the base by arm motion is refused as a proof, before any optimisation."""
+    import types
+
+    import mujoco
+
+    from rsplan.core.outcome import REASON_NOT_REORIENTABLE
+    from rsplan.hold import spatial_stage as hs
+    from rsplan.hold.spatial_brackets import spatial_bracket_map
+    from rsplan.spatial.chain import frames, spatial_chain_from_mjmodel
+    from test_spatial_brackets import _rotors_xml
+
+    chain = spatial_chain_from_mjmodel(mujoco.MjModel.from_xml_string(_rotors_xml(3)))
+    th = np.zeros(3)
+    task = types.SimpleNamespace(start_joints=th, start_quat=rotation.IDENTITY.copy(),
+                                 goal_base_quat=rotation.exp([0.0, 0.0, math.radians(5.0)]),
+                                 goal_base_tol=math.radians(0.01), rotation_limit=math.radians(10.0), axis_limits={},
+                                 goal_position=frames(chain, th, rotation.IDENTITY).ee_pos, goal_quat=None)
+    found = hs.hold_search(task, chain, bracket_map=lambda c: spatial_bracket_map(c, samples=64))
+    assert found.path is None and found.reason == REASON_NOT_REORIENTABLE and reason_kind(found.reason) == "proof"
+    assert found.search.attempts == () and found.search.distribution.flat
