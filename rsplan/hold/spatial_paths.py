@@ -16,7 +16,8 @@ The spatial counterpart of rsplan.hold.paths, by optimal control in direct form:
   subject to the final attitude log(R_N R_f^T) = 0, the rotation from the start
   |log(R_m R_0^T)| <= BAND_SHARE x the limit at every panel end (and the roll, pitch, yaw bounds
   there, BAND_SHARE of each half-width about its middle), and the joint ranges (linear in b,
-  rsplan.hold.paths.range_rows): SciPy's SLSQP with exact gradients. dA/dtheta is the complex-step
+  a soft minimum over :data:`RANGE_POINTS` positions, two rows a limited joint, see :class:`_Ranges`):
+  SciPy's SLSQP with exact gradients. dA/dtheta is the complex-step
   derivative, exact to rounding (rsplan.hold.spatial_brackets.connection); the variation of the product
   of exponentials is delta phi_m = sum_{i <= m} R_i J_r(Omega_i) delta Omega_i (inertial frame, J_r
   the right Jacobian of SO(3)); d |rho|^2 = 2 rho . delta phi for rho = log(R R_0^T).
@@ -36,7 +37,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize
 
 from rsplan.core import rotation
-from rsplan.hold.paths import LIMIT_MARGIN, joint_path, range_rows
+from rsplan.hold.paths import LIMIT_MARGIN, joint_path
 from rsplan.hold.spatial_brackets import connection
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, skew, spatial_jacobians
 
@@ -48,8 +49,10 @@ SEED_SCALE = 0.2  # rad
 MAX_ITER = 250  # SLSQP iterations of one attempt
 ITERATION_BUDGET = 600  # of one hold search, its attempts together: the planning time's budget (about 50 s
 # for a 7-joint arm here)
-RANGE_POINTS = 128  # path positions where the joint ranges are imposed (linear rows, cheap): at 32 the
-# sine terms of an iiwa's path took joint 4 past its range between two of them
+RANGE_POINTS = 256  # path positions of the joint ranges' soft minimum (at 32 linear rows, the sine terms of an
+# iiwa's path took joint 4 past its range between two of them; 128 linear rows a joint made SLSQP's
+# subproblem 4x slower than everything else)
+RANGE_SHARPNESS = 400.0  # 1/rad: the soft minimum is below the true one by at most log(RANGE_POINTS) / this (0.8 deg)
 FEASIBLE_TURN = 1e-9  # rad: the optimiser's final attitude against the one asked for
 FEASIBLE_SHARE = 1e-3  # of the limit: how far a solution may pass the ball at a panel end
 CHECK_SAMPLES = 2001  # the final checks along the path
@@ -207,8 +210,7 @@ class _Problem:
         self.K, self.n = harmonics, chain.n
         self.r = rule(harmonics)
         self.key, self.val = None, None
-        self.lin = None if ranges is None else range_rows(self.theta_s, self.theta_g, _Sines(self.r), ranges,
-                                                           RANGE_POINTS)
+        self.ranges = None if ranges is None else _Ranges(self.theta_s, self.theta_g, ranges, harmonics)
 
     def at(self, b, grad: bool):
         """The attitudes at b; their gradient only when ``grad`` (SLSQP's line search asks for
@@ -261,17 +263,40 @@ class _Problem:
                 {"type": "ineq", "fun": lambda b: self.ball(b, False)[0], "jac": lambda b: self.ball(b)[1]}]
         if self.band.axes:
             cons.append({"type": "ineq", "fun": lambda b: self.axes(b, False)[0], "jac": lambda b: self.axes(b)[1]})
-        if self.lin is not None:
-            A, c0 = self.lin
-            cons.append({"type": "ineq", "fun": lambda b: c0 + A @ b, "jac": lambda b: A})
+        if self.ranges is not None and self.ranges.rows:
+            cons.append({"type": "ineq", "fun": lambda b: self.ranges(b)[0], "jac": lambda b: self.ranges(b)[1]})
         return cons
 
 
-class _Sines:
-    """The sine table range_rows asks for (its ``S`` has the harmonics' count as its width)."""
+class _Ranges:
+    """The joint ranges as two rows a limited joint end: the soft minimum over RANGE_POINTS path
+    positions of theta_j(sigma) - (lo_j + margin) (and of (hi_j - margin) - theta_j), which lies
+    below the true minimum (so a row >= 0 keeps every position inside), with its exact gradient.
+    theta is linear in b, so each row is smooth and convex in b."""
 
-    def __init__(self, r: Rule):
-        self.S = r.S.reshape(-1, r.S.shape[-1])
+    def __init__(self, theta_s, theta_g, ranges, harmonics: int):
+        sig = (np.arange(RANGE_POINTS) + 0.5) / RANGE_POINTS
+        self.S = np.sin(np.outer(sig, np.arange(1, harmonics + 1) * np.pi))  # (m, K)
+        self.base = theta_s + np.outer(sig, np.asarray(theta_g) - theta_s)  # (m, n)
+        r = np.asarray(ranges, float)
+        self.rows = [(j, side, (r[j, 0] + LIMIT_MARGIN) if side > 0 else (r[j, 1] - LIMIT_MARGIN))
+                     for j in range(len(r)) for side, end in ((1.0, r[j, 0]), (-1.0, r[j, 1])) if np.isfinite(end)]
+        self.K, self.n = harmonics, len(r)
+
+    def __call__(self, b):
+        B = b.reshape(self.K, self.n)
+        theta = self.base + self.S @ B  # (m, n)
+        vals, grads = [], []
+        for j, side, bound in self.rows:
+            d = side * (theta[:, j] - bound)  # >= 0 inside
+            z = -RANGE_SHARPNESS * d
+            top = z.max()
+            w = np.exp(z - top)
+            vals.append(-(top + np.log(w.sum())) / RANGE_SHARPNESS)
+            g = np.zeros((self.K, self.n))
+            g[:, j] = side * (w / w.sum()) @ self.S
+            grads.append(g.reshape(-1))
+        return np.array(vals), np.array(grads)
 
 
 @dataclass(frozen=True)

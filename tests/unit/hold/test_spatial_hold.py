@@ -83,13 +83,27 @@ def test_the_constraint_gradients_match_central_differences():
     prob = sp._Problem(chain, th, tg, band, chain.joint_ranges, sp.HARMONICS)
     flat = b.reshape(-1)
     eps = 1e-6
-    for fun in (prob.final, prob.ball, prob.axes):
+    assert prob.ranges.rows  # the UR5e's joints are limited: two soft-minimum rows each
+    for fun in (prob.final, prob.ball, prob.axes, prob.ranges):
         _, jac = fun(flat)
         for m in (1, 13, flat.size - 2):
             d = np.zeros_like(flat)
             d[m] = eps
             fd = (fun(flat + d)[0] - fun(flat - d)[0]) / (2 * eps)
-            assert np.abs(fd - jac[:, m]).max() < 1e-5 * max(1.0, np.abs(jac[:, m]).max()), fun.__name__
+            assert np.abs(fd - jac[:, m]).max() < 1e-5 * max(1.0, np.abs(jac[:, m]).max()), fun
+
+
+def test_the_range_rows_are_below_the_true_minimum_and_close_to_it():
+    task, chain = arm()
+    th, tg, b = _path(chain, seed=4, scale=0.3)
+    rows = sp._Ranges(th, tg, chain.joint_ranges, sp.HARMONICS)
+    vals, _ = rows(b.reshape(-1))
+    sig = np.linspace(0.0, 1.0, 20001)
+    theta = sp.joint_path(th, tg, b, sig)[0]
+    for v, (j, side, bound) in zip(vals, rows.rows):
+        true = float(np.min(side * (theta[:, j] - bound)))
+        assert v <= true + 1e-4  # conservative, up to what 256 points miss of a smooth path
+        assert v >= true - np.log(sp.RANGE_POINTS) / sp.RANGE_SHARPNESS - 1e-9
 
 
 def test_the_so3_jacobians_are_the_first_order_terms_they_claim():
