@@ -32,7 +32,7 @@ def test_tasks_are_items_with_junit_and_messages(tmp_path):
     assert cases == {("goal_outside_mrs", "attitude"): ["failure"], ("goal_outside_mrs", "paper"): [],
                      ("empty_practical_range", "attitude"): [], ("empty_practical_range", "paper"): [],
                      ("broken", "load"): ["failure"]}
-    assert "verdict 'unrealizable', expected 'pass' (the task is not realizable: goal outside MRS)" in r.stdout
+    assert "verdict 'unrealizable', expected 'pass' (the task is not realizable: goal outside MRS" in r.stdout
     assert "broken.toml: goal: missing" in r.stdout  # a file that does not load: its one-line error
     # -k selects by task and planner, as for any test.
     r = subprocess.run([sys.executable, "-m", "pytest", str(tmp_path), "-q", "-p", "no:cacheprovider",

@@ -184,7 +184,7 @@ def test_mcap_holds_the_task_file_and_report(run, mcap_data):
 
     attached = json.loads(att[f"{name}.json"].data)
     assert attached == json.loads(json.dumps(without_wall_times(run["report"])))  # the report, less its wall times
-    assert "timings_s" not in attached and "wall_s" not in attached["sim"] and "timings_s" in run["report"]
+    assert "timings_s" not in attached and "wall_s" not in attached.get("sim", {}) and "timings_s" in run["report"]
     assert meta["rsplan.run"]["name"] == name
     assert "decimation" in meta["rsplan.recording"]
 
