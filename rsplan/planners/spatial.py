@@ -333,6 +333,18 @@ class _Certifier:
         return True
 
 
+def _lapper(times: dict):
+    """lap(name): add the time since the last lap (or since now) to ``times[name]``, s."""
+    t = [time.perf_counter()]
+
+    def lap(name):
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + now - t[0]
+        t[0] = now
+
+    return lap
+
+
 SHARED_STAGES = ("model", "spaces", "search", "segments", "integration")  # alike for every planner
 
 
@@ -361,12 +373,8 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
     got = _path_stages(task, say) if memo is None else memo.get("spatial_path", lambda: _path_stages(task, say))
     ran = got.base["timings_s"]  # the stages 1-5 that ran (a refusal stops them early)
     reused = tuple(x for x in SHARED_STAGES if x in ran) if memo is not None and "spatial_path" in memo.reused else ()
-    times, t = ({} if reused else dict(ran)), [time.perf_counter()]
-
-    def lap(name):
-        now = time.perf_counter()
-        times[name] = times.get(name, 0.0) + now - t[0]
-        t[0] = now
+    times = {} if reused else dict(ran)
+    lap = _lapper(times)
 
     if got.early is not None and got.early.reason == REASON_JOINT_LIMIT and task.planner == "attitude":
         # the straight path takes a joint past its range: a joint path of the hold planner may not
@@ -432,12 +440,8 @@ def _model_stage(task: SpatialTask, times: dict, say):
 
 def _path_stages(task: SpatialTask, say) -> _Path:
     """Stages 1-5 of the module docstring."""
-    times, t = {}, [time.perf_counter()]
-
-    def lap(name):
-        now = time.perf_counter()
-        times[name] = times.get(name, 0.0) + now - t[0]
-        t[0] = now
+    times = {}
+    lap = _lapper(times)
 
     chain, robot, held, q_es, q_eg, turn, kind, mode, avoid, p_s, base = _model_stage(task, times, say)
     lap("model")
@@ -642,12 +646,8 @@ def _bracket_map(chain):
 
 def _hold_plan(task: SpatialTask, say) -> SpatialPlan:
     """``planner = "hold"``, or a goal base attitude: stage 1, then the hold planner."""
-    times, t = {}, [time.perf_counter()]
-
-    def lap(name):
-        now = time.perf_counter()
-        times[name] = times.get(name, 0.0) + now - t[0]
-        t[0] = now
+    times = {}
+    lap = _lapper(times)
 
     base = _model_stage(task, times, say)[-1]
     lap("model")
