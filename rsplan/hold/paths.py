@@ -29,9 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
-from scipy.optimize import minimize
 
+from rsplan.core.splines import Hermite
 from rsplan.hold.brackets import jbm_derivative
 from rsplan.planar.ik import ik_with_prefix
 from rsplan.planar.kinematics import Kinematics, forward, generalized_jacobian, smallest_singular_value
@@ -199,6 +198,10 @@ def optimise(kin: Kinematics, theta_s, theta_g, turn: float, band, ranges, seed:
     """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
     (b (K, n), scipy's result, whether b meets every constraint). ``band``: (lo, hi) of
     Psi0 - Psi0_s, rad."""
+    from rsplan.core.interrupts import heavy_import
+
+    minimize = heavy_import("scipy.optimize").minimize  # here: the import is 0.3 s, and most plans never hold
+
     n = kin.n
     q = quadrature(harmonics)
     weights = np.repeat((np.arange(1, harmonics + 1) * np.pi) ** 2, n)
@@ -232,7 +235,7 @@ def psi0_along(kin: Kinematics, theta_s, theta_g, b, psi0_s: float):
 
     inc = (rate(nodes).reshape(CHECK_PANELS, 5) * wg).sum(1) * h / 2
     psi = psi0_s + np.concatenate([[0.0], np.cumsum(inc)])
-    spline = CubicHermiteSpline(ends, psi, rate(ends))
+    spline = Hermite(ends, psi, rate(ends))
     return lambda sig: spline(np.asarray(sig, float))[None]
 
 

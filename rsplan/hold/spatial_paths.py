@@ -33,8 +33,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import minimize
+from rsplan.core.interrupts import heavy_import
+from rsplan.core.ode import solve_ivp
 
 from rsplan.core import rotation
 from rsplan.hold.paths import LIMIT_MARGIN, joint_path
@@ -100,7 +100,7 @@ def _log(R) -> np.ndarray:
 
 
 def _quat(R) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
+    Rotation = heavy_import("scipy.spatial.transform").Rotation
 
     R = np.asarray(R, float)
     return rotation.from_xyzw(Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()).reshape(R.shape[:-2] + (4,))
@@ -321,6 +321,7 @@ def optimise(chain: SpatialChain, theta_s, theta_g, band: Band, ranges, seed: in
     b0 = np.zeros(harmonics * n) if seed == 0 else \
         SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n) / np.repeat(np.arange(1, harmonics + 1), n)
     cons = prob.constraints()
+    minimize = heavy_import("scipy.optimize").minimize
     res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
                    constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12})
     eq = float(np.abs(prob.final(res.x, False)[0]).max())

@@ -226,7 +226,9 @@ class HoldSegment:
         f = frames(self.chain, th, q)
         if not self.held:
             return f.ee_pos, None
-        from scipy.spatial.transform import Rotation
+        from rsplan.core.interrupts import heavy_import
+
+        Rotation = heavy_import("scipy.spatial.transform").Rotation
 
         return f.ee_pos, rotation.from_xyzw(Rotation.from_matrix(f.ee_rot).as_quat())
 

@@ -106,7 +106,6 @@ def pinv_rates(Jg, Jbm_psi, xi_dot, mode: str, push=None) -> np.ndarray:
 
 
 _CONSTANTS: dict = {}
-SIGMA_RECHECK = 1e-5  # below it (10 x rsplan.planar.trajectory.SINGULAR_SIGMA) the kernel's sigma_min is recomputed by SVD
 
 
 def kernel_constants(kin: Kinematics) -> tuple:
@@ -127,22 +126,15 @@ def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *
     The chain's kind (``kin.kind``) says how J_g is inverted; ``mode`` ("pinv" or
     "min_base_rotation", default ``kin.redundancy``) how a null space is used. With
     ``with_sigma=False`` the singular value is skipped (None), for callers that do not need it.
+
+    One state (the exact integrator's right-hand side) runs this numpy code too, not the
+    compiled kernel (rsplan.planar.edge_kernel.joint_rates_one, ~10 us against ~70 us here): a
+    plan that needs no kernel otherwise then never loads numba (0.5 s), and the integrated
+    trajectory does not depend on whether some other plan in the process loaded it.
     """
     mode = kin.redundancy if mode is None else mode
     if mode not in MODES:
         raise ValueError(f"unknown redundancy resolution {mode!r}; expected one of {', '.join(MODES)}")
-    if kin.kind.edge_kernel is not None and np.ndim(theta) == 1 and edge_kernel.available() and mode in edge_kernel.MODE_CODES:
-        # One state (the exact integrators' right-hand side): the compiled kernel, ~1 ms -> ~10 us.
-        td, pd, sigma = edge_kernel.joint_rates_one(
-            np.ascontiguousarray(theta, dtype=float), float(psi0), np.ascontiguousarray(xi_dot, dtype=float),
-            edge_kernel.MODE_CODES[mode], *kernel_constants(kin))
-        sigma = float(sigma)
-        if with_sigma and not sigma >= SIGMA_RECHECK:
-            # Near a singularity the kernel's sigma (from the Gram matrix) is good to ~1e-7 only:
-            # the SVD's, as the numpy path gives it, decides where integration stops.
-            Jg, _ = generalized_jacobian(kin, theta, psi0)
-            sigma = float(np.linalg.svd(Jg, compute_uv=False)[-1])
-        return td, float(pd), (sigma if with_sigma else None)
     Jg, Jbm_psi = generalized_jacobian(kin, theta, psi0)
     push = None
     if kin.avoid_limits:

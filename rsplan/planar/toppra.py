@@ -4,7 +4,7 @@ by TOPP-RA (rsplan.timing.toppra) under the chain's free-floating dynamics (rspl
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from rsplan.core.ode import solve_ivp
 
 from rsplan.core.errors import PlanningError
 from rsplan.planar import dynamics

@@ -1,7 +1,7 @@
 """The joint trajectory theta(t) and predicted base attitude Psi0(t) of a segmented path.
 
 theta_dot = J_g^-1 xi_dot (Eq. 55) and Psi0_dot = J_bm theta_dot (Eq. 53), integrated from the
-start state with SciPy's DOP853 at ``RTOL`` / ``ATOL`` (stated here, tested by convergence in
+start state with DOP853 (rsplan.core.ode, SciPy's solve_ivp transcribed) at ``RTOL`` / ``ATOL`` (stated here, tested by convergence in
 tests/unit/planar/test_trajectory.py). For n > 3 joints the kinematics' ``redundancy`` says how the joint
 rates are resolved (rsplan.planar.redundancy): the Moore-Penrose pseudo-inverse (default), or with a
 null-space term that cancels the base rotation ("min_base_rotation").
@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from rsplan.core.ode import solve_ivp
 
 from rsplan.core.errors import JointLimitError, PlanningError, SingularityError
 from rsplan.planar.kinematics import Kinematics, forward, wrap_angle

@@ -478,6 +478,16 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     the attitude-aware search as ``progress(description, fraction)`` (states expanded / budget).
     ``shared``: the planner-independent stages of this task's earlier plans (:class:`SharedStages`),
     reused instead of computed again; the plan is the same, only its ``timings_s`` lose them."""
+    from rsplan.core import compiled
+
+    with compiled.compile_notes("planar", progress or (lambda description, fraction=None: None)):
+        return _plan(task, compute_spaces=compute_spaces, with_cross_check=with_cross_check, progress=progress,
+                     shared=shared)
+
+
+def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None,
+         shared: SharedStages | None = None) -> Plan:
+    """:func:`plan` with the first-compile note set up."""
     say = progress or (lambda description, fraction=None: None)
     memo = _NoSharing if shared is None else shared.bind(task)
     opts = (bool(compute_spaces), bool(with_cross_check))
@@ -485,12 +495,6 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
     say(f"planning: reading the model {task.model_path.name}")
     chain, robot, kin, an, tlimits = memo.get("model", lambda: _model_stage(task))
     clock.lap("model")
-    from rsplan.core import compiled
-    from rsplan.planar import edge_kernel
-
-    note = compiled.compile_note("planar", edge_kernel.joint_rates_one, edge_kernel.rates)
-    if note:
-        say(note)
     ends = memo.get("ranges", lambda: ranges_stage(task, kin, an))
     clock.lap("ranges")
     say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")

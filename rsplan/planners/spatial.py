@@ -215,7 +215,9 @@ def _check_controller_model(task: SpatialTask, chain: SpatialChain) -> None:
 
 
 def _ee_quat(chain, theta, quat) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
+    from rsplan.core.interrupts import heavy_import
+
+    Rotation = heavy_import("scipy.spatial.transform").Rotation
 
     return rotation.from_xyzw(Rotation.from_matrix(frames(chain, theta, quat).ee_rot).as_quat())
 
@@ -366,6 +368,14 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
     again (the plan is the same; its ``stages_reused`` name the stages that ran there, and its
     ``timings_s`` hold only what it computed itself: the null-space integration, ``attitude``,
     where the attitude-aware decision ran one; the paper planner's decision is not timed)."""
+    from rsplan.core import compiled
+
+    with compiled.compile_notes("spatial", progress or (lambda *a, **k: None)):
+        return _plan_spatial(task, progress=progress, shared=shared)
+
+
+def _plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
+    """:func:`plan_spatial` with the first-compile note set up."""
     say = progress or (lambda *a, **k: None)
     if task.planner == "hold" or task.goal_base_quat is not None:
         return _hold_plan(task, say)
@@ -429,12 +439,6 @@ def _model_stage(task: SpatialTask, times: dict, say):
         raise TaskError(f"{task.source}: goal.position_m: the goal is the start's end-effector pose; nothing to plan")
     base = dict(task=task, chain=chain, robot=robot, kind=kind, start_position=p_s, start_ee_quat=q_es, timings_s=times,
                 redundancy=mode, avoid_limits=avoid, timing_limits=tlimits)
-    from rsplan.core import compiled
-    from rsplan.spatial import kernel
-
-    note = compiled.compile_note("spatial", kernel.rates)
-    if note:
-        say(note)
     return chain, robot, held, q_es, q_eg, turn, kind, mode, avoid, p_s, base
 
 

@@ -44,7 +44,9 @@ def _ranges(chain: SpatialChain) -> tuple[np.ndarray, np.ndarray]:
 
 def _rotvec(R) -> np.ndarray:
     """(..., 3) the rotation vectors (axis times angle) of rotation matrices (..., 3, 3)."""
-    from scipy.spatial.transform import Rotation
+    from rsplan.core.interrupts import heavy_import
+
+    Rotation = heavy_import("scipy.spatial.transform").Rotation
 
     R = np.asarray(R, dtype=float)
     return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(R.shape[:-2] + (3,))

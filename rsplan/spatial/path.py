@@ -33,7 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from rsplan.core.ode import solve_ivp
 
 from rsplan.core import rotation
 from rsplan.core.errors import PlanningError

@@ -105,7 +105,9 @@ def axis_covering_angle(axes) -> float:
     """The covering radius of unit vectors ``axes`` on the sphere, rad: every unit vector is
     within it of one of them (the largest distance from a spherical Voronoi vertex to its
     generator, exact)."""
-    from scipy.spatial import SphericalVoronoi
+    from rsplan.core.interrupts import heavy_import
+
+    SphericalVoronoi = heavy_import("scipy.spatial").SphericalVoronoi
 
     sv = SphericalVoronoi(np.asarray(axes, dtype=float))
     worst = 0.0

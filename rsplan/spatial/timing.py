@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from rsplan.core.ode import solve_ivp
 
 from rsplan.core import rotation
 from rsplan.core.errors import PlanningError, SingularityError

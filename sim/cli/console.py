@@ -1,7 +1,7 @@
 """The console's status lines: what a command is doing, on stderr, from its first moment.
 
 Standard library only, on purpose: :func:`announce` prints a command's first line before the
-heavy imports (numpy, SciPy, MuJoCo, numba, toppra take seconds), and the ``rsplan`` entry point
+heavy imports (numpy and MuJoCo; numba, SciPy's optimiser and toppra where a plan needs them), and the ``rsplan`` entry point
 (sim.__main__) calls it before it imports anything else of rsplan or sim.
 
 Status lines go to stderr and start with two spaces; results (summaries, the verdict, the files,
@@ -16,10 +16,8 @@ import sys
 import time
 
 COMMANDS = ("plan", "run", "verify", "view", "sweep")
-LOADING = {"plan": "numpy, SciPy, MuJoCo, numba",
-           "run": "numpy, SciPy, MuJoCo, numba, the Rerun writer",
-           "verify": "numpy, SciPy, MuJoCo, numba",
-           "sweep": "numpy, SciPy, MuJoCo, numba, the Rerun writer"}
+LOADING = {"plan": "numpy, MuJoCo", "run": "numpy, MuJoCo, the Rerun writer", "verify": "numpy, MuJoCo",
+           "sweep": "numpy, MuJoCo, the Rerun writer"}  # numba, SciPy's optimiser and rotations load where a plan needs them
 UPDATE_EVERY_S = 1.0  # off a terminal: the least time between two updates of one stage
 
 
@@ -55,7 +53,10 @@ def first_line(argv) -> str | None:
         what = f"the suite in {folder}{'' if folder.endswith('/') else '/'}"
     else:
         what = pos[0] if pos else "the embedded paper example"
-    return f"  rsplan {command}: {what}; loading {LOADING[command]} ..."
+    loading = LOADING[command]
+    if command == "run" and "--no-record" in argv:
+        loading = loading.replace(", the Rerun writer", "")
+    return f"  rsplan {command}: {what}; loading {loading} ..."
 
 
 def announce(argv=None, stream=None) -> None:

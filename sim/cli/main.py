@@ -7,7 +7,6 @@ Errors of rsplan's own types become one line on stderr; no traceback.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
 import os
 import signal
@@ -15,6 +14,7 @@ import sys
 import threading
 
 from rsplan.core.errors import RsplanError
+from rsplan.core.interrupts import deferred_interrupts
 
 from sim.cli import plan, run, sweep, verify, view
 from sim.cli.codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED
@@ -68,25 +68,6 @@ def _one_line(exc: BaseException) -> str:
     if len(text) > MAX_LINE:
         text = f"{text[:MAX_LINE]} ... ({len(text) - MAX_LINE} more characters)"
     return text
-
-
-@contextlib.contextmanager
-def deferred_interrupts():
-    """SIGINT and SIGTERM wait until the block is done, then act (as KeyboardInterrupt and
-    Terminated). For imports: a C extension interrupted while it initializes cannot be imported
-    again in that process ("initialization failed")."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    got: list[int] = []
-    old = {s: signal.signal(s, lambda signum, frame: got.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
-    if got:
-        raise KeyboardInterrupt() if got[0] == signal.SIGINT else Terminated()
 
 
 def _import(modules) -> None:

@@ -21,7 +21,7 @@ def build(subparsers):
     p.add_argument("--planner", choices=PLANNERS,
                    help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
                         "(the base held along a joint path)")
-    p.set_defaults(func=cmd_plan, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline",))
+    p.set_defaults(func=cmd_plan, imports=("mujoco", "rsplan.pipeline",))
 
 
 def check_report_path(path: Path, what: str) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rsplan.core.interrupts import heavy_import
 from rsplan.tasks.planar import PLANNERS
 
 from sim.cli.codes import exit_code
@@ -24,8 +25,7 @@ def build(subparsers):
     p.add_argument("--planner", choices=PLANNERS,
                    help="override the task's planner: attitude-aware (default), the plain paper planner, or hold "
                         "(the base held along a joint path)")
-    p.set_defaults(func=cmd_run, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline", "sim.api", "sim.physics.execute", "sim.physics.measure",
-                                          "sim.recording.record"))
+    p.set_defaults(func=cmd_run, imports=("mujoco", "rsplan.pipeline", "sim.api", "sim.physics.execute", "sim.physics.measure"))
 
 
 def cmd_run(args) -> int:
@@ -35,6 +35,8 @@ def cmd_run(args) -> int:
     from sim.recording.files import run_name
 
     task = load_task_arg(args.task)
+    if not args.no_record:
+        heavy_import("sim.recording.record")  # the recordings' writers (MCAP, Rerun), only when they are written
     planner = args.planner
     with_planner(task, planner)  # a planner the task's pipeline does not have: one line, before any work
     pipe = sim_pipeline(task)

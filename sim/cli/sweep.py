@@ -29,7 +29,7 @@ def build(subparsers):
                                                               "nominal run) instead of refusing it")
     p.add_argument("--resume", action="store_true", help="continue the unfinished sweep of this task in --out "
                                                          "(interrupted or crashed): same figures as one run")
-    p.set_defaults(func=cmd_sweep, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline", "sim.api", "sim.campaign.batch", "sim.campaign.resume",
+    p.set_defaults(func=cmd_sweep, imports=("mujoco", "rsplan.pipeline", "sim.api", "sim.campaign.batch", "sim.campaign.resume",
                                             "sim.campaign.rrd", "sim.campaign.plot"))
 
 

@@ -26,7 +26,7 @@ def build(subparsers):
                    help="local: a pool of processes here (default); ray: Ray tasks, as rsplan sweep's (needs rsplan[ray])")
     p.add_argument("--address", help="an existing Ray cluster (HOST:PORT, ray://HOST:PORT or auto); implies "
                                      "--backend ray; its nodes need the suite's task and model files at the same paths")
-    p.set_defaults(func=cmd_verify, imports=("mujoco", "scipy.spatial.transform", "rsplan.pipeline", "sim.campaign.verify", "sim.physics.execute",
+    p.set_defaults(func=cmd_verify, imports=("mujoco", "rsplan.pipeline", "sim.campaign.verify", "sim.physics.execute",
                                              "sim.physics.measure"))
 
 

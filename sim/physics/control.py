@@ -41,8 +41,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
+from rsplan.core.splines import Hermite, not_a_knot
 from rsplan.model import dynamics as model_dynamics
 from rsplan.model.dynamics import FreeBase
 from rsplan.planar.trajectory import Trajectory
@@ -196,7 +196,7 @@ def control_table(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int
 
     T = traj.duration_s
     tq = np.minimum((np.arange(nsteps) + 0.5) * timestep_s, T)
-    herm = CubicHermiteSpline(grid, ref.theta, ref.theta_dot, axis=0)
+    herm = Hermite(grid, ref.theta, ref.theta_dot)
     theta_r = herm(tq)
     theta_dot_r = herm(tq, 1)
     tau_q = np.empty((nsteps, plant.n))
@@ -207,6 +207,6 @@ def control_table(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int
         if not np.any(sel):
             continue
         idx = np.searchsorted(grid, piece)
-        tau_q[sel] = CubicSpline(piece, tau[idx], axis=0)(tq[sel])
+        tau_q[sel] = not_a_knot(piece, tau[idx])(tq[sel])
     ctrl = tau_q + Kp * theta_r + Kd * theta_dot_r
     return ControlTable(ctrl=ctrl, Kp=Kp, Kd=Kd, grid=grid, tau_ff=tau)

@@ -151,7 +151,7 @@ def test_the_parser_answers_without_the_heavy_imports():
 def test_first_line_names_the_command_and_its_task():
     from sim.cli.console import first_line
 
-    assert first_line(["plan"]) == "  rsplan plan: the embedded paper example; loading numpy, SciPy, MuJoCo, numba ..."
+    assert first_line(["plan"]) == "  rsplan plan: the embedded paper example; loading numpy, MuJoCo ..."
     assert first_line(["run", "--out", "x", "--planner", "paper", "t.toml"]).startswith("  rsplan run: t.toml; loading")
     assert first_line(["verify", "--workers", "2"]).startswith("  rsplan verify: the suite in tasks/;")
     assert first_line(["view", "a b.rrd", "--web"]) == "  rsplan view: opening a b.rrd"
