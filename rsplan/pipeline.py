@@ -23,9 +23,7 @@ from typing import Callable, Protocol, runtime_checkable
 from rsplan.core.errors import TaskError
 from rsplan.planar.chain import Chain
 from rsplan.planar.kinds import kind_of
-from rsplan.planners import planar, spatial
 from rsplan.planners.shared import SharedStages
-from rsplan.spatial.kinds import spatial_kind_of
 from rsplan.tasks import load
 from rsplan.tasks.planar import PLANNERS as PLANAR_PLANNERS
 from rsplan.tasks.planar import Task
@@ -70,8 +68,21 @@ class Pipeline:
     plan: Callable[..., Plan]
 
 
-PLANAR = Pipeline("planar", PLANAR_PLANNERS, planar.plan)
-SPATIAL = Pipeline("spatial", SPATIAL_PLANNERS, spatial.plan_spatial)
+def _plan_planar(task, **kw):
+    from rsplan.planners import planar
+
+    return planar.plan(task, **kw)
+
+
+def _plan_spatial(task, **kw):
+    from rsplan.planners import spatial
+
+    return spatial.plan_spatial(task, **kw)
+
+
+# Each planner is imported when its first task is planned: a planar run does not load the spatial one.
+PLANAR = Pipeline("planar", PLANAR_PLANNERS, _plan_planar)
+SPATIAL = Pipeline("spatial", SPATIAL_PLANNERS, _plan_spatial)
 
 
 def pipeline_of(task: Task | SpatialTask) -> Pipeline:
@@ -141,4 +152,6 @@ def kind_of_chain(chain):
     rsplan.spatial.kinds.spatial_kind_of)."""
     if isinstance(chain, Chain):
         return kind_of(chain.n)
+    from rsplan.spatial.kinds import spatial_kind_of
+
     return spatial_kind_of(chain)

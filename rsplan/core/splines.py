@@ -62,14 +62,20 @@ def not_a_knot(x, y) -> Hermite:
     b[0] = ((dxr[0] + 2 * d0) * dxr[1] * slope[0] + dxr[0] ** 2 * slope[1]) / d0
     diag[-1], lower[-1] = dx[-2], d1
     b[-1] = (dxr[-1] ** 2 * slope[-2] + (2 * d1 + dxr[-1]) * dxr[-2] * slope[-1]) / d1
-    cp, dp = np.empty(n), np.empty_like(b)
-    cp[0], dp[0] = upper[0] / diag[0], b[0] / diag[0]
+    # The Thomas algorithm, in Python floats: a row at a time over numpy rows costs more than the
+    # arithmetic (the feedforward's splines have thousands of rows and a few columns).
+    lo, di, up = lower.tolist(), diag.tolist(), upper.tolist()
+    rows = b.reshape(n, -1).tolist()
+    cp, dp = [0.0] * n, [None] * n
+    cp[0] = up[0] / di[0]
+    dp[0] = [v / di[0] for v in rows[0]]
     for i in range(1, n):
-        m = diag[i] - lower[i] * cp[i - 1]
-        cp[i] = upper[i] / m
-        dp[i] = (b[i] - lower[i] * dp[i - 1]) / m
-    s = np.empty_like(b)
-    s[-1] = dp[-1]
+        m = di[i] - lo[i] * cp[i - 1]
+        cp[i] = up[i] / m
+        prev, li = dp[i - 1], lo[i]
+        dp[i] = [(v - li * p) / m for v, p in zip(rows[i], prev)]
     for i in range(n - 2, -1, -1):
-        s[i] = dp[i] - cp[i] * s[i + 1]
+        nxt, ci = dp[i + 1], cp[i]
+        dp[i] = [v - ci * q for v, q in zip(dp[i], nxt)]
+    s = np.array(dp, dtype=float).reshape(b.shape)
     return Hermite(x, y, s)

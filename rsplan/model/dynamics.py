@@ -75,9 +75,11 @@ def reduced_dynamics(fb: FreeBase, theta, theta_dot, *, passive: bool = True) ->
     b, j, jq = fb.base_dof, fb.joint_dof, fb.joint_qpos
     q0 = reference_qpos(fb)
     M = np.zeros((k, nv, nv))
+    Q = np.tile(q0, (k, 1))
+    Q[:, jq] = theta
+    qpos = d.qpos  # views into d, fetched once (each attribute access makes a new array)
     for i in range(k):  # position stage: the mass matrix
-        d.qpos[:] = q0
-        d.qpos[jq] = theta[i]
+        qpos[:] = Q[i]
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fullM(m, d, M[i])
     Mbb = M[:, b][:, :, b]
@@ -89,15 +91,16 @@ def reduced_dynamics(fb: FreeBase, theta, theta_dot, *, passive: bool = True) ->
     theta_dot = np.atleast_2d(np.asarray(theta_dot, dtype=float))
     vb = -np.linalg.solve(Mbb, (Mbm @ theta_dot[:, :, None]))[:, :, 0]
     c = np.zeros((k, nv))
-    d.qvel[:] = 0.0
+    V = np.zeros((k, nv))
+    V[:, j] = theta_dot
+    V[:, b] = vb
+    qvel, bias, pas = d.qvel, d.qfrc_bias, d.qfrc_passive
     for i in range(k):  # velocity stage: the bias forces at the zero-momentum velocity
-        d.qpos[:] = q0
-        d.qpos[jq] = theta[i]
-        d.qvel[j] = theta_dot[i]
-        d.qvel[b] = vb[i]
+        qpos[:] = Q[i]
+        qvel[:] = V[i]
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
-        c[i] = d.qfrc_bias - d.qfrc_passive if passive else d.qfrc_bias
+        np.subtract(bias, pas, out=c[i]) if passive else np.copyto(c[i], bias)
     X = np.linalg.solve(Mbb, np.concatenate([Mbm, c[:, b, None]], axis=2))
     MbmT = np.swapaxes(Mbm, 1, 2)
     return Mmm - MbmT @ X[:, :, :n], c[:, j] - (MbmT @ X[:, :, n:])[:, :, 0]
