@@ -141,6 +141,34 @@ class _Clock:
         self._t = now
 
 
+class _Beside:
+    """``fn()`` on a thread beside the planner's own work: the cross-checks, which nothing
+    downstream reads but the report, run while the path is searched and integrated (their
+    arrays release the GIL; on two cores the plan is their time shorter). ``result()`` waits and
+    returns it (or raises its exception); ``seconds`` is its own wall time."""
+
+    def __init__(self, fn):
+        import threading
+
+        self._fn, self._out, self._exc, self.seconds = fn, None, None, 0.0
+        self._thread = threading.Thread(target=self._run, name="rsplan-cross-check", daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        t0 = time.perf_counter()
+        try:
+            self._out = self._fn()
+        except BaseException as exc:  # handed to the planner's thread by result()
+            self._exc = exc
+        self.seconds = time.perf_counter() - t0
+
+    def result(self):
+        self._thread.join()
+        if self._exc is not None:
+            raise self._exc
+        return self._out
+
+
 class _Keyed:
     """``memo``'s entries under a key that includes the plan's options (spaces, cross-checks)."""
 
@@ -501,8 +529,8 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
     clock.lap("spaces")
     say("planning: cross-checks (CRS three ways, joint limits)")
-    xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
-                  if with_cross_check else None)
+    xc_job = _Beside(lambda: memo.get(("cross_check", opts), lambda: cross_check(
+        task.grid, kin, an, task.start_base_attitude) if with_cross_check else None))
     clock.lap("cross_check")
     limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
                                                                with_cross_check))
@@ -519,6 +547,8 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
         say("planning: timing the path by the joint limits (TOPP-RA)")
     outcome = law_stage(task, kin, outcome, tlimits)
     clock.lap("timing_law")
+    xc = xc_job.result()
+    clock.times["cross_check"] += xc_job.seconds
     reused = tuple(dict.fromkeys(str(k if isinstance(k, str) else k[0]) for k in memo.reused))
     margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))
     limits = dom.limits if dom is not None else limits

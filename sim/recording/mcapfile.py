@@ -456,10 +456,51 @@ def _write_samples(w, ch: dict, data, fg, tel):
         w.add_message(ch["/tracking"], ns, te.SerializeToString(), ns)
 
 
-def write_mcap(data, path: Path) -> None:
-    """Write the MCAP for ``data`` (a :class:`sim.recording.rundata.RunData`) to ``path``."""
-    from mcap.writer import CompressionType, Writer
+def fast_writer_class():
+    """mcap's Writer with its add_message done in one struct.pack: the same bytes (the record,
+    the chunk's message index, the statistics; tests/unit/recording compares the files), about a
+    tenth of the time. The library's add_message builds a Message and writes it field by field
+    through a BytesIO with a seek back for the length: 30 us a message, 5000 messages a paper
+    run, the largest part of writing the MCAP. Where the Writer's internals are not as expected
+    (another mcap version), the library's own add_message is used."""
+    import struct
 
+    from mcap.records import MessageIndex
+    from mcap.writer import Writer
+
+    head = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log and publish time
+
+    class FastWriter(Writer):
+        def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0):
+            cb, st = getattr(self, "_Writer__chunk_builder", None), getattr(self, "_Writer__statistics", None)
+            buf = getattr(getattr(cb, "record_writer", None), "_buffer", None)
+            if buf is None or st is None or not hasattr(cb, "message_indices"):
+                return super().add_message(channel_id, log_time, data, publish_time, sequence)
+            st.message_start_time = log_time if st.message_count == 0 else min(log_time, st.message_start_time)
+            st.message_end_time = max(log_time, st.message_end_time)
+            st.channel_message_counts[channel_id] += 1
+            st.message_count += 1
+            cb.message_start_time = log_time if cb.num_messages == 0 else min(cb.message_start_time, log_time)
+            cb.message_end_time = max(cb.message_end_time, log_time)
+            index = cb.message_indices.get(channel_id)
+            if not index:
+                index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index.records.append((log_time, buf.tell()))
+            cb.num_messages += 1
+            buf.write(head.pack(5, 22 + len(data), channel_id, sequence, log_time, publish_time))  # 5: MESSAGE
+            buf.write(data)
+            if buf.tell() > self._Writer__chunk_size:
+                self._Writer__finalize_chunk()
+
+    return FastWriter
+
+
+def write_mcap(data, path: Path, *, writer_class=None) -> None:
+    """Write the MCAP for ``data`` (a :class:`sim.recording.rundata.RunData`) to ``path``
+    (``writer_class``: mcap's Writer or a subclass; default :func:`fast_writer_class`)."""
+    from mcap.writer import CompressionType
+
+    Writer = writer_class or fast_writer_class()
     fg, tel = _foxglove(), _telemetry_classes()
     with open(path, "wb") as fh:
         w = Writer(fh, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)

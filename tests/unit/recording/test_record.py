@@ -566,3 +566,27 @@ def test_view_option_errors_are_one_line(run, capsys):
             assert rc == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
+
+
+def test_the_fast_mcap_writer_writes_the_library_writers_bytes(run, tmp_path):
+    """sim.recording.mcapfile's Writer subclass (its add_message packed at once) against mcap's
+    own Writer: the same recording, byte for byte, over several chunks (a small chunk size)."""
+    from mcap.writer import Writer
+
+    from sim.recording import mcapfile
+    from sim.recording.rundata import prepare
+
+    data = prepare(run["plan"], run["result"], run["report"])
+    fast = mcapfile.fast_writer_class()
+
+    def small(cls):
+        class Small(cls):
+            def __init__(self, *a, **k):
+                super().__init__(*a, chunk_size=64 * 1024, **k)
+        return Small
+
+    for make in (lambda c: c, small):
+        mcapfile.write_mcap(data, tmp_path / "lib.mcap", writer_class=make(Writer))
+        mcapfile.write_mcap(data, tmp_path / "fast.mcap", writer_class=make(fast))
+        lib, ours = (tmp_path / "lib.mcap").read_bytes(), (tmp_path / "fast.mcap").read_bytes()
+        assert len(lib) > 50_000 and lib == ours
