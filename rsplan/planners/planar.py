@@ -549,7 +549,9 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     clock.lap("timing_law")
     xc = xc_job.result()
     clock.times["cross_check"] += xc_job.seconds
-    reused = tuple(dict.fromkeys(str(k if isinstance(k, str) else k[0]) for k in memo.reused))
+    order = list(STAGE_LAPS)  # the stages' own order (the cross-checks' thread appends when it ends)
+    reused = tuple(sorted(dict.fromkeys(str(k if isinstance(k, str) else k[0]) for k in memo.reused),
+                          key=lambda k: order.index(k) if k in order else len(order)))
     margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))
     limits = dom.limits if dom is not None else limits
     if outcome.trajectory is not None:
