@@ -32,6 +32,7 @@ from rsplan.planar.crosscheck import CrossCheck, cross_check
 from rsplan.planar.domain import Domain, LimitsReport, MarginReport, domain_stage
 from rsplan.planar.drift import Eq41Search, eq41_search
 from rsplan.core import budget
+from rsplan.core.beside import Beside
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.model.checks import check_free_floating
 from rsplan.core.grid import GridSpec
@@ -139,34 +140,6 @@ class _Clock:
         now = time.perf_counter()
         self.times[name] = self.times.get(name, 0.0) + (now - self._t)
         self._t = now
-
-
-class _Beside:
-    """``fn()`` on a thread beside the planner's own work: the cross-checks, which nothing
-    downstream reads but the report, run while the path is searched and integrated (their
-    arrays release the GIL; on two cores the plan is their time shorter). ``result()`` waits and
-    returns it (or raises its exception); ``seconds`` is its own wall time."""
-
-    def __init__(self, fn):
-        import threading
-
-        self._fn, self._out, self._exc, self.seconds = fn, None, None, 0.0
-        self._thread = threading.Thread(target=self._run, name="rsplan-cross-check", daemon=True)
-        self._thread.start()
-
-    def _run(self):
-        t0 = time.perf_counter()
-        try:
-            self._out = self._fn()
-        except BaseException as exc:  # handed to the planner's thread by result()
-            self._exc = exc
-        self.seconds = time.perf_counter() - t0
-
-    def result(self):
-        self._thread.join()
-        if self._exc is not None:
-            raise self._exc
-        return self._out
 
 
 class _Keyed:
@@ -529,8 +502,10 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
     clock.lap("spaces")
     say("planning: cross-checks (CRS three ways, joint limits)")
-    xc_job = _Beside(lambda: memo.get(("cross_check", opts), lambda: cross_check(
-        task.grid, kin, an, task.start_base_attitude) if with_cross_check else None))
+    # The cross-checks (nothing downstream reads them but the report) beside the search and
+    # integration: their arrays release the GIL, so on two cores the plan is their time shorter.
+    xc_job = Beside(lambda: memo.get(("cross_check", opts), lambda: cross_check(
+        task.grid, kin, an, task.start_base_attitude) if with_cross_check else None), name="rsplan-cross-check")
     clock.lap("cross_check")
     limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
                                                                with_cross_check))

@@ -69,6 +69,20 @@ class Outcome:
     base_attitude_rad: np.ndarray | None = dataclasses.field(default=None, compare=False, repr=False)
 
 
+@dataclasses.dataclass
+class Rolled:
+    """A batch rolled out (RolloutCampaign.simulate): the samples' indices, their (plant, drawn
+    values), start states (k, nstate), what each start gave besides its state (the planar start's
+    CoM; None for a spatial one), and the rollout's states and sensors."""
+
+    indices: list
+    plants: list
+    state0: np.ndarray
+    extra: list
+    out: np.ndarray
+    sens: np.ndarray
+
+
 class RolloutCampaign:
     """What every campaign (:class:`Campaign`, sim.campaign.spatial.SpatialCampaign) sets up and does
     alike: the control table and gains on the nominal plant, one MjData per worker thread, the
@@ -89,6 +103,7 @@ class RolloutCampaign:
         self.table = control_table(plant, plan.trajectory, self.dt, self.nsteps, task.sim.kp, task.sim.kd)
         set_gains(plant, self.table.Kp, self.table.Kd)  # copied into every sample's model
         self.datas = [mujoco.MjData(plant.model) for _ in range(max(1, int(workers)))]
+        self.measure_data = mujoco.MjData(plant.model)  # the measuring's own (beside a rollout's)
         m = plant.model
         self.nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         per_sample = self.nsteps * (self.nstate + m.nsensordata) * 8
@@ -100,18 +115,34 @@ class RolloutCampaign:
     def __getstate__(self):
         """Pickled for another process (sim.campaign.on_ray): everything but the MjData, which are per
         thread; an unpickled campaign runs on one thread (the Ray backend's one task per CPU)."""
-        return {k: v for k, v in self.__dict__.items() if k != "datas"}
+        return {k: v for k, v in self.__dict__.items() if k not in ("datas", "measure_data")}
 
     def __setstate__(self, state):
         import mujoco
 
         self.__dict__.update(state)
         self.datas = [mujoco.MjData(self.plant.model)]
+        self.measure_data = mujoco.MjData(self.plant.model)
 
     def sample_plant(self, index: int) -> tuple[Plant, dict]:
         """Sample ``index``'s plant and its drawn values."""
         values = draws(self.spec, index, self.plant.n, centroid_axes=self.centroid_axes)
         return perturbed_plant(self.plant, sample_changes(self.spec, values)), values
+
+    def run(self, indices) -> list[Outcome]:
+        """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""
+        return self.outcomes(self.simulate(indices))
+
+    def simulate(self, indices) -> Rolled:
+        """The physics of the samples ``indices``: their plants and start states, then one
+        rollout of the batch. Touches only the rollout's MjData (``datas``), so that the local
+        runner measures one batch (:meth:`outcomes`, with ``measure_data``) while the next one
+        is rolled out."""
+        plants = [self.sample_plant(i) for i in indices]
+        starts = [self.start(p, v, self.datas[0]) for p, v in plants]
+        state0 = np.stack([st for st, _ in starts])
+        out, sens = self.rollout([p.model for p, _ in plants], state0)
+        return Rolled(list(indices), plants, state0, [x for _, x in starts], out, sens)
 
     def rollout(self, models, state0) -> tuple[np.ndarray, np.ndarray]:
         """(states (k, nsteps, nstate), sensors (k, nsteps, nsensordata)) of the samples' models
@@ -163,17 +194,10 @@ class Campaign(RolloutCampaign):
                                     None if psi_off is None else psi_off[0])
         return start_state(plant, d, theta, psi)
 
-    def run(self, indices) -> list[Outcome]:
-        """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""
-        plants, starts = [], []
-        for i in indices:
-            plant, values = self.sample_plant(i)
-            plants.append((plant, values))
-            starts.append(self.start(plant, values, self.datas[0]))
-        state0 = np.stack([s for s, _ in starts])
-        out, sens = self.rollout([p.model for p, _ in plants], state0)
-        return [self._outcome(i, plant, values, state0[k], com0, out[k], sens[k])
-                for k, (i, (plant, values), (_, com0)) in enumerate(zip(indices, plants, starts))]
+    def outcomes(self, batch: Rolled) -> list[Outcome]:
+        """The outcomes of a rolled-out batch (:meth:`simulate`), in its order."""
+        return [self._outcome(i, plant, values, batch.state0[k], com0, batch.out[k], batch.sens[k])
+                for k, (i, (plant, values), com0) in enumerate(zip(batch.indices, batch.plants, batch.extra))]
 
     def _outcome(self, index, plant, values, state0, com0, out, sens) -> Outcome:
         vals = {k: [float(x) for x in v] for k, v in values.items()}
@@ -189,7 +213,7 @@ class Campaign(RolloutCampaign):
         """Sensors of the final state (the sample after the last step)."""
         import mujoco
 
-        d = self.datas[0]
+        d = self.measure_data
         mujoco.mj_setState(plant.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         d.ctrl[:] = self.table.ctrl[-1]
         mujoco.mj_forward(plant.model, d)

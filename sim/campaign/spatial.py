@@ -59,17 +59,14 @@ class SpatialCampaign(RolloutCampaign):
             return {k: math.nan for k in FIGURES}
         return {k: float(measured[k]) for k in FIGURES}
 
-    def start(self, plant: Plant, values: dict, d) -> np.ndarray:
-        """The full physics state of the sample's start (sim.physics.spatial.executed_start)."""
-        return start_state(plant, d, *executed_start(self.plan.trajectory, values.get("start_joints_offset_deg")))
+    def start(self, plant: Plant, values: dict, d) -> tuple[np.ndarray, None]:
+        """(the full physics state of the sample's start, None) (sim.physics.spatial.executed_start)."""
+        return start_state(plant, d, *executed_start(self.plan.trajectory, values.get("start_joints_offset_deg"))), None
 
-    def run(self, indices) -> list[Outcome]:
-        """Roll out the samples ``indices`` as one batch; their outcomes in the same order."""
-        plants = [self.sample_plant(i) for i in indices]
-        state0 = np.stack([self.start(p, v, self.datas[0]) for p, v in plants])
-        out, sens = self.rollout([p.model for p, _ in plants], state0)
-        return [self._outcome(i, plant, values, state0[k], out[k], sens[k])
-                for k, (i, (plant, values)) in enumerate(zip(indices, plants))]
+    def outcomes(self, batch) -> list[Outcome]:
+        """The outcomes of a rolled-out batch (RolloutCampaign.simulate), in its order."""
+        return [self._outcome(i, plant, values, batch.state0[k], batch.out[k], batch.sens[k])
+                for k, (i, (plant, values)) in enumerate(zip(batch.indices, batch.plants))]
 
     def _outcome(self, index, plant, values, state0, out, sens) -> Outcome:
         vals = {k: [float(x) for x in v] for k, v in values.items()}

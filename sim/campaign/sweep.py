@@ -28,6 +28,7 @@ import sys
 import time
 
 from rsplan.core.errors import RsplanError, TaskError
+from rsplan.core.mjwarnings import captured_warnings
 from rsplan.core.outcome import FAIL, PASS, UNREALIZABLE
 from rsplan.tasks.sweep import MAX_SAMPLES, check_against_model
 
@@ -109,15 +110,26 @@ def _points(campaign, o, stride: int):
 class LocalRunner:
     """The local backend: ``batches(indices)`` yields the outcomes of ``campaign.batch`` samples at
     a time, each batch one ``mujoco.rollout`` call on the campaign's threads (sim.campaign.on_ray's
-    RayRunner yields Ray tasks' chunks the same way)."""
+    RayRunner yields Ray tasks' chunks the same way).
+
+    The batches overlap: while one batch is measured and written here, the next is rolled out on
+    a thread (mujoco.rollout runs without the GIL). Measured one after the other, the measuring
+    (about a tenth of a sample's physics on one core) left the rollout's threads idle: on two
+    workers a sample cost 1.4x its bare rollout. The outcomes are the same, in the same order."""
 
     def __init__(self, campaign):
         self.campaign = campaign
 
     def batches(self, indices):
+        from rsplan.core.beside import Beside
+
         indices, size = list(indices), self.campaign.batch
-        for k in range(0, len(indices), size):
-            yield self.campaign.run(indices[k:k + size])
+        chunks = [indices[k:k + size] for k in range(0, len(indices), size)]
+        ahead = Beside(self.campaign.simulate, chunks[0], name="rsplan-sweep-rollout") if chunks else None
+        for k in range(len(chunks)):
+            rolled = ahead.result()
+            ahead = Beside(self.campaign.simulate, chunks[k + 1], name="rsplan-sweep-rollout") if k + 1 < len(chunks) else None
+            yield self.campaign.outcomes(rolled)
 
 
 def _stream(runner, campaign, spec, partial, overlay, tally: Tally, progress) -> None:
@@ -266,7 +278,8 @@ def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backe
     partial, overlay, tally = _open(task, campaign, files, spec, resume)
     start = tally.done
     try:
-        _stream(runner_of(campaign), campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
+        with captured_warnings():  # a diverging sample's warnings (any thread's) are no MUJOCO_LOG.TXT
+            _stream(runner_of(campaign), campaign, spec, partial, overlay, tally, Progress(say, spec.samples, start))
         partial.close()
         report = summary(task, spec, tally, workers, time.perf_counter() - t0, start, backend, pipe.name)
         _finish(files, dataclasses.replace(task, sweep=spec), campaign, tally, overlay, report)
@@ -276,8 +289,8 @@ def _run(task, p, spec, files, workers: int, say, resume: bool, runner_of, backe
         overlay.close()
         partial.close()
         files.discard()
-        if not isinstance(exc, RsplanError):
-            print(f"rsplan: sweep stopped after {tally.done}/{spec.samples} samples, kept in {partial.lines}; "
+        if not isinstance(exc, RsplanError):  # a status line: the CLI's one line (interrupted, ...) follows
+            print(f"  sweep: stopped after {tally.done}/{spec.samples} samples, kept in {partial.lines}; "
                   "the same command with --resume continues", file=sys.stderr)
         raise
 
