@@ -770,3 +770,21 @@ def _refine(model, motion, qa, qb, da, db, how, span, depth) -> tuple[bool, floa
     ok2, l2, j2, n2, f2 = _refine(model, motion, qm, qb, dm, db, how, (sm, span[1]), depth - 1)
     lo, jj = (l1, j1) if l1 <= l2 else (l2, j2)
     return ok1 and ok2, lo, jj, 1 + n1 + n2, f1 + found + f2
+
+
+@dataclass(frozen=True)
+class CollisionSet:
+    """What a plan keeps clear and its run verifies: the geom ``pairs`` (each :class:`GeomPair`,
+    by the model's own rules and the task's ``[collision]``), the clearance ``margin_m`` every
+    pair must keep, and the pairs ruled out by a proof, (label, why) each (a planar chain's geoms
+    whose heights never overlap cannot touch). Empty ``pairs``: nothing can collide (or the task
+    turned checking off, ``enabled`` False)."""
+
+    pairs: tuple[GeomPair, ...]
+    margin_m: float = 0.0
+    ruled_out: tuple[tuple[str, str], ...] = ()
+    enabled: bool = True
+
+    @property
+    def labels(self) -> list[str]:
+        return [p.label for p in self.pairs]

@@ -95,7 +95,7 @@ def test_paper_tables_1_2(paper):
 def test_paper_physics(paper):
     m = paper
     np.testing.assert_array_equal(m.opt.gravity, [0, 0, 0])
-    assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT  # the geoms collide (layered apart)
     assert m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
     for j in range(1, 4):
         assert m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
@@ -103,6 +103,17 @@ def test_paper_physics(paper):
     np.testing.assert_array_equal(m.dof_damping, 0)
     np.testing.assert_array_equal(m.dof_armature, 0)
     np.testing.assert_array_equal(m.dof_frictionloss, 0)
-    # Geoms are visual only: no collisions and no mass of their own (explicit <inertial>).
-    np.testing.assert_array_equal(m.geom_contype, 0)
-    np.testing.assert_array_equal(m.geom_conaffinity, 0)
+    # Geoms are the collision geometry, with no mass of their own (explicit <inertial>), layered as
+    # the file says: every pair MuJoCo tests is ruled out by its heights (0.2 m apart at least).
+    np.testing.assert_array_equal(m.geom_contype, 1)
+    np.testing.assert_array_equal(m.geom_conaffinity, 1)
+    from rsplan.planners.collision_stage import collision_set
+    from rsplan.tasks.collision import CollisionSpec
+
+    cs = collision_set(m, ("base", "link1", "link2", "link3"), CollisionSpec(margin_m=0.19), "paper", planar=True)
+    assert cs.pairs == () and len(cs.ruled_out) == 3, cs
+    assert {lab for lab, _ in cs.ruled_out} == {"base_box / link2_geom", "base_box / link3_geom",
+                                                 "link1_geom / link3_geom"}
+    tight = collision_set(m, ("base", "link1", "link2", "link3"), CollisionSpec(margin_m=0.21), "paper", planar=True)
+    assert [p.label for p in tight.pairs] == ["base_box / link2_geom", "link1_geom / link3_geom"], tight  # 0.20 m
+    assert [lab for lab, _ in tight.ruled_out] == ["base_box / link3_geom"]  # 0.38 m apart
