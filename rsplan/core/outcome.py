@@ -40,6 +40,7 @@ REASON_SPATIAL_GOAL = "goal outside the spatial PGRS"
 REASON_SPATIAL_NO_PATH = "no connected path in the spatial PGRS"
 REASON_SPATIAL_GOAL_IK = "goal not reached by inverse kinematics"  # at any practical base attitude, after restarts
 REASON_SPATIAL_FINAL_IK = "goal not reached by inverse kinematics at the final base attitude"  # the hold planner's
+REASON_COLLISION = "no collision-free path found"  # every path tried brings a pair of geoms within the margin
 
 # A run's verdict (reports' ``verdict``, task files' ``[expect] verdict``), the same words everywhere.
 PASS, FAIL, UNREALIZABLE = "pass", "fail", "unrealizable"
@@ -51,7 +52,7 @@ VERDICTS = (PASS, FAIL, UNREALIZABLE)
 PROOFS = frozenset({REASON_START_MRS, REASON_GOAL_MRS, REASON_EMPTY_RANGE, REASON_START_LIMITS, REASON_GOAL_LIMITS,
                     REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_NOT_REORIENTABLE})
 SEARCHES = frozenset({REASON_NO_PATH, REASON_ATTITUDE, REASON_BUDGET, REASON_HOLD, REASON_SPATIAL_NO_PATH,
-                      REASON_SPATIAL_GOAL_IK, REASON_SPATIAL_FINAL_IK})
+                      REASON_SPATIAL_GOAL_IK, REASON_SPATIAL_FINAL_IK, REASON_COLLISION})
 
 
 def reason_kind(reason: str) -> str | None:

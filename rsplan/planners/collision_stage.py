@@ -89,6 +89,7 @@ class PathClearance:
       certified: every point between the checked configurations keeps the margin (the bound).
       first_below_t_s, first_below_pair: the first time a pair is below the margin (None: never).
       configurations: how many configurations were checked (the bisection's included).
+      below_t_s: every checked time below the margin (the bisection's, inside segments, included).
     """
 
     min_m: float
@@ -99,6 +100,12 @@ class PathClearance:
     first_below_t_s: float | None
     first_below_pair: str | None
     configurations: int
+    below_t_s: tuple = ()
+
+    @property
+    def clear(self) -> bool:
+        """Nothing below the margin, sampled or between the samples."""
+        return self.certified and self.first_below_t_s is None
 
     def report(self) -> dict:
         return {"min_clearance_m": self.min_m, "pair": self.pair, "t_s": self.t_s,
@@ -133,6 +140,8 @@ def check_trajectory(model, chain_names, cset: CollisionSet, t, theta, base_quat
     below = np.flatnonzero(d.min(axis=1) < cset.margin_m)
     first, first_pair = (None, None)
     t = np.asarray(t, float)
+    inside = [float(t[seg] + s * (t[seg + 1] - t[seg])) for seg, s, _, _ in cert.violations]
+    below_t = tuple(sorted([float(x) for x in t[below]] + inside))
     if below.size:
         first, first_pair = float(t[below[0]]), labels[int(np.argmin(d[below[0]]))]
     elif cert.violations:
@@ -141,4 +150,5 @@ def check_trajectory(model, chain_names, cset: CollisionSet, t, theta, base_quat
     return PathClearance(min_m=float(d[k, j]), pair=labels[j], t_s=float(t[k]),
                          by_pair={lab: float(v) for lab, v in zip(labels, d.min(axis=0))},
                          certified=bool(cert.certified), first_below_t_s=first, first_below_pair=first_pair,
-                         configurations=int(cert.evaluations))
+                         configurations=int(cert.evaluations), below_t_s=below_t)
+

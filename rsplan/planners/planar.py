@@ -33,6 +33,9 @@ from rsplan.planar.domain import Domain, LimitsReport, MarginReport, domain_stag
 from rsplan.planar.drift import Eq41Search, eq41_search
 from rsplan.core import budget
 from rsplan.core.beside import Beside
+from rsplan.model.collision import CollisionSet
+from rsplan.planners.collision_stage import PathClearance, check_times, check_trajectory, collision_set
+from rsplan.tasks.collision import CollisionSpec
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.model.checks import check_free_floating
 from rsplan.core.grid import GridSpec
@@ -47,7 +50,7 @@ from rsplan.core.outcome import (  # noqa: F401 (the reasons, importable from th
     REASON_GOAL_LIMITS, REASON_GOAL_PGRS, REASON_GOAL_SIGMA, REASON_JOINT_LIMIT, REASON_NO_PATH, REASON_OK,
     REASON_SIGMA_PATH, REASON_SINGULAR, REASON_START_LIMITS, REASON_START_MRS, REASON_START_PGRS, REASON_START_SIGMA,
     REASON_VIA_LIMITS, REASON_VIA_PGRS, REASON_VIA_SIGMA, Outcome, found, refused)
-from rsplan.core.outcome import reason_kind
+from rsplan.core.outcome import REASON_COLLISION, reason_kind
 from rsplan.planar.route import paper_route
 from rsplan.reports.planar import plan_report
 from rsplan.planar.spaces import Spaces, spaces
@@ -88,6 +91,9 @@ class Plan:
       warnings: what the path does that a user should know (rsplan.planar.advice), in words.
       hold: what the hold planner tried (rsplan.hold.stage), when it ran; distribution: then
         also where the base-preserving distribution is bracket-generating (rsplan.hold.brackets).
+      collision: the geom pairs kept clear and the margin (rsplan.planners.collision_stage);
+        collision_check: the path's clearance (None without pairs or path); collision_reroutes:
+        how many times the shortest PGRS path was searched again around cells where it collided.
     """
 
     task: Task
@@ -115,6 +121,9 @@ class Plan:
     warnings: tuple[str, ...] = ()
     hold: HoldSearch | None = None
     distribution: BracketMap | None = None
+    collision: CollisionSet | None = None
+    collision_check: PathClearance | None = None
+    collision_reroutes: int = 0
 
     pipeline = "planar"  # which pipeline made it (rsplan.pipeline)
 
@@ -398,29 +407,120 @@ def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> L
     return LimitsReport(ranges_of(kin), kin.kind.limits_rule(kin.n), membership)
 
 
-def _shortest(task, kin, an, ends, sp, limits, clock) -> tuple:
+MAX_REROUTES = 40  # searches of the shortest PGRS path again, each around the cells where the last collided
+
+
+def _collision_stage(task: Task, robot: Robot, chain: Chain) -> CollisionSet:
+    """The pairs this task keeps clear (rsplan.planners.collision_stage), on the planning model."""
+    spec = getattr(task, "collision", None) or CollisionSpec()
+    return collision_set(robot.model, chain.body_names, spec, task.source, planar=True)
+
+
+def path_clearance(task: Task, robot: Robot, kin: Kinematics, cset: CollisionSet, traj: Trajectory) -> PathClearance:
+    """The clearance of ``cset``'s pairs along the planar trajectory ``traj`` (joint angles and the
+    predicted base attitude, CoM at the origin), certified between the checked configurations."""
+    from rsplan.core import rotation
+
+    t = check_times(traj.duration_s, task.timing.interval_s)
+    theta, _, psi0 = traj.evaluate(t)
+    return check_trajectory(robot.model, kin.chain.body_names, cset, t, theta, rotation.from_yaw(psi0))
+
+
+def _blocked(task: Task, traj: Trajectory, times, stops) -> list[tuple[int, int]] | None:
+    """The (ix, iy) columns of the grid around the end-effector's positions at ``times`` (one cell
+    of dilation, every Psi_e layer); None when they take in the start's or the goal's cell."""
+    g = task.grid
+    cols = set()
+    for pose in traj.desired_pose(np.asarray(times, float)):
+        idx = g.index_of(pose)
+        if idx is not None:
+            cols.update((idx[0] + dx, idx[1] + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
+    ends = {g.index_of(p)[:2] for p in (stops[0], stops[-1]) if g.index_of(p) is not None}
+    if cols & ends:
+        return None
+    return sorted(c for c in cols if 0 <= c[0] < g.shape[0] and 0 <= c[1] < g.shape[1])
+
+
+def _clear_route(task, kin, an, ends, dom, route, timed, cset, robot, clock) -> tuple:
+    """The shortest PGRS route kept clear of collisions: while its trajectory brings a pair within
+    the margin, the cells around the end-effector where it does are removed from the free cells
+    and the route searched again (at most MAX_REROUTES times). (route, timed, the last check,
+    reroutes); the check None when nothing is checked."""
+    free, reroutes, check = dom.free, 0, None
+    while timed.trajectory is not None:
+        check = path_clearance(task, robot, kin, cset, timed.trajectory)
+        clock.lap("collision")
+        if check.clear or reroutes >= MAX_REROUTES:
+            break
+        cols = _blocked(task, timed.trajectory, check.below_t_s, ends.stops)
+        if not cols:
+            break
+        free = free.copy()
+        for ix, iy in cols:
+            free[ix, iy, :] = False
+        reroutes += 1
+        new = paper_route(task.grid, free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
+        if new.waypoints is None:
+            break
+        route = new
+        _check_samples(task, len(route.waypoints) - 1)
+        timed = timing_stage(task, kin, route.waypoints)
+        clock.lap("integration")
+    return route, timed, check, reroutes
+
+
+def _collision_refusal(check: PathClearance, cset: CollisionSet, reroutes: int, what: str) -> Outcome:
+    at = check.first_below_t_s if check.first_below_t_s is not None else check.t_s
+    pair = check.first_below_pair or check.pair
+    detail = (f"{what} brings {pair} within the margin {cset.margin_m:g} m at t = {at:.3f} s (least clearance "
+              f"{check.min_m:.4f} m, {check.pair}, at t = {check.t_s:.3f} s)"
+              + (f"; the shortest PGRS path searched {reroutes} more time(s) around the cells where it collided"
+                 if reroutes else ""))
+    return refused(REASON_COLLISION, detail)
+
+
+def _final_collision(task, kin, robot, cset, outcome, checked, reroutes: int = 0) -> tuple[Outcome, PathClearance | None]:
+    """The outcome's trajectory checked for collisions (``checked``: the shortest path's check,
+    reused when the outcome is that very trajectory); a trajectory that collides is refused."""
+    traj = outcome.trajectory
+    if traj is None or not cset.pairs:
+        return outcome, None
+    check = checked[0] if checked is not None and checked[1] is traj else path_clearance(task, robot, kin, cset, traj)
+    if check.clear:
+        return outcome, check
+    what = "the planned path" if task.planner != "hold" else "the hold planner's path"
+    return _collision_refusal(check, cset, reroutes, what), check
+
+
+def _shortest(task, kin, an, ends, sp, limits, clock, coll=None) -> tuple:
     """Stages 4-6, alike for every planner: (the domain, the shortest PGRS route, its timing and
-    integration); the route and the timing are None where the stage before refuses."""
+    integration, and with ``coll`` = (pairs, robot) the route kept clear of collisions:
+    :func:`_clear_route`'s check and reroutes); the route and the timing are None where the
+    stage before refuses."""
     attitudes = sp.practical_attitudes if sp is not None else task.grid.base_attitudes(*ends.practical)
     pgrs = sp.pgrs if sp is not None else spaces(task.grid, an, ends.practical).pgrs
     dom = domain_stage(task, kin, an, ends.stops, ends.practical, pgrs, attitudes, limits, clock)
     if dom.refusal is not None:
-        return dom, None, None
+        return dom, None, None, None, 0
     route = paper_route(task.grid, dom.free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
     if route.waypoints is None:
-        return dom, route, None
+        return dom, route, None, None, 0
     _check_samples(task, len(route.waypoints) - 1)
     timed = timing_stage(task, kin, route.waypoints)
     clock.lap("integration")
-    return dom, route, timed
+    if coll is None or not coll[0].pairs:
+        return dom, route, timed, None, 0
+    route, timed, check, reroutes = _clear_route(task, kin, an, ends, dom, route, timed, coll[0], coll[1], clock)
+    return dom, route, timed, check, reroutes
 
 
-def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[Outcome, Domain | None,
-                                                                                  Eq41Search | None]:
+def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None) -> tuple:
     """Stages 4-7, from the ranges to the outcome, every candidate path timed by the quintic (the
-    base attitude along a path, Eq. 53, does not depend on its timing: :func:`law_stage`)."""
+    base attitude along a path, Eq. 53, does not depend on its timing: :func:`law_stage`):
+    (outcome, domain, Eq. 41's search, (the shortest path's collision check, its reroutes, its
+    trajectory) or None)."""
     if ends.refusal is not None:
-        return ends.refusal, None, None
+        return ends.refusal, None, None, None
     if task.planner == "hold" or task.goal_base_attitude is not None:
         if task.planner == "paper":
             raise TaskError(f"{task.source}: goal.base_attitude_deg: the paper planner cannot aim the base; "
@@ -430,15 +530,17 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[
                             "and passes no via pose (a goal base attitude is planned by it)")
         held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
         clock.lap("hold")
-        return held, None, None
-    dom, route, timed = shared.get("path", lambda: _shortest(task, kin, an, ends, sp, limits, clock))
+        return held, None, None, None
+    dom, route, timed, check, reroutes = shared.get("path", lambda: _shortest(task, kin, an, ends, sp, limits, clock,
+                                                                             coll))
+    checked = None if check is None else (check, reroutes, timed.trajectory)
     if dom.refusal is not None:
-        return dom.refusal, dom, None
+        return dom.refusal, dom, None, checked
     if route.waypoints is None:
-        return refused(REASON_NO_PATH, expanded=route.expanded), dom, None
+        return refused(REASON_NO_PATH, expanded=route.expanded), dom, None, checked
     if task.planner == "attitude":
         return (attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock, shared),
-                dom, None)
+                dom, None, checked)
     eq41 = None
     if timed.trajectory is not None and not timed.trajectory.inside(ends.practical):
         # Eq. 41: the paper's lever, a5, on the path this planner returns; it cannot move the
@@ -446,12 +548,13 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing) -> tuple[
         eq41 = eq41_search(kin, route.waypoints, task.start_joints, task.start_base_attitude, ends.practical,
                            duration_s=task.timing.segment_duration_s, interval_s=task.timing.interval_s)
         clock.lap("eq41")
-    return paper_decision(task, timed, route.waypoints, route.expanded), dom, eq41
+    return paper_decision(task, timed, route.waypoints, route.expanded), dom, eq41, checked
 
 
 # The clock's laps of each shareable stage (rsplan.planners.planar.SharedStages' names -> _Clock's).
-STAGE_LAPS = {"model": ("model",), "ranges": ("ranges",), "spaces": ("spaces",), "cross_check": ("cross_check",),
-              "limits": ("cross_check",), "path": ("constraints", "joint_limits", "search", "segments", "integration"),
+STAGE_LAPS = {"model": ("model",), "collision": ("collision",), "ranges": ("ranges",), "spaces": ("spaces",), "cross_check": ("cross_check",),
+              "limits": ("cross_check",), "path": ("constraints", "joint_limits", "search", "segments", "integration",
+                                                   "collision"),
               "hold": ("hold",)}
 
 
@@ -496,6 +599,8 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     say(f"planning: reading the model {task.model_path.name}")
     chain, robot, kin, an, tlimits = memo.get("model", lambda: _model_stage(task))
     clock.lap("model")
+    cset = memo.get("collision", lambda: _collision_stage(task, robot, chain))
+    clock.lap("collision")
     ends = memo.get("ranges", lambda: ranges_stage(task, kin, an))
     clock.lap("ranges")
     say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")
@@ -516,12 +621,18 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     else:
         say("planning: constraints, the shortest PGRS path, its timing and integration"
             + (" (and Eq. 41's a5 search when it leaves the practical range)" if task.planner == "paper" else ""))
-    outcome, dom, eq41 = _decide(task, kin, an, ends, sp, limits, clock,
-                                 _Keyed(memo, opts))
+    outcome, dom, eq41, checked = _decide(task, kin, an, ends, sp, limits, clock, _Keyed(memo, opts),
+                                          coll=(cset, robot))
     if task.timing.law == "limits" and outcome.trajectory is not None:
         say("planning: timing the path by the joint limits (TOPP-RA)")
     outcome = law_stage(task, kin, outcome, tlimits)
     clock.lap("timing_law")
+    if cset.pairs and outcome.trajectory is not None:
+        say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")
+    reroutes = checked[1] if checked is not None else 0
+    outcome, ccheck = _final_collision(task, kin, robot, cset, outcome,
+                                       None if checked is None else (checked[0], checked[2]), reroutes)
+    clock.lap("collision")
     xc = xc_job.result()
     clock.times["cross_check"] += xc_job.seconds
     order = list(STAGE_LAPS)  # the stages' own order (the cross-checks' thread appends when it ends)
@@ -540,4 +651,5 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
                 search_expanded=outcome.expanded,
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
-                hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution)
+                hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution,
+                collision=cset, collision_check=ccheck, collision_reroutes=reroutes)

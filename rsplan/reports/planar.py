@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from rsplan.core.outcome import reason_kind
+from rsplan.reports.collision import collision_report
 from rsplan.planar.trajectory import final_pose_error
 
 if TYPE_CHECKING:  # the planner's result; the planner calls this module
@@ -197,6 +198,7 @@ def plan_report(p: Plan) -> dict:
         out[key] = None if block is None else block.report()
     out["warnings"] = list(p.warnings)
     out["hold"] = hold_block(p)
+    out["collision"] = collision_report(p.collision, p.collision_check, p.collision_reroutes)
     out["distribution"] = None if p.distribution is None else p.distribution.report()
     out["timing"] = timing_block(p)
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
