@@ -80,6 +80,7 @@ class PlanarKind(ChainKind):
     """The questions a planar kind answers besides (see the module docstring)."""
 
     edge_kernel: int | None = None  # how rsplan.planar.edge_kernel inverts J_g for this kind (None: no kernel)
+    cell_ik = False  # a cell's configuration in closed form (rsplan.planar.ik.ik3): the collision pruning's
     contact: bool = False  # ker J_bm is 2 fields in 3 joints: not bracket-generating exactly where a . curl a = 0
 
     @abstractmethod
@@ -117,6 +118,7 @@ class ClosedForm3(PlanarKind):
 
     name = "planar, 3 joints: closed form"
     edge_kernel = kernels.SQUARE
+    cell_ik = True
     contact = True
 
     def rates(self, Jg, Jbm_psi, xi_dot, mode, push=None):

@@ -93,7 +93,8 @@ class Plan:
         also where the base-preserving distribution is bracket-generating (rsplan.hold.brackets).
       collision: the geom pairs kept clear and the margin (rsplan.planners.collision_stage);
         collision_check: the path's clearance (None without pairs or path); collision_reroutes:
-        how many times the shortest PGRS path was searched again around cells where it collided.
+        how many times the shortest PGRS path was searched again around cells where it collided;
+        collision_cells_removed: the PGRS cells removed where the arm collides (3 joints).
     """
 
     task: Task
@@ -124,6 +125,7 @@ class Plan:
     collision: CollisionSet | None = None
     collision_check: PathClearance | None = None
     collision_reroutes: int = 0
+    collision_cells_removed: int = 0
 
     pipeline = "planar"  # which pipeline made it (rsplan.pipeline)
 
@@ -407,6 +409,7 @@ def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> L
     return LimitsReport(ranges_of(kin), kin.kind.limits_rule(kin.n), membership)
 
 
+PRUNE_ATTITUDES = 9  # base attitudes (the practical range's ends among them) at which the collision pruning tests a cell
 MAX_REROUTES = 40  # searches of the shortest PGRS path again, each around the cells where the last collided
 
 
@@ -469,6 +472,38 @@ def _clear_route(task, kin, an, ends, dom, route, timed, cset, robot, clock) -> 
     return route, timed, check, reroutes
 
 
+def _collision_cut(task, kin, dom, attitudes, coll, stops) -> tuple:
+    """3 joints: the free cells without those whose configuration on the start's elbow branch
+    brings a pair of ``coll`` = (pairs, robot) within the margin at some practical base attitude
+    (rsplan.planar.clearance, as the joint ranges prune), the exact stops' cells kept (their
+    paths are certified whole); (domain, cells removed). The start in collision is refused."""
+    from rsplan.planar.clearance import distances, planar_pairs, prune_collisions
+    from rsplan.planar.ik import elbow_of
+
+    cset, robot = coll
+    pp = planar_pairs(robot.model, kin.chain, cset.pairs)
+    if not pp.shapes:
+        return dom, 0
+    d0 = distances(pp, np.asarray(task.start_joints, float)[None])[0]
+    if d0.min() < cset.margin_m:
+        j = int(np.argmin(d0))
+        return dataclasses.replace(dom, refusal=refused(
+            REASON_COLLISION, f"the start's configuration brings {pp.labels[j]} within the margin "
+                              f"{cset.margin_m:g} m (clearance {d0[j]:.4f} m in the plane)")), 0
+    elbow = float(elbow_of(kin, task.start_joints))
+    # At the cells' centres, with the margin padded by half a cell's diagonal in the plane: the
+    # end-effector anywhere in a cell kept is that close to its centre.
+    pad = 0.5 * float(np.hypot(*task.grid.cell_size[:2]))
+    att = np.asarray(attitudes, float)
+    att = att[np.unique(np.linspace(0, len(att) - 1, min(len(att), PRUNE_ATTITUDES)).round().astype(int))]
+    kept, removed = prune_collisions(kin, task.grid, dom.free, att, elbow, pp, cset.margin_m + pad)
+    for pose in stops:
+        idx = task.grid.index_of(pose)
+        if idx is not None and dom.free[idx]:
+            kept[idx] = True
+    return dataclasses.replace(dom, free=kept, cell_checked=dom.cell_checked or removed > 0), int(removed)
+
+
 def _collision_refusal(check: PathClearance, cset: CollisionSet, reroutes: int, what: str) -> Outcome:
     at = check.first_below_t_s if check.first_below_t_s is not None else check.t_s
     pair = check.first_below_pair or check.pair
@@ -501,17 +536,23 @@ def _shortest(task, kin, an, ends, sp, limits, clock, coll=None) -> tuple:
     pgrs = sp.pgrs if sp is not None else spaces(task.grid, an, ends.practical).pgrs
     dom = domain_stage(task, kin, an, ends.stops, ends.practical, pgrs, attitudes, limits, clock)
     if dom.refusal is not None:
-        return dom, None, None, None, 0
+        return dom, None, None, None, (0, 0)
+    removed = 0
+    if coll is not None and coll[0].pairs and kin.kind.cell_ik:
+        dom, removed = _collision_cut(task, kin, dom, attitudes, coll, ends.stops)
+        clock.lap("collision")
+        if dom.refusal is not None:
+            return dom, None, None, None, (0, removed)
     route = paper_route(task.grid, dom.free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
     if route.waypoints is None:
-        return dom, route, None, None, 0
+        return dom, route, None, None, (0, removed)
     _check_samples(task, len(route.waypoints) - 1)
     timed = timing_stage(task, kin, route.waypoints)
     clock.lap("integration")
     if coll is None or not coll[0].pairs:
-        return dom, route, timed, None, 0
+        return dom, route, timed, None, (0, removed)
     route, timed, check, reroutes = _clear_route(task, kin, an, ends, dom, route, timed, coll[0], coll[1], clock)
-    return dom, route, timed, check, reroutes
+    return dom, route, timed, check, (reroutes, removed)
 
 
 def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None) -> tuple:
@@ -531,11 +572,15 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None
         held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
         clock.lap("hold")
         return held, None, None, None
-    dom, route, timed, check, reroutes = shared.get("path", lambda: _shortest(task, kin, an, ends, sp, limits, clock,
-                                                                             coll))
-    checked = None if check is None else (check, reroutes, timed.trajectory)
+    dom, route, timed, check, (reroutes, removed) = shared.get(
+        "path", lambda: _shortest(task, kin, an, ends, sp, limits, clock, coll))
+    checked = (check, reroutes, None if timed is None else timed.trajectory, removed)
     if dom.refusal is not None:
         return dom.refusal, dom, None, checked
+    if route.waypoints is None and removed:
+        labels = ", ".join(coll[0].labels)
+        return refused(REASON_COLLISION, f"no path in the PGRS without the {removed} cells where the arm comes within "
+                       f"the margin {coll[0].margin_m:g} m of a pair ({labels})", expanded=route.expanded), dom, None, checked
     if route.waypoints is None:
         return refused(REASON_NO_PATH, expanded=route.expanded), dom, None, checked
     if task.planner == "attitude":
@@ -629,9 +674,10 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     clock.lap("timing_law")
     if cset.pairs and outcome.trajectory is not None:
         say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")
-    reroutes = checked[1] if checked is not None else 0
+    reroutes, removed = (checked[1], checked[3]) if checked is not None else (0, 0)
     outcome, ccheck = _final_collision(task, kin, robot, cset, outcome,
-                                       None if checked is None else (checked[0], checked[2]), reroutes)
+                                       None if checked is None or checked[0] is None else (checked[0], checked[2]),
+                                       reroutes)
     clock.lap("collision")
     xc = xc_job.result()
     clock.times["cross_check"] += xc_job.seconds
@@ -652,4 +698,4 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
                 cross_check=xc, eq41=eq41, constraints=margin, joint_limits=limits, robot=robot,
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
                 hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution,
-                collision=cset, collision_check=ccheck, collision_reroutes=reroutes)
+                collision=cset, collision_check=ccheck, collision_reroutes=reroutes, collision_cells_removed=removed)

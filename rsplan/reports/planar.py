@@ -198,7 +198,7 @@ def plan_report(p: Plan) -> dict:
         out[key] = None if block is None else block.report()
     out["warnings"] = list(p.warnings)
     out["hold"] = hold_block(p)
-    out["collision"] = collision_report(p.collision, p.collision_check, p.collision_reroutes)
+    out["collision"] = collision_report(p.collision, p.collision_check, p.collision_reroutes, p.collision_cells_removed)
     out["distribution"] = None if p.distribution is None else p.distribution.report()
     out["timing"] = timing_block(p)
     out["timings_s"] = {k: float(v) for k, v in p.timings_s.items()}
