@@ -25,7 +25,11 @@ model (the planning model, or ``[sim] model`` when the task names another one, e
    :class:`sim.physics.result.SimResult`, with maxima of momentum, tilt and CoM drift over every step,
    and, for limited joints (MJCF ``range``; MuJoCo enforces them as joint-limit constraints),
    the deepest intrusion into a joint's range end over every step
-   (``step_max["joint_limit_intrusion_max"]``, rad: minus the margin the run kept).
+   (``step_max["joint_limit_intrusion_max"]``, rad: minus the margin the run kept). Where the plan
+   declares geom pairs (``plan.collision``), the plant has contacts on for exactly those pairs and
+   a distance and a contact sensor each (sim.physics.clearance), read from the same sensor rows:
+   each pair's smallest distance over every step, the steps in contact and the contact force
+   (``SimResult.clearance``). Without pairs the run is what it was, bit for bit.
 
 Divergence: a MuJoCo warning (NaN, Inf or huge accelerations, ...) or a non-finite state stops
 the run with a :class:`sim.errors.DivergenceError` that gives the time and the reason. MuJoCo's
@@ -51,6 +55,7 @@ from rsplan.core.mjwarnings import captured_warnings
 from rsplan.core.rotation import tilt_of, yaw_of
 from rsplan.tasks.planar import sim_setting_problems
 
+from sim.physics.clearance import ClearanceTracker
 from sim.physics.control import joint_passive, control_table, set_gains
 from sim.errors import DivergenceError, SimError
 from sim.physics.measure import unwrap_near
@@ -167,7 +172,9 @@ def _settings(plan, model_path, integrator, timestep_s, kp, kd, sample_interval_
 
 class _Samples:
     """What a run keeps: extremes over every physics step (momentum, CoM drift, tilt, the base
-    attitude, joint-limit intrusion, each joint's |rate| and |torque|) and the full state and sensors of every ``every``-th step and the last."""
+    attitude, joint-limit intrusion, each joint's |rate| and |torque|; the clearance of a plant's
+    geom pairs, sim.physics.clearance.ClearanceTracker) and the full state and sensors of every
+    ``every``-th step and the last."""
 
     def __init__(self, plant: Plant, com0, every: int, nsteps: int, dt: float, psi_start: float = 0.0):
         self.plant, self.com0, self.every, self.nsteps, self.dt = plant, com0, every, nsteps, dt
@@ -175,6 +182,7 @@ class _Samples:
         self.step_max = _StepMax()
         self.pre, self.sens, self.k = [], [], []
         self.ranges = None if plant.chain.joint_ranges is None else np.asarray(plant.chain.joint_ranges, float)
+        self.clearance = None if plant.clearance is None else ClearanceTracker(plant.clearance, dt)
 
     def add(self, sens: np.ndarray, pre: np.ndarray, ks: np.ndarray):
         """Sensor rows ``sens`` of the states ``pre`` (full physics state, before steps ``ks``)."""
@@ -195,6 +203,8 @@ class _Samples:
         nq = self.plant.model.nq
         sm.update_each("joint_rate_max", np.abs(pre[:, 1 + nq + self.plant.joint_dof]), tt)
         sm.update_each("joint_torque_max", np.abs(sens[:, sl["torque"]]), tt)
+        if self.clearance is not None:
+            self.clearance.add(sens, pre, ks)
         sel = (ks % self.every == 0) | (ks == self.nsteps)
         self.pre.append(pre[sel])
         self.sens.append(sens[sel])
@@ -374,11 +384,12 @@ def sampled_result(plan, plant: Plant, pre, sens, t, **run) -> SimResult:
 
 def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings) -> SimResult:
     """The SimResult of the kept samples (:func:`sampled_result`) and the run's own fields."""
-    pre, sens = np.concatenate(samples.pre), np.concatenate(samples.sens)
+    pre, sens, t = np.concatenate(samples.pre), np.concatenate(samples.sens), np.concatenate(samples.k) * st.dt
+    extra = {} if samples.clearance is None else {"clearance": samples.clearance.result(plant.model, t, sens)}
     return sampled_result(
-        plan, plant, pre, sens, np.concatenate(samples.k) * st.dt, integrator=st.integrator, timestep_s=st.dt,
+        plan, plant, pre, sens, t, integrator=st.integrator, timestep_s=st.dt,
         steps=st.nsteps, model_path=str(st.path), record_every=st.every, step_max=dict(samples.step_max.best),
-        timings_s=timings,
+        timings_s=timings, **extra,
         controller={"kind": CONTROLLER, "kp_per_s2": float(st.kp), "kd_per_s": float(st.kd),
                     "Kp_nm_per_rad": [float(x) for x in table.Kp], "Kd_nms_per_rad": [float(x) for x in table.Kd],
                     "feedforward_grid_s": float(np.diff(table.grid).max()),
@@ -416,13 +427,16 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
 
 def _plants(plan, st: _Settings) -> tuple[Plant, Plant]:
     """(executed plant, controller's plant): ``[sim] model`` (or the planning model) with
-    ``[sim.perturb]`` applied, and ``[sim] controller_model`` (default: the executed plant)."""
+    ``[sim.perturb]`` applied, and contacts and sensors for the plan's geom pairs
+    (``plan.collision``, sim.physics.clearance), and ``[sim] controller_model`` (default: the
+    executed plant)."""
     spec = plan.task.sim
 
-    def build(path):
-        return build_plant(path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt, robot=plan.task.robot)
+    def build(path, collision=None):
+        return build_plant(path, plan.kin.chain, integrator=st.integrator, timestep_s=st.dt, robot=plan.task.robot,
+                           collision=collision)
 
-    plant = build(st.path)
+    plant = build(st.path, getattr(plan, "collision", None))
     if spec.perturb:
         plant = perturbed_plant(plant, spec.perturb)
     return plant, plant if spec.controller_model is None else build(spec.controller_model)

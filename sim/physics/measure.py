@@ -49,6 +49,8 @@ class Measured:
       joint_limit_margin_min: for limited joints, the smallest distance of any joint to the
         nearer end of its range over every physics step, rad (negative: it went past); None
         when no joint of the executed model is limited.
+      clearance: the plan's geom pairs over every physics step (sim.physics.clearance.ClearanceRun),
+        None when the plan declares none; its keys join the report only when present.
     """
 
     base_attitude_min: float
@@ -68,9 +70,18 @@ class Measured:
     base_attitude_final: float | None = None
     ee_position_error_final: float | None = None
     ee_attitude_error_final: float | None = None
+    clearance: object | None = None
 
     def report(self) -> dict:
-        """The report's ``measured`` block (degrees under ``_deg`` keys)."""
+        """The report's ``measured`` block (degrees under ``_deg`` keys); with geom pairs, also
+        ``min_clearance_m``, ``clearance_m_by_pair`` and ``contacts``
+        (sim.physics.clearance.ClearanceRun.measured)."""
+        out = self._report()
+        if self.clearance is not None:
+            out.update(self.clearance.measured())
+        return out
+
+    def _report(self) -> dict:
         d = np.degrees
         return {
             "base_attitude_deg": {"min": float(d(self.base_attitude_min)), "max": float(d(self.base_attitude_max))},
@@ -144,4 +155,4 @@ def measure(result) -> Measured:
     out["base_attitude_final"] = float(result.base_attitude[-1])
     out["ee_position_error_final"] = float(np.hypot(*(result.ee_pose[-1, :2] - result.ee_ref[-1, :2])))
     out["ee_attitude_error_final"] = float(abs(wrap_angle(result.ee_pose[-1, 2] - result.ee_ref[-1, 2])))
-    return Measured(t_of=t_of, **out)
+    return Measured(t_of=t_of, clearance=getattr(result, "clearance", None), **out)

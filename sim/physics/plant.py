@@ -15,6 +15,10 @@ The integrator and timestep come from the task (``[sim]``). MuJoCo's automatic r
 accelerations is switched off, so that a divergence stays visible instead of being hidden by a
 silent reset to the initial state.
 
+With a plan's collision set (``collision``, rsplan.model.collision.CollisionSet), contacts are
+turned on for exactly its geom pairs and each pair gets a distance and a contact sensor
+(sim.physics.clearance.arm_contacts); without one (or with none declared) contacts are off.
+
 Refused, with a :class:`~sim.errors.SimError` that says why: a model whose chain's joints are not
 the plan's; and (rsplan.model.checks, with a ModelError, as the planner does) anything that can push
 the base from outside, which would make the check of momentum conservation meaningless. Any
@@ -35,13 +39,13 @@ from rsplan.model.robot import RobotSpec, load_robot, robot_spec
 from rsplan.tasks.planar import INTEGRATORS, sim_setting_problems
 
 from sim.errors import SimError
+from sim.physics.clearance import PREFIX, ClearanceSensors, active, arm_contacts, clearance_sensors, contacts_off
 
 # Integrator names of the task file (rsplan.tasks.planar.INTEGRATORS) -> mjtIntegrator member names.
 INTEGRATOR_CODES = {"RK4": "mjINT_RK4", "implicitfast": "mjINT_IMPLICITFAST",
                     "implicit": "mjINT_IMPLICIT", "Euler": "mjINT_EULER"}
 assert tuple(INTEGRATOR_CODES) == INTEGRATORS
 
-PREFIX = "rsplan_"  # names of everything the sim adds to the spec
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,8 @@ class Plant:
       sensors: name -> slice into ``sensordata``: "com", "linvel", "angmom", "ee_pos", "ee_quat",
         "torque", "body_pos", "body_quat" (the last two hold n+1 frames each, base first).
       total_mass: kg.
+      clearance: the pairs' sensors (sim.physics.clearance.ClearanceSensors) when contacts are armed
+        for a plan's collision set, else None.
     """
 
     model: object
@@ -77,6 +83,7 @@ class Plant:
     actuators: np.ndarray
     sensors: dict
     total_mass: float
+    clearance: ClearanceSensors | None = None
 
     @property
     def n(self) -> int:
@@ -133,8 +140,9 @@ def _sensor_slices(model, chain: Chain) -> dict:
 
 
 def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timestep_s: float,
-                robot: RobotSpec | None = None) -> Plant:
-    """Compile ``path`` for execution of a plan made on ``plan_chain``.
+                robot: RobotSpec | None = None, collision=None) -> Plant:
+    """Compile ``path`` for execution of a plan made on ``plan_chain``; ``collision``: the plan's
+    CollisionSet, whose pairs get contacts and sensors (None, empty or off: none).
 
     Raises:
       ModelError: the file is missing, does not compile or is not a planar free-floating chain.
@@ -161,7 +169,10 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
             spec.option.timestep = float(timestep_s)
             spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
             _add_actuators_and_sensors(spec, chain)
+            armed = arm_contacts(spec, collision, path) if active(collision) else contacts_off(spec)
             model = spec.compile()
+    except SimError:
+        raise
     except Exception as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise SimError(f"{path}: cannot add the sim's actuators and sensors: {first}") from None
@@ -178,6 +189,7 @@ def build_plant(path: str | Path, plan_chain: Chain, *, integrator: str, timeste
         base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),
         actuators=np.array([model.actuator(f"{PREFIX}{j}").id for j in chain.joint_names]),
         sensors=_sensor_slices(model, chain), total_mass=float(model.body_subtreemass[base]),
+        clearance=None if armed is None else clearance_sensors(model, armed),
     )
 
 

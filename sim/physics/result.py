@@ -38,6 +38,8 @@ class SimResult:
         "angular_momentum_max" (kg m^2/s), "tilt_max" (rad), "com_drift_max" (m).
       timings_s: wall time of each stage of simulate() (build, control, step, measure).
       controller: how the joints were driven (kind, task gains kp / kd, torque gains).
+      clearance: the plan's geom pairs over every physics step (sim.physics.clearance.ClearanceRun),
+        or None when the plan declares none.
     """
 
     t: np.ndarray
@@ -67,6 +69,7 @@ class SimResult:
     step_max: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
     controller: dict = field(default_factory=dict)
+    clearance: object | None = None
 
     @property
     def real_time_factor(self) -> float:

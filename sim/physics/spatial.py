@@ -30,6 +30,7 @@ from rsplan.tasks.planar import sim_setting_problems
 
 from sim.physics.control import control_table, joint_passive, set_gains
 from sim.errors import SimError
+from sim.physics.clearance import ClearanceRun, ClearanceTracker, active, arm_contacts, clearance_sensors, contacts_off
 from sim.physics.plant import INTEGRATOR_CODES, PREFIX, Plant, add_actuators_and_sensors, base_dofs, sensor_slices
 
 SAMPLE_INTERVAL_S = 0.01
@@ -50,10 +51,12 @@ class _PlantChain:
 
 
 def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", timestep_s: float = 1e-3,
-                        robot=None) -> Plant:
+                        robot=None, collision=None) -> Plant:
     """Compile the spatial model ``path`` (MJCF or URDF, with the task's ``[robot]`` names and
     locked joints: ``robot``, a rsplan.model.robot.RobotSpec) for executing a plan made on
-    ``chain`` (its base a free joint): the sim's actuators and sensors, the integrator and step."""
+    ``chain`` (its base a free joint): the sim's actuators and sensors, the integrator and step;
+    with ``collision`` (the plan's CollisionSet), contacts and sensors for its pairs
+    (sim.physics.clearance.arm_contacts)."""
     import mujoco
 
     for key, msg in sim_setting_problems(integrator=integrator, timestep_s=timestep_s):
@@ -67,8 +70,11 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
         spec.option.timestep = float(timestep_s)
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         add_actuators_and_sensors(spec, pc)
+        armed = arm_contacts(spec, collision, path) if active(collision) else contacts_off(spec)
         model = spec.compile()
         base = model.body(pc.body_names[0]).id
+    except SimError:
+        raise
     except Exception as exc:
         raise SimError(f"{path}: not the plan's spatial chain ({' '.join(str(exc).split())})") from None
     base_qpos, base_dof = base_dofs(model, base)
@@ -81,7 +87,8 @@ def build_spatial_plant(path, chain: SpatialChain, *, integrator: str = "RK4", t
                  joint_dof=np.array([model.jnt_dofadr[j] for j in jids]),
                  base_dof=np.array(base_dof), base_qpos=np.array(base_qpos),
                  actuators=np.array([model.actuator(f"{PREFIX}{j}").id for j in pc.joint_names]),
-                 sensors=sensor_slices(model, pc), total_mass=float(model.body_subtreemass[base]))
+                 sensors=sensor_slices(model, pc), total_mass=float(model.body_subtreemass[base]),
+                 clearance=None if armed is None else clearance_sensors(model, armed))
 
 
 def start_state(plant: Plant, d, theta, quat) -> np.ndarray:
@@ -154,6 +161,7 @@ class SpatialRun:
     joint_rate_max: np.ndarray | None = None  # (n,) each joint's peak |theta_dot| over every step, rad/s
     joint_torque_max: np.ndarray | None = None  # (n,) each joint's peak |actuator torque| over every step, N m
     final_quat: np.ndarray | None = None  # (4,) the base attitude after the last step, wxyz
+    clearance: ClearanceRun | None = None  # the plan's pairs, every step (sim.physics.clearance); None: none declared
 
     def report(self) -> dict:
         return {"base_rotation_deg_max": self.rotation_deg_max,
@@ -180,7 +188,7 @@ def executed_start(traj: SpatialTrajectory, joint_offsets_deg=None) -> tuple[np.
 
 def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_s: float = 1e-3,
             kp: float = 100.0, kd: float = 20.0, controller_path=None, changes=(),
-            joint_offsets_deg=None, robot=None, progress=None) -> SpatialRun:
+            joint_offsets_deg=None, robot=None, progress=None, collision=None) -> SpatialRun:
     """Run ``traj`` in MuJoCo on the model at ``path`` and measure it (the module docstring).
 
     ``controller_path``: the MJCF the controller (feedforward, gains) is computed on (default:
@@ -189,7 +197,9 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     the execution is a sweep sample's (sim.campaign.spatial), bit for bit. ``robot``: the task's
     ``[robot]`` (rsplan.model.robot.RobotSpec) both models are read with. ``progress(fraction,
     t_sim_s)``: called as the simulation advances (it then runs in :data:`PROGRESS_CHUNKS` pieces,
-    each continuing from the state the last ended in: the same steps, the same states)."""
+    each continuing from the state the last ended in: the same steps, the same states).
+    ``collision``: the plan's CollisionSet; its pairs get contacts and are measured at every step
+    (``SpatialRun.clearance``); None, empty or off: the run as without it."""
     import time
 
     import mujoco
@@ -198,14 +208,14 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
     from sim.physics.execute import perturbed_plant
 
     t_wall = time.perf_counter()
+    same = controller_path is None or Path(controller_path).resolve() == Path(path).resolve()
     ctl = build_spatial_plant(controller_path or path, traj.chain, integrator=integrator, timestep_s=timestep_s,
-                              robot=robot)
+                              robot=robot, collision=collision if same else None)
     dt = float(timestep_s)
     nsteps = max(1, int(math.ceil(traj.duration_s / dt - 1e-9)))
     table = control_table(ctl, traj, dt, nsteps, kp, kd)
-    same = controller_path is None or Path(controller_path).resolve() == Path(path).resolve()
     plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s,
-                                                 robot=robot)
+                                                 robot=robot, collision=collision)
     set_gains(plant, table.Kp, table.Kd)
     if changes:
         plant = perturbed_plant(plant, tuple(changes))
@@ -230,13 +240,35 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
         raise SimError("the simulation diverged (NaN or infinite state)")
     import dataclasses
 
-    return dataclasses.replace(measure_run(plant, traj, states, sens, dt, t_wall), passive=joint_passive(plant))
+    return dataclasses.replace(measure_run(plant, traj, states, sens, dt, t_wall, last_ctrl=table.ctrl[-1]),
+                               passive=joint_passive(plant))
 
 
-def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, t_wall: float | None = None) -> SpatialRun:
+def _clearance(plant: Plant, states, sens, dt: float, keep, last_ctrl) -> ClearanceRun | None:
+    """The pairs' extremes over every step and the final state (sensed here: the rollout senses
+    the state before each step), and their distances at the samples ``keep``; None without pairs."""
+    import mujoco
+
+    if plant.clearance is None:
+        return None
+    nsteps = len(states) - 1
+    tracker = ClearanceTracker(plant.clearance, dt)
+    tracker.add(sens, states[:-1], np.arange(nsteps))
+    d = mujoco.MjData(plant.model)
+    mujoco.mj_setState(plant.model, d, states[-1], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    if last_ctrl is not None:
+        d.ctrl[:] = last_ctrl
+    mujoco.mj_forward(plant.model, d)
+    tracker.add(np.array(d.sensordata)[None], states[-1:], np.array([nsteps]))
+    return tracker.result(plant.model, keep * dt, sens[keep])
+
+
+def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, t_wall: float | None = None,
+                *, last_ctrl=None) -> SpatialRun:
     """What a run of ``traj`` shows: ``states`` (nsteps + 1, nstate) MuJoCo's full physics states
     from the start, ``sens`` (nsteps, nsensordata) the sensors of the state before each step;
-    ``t_wall`` the run's start (perf_counter) for its wall time, or None (0)."""
+    ``t_wall`` the run's start (perf_counter) for its wall time, or None (0); ``last_ctrl``: the
+    controls of the last step (the final state's contact forces, for a plant with pairs)."""
     import time
 
     nsteps = len(states) - 1
@@ -272,7 +304,7 @@ def measure_run(plant: Plant, traj: SpatialTrajectory, states, sens, dt: float, 
                       linear_momentum_max=float(lin.max()), angular_momentum_max=float(ang.max()),
                       ee_position_error_m_max=float(ee_err.max()), final_rotation_deg=float(rot[-1]),
                       steps=nsteps, timestep_s=dt, wall_s=0.0 if t_wall is None else time.perf_counter() - t_wall,
-                      t_s=t, rotation_deg=rot)
+                      t_s=t, rotation_deg=rot, clearance=_clearance(plant, states, sens, dt, keep, last_ctrl))
 
 
 def _planned_ee(traj: SpatialTrajectory, t) -> np.ndarray:
@@ -290,6 +322,8 @@ def measured_of(r, task=None) -> dict:
     sample of ``rsplan sweep``); with ``task`` whose goal has a base attitude, also the final base
     attitude and its angle from the goal's (``final_base_attitude_error_deg``)."""
     out = _measured(r)
+    if r.clearance is not None:  # the plan's pairs (sim.physics.clearance.ClearanceRun.measured)
+        out.update(r.clearance.measured())
     goal = getattr(task, "goal_base_quat", None)
     if goal is not None and r.final_quat is not None:
         out["final_base_attitude_rpy_deg"] = [float(x) for x in rotation.rpy_deg(r.final_quat)]
@@ -306,9 +340,10 @@ def _measured(r) -> dict:
             "joint_torque_nm_max": None if r.joint_torque_max is None else [float(x) for x in r.joint_torque_max]}
 
 
-def judge(p, measured: dict) -> list[str]:
+def judge(p, measured: dict, clearance: ClearanceRun | None = None) -> list[str]:
     """The failures of a measured run (empty: pass): the base limits, measured = predicted, momentum,
-    the end-effector's error (the task's [sim] tolerances)."""
+    the end-effector's error (the task's [sim] tolerances); with ``clearance`` (the run's
+    ``SpatialRun.clearance``), any contact and a clearance below the margin."""
     from rsplan.planners.spatial import limit_problems
 
     t, sim = p.task, p.task.sim
@@ -330,4 +365,6 @@ def judge(p, measured: dict) -> list[str]:
         out += [c.failure for c in joint_limit_checks(p.chain.joint_names, lim,
                                                       np.radians(measured["joint_rate_deg_s_max"]),
                                                       np.asarray(measured["joint_torque_nm_max"])) if c.failure]
+    if clearance is not None:
+        out += clearance.failures()
     return out

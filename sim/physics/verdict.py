@@ -17,7 +17,10 @@ A run passes when all of these hold (each is one :class:`Check`):
   ``<limit velocity>`` / ``effort``, MJCF ``actuatorfrcrange``, a motor's ``ctrlrange``,
   ``[timing] joint_speed_deg_s``), each joint's measured |rate| and |torque| over every physics
   step stay within them, whatever the timing law, to LIMIT_TOL (the ``limits`` law drives a
-  joint to its limit exactly, and tracking adds a little).
+  joint to its limit exactly, and tracking adds a little);
+- where the plan declares geom pairs (``plan.collision``), no pair is ever in contact and every
+  pair's smallest distance over every physics step is at least the margin
+  (sim.physics.clearance.ClearanceRun.checks).
 
 The defaults are those of :class:`rsplan.tasks.planar.SimSpec`. They sit well above what RK4 at 1 ms
 achieves on the paper task (|P|, |L| ~ 5e-9, end-effector error ~ 3e-9 m) and far below what a
@@ -153,6 +156,8 @@ def judge(plan, measured: Measured, tol: Tolerances | None = None) -> Verdict:
                             "" if ok else f"joint limit margin min {_fmt(m)} deg: a joint went "
                                           f"{_fmt(-m)} deg past the end of its range"))
     checks += _joint_limit_checks(plan, measured)
+    if measured.clearance is not None:
+        checks += [Check(*c) for c in measured.clearance.checks()]
     failures = tuple(c.failure for c in checks if c.failure)
     return Verdict(FAIL if failures else PASS, failures, tuple(checks))
 

@@ -18,7 +18,12 @@ Topics (log time = simulation time in ns from the start of the run):
 - ``/pgrs`` foxglove.PointCloud: PGRS cell centres in the rs frame (x m, y m, z = Psi_e rad),
   subsampled when large (the channel metadata says how);
 - ``/base_attitude``, ``/momentum``, ``/joints``, ``/tracking``: rsplan.* Protobuf messages with
-  one field per plotted number (units in the field names; joint order in channel metadata).
+  one field per plotted number (units in the field names; joint order in channel metadata);
+- where the plan declares geom pairs (:data:`CLEARANCE_TOPICS`, :func:`write_clearance`, planar and
+  spatial runs alike): ``/clearance`` rsplan.Clearance, one message per sample, each pair's
+  distance (pair order in the channel metadata), their minimum and the margin, m; and
+  ``/scene/clearance`` foxglove.SceneUpdate at the moment of the smallest clearance: the closest
+  pair's closest points and the line between them, world frame.
 
 Attachments: the task file (``<name>.toml``) and the JSON report (``<name>.json``). Metadata:
 ``rsplan.recording`` (rates, decimation, conventions) and ``rsplan.run`` (verdict and extremes).
@@ -51,6 +56,11 @@ TELEMETRY = {
     "TrackingErrors": ["*joint_error_deg", "ee_position_error_m", "ee_attitude_error_deg",
                        "base_attitude_diff_deg"],
 }
+
+# The clearance of a plan's geom pairs (its own proto file: the planar telemetry's schemas, and
+# so a run's bytes without pairs, stay as they are).
+CLEARANCE = {"Clearance": ["*distance_m", "min_m", "margin_m"]}
+CLEARANCE_TOPICS = ("/clearance", "/scene/clearance")
 
 _telemetry = None
 
@@ -513,6 +523,8 @@ def write_mcap(data, path: Path, *, writer_class=None) -> None:
                       _scene_path(data, fg["SceneUpdate"], fg["LinePrimitive"]).SerializeToString(), 0)
         _write_points(w, ch, data, fg)
         _write_samples(w, ch, data, fg, tel)
+        if data.clearance is not None:
+            write_clearance(w, channel, fg, data.t_ns, data.series["clearance_m"], data.clearance)
         end = int(data.t_ns[-1]) if len(data.t_ns) else 0
         w.add_attachment(create_time=0, log_time=0, name=f"{data.name}.toml", media_type="application/toml",
                          data=data.task_text.encode("utf-8"))
@@ -521,6 +533,52 @@ def write_mcap(data, path: Path, *, writer_class=None) -> None:
         w.add_metadata("rsplan.recording", data.metadata())
         w.add_metadata("rsplan.run", _run_summary(data.report))
         w.finish()
+
+
+def write_clearance(w, channel, fg, t_ns, distances, info: dict) -> None:
+    """The :data:`CLEARANCE_TOPICS` of a run with geom pairs: ``distances`` (m, npairs) at log
+    times ``t_ns`` (m,), and the closest moment of ``info`` (sim.recording.rundata.clearance_info);
+    ``channel``: :func:`registrar`'s, ``fg``: :func:`foxglove_classes`."""
+    Msg = message_classes("rsplan/clearance.proto", CLEARANCE)["Clearance"]
+    labels, margin = list(info["labels"]), float(info["margin_m"])
+    ch = channel("/clearance", Msg, {
+        "pairs": "; ".join(labels), "margin_m": f"{margin:g}",
+        "units": "m; distance_m in the order of pairs, negative: the depth of a penetration",
+        "source": "MuJoCo's geom distance sensor of each pair (the report's extremes are over every physics step)"})
+    scene = channel("/scene/clearance", fg["SceneUpdate"], {
+        "content": "the closest pair's closest points at the moment of the smallest clearance, world frame"})
+    rows = np.asarray(distances, dtype=float).reshape(len(t_ns), len(labels)).tolist()
+    msg = Msg(margin_m=margin)
+    for ns, row in zip((int(x) for x in t_ns), rows):
+        del msg.distance_m[:]
+        msg.distance_m.extend(row)
+        msg.min_m = min(row) if row else float("nan")
+        msg.timestamp.seconds, msg.timestamp.nanos = divmod(ns, 1_000_000_000)
+        w.add_message(ch, ns, msg.SerializeToString(), ns)
+    ns = int(round(float(info["t_s"]) * 1e9))
+    w.add_message(scene, ns, _closest_scene(fg, info, ns).SerializeToString(), ns)
+
+
+def _closest_scene(fg, info: dict, ns: int):
+    msg = fg["SceneUpdate"]()
+    ent = msg.entities.add(frame_id="world", id="clearance/closest", frame_locked=False)
+    ent.timestamp.FromNanoseconds(ns)
+    for key, value in (("pair", info["closest"]), ("clearance_m", repr(float(info["min_m"]))),
+                       ("t_s", repr(float(info["t_s"])))):
+        kv = ent.metadata.add()
+        kv.key, kv.value = key, value
+    ends = np.asarray(info["fromto"], dtype=float).reshape(2, 3)
+    ln = ent.lines.add(type=fg["LinePrimitive"].LINE_STRIP, thickness=0.02, scale_invariant=False)
+    _pose(ln.pose, [0, 0, 0], [0, 0, 0, 1])
+    for end in ends:
+        q = ln.points.add()
+        q.x, q.y, q.z = (float(v) for v in end)
+        sp = ent.spheres.add()
+        _pose(sp.pose, end, [0, 0, 0, 1])
+        sp.size.x = sp.size.y = sp.size.z = 0.05
+        _color(sp.color, [0.9, 0.12, 0.12, 1.0])
+    _color(ln.color, [0.9, 0.12, 0.12, 1.0])
+    return msg
 
 
 def _pose_tf(tr, pos, quat_xyzw):
@@ -536,6 +594,10 @@ def _run_summary(report: dict) -> dict[str, str]:
     if ba:
         out["base_attitude_min_deg"] = repr(float(ba["min"]))
         out["base_attitude_max_deg"] = repr(float(ba["max"]))
+    cl = meas.get("min_clearance_m")
+    if cl:  # the plan's geom pairs
+        out["min_clearance_m"] = repr(float(cl["value"]))
+        out["min_clearance_pair"] = str(cl["pair"])
     fails = report.get("failures")
     if fails:
         out["failures"] = "; ".join(str(f) for f in fails)

@@ -17,7 +17,10 @@ Entities (timeline ``sim_time``: simulation time, a duration):
 - ``/plots/...``: time series (``Scalars`` columns, styled with static ``SeriesLines``):
   ``base_attitude/{measured,predicted,limit_lo,limit_hi}`` (plus ``practical_lo/hi`` where the
   practical range differs from the limits), ``momentum/{linear,angular}``, ``drift/{tilt,com}``,
-  ``tracking/{joint<i>,ee_position,ee_attitude,vs_predicted}``, ``joints/{<joint>,<joint>_ref}``.
+  ``tracking/{joint<i>,ee_position,ee_attitude,vs_predicted}``, ``joints/{<joint>,<joint>_ref}``;
+  where the plan declares geom pairs, ``clearance/{pair<i>_<label>,margin}`` (m), the first tab.
+- ``/world/clearance/closest`` (with geom pairs): the closest pair's closest points and the line
+  between them, logged at the moment of the smallest clearance, labelled with the pair and value.
 - ``/run/task`` and ``/run/report``: the task file and the JSON report (``TextDocument``), and a
   recording property ``rsplan`` with the recording's metadata.
 
@@ -132,12 +135,19 @@ def _plots(rrb, data):
            np.full(len(t), data.limits_deg[1])]
     joints = [s["theta_deg"][:, j] for j in range(s["theta_deg"].shape[1])] if len(t) else []
     errs = [s["joint_error_deg"][:, j] for j in range(s["joint_error_deg"].shape[1])] if len(t) else []
+    first = []
+    if data.clearance is not None:  # the plan's geom pairs: their clearance, the first tab
+        cl = np.asarray(s["clearance_m"], dtype=float).reshape(len(t), -1)
+        lines = [cl[:, i] for i in range(cl.shape[1])] + [np.full(len(t), data.clearance["margin_m"])]
+        first = [_plot(rrb, "Clearance (m): each geom pair, the margin", "/plots/clearance",
+                       corner=legend_corner(t, lines) if len(t) else "RightTop")]
     return rrb.Vertical(
         _plot(rrb, "Base attitude, measured − predicted (deg)", "/plots/tracking",
               "/plots/tracking/vs_predicted"),
         _plot(rrb, "Base attitude (deg): measured, predicted, limits", "/plots/base_attitude",
               corner=legend_corner(t, att, span=span) if len(t) else "RightTop", y_range=span),
         rrb.Tabs(
+            *first,
             _plot(rrb, "Joint angles (deg)", "/plots/joints", corner=legend_corner(t, joints) if joints else None),
             _plot(rrb, "Joint tracking errors (deg)", "/plots/tracking",
                   [f"/plots/tracking/{jn}" for jn in data.joint_names],
@@ -343,6 +353,33 @@ def _log_series(rr, rec, data, times):
             (227, 119, 194))
     _series(rr, rec, "/plots/tracking/vs_predicted", times, s["diff_from_predicted_deg"],
             "measured - predicted deg", (31, 119, 180))
+    if data.clearance is not None:
+        log_clearance(rr, rec, times, data.t_ns, s["clearance_m"], data.clearance, root="/world", radius=0.03)
+
+
+def clearance_entity(i: int, label: str) -> str:
+    """The entity name of pair ``i`` under ``/plots/clearance``: ``pair<i>_`` and its label with
+    anything but letters, digits and ``_`` as ``_`` (a label holds ``/``, an entity separator)."""
+    return f"pair{i}_" + "".join(c if c.isalnum() or c == "_" else "_" for c in label)
+
+
+def log_clearance(rr, rec, times, t_ns, distances, info: dict, *, root: str, radius: float):
+    """The clearance series, one per pair, and the margin (``/plots/clearance``), and the closest
+    pair's closest points at its closest moment (``<root>/clearance/closest``, world frame);
+    ``info``: sim.recording.rundata.clearance_info; ``distances`` (m, npairs) at ``times``."""
+    d = np.asarray(distances, dtype=float).reshape(len(t_ns), -1)
+    for i, label in enumerate(info["labels"]):
+        _series(rr, rec, f"/plots/clearance/{clearance_entity(i, label)}", times, d[:, i], f"{label} m",
+                _PALETTE[i % len(_PALETTE)])
+    ends = rr.TimeColumn(TIMELINE, duration=np.asarray(t_ns)[[0, -1]].astype("timedelta64[ns]"))
+    m = float(info["margin_m"])
+    _series(rr, rec, "/plots/clearance/margin", ends, [m, m], "margin m", (214, 39, 40), 1.5)
+    ft = np.asarray(info["fromto"], dtype=float).reshape(2, 3)
+    rec.set_time(TIMELINE, duration=np.timedelta64(int(round(info["t_s"] * 1e9)), "ns"))
+    text = f"closest: {info['closest']}, {info['min_m']:.4g} m at t = {info['t_s']:.3f} s"
+    rec.log(f"{root}/clearance/closest", rr.LineStrips3D([ft], radii=[radius / 3], colors=[(230, 30, 30)]),
+            rr.Points3D(ft, radii=[radius], colors=[(230, 30, 30)], labels=[text, ""], show_labels=True))
+    rec.reset_time()
 
 
 def _fmt(v) -> str:

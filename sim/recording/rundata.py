@@ -16,7 +16,11 @@ MjModel, PGRS points and the numeric series, so that the MCAP (sim.recording.mca
   recording cheap; measured cost in docs/recordings.md), plus the first and last samples and the
   samples where a reported extreme occurs (minimum and maximum of the base attitude, peaks of
   momentum, tilt and tracking errors), so that the recorded series' extremes are the report's.
-  :func:`sample_indices` is the rule.
+  :func:`sample_indices` is the rule. Where the plan declares geom pairs, the sample of the
+  smallest clearance is kept too.
+- Clearance (only where the plan declares geom pairs, sim.physics.clearance): the series
+  ``clearance_m`` (m, npairs) and :attr:`RunData.clearance` (:func:`clearance_info`: the pairs, the
+  margin and the closest moment with its closest points, which the recordings mark in 3-D).
 """
 from __future__ import annotations
 
@@ -107,6 +111,7 @@ class RunData:
     limits_deg: tuple[float, float]
     practical_deg: tuple[float, float] | None
     series: dict = field(default_factory=dict)
+    clearance: dict | None = None  # clearance_info of the run's geom pairs; None: the plan declares none
 
     @property
     def t_ns(self) -> np.ndarray:
@@ -152,7 +157,17 @@ SERIES_DOC = {
     "joint_error_deg": "(m, n) measured minus planned joint angles, deg",
     "ee_position_error_m": "|measured - planned| end-effector position in the CoM frame, m",
     "ee_attitude_error_deg": "measured minus planned end-effector attitude, wrapped, deg",
+    "clearance_m": "(m, npairs) each declared geom pair's signed distance (MuJoCo's geom distance sensor), m",
 }
+
+
+def clearance_info(run) -> dict:
+    """What the recordings show of a sim.physics.clearance.ClearanceRun besides its series: the
+    pairs' ``labels``, ``margin_m``, and the closest moment: ``closest`` (the pair's label),
+    ``min_m``, ``t_s`` and ``fromto`` (6,) its closest points, world frame, m."""
+    return {"labels": tuple(run.labels), "margin_m": float(run.margin_m), "closest": run.labels[run.closest],
+            "min_m": float(run.min_clearance_m), "t_s": float(run.closest_t_s),
+            "fromto": np.asarray(run.fromto, dtype=float).copy()}
 
 
 def _source_dt(t: np.ndarray) -> float:
@@ -175,6 +190,9 @@ def sample_indices(result, rate_hz: float = DEFAULT_RATE_HZ) -> tuple[np.ndarray
     keep.update((int(np.argmin(psi)), int(np.argmax(psi))))
     for arr in _peak_series(result):
         keep.add(int(np.argmax(arr)))
+    cl = getattr(result, "clearance", None)
+    if cl is not None and np.shape(cl.sample_m) == (k, len(cl.labels)) and len(cl.labels):
+        keep.add(int(np.argmin(np.min(cl.sample_m, axis=1))))
     return np.array(sorted(keep), dtype=int), stride
 
 
@@ -323,6 +341,9 @@ def prepare(plan, result, report: dict, *, rate_hz: float = DEFAULT_RATE_HZ,
         "ee_position_error_m": pos_err[idx],
         "ee_attitude_error_deg": np.degrees(att_err[idx]),
     }
+    cl = getattr(result, "clearance", None)
+    if cl is not None:
+        series["clearance_m"] = np.asarray(cl.sample_m, dtype=float)[idx]
     waypoints = np.zeros((0, 3)) if plan.waypoints is None else np.asarray(plan.waypoints, dtype=float)
     return RunData(
         name=plan.task.name, task_text=plan.task.text, report=report, t=t, indices=idx, stride=stride,
@@ -331,7 +352,8 @@ def prepare(plan, result, report: dict, *, rate_hz: float = DEFAULT_RATE_HZ,
         skipped_geoms=skipped, ee_name=ee_name, ee_body=ee_body, ee_pos=ee_pos, ee_quat=ee_quat,
         ee_rs=np.asarray(result.ee_pose, dtype=float)[idx], waypoints=waypoints, pgrs_points=pts,
         pgrs_total=total, pgrs_every=every, pgrs_cell=cell, joint_names=_joint_names(plan, n),
-        limits_deg=limits_deg, practical_deg=practical, series=series)
+        limits_deg=limits_deg, practical_deg=practical, series=series,
+        clearance=None if cl is None else clearance_info(cl))
 
 
 scene_from_model = _scene_from_model  # also the spatial recording's (sim.recording.spatial)

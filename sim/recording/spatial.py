@@ -12,7 +12,10 @@
   start attitude, deg, with the task's limit;
 - ``/plots/base_rpy_deg/{roll, pitch, yaw}``: the base's roll, pitch and yaw, deg, with the
   bounds the task gives (``roll_min``, ``roll_max``, ...);
-- ``/run/report``: the report's JSON as text.
+- ``/run/report``: the report's JSON as text;
+- where the plan declares geom pairs: ``/plots/clearance/{pair<i>_<label>, margin}`` (m) and
+  ``/world/clearance/closest``, the closest pair's closest points at its closest moment
+  (sim.recording.rrd.log_clearance).
 
 **The MCAP recording**, in the encoding and conventions of the planar one (sim.recording.mcapfile:
 Foxglove Protobuf, log time = simulation time in ns from the run's start). Topics:
@@ -23,7 +26,9 @@ Foxglove Protobuf, log time = simulation time in ns from the run's start). Topic
 - ``/pgrs`` foxglove.PointCloud: the spatial PGRS's cell centres, world frame (subsampled as the
   Rerun recording's);
 - ``/base`` rsplan.SpatialBase: the base's rotation angle measured and predicted, its limit,
-  measured - predicted, and roll, pitch, yaw, deg.
+  measured - predicted, and roll, pitch, yaw, deg;
+- where the plan declares geom pairs, ``/clearance`` and ``/scene/clearance``
+  (sim.recording.mcapfile.write_clearance).
 
 Attachments: the task file and the JSON report.
 """
@@ -38,9 +43,10 @@ import numpy as np
 from rsplan.core import rotation
 from rsplan.core.jsonio import json_text, without_wall_times
 
-from sim.recording.mcapfile import cloud_message, foxglove_classes, message_classes, pose_tf, registrar, scene_robot
-from sim.recording.rrd import TIMELINE, geom_archetype
-from sim.recording.rundata import scene_from_model
+from sim.recording.mcapfile import (cloud_message, foxglove_classes, message_classes, pose_tf, registrar, scene_robot,
+    write_clearance)
+from sim.recording.rrd import TIMELINE, geom_archetype, log_clearance
+from sim.recording.rundata import clearance_info, scene_from_model
 
 PGRS_POINTS_MAX = 20_000  # at most this many PGRS cell centres are drawn (every k-th beyond)
 
@@ -50,16 +56,18 @@ def _series(rr, rec, path, times, values, name, color):
     rec.send_columns(path, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
 
-def blueprint():
-    """The 3-D view beside one plot per unit (the rotation angle with its limit; roll, pitch, yaw)
-    and the report."""
+def blueprint(clearance: bool = False):
+    """The 3-D view beside one plot per unit (the rotation angle with its limit; roll, pitch, yaw;
+    with ``clearance``, the geom pairs' clearance) and the report."""
     import rerun.blueprint as rrb
 
+    extra = [rrb.TimeSeriesView(origin="/plots/clearance", name="clearance of the geom pairs, margin (m)")] \
+        if clearance else []
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Spatial3DView(origin="/world", name="arm, path and spatial PGRS (m)"),
         rrb.Vertical(rrb.TimeSeriesView(origin="/plots/base_rotation_deg", name="base rotation from the start (deg)"),
                      rrb.TimeSeriesView(origin="/plots/base_rpy_deg", name="base roll, pitch, yaw (deg)"),
-                     rrb.TextDocumentView(origin="/run/report", name="report")),
+                     *extra, rrb.TextDocumentView(origin="/run/report", name="report")),
         column_shares=[3, 2]), rrb.TimePanel(state="collapsed"), collapse_panels=True)
 
 
@@ -68,7 +76,7 @@ def write_spatial_rrd(path: Path, plan, run, plant, report: dict) -> None:
     import rerun as rr
 
     rec = rr.RecordingStream("rsplan", send_properties=True)
-    rec.save(str(path), default_blueprint=blueprint())
+    rec.save(str(path), default_blueprint=blueprint(getattr(run, "clearance", None) is not None))
     try:
         _log(rr, rec, plan, run, plant, report)
         rec.flush()
@@ -118,6 +126,10 @@ def _log(rr, rec, plan, run, plant, report):
     rec.log("/run/report", rr.TextDocument(f"```json\n{json.dumps(without_wall_times(report), indent=2)}\n```",
                                            media_type="text/markdown"),
             static=True)
+    cl = getattr(run, "clearance", None)
+    if cl is not None:
+        log_clearance(rr, rec, times, np.round(run.sample_t * 1e9).astype("int64"), cl.sample_m, clearance_info(cl),
+                      root="/world", radius=0.012)
 
 
 SPATIAL = {"SpatialBase": ["rotation_measured_deg", "rotation_predicted_deg", "rotation_limit_deg",
@@ -159,6 +171,10 @@ def write_spatial_mcap(path: Path, plan, run, plant, report: dict) -> None:
                                   np.tile([90, 160, 230, 160], (len(pts), 1)))
             w.add_message(ch["/pgrs"], 0, cloud.SerializeToString(), 0)
         _samples(w, ch, run, names, fg, Base, math.degrees(plan.task.rotation_limit))
+        cl = getattr(run, "clearance", None)
+        if cl is not None:
+            write_clearance(w, channel, fg, np.round(run.sample_t * 1e9).astype("int64"), cl.sample_m,
+                            clearance_info(cl))
         end = int(round(run.sample_t[-1] * 1e9)) if len(run.sample_t) else 0
         w.add_attachment(create_time=0, log_time=0, name=f"{plan.task.name}.toml", media_type="application/toml",
                          data=plan.task.text.encode("utf-8"))

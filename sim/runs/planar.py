@@ -10,7 +10,9 @@
    ``--no-record``; their paths go into the report under ``logs``.
 6. ``DIR/<name>.json`` last, atomically: the plan report (rsplan.reports.planar.plan_report) plus
    ``measured``, ``verdict``, ``failures`` and ``sim``. A run that stops on an error leaves nothing
-   under that name.
+   under that name. Where the plan declares geom pairs (``plan.collision``), ``measured`` also
+   holds ``min_clearance_m``, ``clearance_m_by_pair`` and ``contacts``, and ``sim.collision`` the
+   pairs checked and the margin (sim.physics.clearance).
 
 With another planner than the task's own (``--planner paper`` on a task of the default
 attitude-aware planner) every file is ``DIR/<name>.paper.*`` (:func:`run_name`). On the console
@@ -47,8 +49,9 @@ class SimProgress:
 
 
 def sim_block(result) -> dict:
-    """The report's ``sim`` block."""
-    return {
+    """The report's ``sim`` block; where the plan declares geom pairs, with their ``collision``
+    block (the pairs checked, the margin: sim.physics.clearance.ClearanceRun.block)."""
+    out = {
         "integrator": result.integrator,
         "timestep_s": float(result.timestep_s),
         "steps": int(result.steps),
@@ -61,6 +64,9 @@ def sim_block(result) -> dict:
         "controller": result.controller,
         "timings_s": {k: float(v) for k, v in result.timings_s.items()},
     }
+    if getattr(result, "clearance", None) is not None:
+        out["collision"] = result.clearance.block()
+    return out
 
 
 def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = True, progress=None,

@@ -7,7 +7,10 @@ The report (``OUT/<name>.json``, ``<name>.<planner>.json`` for ``--planner``) is
 holds ``base_rotation_deg_max``, ``final_base_rotation_deg`` and ``base_attitude_rpy_deg`` {min,
 max} (deg), ``base_rotation_diff_from_predicted_deg_max`` (the angle between the measured and
 the predicted base attitude), ``linear_momentum_max`` (kg m/s), ``angular_momentum_max``
-(kg m^2/s) and ``ee_position_error_m_max``. With ``record`` the run also writes the recordings
+(kg m^2/s) and ``ee_position_error_m_max``; where the plan declares geom pairs
+(``plan.collision``), also ``min_clearance_m``, ``clearance_m_by_pair`` and ``contacts``, the
+verdict's contact and margin checks, and ``sim.collision`` (the pairs checked, the margin:
+sim.physics.clearance). With ``record`` the run also writes the recordings
 ``<name>.rrd`` and ``<name>.mcap`` (sim.recording.spatial).
 """
 from __future__ import annotations
@@ -53,9 +56,10 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
             r = execute(task.model_path, p.trajectory, integrator=sim.integrator, timestep_s=sim.timestep_s,
                         kp=sim.kp, kd=sim.kd, controller_path=sim.controller_model, changes=sim.perturb,
                         joint_offsets_deg=sim.start_joints_offset_deg, robot=task.robot,
-                        progress=None if progress is None else _sim_progress(progress, p.trajectory.duration_s))
+                        progress=None if progress is None else _sim_progress(progress, p.trajectory.duration_s),
+                        collision=getattr(p, "collision", None))
             measured = measured_of(r, task)
-            failures = judge(p, measured)
+            failures = judge(p, measured, r.clearance)
             report.update(measured=measured, failures=failures, verdict=FAIL if failures else PASS,
                           sim={"integrator": sim.integrator, "timestep_s": r.timestep_s, "steps": r.steps,
                                "wall_s": r.wall_s, "real_time_factor": r.steps * r.timestep_s / r.wall_s,
@@ -65,6 +69,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
                                                            else list(sim.start_joints_offset_deg))})
             if r.passive:  # what acts inside the joints, compensated by the feedforward
                 report["sim"]["joint_passive"] = r.passive
+            if r.clearance is not None:  # the plan's geom pairs: contacts on, distances every step
+                report["sim"]["collision"] = r.clearance.block()
         if record and report["measured"] is not None:
             from sim.physics.spatial import build_spatial_plant
             from sim.recording.spatial import write_spatial_mcap, write_spatial_rrd
