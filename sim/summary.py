@@ -83,8 +83,32 @@ def plan_summary(report: dict) -> str:
                      f"min singular value {report['predicted']['min_singular_value']:.4f}")
     for w in report.get("warnings") or ():
         lines.append(f"  warning: {w}")
+    if collision_line(report):
+        lines.append(collision_line(report))
     lines.append("  timings: " + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in report["timings_s"].items()))
     return "\n".join(lines)
+
+
+def collision_line(report: dict) -> str:
+    """The plan's collision block in one line ("" without one): what was kept clear, or why
+    nothing needed to be."""
+    c = report.get("collision")
+    if not c:
+        return ""
+    if not c["enabled"]:
+        return "  collision: not checked ([collision] enabled = false)"
+    if not c["needed"]:
+        return (f"  collision: none needed: {len(c['pairs_ruled_out'])} pair(s) never meet "
+                f"({c['pairs_ruled_out'][0]['why']}{', ...' if len(c['pairs_ruled_out']) > 1 else ''})")
+    out = f"  collision: {len(c['pairs_checked'])} pair(s) kept {c['margin_m']:g} m apart"
+    if c.get("cells_removed"):
+        out += f", {c['cells_removed']} cells removed"
+    if c.get("reroutes"):
+        out += f", {c['reroutes']} reroute(s)"
+    path = c.get("path")
+    if path:
+        out += f"; least clearance {path['min_clearance_m']:.4f} m ({path['pair']}, t = {path['t_s']:.3f} s)"
+    return out
 
 
 def run_summary(report: dict, report_path=None) -> str:
@@ -104,6 +128,10 @@ def run_summary(report: dict, report_path=None) -> str:
             f"  tracking max: joints {m['joint_error_deg_max']:.3g} deg, end-effector {m['ee_position_error_m_max']:.3g} m"
             f" / {m['ee_attitude_error_deg_max']:.3g} deg",
         ]
+        if m.get("min_clearance_m"):
+            mc, ct = m["min_clearance_m"], m.get("contacts") or {}
+            lines.append(f"  measured clearance min: {mc['value']:.4f} m ({mc['pair']}, t = {mc['t_s']:.3f} s), "
+                         f"{ct.get('steps', 0)} physics steps in contact")
     s = report.get("sim")
     if s:
         simulated = s.get("simulated_s", s["steps"] * s["timestep_s"])
@@ -150,6 +178,8 @@ def spatial_summary(report: dict) -> str:
         lines.append(f"  measured - predicted {m['base_rotation_diff_from_predicted_deg_max']:.2e} deg, momentum "
                      f"{m['linear_momentum_max']:.1e} kg m/s, {m['angular_momentum_max']:.1e} kg m^2/s, "
                      f"end-effector error {m['ee_position_error_m_max']:.1e} m")
+    if collision_line(report):
+        lines.append(collision_line(report))
     for f in report.get("failures") or []:
         lines.append(f"  failed: {f}")
     return "\n".join(lines)

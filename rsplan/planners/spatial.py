@@ -94,6 +94,8 @@ class SpatialPlan:
     hold: object | None = None  # rsplan.hold.spatial_stage.SpatialHoldSearch: what the hold planner tried, when it ran
     choice: str | None = None  # which path the plan's trajectory is (PATH_*), None without one
     choice_why: str = ""  # why that one, in words
+    collision: object | None = None  # rsplan.model.collision.CollisionSet: the geom pairs kept clear
+    collision_check: object | None = None  # rsplan.planners.collision_stage.PathClearance of the path
 
     pipeline = "spatial"  # which pipeline made it (rsplan.pipeline)
 
@@ -370,8 +372,38 @@ def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPla
     where the attitude-aware decision ran one; the paper planner's decision is not timed)."""
     from rsplan.core import compiled
 
-    with compiled.compile_notes("spatial", progress or (lambda *a, **k: None)):
-        return _plan_spatial(task, progress=progress, shared=shared)
+    say = progress or (lambda *a, **k: None)
+    with compiled.compile_notes("spatial", say):
+        return _collision_stage(task, _plan_spatial(task, progress=progress, shared=shared), say)
+
+
+def _collision_stage(task: SpatialTask, p: SpatialPlan, say) -> SpatialPlan:
+    """The plan's geom pairs (rsplan.planners.collision_stage) and its path's clearance along the
+    whole path: a path that brings a pair within the margin is refused, naming the pair (a
+    spatial plan is not searched again around it)."""
+    from rsplan.core.outcome import REASON_COLLISION
+    from rsplan.planners.collision_stage import check_times, check_trajectory, collision_set
+    from rsplan.tasks.collision import CollisionSpec
+
+    if p.robot is None:
+        return p
+    t0 = time.perf_counter()
+    spec = getattr(task, "collision", None) or CollisionSpec()
+    cset = collision_set(p.robot.model, p.chain.body_names, spec, task.source, planar=False)
+    if not cset.pairs or p.trajectory is None:
+        return dataclasses.replace(p, collision=cset)
+    say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")
+    t = check_times(p.trajectory.duration_s, task.interval_s)
+    theta, quat = p.trajectory.state(t)
+    check = check_trajectory(p.robot.model, p.chain.body_names, cset, t, theta, quat)
+    times = dict(p.timings_s, collision=time.perf_counter() - t0)
+    if check.clear:
+        return dataclasses.replace(p, collision=cset, collision_check=check, timings_s=times)
+    at = check.first_below_t_s if check.first_below_t_s is not None else check.t_s
+    detail = (f"the planned path brings {check.first_below_pair or check.pair} within the margin {cset.margin_m:g} m "
+              f"at t = {at:.3f} s (least clearance {check.min_m:.4f} m, {check.pair}, at t = {check.t_s:.3f} s)")
+    return dataclasses.replace(p, realizable=False, reason=REASON_COLLISION, detail=detail, trajectory=None,
+                               collision=cset, collision_check=check, timings_s=times)
 
 
 def _plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
