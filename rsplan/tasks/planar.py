@@ -17,8 +17,10 @@ from rsplan.core.grid import GridSpec
 from rsplan.core.kind import MODES
 from rsplan.core.outcome import VERDICTS  # noqa: F401 (the [expect] verdict values)
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, file_problem, model_file,  # noqa: F401
-    robot_table, sim_perturb, sim_setting_problems, task_name, timing_limit, unprintable)
+from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, expect_table, file_problem,  # noqa: F401
+    joint_angles, model_file, robot_table, sim_perturb, sim_setting_problems, start_offsets, step_problems, task_name,
+    timing_limit, unprintable)
+from rsplan.tasks.collision import COLLISION_KEYS, CollisionSpec, collision_table
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
 
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
@@ -155,11 +157,13 @@ class Task:
     goal_base_attitude_tol: float = math.radians(GOAL_ATTITUDE_TOL_DEG)
     hold_fallback: bool = True
     sweep: SweepSpec | None = None  # [sweep]: a Monte Carlo campaign (rsplan.tasks.sweep, `rsplan sweep`)
+    collision: CollisionSpec = field(default_factory=CollisionSpec)  # [collision] (rsplan.tasks.collision)
 
 
 _SCHEMA = {
     "": {"name", "model", "planner", "objective", "start", "goal", "limits", "path", "grid", "timing", "sim", "expect",
-         "constraints", "robot", "sweep"},
+         "constraints", "robot", "sweep", "collision"},
+    "collision": COLLISION_KEYS,
     "robot": ROBOT_KEYS,
     "start": {"joints_deg", "base_attitude_deg"},
     "goal": {"pose", "base_attitude_deg", "base_attitude_tol_deg"},
@@ -203,9 +207,7 @@ def _top(r: Reader, data: dict, base_dir: Path) -> dict:
 def _ends(r: Reader, data: dict) -> dict:
     """[start], [goal], [limits] and [path]."""
     start = r.table(data, "start", required=True)
-    joints = np.radians(r.vector(start, "start", "joints_deg"))
-    if len(joints) < 1:
-        r.fail("start.joints_deg", "expected at least one joint angle")
+    joints = np.radians(joint_angles(r, start, "start", "joints_deg"))
     psi0 = math.radians(r.number(start, "start", "base_attitude_deg"))
     if not -math.pi <= psi0 <= math.pi:
         r.fail("start.base_attitude_deg", "expected a value in [-180, 180]")
@@ -346,10 +348,8 @@ def _sim(r: Reader, data: dict, base_dir: Path) -> SimSpec:
     ctrl_model = (model_file(r, "sim.controller_model", st["controller_model"], base_dir)
                   if "controller_model" in st else None)
     joints = data.get("start", {}).get("joints_deg") if isinstance(data.get("start"), dict) else None
-    offsets = (tuple(r.vector(st, "sim", "start_joints_offset_deg", len(joints) if isinstance(joints, list) else None))
-               if "start_joints_offset_deg" in st else None)
-    psi_off = (r.number(st, "sim", "start_base_attitude_offset_deg")
-               if "start_base_attitude_offset_deg" in st else None)
+    offsets = start_offsets(r, st, "start_joints_offset_deg", len(joints) if isinstance(joints, list) else None)
+    psi_off = start_offsets(r, st, "start_base_attitude_offset_deg", one=True)
     return SimSpec(integrator=integ, model=sim_model, controller_model=ctrl_model, perturb=sim_perturb(r, st),
                    start_joints_offset_deg=offsets, start_base_attitude_offset_deg=psi_off, **values)
 
@@ -360,21 +360,6 @@ def _constraints(r: Reader, data: dict) -> ConstraintSpec:
     if spec.min_singular_value < 0:
         r.fail("constraints.min_singular_value", f"expected a number >= 0 (0 = off), got {spec.min_singular_value}")
     return spec
-
-
-def _expect(r: Reader, data: dict) -> dict:
-    expect = data.get("expect", {})
-    if not isinstance(expect, dict):
-        r.fail("expect", "expected a table [expect]")
-    for key, val in expect.items():
-        if key.startswith("verdict") and val not in VERDICTS:
-            r.fail(f"expect.{key}", f"expected one of {', '.join(VERDICTS)}, got {val!r}")
-        if key.startswith("reason") and not isinstance(val, str):
-            r.fail(f"expect.{key}", f"expected a string, got {val!r}")
-        if key.startswith("failures") and not (isinstance(val, str) or (
-                isinstance(val, list) and all(isinstance(x, str) for x in val))):
-            r.fail(f"expect.{key}", f"expected a list of figure names, got {val!r}")
-    return dict(expect)
 
 
 def parse_task(text: str, origin: str, base_dir: Path) -> Task:
@@ -391,18 +376,21 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
         raise TaskError(f"{origin}: goal.position_m: a spatial task (rsplan.tasks.spatial); rsplan plan, run and "
                         "verify take it, this command does not")
     r.check_keys(data, "")
+    if "goal" in data and not isinstance(data["goal"], dict):  # it says which kind of task this is: first
+        r.fail("goal", f"expected a table [goal], got {type(data['goal']).__name__}")
     top = _top(r, data, base_dir)
     ends = _ends(r, data)
     grid = _grid(r, data)
     timing, sim = _timing(r, data), _sim(r, data, base_dir)
     _band_problems(r, ends, sim, top)
+    step_problems(r, sim.timestep_s, sim.kp, sim.kd, timing.interval_s)
     steps = budget.physics_steps(timing.segment_duration_s, sim.timestep_s)
     if steps > budget.MAX_PHYSICS_STEPS:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
                                              steps, budget.MAX_PHYSICS_STEPS))
     return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
-                constraints=_constraints(r, data), expect=_expect(r, data), robot=robot_table(r, data),
-                sweep=parse_sweep(data.get("sweep"), origin))
+                constraints=_constraints(r, data), expect=expect_table(r, data), robot=robot_table(r, data),
+                sweep=parse_sweep(data.get("sweep"), origin), collision=collision_table(r, data))
 
 
 def load_task(path: str | Path) -> Task:

@@ -12,6 +12,7 @@ import unicodedata
 from pathlib import Path
 
 from rsplan.core.errors import TaskError
+from rsplan.core.outcome import VERDICTS
 from rsplan.model.robot import RobotSpec
 from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS
 
@@ -20,6 +21,9 @@ INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 MAX_OFFSET_M = 100.0  # [robot] end_effector_offset_m, each coordinate
 ROBOT_KEYS = {"base_body", "end_effector", "end_effector_offset_m", "locked_joints"}  # [robot], every schema
 MAX_NAME = 128  # characters of ``name``: the longest temporary beside a report stays far below 255 bytes
+MAX_START_OFFSET_DEG = 180.0  # [sim] start_*_offset_deg, each: an offset of the start, not a number of turns
+MAX_JOINT_DEG = 1e4  # [start] joints_deg, each: some 28 turns; beyond, the trigonometry of the path loses its digits
+MAX_GAIN_STEP = 1.0  # kp timestep_s^2 and kd timestep_s: beyond, the PD's own motion is faster than the integrator's step
 
 
 class Reader:
@@ -140,7 +144,11 @@ def file_problem(path: Path) -> str | None:
     try:
         st = path.stat()
     except OSError as exc:
-        if path.is_symlink():
+        try:
+            link = path.is_symlink()
+        except OSError:  # a name too long to look at is no link
+            link = False
+        if link:
             return "is a symbolic link to nowhere (broken, or a loop)"
         return "does not exist" if isinstance(exc, FileNotFoundError) else f"cannot be read ({exc.strerror})"
     if stat.S_ISDIR(st.st_mode):
@@ -161,11 +169,17 @@ def model_file(r: Reader, key: str, value, base_dir: Path) -> Path:
     try:
         path = path.resolve()
     except (OSError, RuntimeError):
-        r.fail(key, f"model file {path} is a symbolic link loop")
+        r.fail(key, f"model file {shown_path(path)} is a symbolic link loop")
     why = file_problem(path)
     if why is not None:
-        r.fail(key, f"model file {path} {why}")
+        r.fail(key, f"model file {shown_path(path)} {why}")
     return path
+
+
+def shown_path(path, most: int = 200) -> str:
+    """``path`` for a message: whole up to ``most`` characters, else its ends (a 100 kB path is no message)."""
+    text = str(path)
+    return text if len(text) <= most else f"{text[:most // 2]}...{text[-most // 4:]} ({len(text)} characters)"
 
 
 def sim_perturb(r: Reader, st: dict, centroid_axes: int = 2) -> tuple[tuple[str, tuple[float, ...]], ...]:
@@ -239,3 +253,56 @@ def timing_limit(r: Reader, tt: dict, key: str):
     if not vals or any(not x > 0 for x in vals):
         r.fail(f"timing.{key}", f"expected positive values, got {v!r}")
     return tuple(vals) if isinstance(v, list) else vals[0]
+
+
+def start_offsets(r: Reader, st: dict, key: str, length: int | None = None, *, one: bool = False):
+    """``[sim] start_joints_offset_deg`` (a list, of ``length`` when given) or, with ``one``,
+    ``start_base_attitude_offset_deg`` (one number), each within :data:`MAX_START_OFFSET_DEG`;
+    None when not given."""
+    if key not in st:
+        return None
+    vals = [r.number(st, "sim", key)] if one else r.vector(st, "sim", key, length)
+    if any(abs(x) > MAX_START_OFFSET_DEG for x in vals):
+        r.fail(f"sim.{key}", f"expected offsets within +-{MAX_START_OFFSET_DEG:g} deg, got {max(vals, key=abs):.3g}")
+    return vals[0] if one else tuple(vals)
+
+
+def expect_table(r: Reader, data: dict) -> dict:
+    """``[expect]``: each verdict one of VERDICTS, each reason a string, each failures a figure name
+    or a list of them (which keys there are is verify's to say: sim.campaign.verify.check_one)."""
+    expect = data.get("expect", {})
+    if not isinstance(expect, dict):
+        r.fail("expect", "expected a table [expect]")
+    for key, val in expect.items():
+        if key.startswith("verdict") and val not in VERDICTS:
+            r.fail(f"expect.{key}", f"expected one of {', '.join(VERDICTS)}, got {val!r}")
+        if key.startswith("reason") and not isinstance(val, str):
+            r.fail(f"expect.{key}", f"expected a string, got {val!r}")
+        if key.startswith("failures") and not (isinstance(val, str) or (
+                isinstance(val, list) and all(isinstance(x, str) for x in val))):
+            r.fail(f"expect.{key}", f"expected a list of figure names, got {val!r}")
+    return dict(expect)
+
+
+def joint_angles(r: Reader, table: dict, section: str, key: str) -> list[float]:
+    """``[start] joints_deg``: at least one angle, each within :data:`MAX_JOINT_DEG`."""
+    vals = r.vector(table, section, key)
+    if len(vals) < 1:
+        r.fail(f"{section}.{key}", "expected at least one joint angle")
+    if any(abs(x) > MAX_JOINT_DEG for x in vals):
+        r.fail(f"{section}.{key}", f"expected angles within +-{MAX_JOINT_DEG:g} deg, got {max(vals, key=abs):.3g}")
+    return vals
+
+
+def step_problems(r: Reader, timestep_s: float, kp: float, kd: float, interval_s: float) -> None:
+    """The physics step against what it integrates: no longer than the trajectory's sample
+    interval, and short enough for the PD gains (kp dt^2 and kd dt at most :data:`MAX_GAIN_STEP`;
+    the gains are accelerations per unit error, so the bound holds whatever the inertia)."""
+    if timestep_s > interval_s:
+        r.fail("sim.timestep_s", f"{timestep_s:g} s is longer than the trajectory's sample interval "
+                                 f"[timing] interval_s = {interval_s:g} s")
+    for key, value, product in (("kp", kp, kp * timestep_s ** 2), ("kd", kd, kd * timestep_s)):
+        if product > MAX_GAIN_STEP:
+            r.fail(f"sim.{key}", f"{value:g} at timestep_s {timestep_s:g} s gives {key} dt{'^2' if key == 'kp' else ''} "
+                                 f"= {product:.3g} > {MAX_GAIN_STEP:g}: the PD would move faster than the integrator "
+                                 "steps (lower it, or the step)")

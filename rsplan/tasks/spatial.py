@@ -71,10 +71,11 @@ import numpy as np
 from rsplan.core import budget
 from rsplan.core import rotation
 from rsplan.core.errors import TaskError
+from rsplan.tasks.collision import COLLISION_KEYS, CollisionSpec, collision_table
 from rsplan.tasks.sweep import SweepSpec, parse_sweep
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, file_problem, model_file, robot_table,
-    sim_perturb, sim_setting_problems, task_name, timing_limit)
+from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, expect_table, file_problem, model_file,
+    joint_angles, robot_table, sim_perturb, sim_setting_problems, start_offsets, step_problems, task_name, timing_limit)
 
 PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, holding the base
 REDUNDANCY = ("pinv", "min_base_rotation", "auto")  # auto: min_base_rotation with joints to spare
@@ -82,7 +83,9 @@ UNIT_TOL = 1e-6  # how far from 1 a quaternion's norm may be
 GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
 
 _SCHEMA = {
-    "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect", "sweep", "robot"},
+    "": {"name", "model", "planner", "start", "goal", "limits", "grid", "timing", "sim", "expect", "sweep", "robot",
+         "collision"},
+    "collision": COLLISION_KEYS,
     "robot": ROBOT_KEYS,
     "start": {"joints_deg", "base_attitude_rpy_deg", "base_attitude_quat"},
     "goal": {"position_m", "orientation_rpy_deg", "orientation", "base_attitude_rpy_deg", "base_attitude_quat",
@@ -161,6 +164,7 @@ class SpatialTask:
     robot: RobotSpec = field(default_factory=RobotSpec)  # [robot]: the model's names, the locked joints
     goal_base_quat: np.ndarray | None = None  # [goal] base_attitude_*: the base attitude to end in (wxyz), or None
     goal_base_tol: float = math.radians(GOAL_ATTITUDE_TOL_DEG)  # [goal] base_attitude_tol_deg, rad
+    collision: CollisionSpec = field(default_factory=CollisionSpec)  # [collision] (rsplan.tasks.collision)
 
 
 class _SpatialReader(Reader):
@@ -177,7 +181,7 @@ def _rpy(r: Reader, table: dict, section: str, key: str) -> np.ndarray:
 
 def _quat(r: Reader, table: dict, section: str, key: str) -> np.ndarray:
     q = np.array(r.vector(table, section, key, 4))
-    norm = float(np.linalg.norm(q))
+    norm = math.hypot(*q)  # without overflow (numpy's norm squares a 1e300 into a warning)
     if abs(norm - 1.0) > UNIT_TOL:
         r.fail(f"{section}.{key}", f"expected a unit quaternion [w, x, y, z], got one of norm {norm:.9g}")
     return q / norm
@@ -233,8 +237,7 @@ def _sim(r: Reader, st: dict, n: int, base_dir: Path) -> SpatialSim:
                       controller_model=(model_file(r, "sim.controller_model", st["controller_model"], base_dir)
                                         if "controller_model" in st else None),
                       perturb=sim_perturb(r, st, centroid_axes=3),
-                      start_joints_offset_deg=(tuple(r.vector(st, "sim", "start_joints_offset_deg", n))
-                                               if "start_joints_offset_deg" in st else None))
+                      start_joints_offset_deg=start_offsets(r, st, "start_joints_offset_deg", n))
 
 
 def _sweep(r: Reader, data: dict, origin: str) -> SweepSpec | None:
@@ -260,9 +263,7 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
     model_path = model_file(r, "model", data["model"], base_dir)
     planner = _choice(r, data, "", "planner", PLANNERS, "attitude")
     start = r.table(data, "start", required=True)
-    joints = np.radians(r.vector(start, "start", "joints_deg"))
-    if len(joints) < 1:
-        r.fail("start.joints_deg", "expected at least one joint angle")
+    joints = np.radians(joint_angles(r, start, "start", "joints_deg"))
     if "base_attitude_rpy_deg" in start and "base_attitude_quat" in start:
         r.fail("start.base_attitude_quat", "give base_attitude_rpy_deg or base_attitude_quat, not both")
     if "base_attitude_quat" in start:
@@ -301,17 +302,19 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
                                                 samples, budget.MAX_SAMPLES))
     steps = round(duration / interval)
     if steps < 3 or abs(steps * interval - duration) > 1e-9 * duration:
-        r.fail("timing.segment_duration_s", f"{duration} s is not a whole number (>= 3) of intervals {interval} s")
+        r.fail("timing.interval_s", f"segment_duration_s must be a whole number (>= 3) of intervals, got {duration} / "
+                                    f"{interval}")
     sim = _sim(r, r.table(data, "sim"), len(joints), base_dir)
     for key, msg in sim_setting_problems(integrator=sim.integrator, timestep_s=sim.timestep_s):
         r.fail(f"sim.{key}", msg)
     _limit_problems(r, a, axes, sim)
+    step_problems(r, sim.timestep_s, sim.kp, sim.kd, interval)
     steps_per_segment = budget.physics_steps(duration, sim.timestep_s)
     if steps_per_segment > budget.MAX_PHYSICS_STEPS:
         r.fail("sim.timestep_s", budget.over("physics steps of one segment (segment_duration_s / timestep_s)",
                                              steps_per_segment, budget.MAX_PHYSICS_STEPS))
-    expect = r.table(data, "expect")
-    sweep = _sweep(r, data, origin)
+    r.table(data, "expect")  # its keys
+    expect = expect_table(r, data)  # its values
     return SpatialTask(
         name=name, model_path=model_path, source=origin, text=text, start_joints=joints, start_quat=q0,
         goal_position=position, goal_quat=goal_quat, rotation_limit=math.radians(a), axis_limits=axes,
@@ -325,7 +328,8 @@ def parse_spatial_task(text: str, origin: str, base_dir: Path, data: dict | None
         law=_choice(r, timing, "timing", "law", LAWS, "quintic"),
         joint_speed_deg_s=timing_limit(r, timing, "joint_speed_deg_s"),
         joint_accel_deg_s2=timing_limit(r, timing, "joint_accel_deg_s2"), sim=sim, expect=dict(expect),
-        sweep=sweep, robot=robot_table(r, data), goal_base_quat=goal_base, goal_base_tol=goal_tol)
+        sweep=_sweep(r, data, origin), robot=robot_table(r, data), goal_base_quat=goal_base, goal_base_tol=goal_tol,
+        collision=collision_table(r, data))
 
 
 def _start_inside(r: Reader, axes: dict, q0) -> None:
