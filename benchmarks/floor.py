@@ -4,7 +4,10 @@
 
 The floor of a run is what no tool can avoid: a fresh Python process importing numpy, SciPy and
 MuJoCo, plus a bare ``mujoco.rollout`` of the same model and steps (the paper MJCF at its RK4
-1 ms step for the task's 40 s, one thread). Measured here, interleaved with the runs:
+1 ms step for the task's 40 s, one thread), with contacts off as the run executes it: the file's
+collision geoms are layered so that no pair can touch (rsplan rules the pairs out by their
+heights), and a run turns contacts on only for the pairs a plan declares. The rollout with the
+file's contacts on (MuJoCo's collision detection at every step) is measured beside it. Measured here, interleaved with the runs:
 
 - ``rsplan run --no-record`` on the paper task (a fresh process, wall time): goal 1.5x its floor;
 - ``rsplan run`` with both recordings: goal 2x its floor;
@@ -56,6 +59,8 @@ import json, time, numpy as np, mujoco, mujoco.rollout
 m = mujoco.MjModel.from_xml_path({path!r})
 m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
 m.opt.timestep = 0.001
+if {contacts_off!r}:
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
 d = mujoco.MjData(m)
 full = mujoco.mjtState.mjSTATE_FULLPHYSICS
 s = np.zeros(mujoco.mj_stateSize(m, full))
@@ -101,12 +106,15 @@ def single_run(repeat: int, tmp: Path) -> dict:
         rows["floor_imports"].append(_wall(floor_cmd, cwd=tmp))
         rows["run_no_record"].append(_wall(rsplan + ["run", "--no-record", "--out", str(tmp / f"n{i}")], cwd=tmp))
         rows["run_record"].append(_wall(rsplan + ["run", "--out", str(tmp / f"r{i}")], cwd=tmp))
-    bare = _py(BARE_ROLLOUT.format(path=str(PAPER_MJCF), repeat=max(3, repeat), steps=40000))["rollout_s"]
+    bare = _py(BARE_ROLLOUT.format(path=str(PAPER_MJCF), repeat=max(3, repeat), steps=40000, contacts_off=True))["rollout_s"]
+    bare_contacts = _py(BARE_ROLLOUT.format(path=str(PAPER_MJCF), repeat=max(3, repeat), steps=40000,
+                                            contacts_off=False))["rollout_s"]
     med = {k: statistics.median(v) for k, v in rows.items()}
     floor = med["floor_imports"] + bare
     stages = [_py(RUN_STAGES.format(root=str(ROOT), imports=RUN_IMPORTS, task=str(ROOT / "tasks" / "paper_3dof.toml"),
                                     out=str(tmp / f"s{i}"))) for i in range(max(1, repeat // 2))]
     return {"floor_imports_s": med["floor_imports"], "bare_rollout_s": bare, "floor_s": floor,
+            "bare_rollout_contacts_on_s": bare_contacts,
             "run_no_record_s": med["run_no_record"], "run_record_s": med["run_record"],
             "ratio_run_no_record": med["run_no_record"] / floor, "ratio_run_record": med["run_record"] / floor,
             "spread_s": {k: [min(v), max(v)] for k, v in rows.items()}, "stages": _median_stages(stages)}
@@ -186,15 +194,17 @@ def _table(single: dict, sweeps: list[dict]) -> str:
                      f"{w['per_sample_s']:.3f} | {w['bare_per_sample_s']:.3f} | {w['ratio']:.2f} | "
                      f"{GOALS['sweep_per_sample']} |")
     st = s["stages"]
-    lines += ["", f"floor: imports {s['floor_imports_s']:.3f} s + bare rollout {s['bare_rollout_s']:.3f} s", "",
+    lines += ["", f"floor: imports {s['floor_imports_s']:.3f} s + bare rollout {s['bare_rollout_s']:.3f} s "
+                  f"(with the file's contacts on: {s['bare_rollout_contacts_on_s']:.3f} s)", "",
               "| stage of `rsplan run --no-record` | s |", "|---|---|",
               f"| numpy, SciPy, MuJoCo imports (the floor's) | {st['floor_imports_s']:.3f} |",
               f"| rsplan's and sim's modules | {st['run_imports_s']:.3f} |",
               f"| reading the task | {st['task_s']:.3f} |"]
     lines += [f"| plan: {k} | {v:.3f} |" for k, v in st["plan"].items()]
     lines += [f"| sim: {k} | {v:.3f} |" for k, v in st["sim"].items()]
-    rest = st["run_s"] - sum(st["plan"].values()) - sum(st["sim"].values())
+    rest = st["run_s"] - sum(v for k, v in st["plan"].items() if k != "cross_check") - sum(st["sim"].values())
     lines.append(f"| the rest of sim.api.run (verdict, report, files) | {rest:.3f} |")
+    lines.append("\n(plan: cross_check runs on a thread beside the search and the integration: its time overlaps theirs)")
     lines.append(f"\nnumba loaded: {st['kernels_loaded']}")
     for w in sweeps:
         lines.append(f"sweep {w['workers']} worker(s): fixed {w['fixed_s']:.2f} s, 1000 samples ~ "
@@ -205,11 +215,11 @@ def _table(single: dict, sweeps: list[dict]) -> str:
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--sweep-samples", type=int, default=8)
+    ap.add_argument("--sweep-samples", type=int, default=16, help="N: the sweeps run N and 2N samples")
     ap.add_argument("--quick", action="store_true", help="2 repeats, 4 sweep samples (a smoke run)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "floor.json"))
     a = ap.parse_args()
-    repeat, n = (2, 4) if a.quick else (a.repeat, a.sweep_samples)
+    repeat, n = (2, 8) if a.quick else (a.repeat, a.sweep_samples)
     before = machine()
     with tempfile.TemporaryDirectory(prefix="rsplan-floor-") as tmp:
         single = single_run(repeat, Path(tmp))

@@ -45,6 +45,8 @@ its kind's choice (rsplan.planar.kinds): the functions here take arrays, not cha
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from rsplan.core.joint_limits import LIMIT_GAIN, LIMIT_ZONE, limit_push  # noqa: F401
@@ -118,6 +120,60 @@ def kernel_constants(kin: Kinematics) -> tuple:
         hit = (kin, edge_kernel.constants(kin, kin.kind.edge_kernel, NULL_DAMPING, LIMIT_ZONE, LIMIT_GAIN))
         _CONSTANTS[key] = hit
     return hit[1]
+
+
+_SCALARS: dict = {}
+
+
+def _scalars(kin: Kinematics) -> tuple:
+    """``kin``'s constants as Python floats (:func:`square_rates_one`), computed once per chain."""
+    hit = _SCALARS.get(id(kin))
+    if hit is None or hit[0] is not kin:
+        if len(_SCALARS) > 64:
+            _SCALARS.clear()
+        c = kin.chain
+        hit = (kin, (c.beta.tolist(), kin.T.tolist(), c.signs.tolist(), c.inertias.tolist(), kin.hA.tolist(),
+                     kin.hB.tolist(), kin.vm.vectors.tolist()))
+        _SCALARS[id(kin)] = hit
+    return hit[1]
+
+
+def square_rates_one(kin: Kinematics, theta, psi0: float, xi_dot) -> tuple[list, float, float]:
+    """(theta_dot, Psi0_dot, a lower bound of sigma_min(J_g)) at one state of a chain with a
+    square J_g (Eq. 55: theta_dot = J_g^-1 xi_dot, J_g as rsplan.planar.kinematics.generalized_jacobian
+    writes it), in Python floats: the exact integrator's right-hand side, a few times faster than
+    the batched numpy code at one state. The bound is 2 |det J_g| / |J_g|_F^2 (sigma_1 sigma_2
+    <= |J_g|_F^2 / 2); the caller asks for the exact sigma_min only where it falls low."""
+    beta, T, signs, inertias, hA, hB, v = _scalars(kin)
+    th = [float(x) for x in theta]
+    n = len(th)
+    phi = [psi0 + beta[k] + sum(T[k][j] * th[j] for j in range(n)) for k in range(n + 1)]
+    c = [math.cos(a) for a in phi]
+    s = [math.sin(a) for a in phi]
+    m = n + 1
+    h = [inertias[l] + c[l] * sum(c[k] * hA[k][l] - s[k] * hB[k][l] for k in range(m))
+         + s[l] * sum(s[k] * hA[k][l] + c[k] * hB[k][l] for k in range(m)) for l in range(m)]
+    total = sum(h)
+    jbm = [-sum(h[k] * T[k][j] for k in range(m)) / total for j in range(n)]
+    tx, ty, ax, ay = [0.0] * m, [0.0] * m, 0.0, 0.0
+    for k in range(m - 1, -1, -1):
+        ax += c[k] * v[k][0] - s[k] * v[k][1]
+        ay += s[k] * v[k][0] + c[k] * v[k][1]
+        tx[k], ty[k] = ax, ay
+    J = [[-ty[j + 1] * signs[j] - ty[0] * jbm[j] for j in range(n)],
+         [tx[j + 1] * signs[j] + tx[0] * jbm[j] for j in range(n)],
+         [signs[j] + jbm[j] for j in range(n)]]
+    (a, b, cc), (d, e, f), (g, hh, i) = J
+    A, B, C = e * i - f * hh, f * g - d * i, d * hh - e * g
+    det = a * A + b * B + cc * C
+    if det == 0.0:  # exactly singular: no rates, the bound 0 (the caller's exact check decides)
+        return [math.nan] * n, math.nan, 0.0
+    x0, x1, x2 = (float(z) for z in xi_dot)
+    td = [(A * x0 + (cc * hh - b * i) * x1 + (b * f - cc * e) * x2) / det,
+          (B * x0 + (a * i - cc * g) * x1 + (cc * d - a * f) * x2) / det,
+          (C * x0 + (b * g - a * hh) * x1 + (a * e - b * d) * x2) / det]
+    frob = sum(x * x for row in J for x in row)
+    return td, sum(jbm[j] * td[j] for j in range(n)), 2.0 * abs(det) / frob
 
 
 def joint_rates(kin: Kinematics, theta, psi0, xi_dot, mode: str | None = None, *, with_sigma: bool = True):

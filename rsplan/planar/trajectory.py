@@ -15,7 +15,8 @@ from rsplan.core.ode import solve_ivp
 
 from rsplan.core.errors import JointLimitError, PlanningError, SingularityError
 from rsplan.planar.kinematics import Kinematics, forward, wrap_angle
-from rsplan.planar.redundancy import joint_rates
+from rsplan.planar.edge_kernel import SQUARE
+from rsplan.planar.redundancy import joint_rates, square_rates_one
 from rsplan.timing.quintic import Profile, quintic, sample_times
 
 RTOL = 1e-10
@@ -153,11 +154,16 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
     ts, ths, psis, sols = [], [], [], []
     n = kin.n
     events = limit_events(kin)
+    square = kin.kind.edge_kernel == SQUARE
     for idx, seg in enumerate(segments):
         te = seg.profile.duration_s
 
         def rhs(t, yy, seg=seg):
             xi_dot = seg.pose_rate(t)
+            if square:  # Eq. 55 in Python floats; sigma_min exactly only where its bound falls low
+                td, pd, low = square_rates_one(kin, yy[:n], float(yy[n]), xi_dot)
+                if low >= SINGULAR_SIGMA:
+                    return np.array(td + [pd])
             td, pd, sigma = _rates(kin, yy[:n], yy[n], xi_dot)
             if sigma < SINGULAR_SIGMA:
                 raise SingularityError(float(t), float(sigma))
