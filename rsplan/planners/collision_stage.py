@@ -56,13 +56,44 @@ def _planar_ruled_out(model, pairs, margin: float) -> tuple[list[GeomPair], list
     return kept, out
 
 
-def collision_set(model, chain_names, spec, source: str, *, planar: bool) -> CollisionSet:
+def fused_bodies(conversions) -> dict[str, str]:
+    """Body name -> the body it was fused into, from a robot's conversions
+    (rsplan.model.robot.fuse_static_bodies' lines)."""
+    out = {}
+    for line in conversions or ():
+        head, sep, names = line.partition("): ")
+        if sep and head.startswith("bodies without a joint fused into '"):
+            host = head.split("'")[1]
+            out.update({n.strip(): host for n in names.split(",")})
+    return out
+
+
+def _fused_problem(spec, chain_names, fused: dict) -> str | None:
+    """A ``pairs``/``exclude`` name that is a body fused into another: on a link, an obstacle
+    attached to the chain (it moves with the arm); on the base, its geoms carry on under their
+    own names."""
+    for name in {x for p in (spec.pairs or ()) + tuple(spec.exclude) for x in p}:
+        host = fused.get(name)
+        if host is None:
+            continue
+        if host in tuple(chain_names)[1:]:
+            return (f"'{name}' is fixed to '{host}', a link of the arm: it moves with the arm (its geoms are "
+                    f"'{host}''s), it is no obstacle on the bus or the world")
+        return f"'{name}' is fixed to '{host}' and was fused into it: name its geoms instead"
+    return None
+
+
+def collision_set(model, chain_names, spec, source: str, *, planar: bool, fused: dict | None = None) -> CollisionSet:
     """The pairs a plan keeps clear (the module docstring). ``spec``: the task's
-    rsplan.tasks.collision.CollisionSpec; ``chain_names``: the chain's bodies, base first.
-    TaskError for a name in ``pairs``/``exclude`` the model does not have; ModelError for an
-    obstacle attached to a link."""
+    rsplan.tasks.collision.CollisionSpec; ``chain_names``: the chain's bodies, base first;
+    ``fused``: the bodies the model's reading fused into others (:func:`fused_bodies`). TaskError
+    for a name in ``pairs``/``exclude`` the model does not have; ModelError for an obstacle
+    attached to a link."""
     if spec.enabled is False:
         return CollisionSet((), float(spec.margin_m), (), enabled=False)
+    problem = _fused_problem(spec, chain_names, fused or {})
+    if problem is not None:
+        raise ModelError(f"{source}: collision: {problem}")
     try:
         pairs = collision_pairs(model, pairs=spec.pairs, exclude=spec.exclude or None)
     except TaskError as exc:

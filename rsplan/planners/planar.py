@@ -34,7 +34,7 @@ from rsplan.planar.drift import Eq41Search, eq41_search
 from rsplan.core import budget
 from rsplan.core.beside import Beside
 from rsplan.model.collision import CollisionSet
-from rsplan.planners.collision_stage import PathClearance, check_times, check_trajectory, collision_set
+from rsplan.planners.collision_stage import PathClearance, check_times, check_trajectory, collision_set, fused_bodies
 from rsplan.tasks.collision import CollisionSpec
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.model.checks import check_free_floating
@@ -416,7 +416,8 @@ MAX_REROUTES = 40  # searches of the shortest PGRS path again, each around the c
 def _collision_stage(task: Task, robot: Robot, chain: Chain) -> CollisionSet:
     """The pairs this task keeps clear (rsplan.planners.collision_stage), on the planning model."""
     spec = getattr(task, "collision", None) or CollisionSpec()
-    return collision_set(robot.model, chain.body_names, spec, task.source, planar=True)
+    return collision_set(robot.model, chain.body_names, spec, task.source, planar=True,
+                         fused=fused_bodies(robot.conversions))
 
 
 def path_clearance(task: Task, robot: Robot, kin: Kinematics, cset: CollisionSet, traj: Trajectory) -> PathClearance:

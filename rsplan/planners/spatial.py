@@ -382,14 +382,15 @@ def _collision_stage(task: SpatialTask, p: SpatialPlan, say) -> SpatialPlan:
     whole path: a path that brings a pair within the margin is refused, naming the pair (a
     spatial plan is not searched again around it)."""
     from rsplan.core.outcome import REASON_COLLISION
-    from rsplan.planners.collision_stage import check_times, check_trajectory, collision_set
+    from rsplan.planners.collision_stage import check_times, check_trajectory, collision_set, fused_bodies
     from rsplan.tasks.collision import CollisionSpec
 
     if p.robot is None:
         return p
     t0 = time.perf_counter()
     spec = getattr(task, "collision", None) or CollisionSpec()
-    cset = collision_set(p.robot.model, p.chain.body_names, spec, task.source, planar=False)
+    cset = collision_set(p.robot.model, p.chain.body_names, spec, task.source, planar=False,
+                         fused=fused_bodies(getattr(p.robot, "conversions", ())))
     if not cset.pairs or p.trajectory is None:
         return dataclasses.replace(p, collision=cset)
     say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")

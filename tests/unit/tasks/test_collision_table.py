@@ -69,3 +69,18 @@ def test_enabled_false_checks_nothing_and_a_pair_narrows():
     chain = chain_from_mjmodel(robot.model, robot.base, robot.site)
     cs = collision_set(robot.model, chain.body_names, one.collision, one.source, planar=True)
     assert [p.label for p in cs.pairs] == ["antenna / link3_geom"]
+
+
+def test_an_obstacle_attached_to_the_arm_is_refused(tmp_path):
+    """A body fixed to a link is fused into it on reading: named as an obstacle, one line says so."""
+    import rsplan
+    from rsplan.core.errors import ModelError
+
+    xml = (ROOT / "mjcf" / "ffsm_3dof_antenna.xml").read_text().replace(
+        '<site name="end_effector"', '<body name="camera" pos="1.0 0 0.96"><geom name="camera_box" type="box" '
+        'size="0.1 0.1 0.1"/></body><site name="end_effector"')
+    (tmp_path / "m.xml").write_text(xml)
+    text = PLANAR.replace('model = "../mjcf/ffsm_3dof_antenna.xml"', f'model = "{tmp_path / "m.xml"}"')
+    task = parse_task(text + '[collision]\npairs = [["camera", "antenna"]]\n', "t.toml", tmp_path)
+    with pytest.raises(ModelError, match="'camera' is fixed to 'link3', a link of the arm"):
+        rsplan.plan(task)
