@@ -289,6 +289,51 @@ def render_sweep_throughput(data: dict) -> str:
     return _table(header, rows)
 
 
+
+# --- against the floor (floor.json) and collision checking (collision.json) --------------------
+
+
+def render_floor(data: dict) -> str:
+    """rsplan's commands against their floor, both measured in one run (benchmarks/floor.py)."""
+    s, goals = data["single_run"], data["goals"]
+    rows = [["`rsplan run --no-record`, the paper task", f"{s['run_no_record_s']:.3f} s", f"{s['floor_s']:.3f} s",
+             f"{s['ratio_run_no_record']:.2f}", f"{goals['run_no_record']:g}: "
+             f"{'met' if s['ratio_run_no_record'] <= goals['run_no_record'] else 'missed'}"],
+            ["`rsplan run`, both recordings", f"{s['run_record_s']:.3f} s", f"{s['floor_s']:.3f} s",
+             f"{s['ratio_run_record']:.2f}", f"{goals['run_record']:g}: "
+             f"{'met' if s['ratio_run_record'] <= goals['run_record'] else 'missed'}"]]
+    for w in data["sweeps"]:
+        rows.append([f"`rsplan sweep`, a sample, {w['workers']} worker{'s' if w['workers'] > 1 else ''}",
+                     f"{w['per_sample_s']:.3f} s", f"{w['bare_per_sample_s']:.3f} s", f"{w['ratio']:.2f}",
+                     f"{goals['sweep_per_sample']:g}: {'met' if w['ratio'] <= goals['sweep_per_sample'] else 'missed'}"])
+    return _table(["what", "rsplan", "floor", "ratio", "goal"], rows)
+
+
+def render_floor_stages(data: dict) -> str:
+    """Where ``rsplan run --no-record``'s time goes, stage by stage (benchmarks/floor.py)."""
+    st = data["single_run"]["stages"]
+    rows = [["numpy, SciPy and MuJoCo imported (the floor's)", f"{st['floor_imports_s'] * 1e3:.0f} ms"],
+            ["rsplan's and sim's modules", f"{st['run_imports_s'] * 1e3:.0f} ms"]]
+    rows += [[f"plan: {k}" + (" (on a thread beside the search and the integration)" if k == "cross_check" else ""),
+              f"{v * 1e3:.1f} ms"] for k, v in st["plan"].items()]
+    rows += [[f"sim: {k}", f"{v * 1e3:.1f} ms"] for k, v in st["sim"].items()]
+    rest = st["run_s"] - sum(v for k, v in st["plan"].items() if k != "cross_check") - sum(st["sim"].values())
+    rows.append(["the rest of the run (verdict, report, files)", f"{rest * 1e3:.1f} ms"])
+    return _table(["stage", "time"], rows)
+
+
+def render_collision(data: dict) -> str:
+    """Collision checking's cost and findings on the suite's collision tasks (benchmarks/collision.py)."""
+    rows = []
+    for r in data["tasks"]:
+        clr = "–" if r["min_clearance_m"] is None else f"{r['min_clearance_m']:.4f} m ({r['pair']}, t = {r['t_s']:.1f} s)"
+        rows.append([f"`{Path(r['task']).stem}`", f"{r['plan_s']:.3f} s", f"{r['plan_without_collision_s']:.3f} s",
+                     f"{r['ratio']:.2f}", f"{r['collision_stage_s'] * 1e3:.0f} ms",
+                     f"{len(r['pairs_checked'])} / {len(r['pairs_ruled_out'])}", str(r["cells_removed"]), clr,
+                     r["reason"]])
+    return _table(["task", "plan", "plan without collision", "ratio", "collision stage", "pairs checked / ruled out",
+                   "cells removed", "least clearance planned", "plan"], rows)
+
 # --- the index ----------------------------------------------------------------------------------
 
 
@@ -444,6 +489,9 @@ TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
     "spatial_brackets": ("spatial_brackets.json", render_spatial_brackets),
     "arm_holds": ("arms.json", render_arm_holds),
     "spatial_hold": ("spatial_hold.json", render_spatial_hold),
+    "floor": ("floor.json", render_floor),
+    "floor_stages": ("floor.json", render_floor_stages),
+    "collision": ("collision.json", render_collision),
 }
 
 

@@ -368,7 +368,8 @@ BLOCKS = {
     **{name: _bench(name) for name in ("performance", "step3", "scaling", "integrators", "real_arms", "hold_vs_ompl",
                                        "spatial_tasks", "spatial_steps", "spatial_spaces", "spatial_detours",
                                        "peer_pinocchio", "sweep_throughput", "arms", "arm_summary", "arm_models",
-                                       "spatial_brackets", "arm_holds", "spatial_hold")},
+                                       "spatial_brackets", "arm_holds", "spatial_hold", "floor", "floor_stages",
+                                       "collision")},
 }
 
 

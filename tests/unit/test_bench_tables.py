@@ -169,6 +169,24 @@ def _check_spatial_brackets(rows, d):
         assert row[9] == ("yes" if m["bracket_generating"] else "no")
 
 
+def _check_floor(rows, d):
+    s = d["single_run"]
+    assert rows[0][1] == f"{s['run_no_record_s']:.3f} s" and rows[0][3] == f"{s['ratio_run_no_record']:.2f}"
+    assert len(rows) == 2 + len(d["sweeps"]) and rows[-1][3] == f"{d['sweeps'][-1]['ratio']:.2f}"
+
+
+def _check_floor_stages(rows, d):
+    st = d["single_run"]["stages"]
+    assert rows[0][1] == f"{st['floor_imports_s'] * 1e3:.0f} ms"
+    assert len(rows) == 3 + len(st["plan"]) + len(st["sim"])
+
+
+def _check_collision(rows, d):
+    assert [r[0] for r in rows] == [f"`{Path(t['task']).stem}`" for t in d["tasks"]]
+    for row, t in zip(rows, d["tasks"]):
+        assert row[3] == f"{t['ratio']:.2f}" and row[6] == str(t["cells_removed"]) and row[-1] == t["reason"]
+
+
 CHECKS = {name[len("_check_"):]: fn for name, fn in globals().items() if name.startswith("_check_")}
 
 
