@@ -35,7 +35,7 @@ class OneLineParser(argparse.ArgumentParser):
     exit 2, without the usage block: as every other bad input."""
 
     def error(self, message: str):
-        self.exit(EXIT_BAD_INPUT, f"rsplan: error: {self.prog}: {' '.join(message.split())} "
+        self.exit(EXIT_BAD_INPUT, f"rsplan: error: {self.prog}: {_cut(' '.join(message.split()))} "
                                   f"(see {self.prog} -h)\n")
 
 
@@ -63,11 +63,13 @@ def _on_sigterm(signum, frame):
 MAX_LINE = 600  # characters of an error line; a longer one (a 100 kB name echoed) is cut, and says so
 
 
+def _cut(text: str) -> str:
+    """``text`` whole up to MAX_LINE characters, else its start and how much was left out."""
+    return text if len(text) <= MAX_LINE else f"{text[:MAX_LINE]} ... ({len(text) - MAX_LINE} more characters)"
+
+
 def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    if len(text) > MAX_LINE:
-        text = f"{text[:MAX_LINE]} ... ({len(text) - MAX_LINE} more characters)"
-    return text
+    return _cut(" ".join(str(exc).split()) or type(exc).__name__)
 
 
 def _import(modules) -> None:

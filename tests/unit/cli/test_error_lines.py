@@ -30,3 +30,14 @@ def test_an_absurd_end_effector_offset_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"rsplan: error: {path}: robot.end_effector_offset_m: 1e+300 m is farther than 100 m from the "
                    "body (an end-effector is on its arm)"]
+
+
+def test_a_huge_option_value_is_cut_too(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", "--samples", "9" * 100_000])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rsplan: error: rsplan sweep: argument --samples")
+    assert len(err[0]) < MAX_LINE + 150 and "more characters)" in err[0]
