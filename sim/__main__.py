@@ -26,8 +26,10 @@ def main():
     from sim.cli.console import announce
 
     announce()
+    from rsplan.core.interrupts import hold_during_imports
     from sim.cli.main import main as cli_main
 
+    hold_during_imports()  # the command's own imports, mid-run, are not cut by an interrupt
     sys.exit(cli_main(status=True))
 
 

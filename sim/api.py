@@ -22,7 +22,7 @@ from rsplan.core.errors import TaskError
 from rsplan.core.outcome import PASS, UNREALIZABLE
 
 from sim.pipelines import sim_pipeline
-from sim.recording.files import run_name
+from sim.recording.files import refuse_empty, run_name
 
 DEFAULT_OUT = "logs"
 
@@ -113,6 +113,7 @@ def run(task_or_plan, *, out: str | Path | None = None, record: bool = True, pla
     if plan is not None and planner is not None:
         raise TaskError("sim.run: planner= goes with a task; a plan has its planner already")
     pipe = sim_pipeline(plan if plan is not None else task)
+    refuse_empty(out)
     out = Path(DEFAULT_OUT if out is None else out)
     report = pipe.run(task, out, planner=planner, plan=plan, record=record, progress=progress, on_plan=on_plan,
                       shared=shared)

@@ -5,7 +5,6 @@ kind a task is.
 """
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from typing import Callable
 
@@ -47,8 +46,10 @@ class SimPipeline:
 
     def campaign_class(self):
         """The campaign class of this pipeline's sweeps."""
+        from rsplan.core.interrupts import heavy_import
+
         module, _, name = self.campaign.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return getattr(heavy_import(module), name)
 
 
 def _planar_peak(block):

@@ -33,3 +33,8 @@ class Beside:
         if self._exc is not None:
             raise self._exc
         return self._out
+
+    def wait(self) -> None:
+        """Until the work is done, whatever its outcome (a caller that stops early: C code such as
+        mujoco.rollout must not be left running on the caller's data while the process ends)."""
+        self._thread.join()

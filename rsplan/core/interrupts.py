@@ -43,3 +43,32 @@ def heavy_import(name: str):
         return sys.modules[name]
     with deferred_interrupts():
         return importlib.import_module(name)
+
+
+def hold_during_imports() -> None:
+    """From now on, every import that runs a module's code on the main thread runs it with
+    SIGINT and SIGTERM held back (:func:`deferred_interrupts`), as :func:`heavy_import` does for
+    one module. A command imports most of its modules mid-run, where they are first needed (the
+    planners, SciPy, mujoco.rollout), and an interrupt inside one of them leaves a C extension that
+    cannot be imported again ("ImportError: initialization failed"), becomes a RuntimeError (one
+    raised while a class is made), or, raised out of the ``exec`` a dataclass runs, makes CPython
+    end the process by SIGINT after its clean exit. An import of a module already there costs a
+    dictionary look-up more. For the ``rsplan`` command (sim.__main__); idempotent."""
+    import builtins
+
+    plain = builtins.__import__
+    if getattr(plain, "rsplan_held", False):
+        return
+    main = threading.main_thread()
+
+    def held(name, globals=None, locals=None, fromlist=(), level=0):
+        if threading.current_thread() is not main:
+            return plain(name, globals, locals, fromlist, level)
+        mod = sys.modules.get(name) if level == 0 else None
+        if mod is not None and all(x == "*" or hasattr(mod, x) for x in fromlist or ()):
+            return plain(name, globals, locals, fromlist, level)
+        with deferred_interrupts():
+            return plain(name, globals, locals, fromlist, level)
+
+    held.rsplan_held = True
+    builtins.__import__ = held

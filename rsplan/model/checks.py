@@ -7,12 +7,45 @@ damping, stiffness, friction loss, armature or a range on the base joints, tendo
 the world or running over a base joint, and collidable world geoms with contacts enabled.
 :func:`check_free_floating` refuses each with one line; ``rsplan plan`` and ``rsplan run`` both
 call it, so a model is not planned for that cannot be executed.
+
+Before that, :func:`check_values` refuses a compiled model with a number that is not finite or
+beyond :data:`MAX_VALUE` (a NaN damping, an axis of infinities, a link 1e300 m long): MuJoCo
+compiles them, and the planner or the simulation would turn them into wrong geometry, overflow
+or hundreds of warnings.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from rsplan.core.errors import ModelError
+
+MAX_VALUE = 1e10  # |any number of a compiled model|: MuJoCo's own bound of a huge value (mjMAXVAL)
+OPTION_FIELDS = ("timestep", "gravity", "wind", "magnetic", "density", "viscosity", "impratio", "tolerance")
+
+
+def check_values(model, path) -> None:
+    """ModelError (one line naming ``path``, the field and the element) at the first number of
+    the compiled ``model`` that is not finite or beyond :data:`MAX_VALUE` in magnitude."""
+    import mujoco
+
+    fields = [(f"option {k}", np.atleast_1d(np.asarray(getattr(model.opt, k), dtype=float)), None)
+              for k in OPTION_FIELDS]
+    for name in sorted(dir(model)):
+        if name.startswith(("_", "name")):
+            continue
+        v = getattr(model, name, None)
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f" and v.size:
+            fields.append((name, v, name.split("_")[0]))
+    for name, v, obj in fields:
+        bad = ~np.isfinite(v) | (np.abs(np.where(np.isfinite(v), v, 0.0)) > MAX_VALUE)
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0])
+            kind = getattr(mujoco.mjtObj, f"mjOBJ_{(obj or '').upper()}", None) if obj else None
+            who = (mujoco.mj_id2name(model, kind, row) if kind is not None and v.ndim >= 1 and row < v.shape[0]
+                   else None)
+            where = f" of {obj} {who!r}" if who else (f" [{row}]" if obj else "")
+            raise ModelError(f"{path}: the model's {name}{where} is {float(v[bad][0]):g}: every number must be "
+                             f"finite and within +-{MAX_VALUE:g} (MuJoCo's bound of a huge value)")
 
 
 def check_free_floating(model, path, base_name: str = "base") -> None:

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core.errors import ModelError
+from rsplan.model.checks import check_values
 
 EE_SITE = "rsplan_end_effector"  # the site added on an end-effector named as a body
 URDF_SUFFIXES = (".urdf",)
@@ -116,18 +117,32 @@ def _read(path: Path):
         raise ModelError(f"{path}: model file does not exist")
     kind = "URDF" if is_urdf(path) else "MJCF"
     try:
-        with captured_warnings():
+        with captured_warnings() as messages:
             if kind == "URDF":
                 from rsplan.model.urdf_check import check_urdf
 
                 check_urdf(path)  # before MuJoCo reads it (its size, its numbers, its limits)
                 spec = mujoco.MjSpec.from_string(_urdf_text(path))
                 spec.modelfiledir = str(path.parent)
-                return spec, kind
-            return mujoco.MjSpec.from_file(str(path)), kind
+            else:
+                from rsplan.model.urdf_check import check_mjcf_files
+
+                check_mjcf_files(path)  # a mesh that is a FIFO would block MuJoCo's read
+                spec = mujoco.MjSpec.from_file(str(path))
     except (ValueError, RuntimeError, UnicodeDecodeError, OSError) as exc:
         what = "cannot be read" if kind == "URDF" else "does not compile"
         raise ModelError(f"{path}: {kind} {what}: {_one_line(exc)}") from None
+    refuse_nan(path, kind, messages)
+    return spec, kind
+
+
+def refuse_nan(path: Path, kind: str, messages) -> None:
+    """ModelError when MuJoCo's parser warned of a NaN in the file: its compiler takes a NaN for
+    "not given" and puts another value in its place (an inertial at a NaN position lands elsewhere)."""
+    said = next((m for m in messages if "NaN" in m), None)
+    if said is not None:
+        raise ModelError(f"{path}: {kind} holds a NaN, not a finite number (MuJoCo: {' '.join(said.split())[:80]}); "
+                         "its compiler reads it as a value not given")
 
 
 def load_mjmodel(path: str | Path):
@@ -141,13 +156,19 @@ def load_mjmodel(path: str | Path):
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: model file does not exist")
+    from rsplan.model.urdf_check import check_mjcf_files
+
+    check_mjcf_files(path)
     try:
-        with captured_warnings():
-            return mujoco.MjModel.from_xml_path(str(path))
+        with captured_warnings() as messages:
+            model = mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:  # mujoco raises ValueError with a multi-line message
         # Its first line alone ("XML parse error 15:") loses the element and line number.
         line = " ".join(x.strip() for x in str(exc).strip().splitlines() if x.strip()) or type(exc).__name__
         raise ModelError(f"{path}: MJCF does not compile: {line}") from None
+    refuse_nan(path, "MJCF", messages)
+    check_values(model, path)
+    return model
 
 
 def _base_body(spec, robot: RobotSpec, path: Path):
@@ -225,6 +246,7 @@ def load_robot(path, robot: RobotSpec | None = None) -> Robot:
             model = spec.compile()
     except (ValueError, RuntimeError) as exc:
         raise ModelError(f"{path}: {'URDF' if is_urdf(path) else 'MJCF'} does not compile: {_one_line(exc)}") from None
+    check_values(model, path)  # a NaN or a 1e300 that MuJoCo compiled
     return Robot(model=model, path=path, base=base, site=site, conversions=conversions,
                  joint_speed_limits=urdf_speed_limits(path) if is_urdf(path) else {})
 

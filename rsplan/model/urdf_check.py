@@ -13,6 +13,9 @@ links compiles for minutes. Each of those is refused here with one line that nam
 - ``<limit>``: ``lower``, ``upper``, ``effort``, ``velocity`` numbers when given, finite,
   ``lower <= upper``, ``effort >= 0`` and ``velocity >= 0`` (0 is a CAD exporter's "not given");
 - a mesh's ``filename``, when it names a file here, a regular file (a FIFO would block the read).
+
+An MJCF's files (meshes, textures, height fields, skins, included files) are checked the same
+way by :func:`check_mjcf_files`: each that exists a regular file.
 """
 from __future__ import annotations
 
@@ -95,3 +98,36 @@ def check_urdf(path: Path) -> None:
         f = (path.parent / name.removeprefix("file://"))
         if f.exists() and not f.is_file():
             raise ModelError(f"{path}: URDF mesh {name[:120]!r} is not a regular file")
+
+
+MJCF_FILE_TAGS = {"mesh": "meshdir", "skin": "meshdir", "texture": "texturedir", "hfield": "texturedir",
+                  "include": None, "model": None}  # elements that name a file, and the compiler dir it is in
+MAX_INCLUDES = 100  # files an MJCF's includes may reach (a cycle ends here)
+
+
+def check_mjcf_files(path: Path) -> None:
+    """ModelError with one line where an MJCF (or a file it includes) names a file that exists and
+    is not a regular file: MuJoCo would block on a FIFO and read a device without end. Files that
+    do not exist, and XML that does not parse, are left to MuJoCo's own message."""
+    todo, seen = [Path(path)], set()
+    while todo and len(seen) < MAX_INCLUDES:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        try:
+            root = ET.parse(f).getroot()
+        except (ET.ParseError, OSError, ValueError):
+            continue
+        dirs = {k: (root.find("compiler").get(k) if root.find("compiler") is not None else None)
+                for k in ("meshdir", "texturedir", "assetdir")}
+        for el in root.iter():
+            if el.tag not in MJCF_FILE_TAGS or not el.get("file"):
+                continue
+            sub = dirs.get(MJCF_FILE_TAGS[el.tag]) or dirs["assetdir"] or ""
+            for cand in {Path(path).parent / sub / el.get("file"), f.parent / el.get("file")}:
+                if cand.exists() and not cand.is_file():  # a broken link or a loop: MuJoCo says so
+                    raise ModelError(f"{path}: MJCF <{el.tag} file={el.get('file')[:120]!r}> is not a regular file "
+                                     "(a folder, FIFO or device)")
+                if el.tag in ("include", "model") and cand.is_file():
+                    todo.append(cand)

@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import json
 import math
+import stat
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
+from sim.errors import SimError
 from sim.recording.files import WriterLock, check_folder, remove_made, temp_beside
 
 FIGURES = {"peak_base_attitude_deg": "deg", "ee_position_error_m_max": "m", "ee_attitude_error_deg_max": "deg",
@@ -69,6 +71,7 @@ class SweepFiles:
 
     SUFFIXES = (".sweep.json", ".sweep.jsonl", ".sweep.parquet", ".sweep.csv", ".worst.toml", ".worst.xml",
                 ".sweep.png", ".sweep.rrd")
+    PARTIAL = (".sweep.partial.jsonl", ".sweep.partial.json", ".sweep.partial.series")  # sim.campaign.resume's
 
     def __init__(self, out_dir, name: str):
         self.out_dir, self.name = Path(out_dir), name
@@ -84,6 +87,15 @@ class SweepFiles:
         folders made are removed again by :meth:`release` when the sweep wrote nothing."""
         check_folder(self.out_dir, f"{self.name}.sweep.partial.series")
         self.lock = WriterLock(self.out_dir, f"{self.name}.sweep", "sweep").acquire()
+        for suffix in self.SUFFIXES + self.PARTIAL:  # a folder would fail the commit, a FIFO block the writes
+            try:
+                mode = self.final(suffix).lstat().st_mode
+            except FileNotFoundError:
+                continue
+            if not stat.S_ISREG(mode):
+                self.lock.release()
+                raise SimError(f"--out: {self.final(suffix)} exists and is not a file; remove it or choose another "
+                               "folder")
         missing, self.made = self.out_dir, []
         while not missing.exists() and missing != missing.parent:
             self.made.append(missing)

@@ -28,8 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core.errors import TaskError
+from sim.campaign.files import SweepFiles
 
-LINES, STATE, SERIES = ".sweep.partial.jsonl", ".sweep.partial.json", ".sweep.partial.series"
+LINES, STATE, SERIES = SweepFiles.PARTIAL
 
 
 def fingerprint(task, spec) -> str:

@@ -126,10 +126,14 @@ class LocalRunner:
         indices, size = list(indices), self.campaign.batch
         chunks = [indices[k:k + size] for k in range(0, len(indices), size)]
         ahead = Beside(self.campaign.simulate, chunks[0], name="rsplan-sweep-rollout") if chunks else None
-        for k in range(len(chunks)):
-            rolled = ahead.result()
-            ahead = Beside(self.campaign.simulate, chunks[k + 1], name="rsplan-sweep-rollout") if k + 1 < len(chunks) else None
-            yield self.campaign.outcomes(rolled)
+        try:
+            for k in range(len(chunks)):
+                rolled = ahead.result()
+                ahead = Beside(self.campaign.simulate, chunks[k + 1], name="rsplan-sweep-rollout") if k + 1 < len(chunks) else None
+                yield self.campaign.outcomes(rolled)
+        finally:  # stopped early (Ctrl-C, an error): the rollout beside ends first (left running, it crashed the exit)
+            if ahead is not None:
+                ahead.wait()
 
 
 def _stream(runner, campaign, spec, partial, overlay, tally: Tally, progress) -> None:

@@ -144,8 +144,23 @@ def _task_rows(path: Path, task, runs, out_dir) -> list[dict]:
         try:
             rows.append(_row(path, task, planner, suffix, out_dir, shared))
         except Exception as exc:  # a bug in one run: its row says so, the task's other runs still run
+            stop = interrupt_in(exc)
+            if stop is not None:
+                raise stop from None
             rows.append(_error_row(path.name, planner, f"the run failed: {type(exc).__name__}: {exc}"))
     return rows
+
+
+def interrupt_in(exc: BaseException) -> BaseException | None:
+    """The Ctrl-C or SIGTERM an error wraps, if any: Python turns one raised while a class is made
+    (a dataclass imported lazily, mid-run) into "RuntimeError: Error calling __set_name__"."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if not isinstance(exc, Exception):
+            return exc
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _groups(jobs) -> list:

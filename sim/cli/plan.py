@@ -7,6 +7,7 @@ from pathlib import Path
 
 from rsplan.core.errors import RsplanError
 from rsplan.tasks.planar import PLANNERS
+from rsplan.tasks.reader import shown_path
 
 from sim.cli.codes import EXIT_OK, EXIT_UNREALIZABLE
 from sim.recording.files import check_folder, run_name
@@ -26,7 +27,11 @@ def build(subparsers):
 
 def check_report_path(path: Path, what: str) -> None:
     """Before any work: the report's folder takes a file there, and its name is not a folder."""
-    if path.is_dir():
+    try:
+        folder = path.is_dir()
+    except OSError as exc:  # a name too long to look at
+        raise RsplanError(f"{what}: {shown_path(path)}: {exc.strerror or exc}") from None
+    if folder:
         raise RsplanError(f"{what}: {path} is a folder; name a file")
     check_folder(path.parent if str(path.parent) else Path("."), path.name, what)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 from rsplan.core.outcome import UNREALIZABLE
 
 from sim.cli.codes import EXIT_UNREALIZABLE, exit_code
+from sim.recording.files import refuse_empty
 from sim.summary import load_task_arg
 
 
@@ -37,6 +38,7 @@ def cmd_sweep(args) -> int:
     from sim.campaign.sweep import run_sweep
     from sim.pipelines import SIM_PIPELINES
 
+    refuse_empty(args.out)
     task = load_task_arg(args.task)
     status = args.status
     try:

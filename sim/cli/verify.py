@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from rsplan.core.errors import RsplanError
+from rsplan.tasks.reader import shown_path
 
 from sim.cli.codes import EXIT_FAIL, EXIT_OK
 
@@ -56,12 +57,32 @@ def default_out(suite) -> Path:
     return Path("logs") / "verify" / ("-".join(parts) or "suite")
 
 
-def cmd_verify(args) -> int:
-    from sim.recording.files import WriterLock, check_folder
+def _not_in_the_way(path: Path, what: str) -> None:
+    """Before any work: ``path``, which the suite's end replaces, is a file or nothing (a folder would
+    fail the rename after every run, a FIFO or a link be replaced unasked)."""
+    import stat
 
+    try:
+        mode = path.lstat().st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    except OSError as exc:  # a name too long, a folder that cannot be read
+        raise RsplanError(f"{what}: {shown_path(path)}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(mode):
+        raise RsplanError(f"{what}: {path} exists and is not a file; remove it or choose another folder")
+
+
+def cmd_verify(args) -> int:
+    from sim.recording.files import WriterLock, check_folder, refuse_empty
+
+    refuse_empty(args.out)
+    refuse_empty(args.markdown, "--markdown")
     if args.out is None:
         args.out = str(default_out(args.dir))
     check_folder(Path(args.out), "verify.json")
+    _not_in_the_way(Path(args.out) / "verify.json", "--out")
+    if args.markdown:
+        _not_in_the_way(Path(args.markdown), "--markdown")
     lock = WriterLock(Path(args.out), "verify.json", "verify").acquire()  # one verify per folder at a time
     try:
         return _verify(args)

@@ -73,11 +73,13 @@ def check_log(path) -> Path:
 
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+RRD_FOOTER = b"RRF2FOOT"  # an .rrd file ends with it and a 4-byte version (Rerun 0.41)
 
 
 def check_whole(path: Path) -> None:
     """ViewError unless the recording is whole: an .mcap with both magics, a summary and its
-    messages readable; an .rrd that Rerun's ``rrd verify`` passes (its footer and every chunk)."""
+    messages readable; an .rrd that ends with its footer and that Rerun's ``rrd verify`` passes
+    (every chunk) and finds a recording in."""
     if path.suffix.lower() == ".mcap":
         from mcap.reader import make_reader
 
@@ -98,6 +100,12 @@ def check_whole(path: Path) -> None:
         if summary is None or count == 0:
             raise ViewError(f"{path}: an MCAP file without messages")
         return
+    if path.stat().st_size == 0:  # Rerun's rrd verify passes an empty file: no recording at all
+        raise ViewError(f"{path}: an empty file, not a Rerun recording")
+    with open(path, "rb") as f:  # and one cut just before its footer (the last 12 bytes)
+        f.seek(max(0, path.stat().st_size - len(RRD_FOOTER) - 4))
+        if f.read(len(RRD_FOOTER)) != RRD_FOOTER:
+            raise ViewError(f"{path}: not a whole Rerun recording (cut short: no footer)")
     try:
         done = subprocess.run(rerun_program() + ["rrd", "verify", str(path)], capture_output=True, text=True,
                               env=dict(os.environ, RUST_LOG="warn"), timeout=120)
@@ -109,6 +117,8 @@ def check_whole(path: Path) -> None:
         lines = [x.strip() for x in (done.stderr + done.stdout).splitlines() if x.strip()]
         why = next((x for x in lines if not x.startswith("Error:")), lines[0] if lines else "no message")
         raise ViewError(f"{path}: not a whole Rerun recording ({why[:200]})")
+    if "0 files verified" in done.stdout + done.stderr:  # a header, or a cut at a message's end: nothing in it
+        raise ViewError(f"{path}: not a whole Rerun recording (Rerun finds no recording in it: cut short?)")
 
 
 def web_address(web_port: int, grpc_port: int, host: str = "localhost") -> str:

@@ -77,6 +77,13 @@ def check_folder(folder: Path, longest_name: str, what: str = "--out") -> None:
                 pass
 
 
+def refuse_empty(path, what: str = "--out") -> None:
+    """SimError for an output path given as an empty string: ``Path("")`` is the working folder,
+    which the user did not name (``.`` does)."""
+    if path is not None and not isinstance(path, Path) and not str(path).strip():
+        raise SimError(f"{what}: an empty path; name a folder ('.' for this one)")
+
+
 LOCK_DIR = "rsplan-locks"  # in the system's temporary folder: nothing of the lock lands in the output folder
 
 

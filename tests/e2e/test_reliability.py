@@ -11,12 +11,13 @@ import math
 import tomllib
 from pathlib import Path
 
+import hostile
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import hostile
 from sim.cli.main import main
+
 
 @pytest.fixture(scope="session")
 def older_runs(tmp_path_factory):
@@ -24,8 +25,11 @@ def older_runs(tmp_path_factory):
     return tmp_path_factory.mktemp("older-runs")
 
 
-HERE = [c for c in hostile.CASES if c.signal_after is None and not c.name.startswith("file_size_limit")]
-CHILD = [c for c in hostile.CASES if c not in HERE]  # signals and a file-size limit need a process
+# The review's reproducers, and a fixed sample of the generated classes (hostile.suite_subset; the
+# script, python tests/hostile.py, runs every generated case).
+SUITE = hostile.REVIEW_CASES + hostile.suite_subset()
+HERE = [c for c in SUITE if c.signal_after is None and c.partner is None and not c.name.startswith("file_size_limit")]
+CHILD = [c for c in SUITE if c not in HERE]  # signals, two commands at once and a file-size limit need processes
 
 
 @pytest.mark.parametrize("case", HERE, ids=[c.name for c in HERE])
@@ -42,11 +46,37 @@ def test_hostile_run_in_a_child_process(case, tmp_path, monkeypatch, older_runs)
     assert o.clean, (o.problems, o.stderr[-600:])
 
 
+GENERATED_KINDS = {"key edges", "option edges", "model edges", "not what they claim", "concurrent pairs",
+                   "signal moments"}
+
+
 def test_the_cases_cover_every_class_of_the_review():
-    kinds = {c.kind for c in hostile.CASES}
-    assert kinds == {"over budget", "traceback", "left files", "stale files", "signals", "output", "verify",
-                     "names", "misleading", "real arms"}
-    assert len(hostile.CASES) >= 40
+    assert {c.kind for c in hostile.REVIEW_CASES} == {"over budget", "traceback", "left files", "stale files", "signals",
+                                                      "output", "verify", "names", "misleading", "real arms"}
+    assert {c.kind for c in hostile.GENERATED} == GENERATED_KINDS
+    assert {c.kind for c in hostile.suite_subset()} == GENERATED_KINDS  # the suite meets every generated class
+    assert len(hostile.CASES) >= 2000 and len({c.name for c in hostile.CASES}) == len(hostile.CASES)
+
+
+def test_every_key_the_parsers_take_is_generated_with_an_example():
+    """The key-edge class covers every key a parser lists (a new key needs no new line, only an
+    example in an example task file or hostile.FALLBACK), the laws of [sweep.perturb] and every
+    option of every command."""
+    from rsplan.tasks.sweep import PERTURB_KEYS
+
+    examples = hostile.key_examples()
+    assert [k for k, (_, v) in examples.items() if v is None] == []
+    for kind in ("planar", "spatial"):
+        base = hostile._read_task(hostile.BASES[kind][0])
+        for section in hostile._parser_keys(kind, base, ""):
+            assert (kind, (section,)) in examples
+            for key in hostile._parser_keys(kind, base, section):
+                assert (kind, (section, key)) in examples, (kind, section, key)
+        assert {(kind, ("sweep", "perturb", k)) for k in PERTURB_KEYS} <= set(examples)
+    names = {c.name for c in hostile.GENERATED}
+    assert {"planar.timing.interval_s=nan", "spatial.grid.cells=2^62", "sweep --samples=str", "view --bind=100kB",
+            "resume_series:fifo", "mjcf_mesh:dev_zero", "out:sweep:paper-3dof.sweep.json:folder",
+            "sweep+sweep_seed_2@0.7s", "verify:SIGTERM_while_writing"} <= names
 
 
 def test_the_judge_sees_a_traceback_extra_lines_and_stray_files(tmp_path):
@@ -58,6 +88,13 @@ def test_the_judge_sees_a_traceback_extra_lines_and_stray_files(tmp_path):
     assert any("left files" in p for p in hostile._judge(case, tmp_path, 2, "rsplan: error: x\n", ["out/r.json"]))
     assert any("MUJOCO_LOG" in p for p in hostile._judge(case, tmp_path, 2, "e\n", ["MUJOCO_LOG.TXT"]))
     assert any("over budget" in p for p in hostile._judge(case, tmp_path, None, "", []))
+    assert any("characters" in p for p in hostile._judge(case, tmp_path, 2, "rsplan: error: " + "x" * 2000, []))
+    assert any("lines" in p for p in hostile._judge(case, tmp_path, 130, "rsplan: a\nrsplan: interrupted\n", []))
+    said = hostile.Case("x", "key edges", lambda d: [], says="interval_s")
+    assert any("does not say" in p for p in hostile._judge(said, tmp_path, 2, "rsplan: error: t: a5: no\n", []))
+    pair = hostile.Case("x", "concurrent pairs", lambda d: [], exits=(0, 2), keep=("out", "out/*"))
+    assert "both were refused" in hostile._judge_pair(pair, tmp_path, (2, 2), ("rsplan: error: a\n",) * 2, [], False)
+    assert hostile._judge_pair(pair, tmp_path, (0, 2), ("", "rsplan: error: busy\n"), ["out", "out/r.json"], False) == []
 
 
 # --- the task schema, fuzzed ---------------------------------------------------------------------

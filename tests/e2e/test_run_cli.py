@@ -129,14 +129,17 @@ def test_another_planner_writes_its_own_files(tmp_path, capsys):
     ({"integrator": "Verlet"}, "sim.integrator"),
     ({"timestep_s": 0.0}, "sim.timestep_s"),
     ({"timestep_s": -0.001}, "sim.timestep_s"),
-    ({"kp": 1e9}, "diverged at t = 0.0000 s"),
-    ({"timestep_s": 2.0}, "diverged at t ="),
+    ({"kp": 1e9}, "sim.kp"),  # kp timestep_s^2 = 1000: refused before the simulation diverges
+    ({"timestep_s": 2.0}, "sim.timestep_s"),  # longer than the trajectory's sample interval
+    ("damped_arm", "diverged at t = 0.0"),  # what the task file cannot see: the executed model's damping
     ("renamed", "do not match the plan's"),
     ("limited_base", "has a range"),
 ])
 def test_bad_input_exits_2_with_one_line_and_no_report(tmp_path, capsys, sim, text):
     if sim == "renamed":
         sim = {"model": model_variant(tmp_path, "renamed.xml", 'name="joint2"', 'name="elbow"')}
+    elif sim == "damped_arm":
+        sim = {"model": model_variant(tmp_path, "damped.xml", '<joint damping="0"', '<joint damping="1e9"')}
     elif sim == "limited_base":
         planar = ('<joint name="bx" type="slide" axis="1 0 0" limited="true" range="-0.1 0.1"/>'
                   '<joint name="by" type="slide" axis="0 1 0"/><joint name="bz" type="hinge" axis="0 0 1"/>')
