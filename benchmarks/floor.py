@@ -202,9 +202,8 @@ def _table(single: dict, sweeps: list[dict]) -> str:
               f"| reading the task | {st['task_s']:.3f} |"]
     lines += [f"| plan: {k} | {v:.3f} |" for k, v in st["plan"].items()]
     lines += [f"| sim: {k} | {v:.3f} |" for k, v in st["sim"].items()]
-    rest = st["run_s"] - sum(v for k, v in st["plan"].items() if k != "cross_check") - sum(st["sim"].values())
+    rest = st["run_s"] - sum(st["plan"].values()) - sum(st["sim"].values())
     lines.append(f"| the rest of sim.api.run (verdict, report, files) | {rest:.3f} |")
-    lines.append("\n(plan: cross_check runs on a thread beside the search and the integration: its time overlaps theirs)")
     lines.append(f"\nnumba loaded: {st['kernels_loaded']}")
     for w in sweeps:
         lines.append(f"sweep {w['workers']} worker(s): fixed {w['fixed_s']:.2f} s, 1000 samples ~ "

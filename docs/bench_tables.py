@@ -314,10 +314,9 @@ def render_floor_stages(data: dict) -> str:
     st = data["single_run"]["stages"]
     rows = [["numpy, SciPy and MuJoCo imported (the floor's)", f"{st['floor_imports_s'] * 1e3:.0f} ms"],
             ["rsplan's and sim's modules", f"{st['run_imports_s'] * 1e3:.0f} ms"]]
-    rows += [[f"plan: {k}" + (" (on a thread beside the search and the integration)" if k == "cross_check" else ""),
-              f"{v * 1e3:.1f} ms"] for k, v in st["plan"].items()]
+    rows += [[f"plan: {k}", f"{v * 1e3:.1f} ms"] for k, v in st["plan"].items()]
     rows += [[f"sim: {k}", f"{v * 1e3:.1f} ms"] for k, v in st["sim"].items()]
-    rest = st["run_s"] - sum(v for k, v in st["plan"].items() if k != "cross_check") - sum(st["sim"].values())
+    rest = st["run_s"] - sum(st["plan"].values()) - sum(st["sim"].values())
     rows.append(["the rest of the run (verdict, report, files)", f"{rest * 1e3:.1f} ms"])
     return _table(["stage", "time"], rows)
 

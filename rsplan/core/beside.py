@@ -1,8 +1,9 @@
 """Work on a thread beside the caller's: started at once, waited for when its result is needed.
 
 For work that releases the GIL while it runs (numpy's large array operations, mujoco.rollout),
-so that on two cores it overlaps the caller's own: the planar planner's cross-checks beside the
-search, a sweep's next rollout beside the measuring of the last.
+so that on two cores it overlaps the caller's own: a sweep's next rollout beside the measuring of
+the last. (Not the planar planner's cross-checks beside its search: their Python loops hold the
+GIL against the integrator's, and the plan took longer.)
 """
 from __future__ import annotations
 

@@ -32,7 +32,6 @@ from rsplan.planar.crosscheck import CrossCheck, cross_check
 from rsplan.planar.domain import Domain, LimitsReport, MarginReport, domain_stage
 from rsplan.planar.drift import Eq41Search, eq41_search
 from rsplan.core import budget
-from rsplan.core.beside import Beside
 from rsplan.model.collision import CollisionSet
 from rsplan.planners.collision_stage import PathClearance, check_times, check_trajectory, collision_set, fused_bodies
 from rsplan.tasks.collision import CollisionSpec
@@ -653,10 +652,8 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
     clock.lap("spaces")
     say("planning: cross-checks (CRS three ways, joint limits)")
-    # The cross-checks (nothing downstream reads them but the report) beside the search and
-    # integration: their arrays release the GIL, so on two cores the plan is their time shorter.
-    xc_job = Beside(lambda: memo.get(("cross_check", opts), lambda: cross_check(
-        task.grid, kin, an, task.start_base_attitude) if with_cross_check else None), name="rsplan-cross-check")
+    xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
+                  if with_cross_check else None)
     clock.lap("cross_check")
     limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
                                                                with_cross_check))
@@ -680,9 +677,7 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
                                        None if checked is None or checked[0] is None else (checked[0], checked[2]),
                                        reroutes)
     clock.lap("collision")
-    xc = xc_job.result()
-    clock.times["cross_check"] += xc_job.seconds
-    order = list(STAGE_LAPS)  # the stages' own order (the cross-checks' thread appends when it ends)
+    order = list(STAGE_LAPS)  # the stages' own order
     reused = tuple(sorted(dict.fromkeys(str(k if isinstance(k, str) else k[0]) for k in memo.reused),
                           key=lambda k: order.index(k) if k in order else len(order)))
     margin = dom.margin if dom is not None else MarginReport(float(task.constraints.min_singular_value))
