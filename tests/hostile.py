@@ -1593,6 +1593,15 @@ def _write_json(path: str, repo: str, outcomes: list[Outcome]) -> None:
     Path(path).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
 
 
+def _read_json(path: str, cases: list[Case]) -> list[Outcome]:
+    """The outcomes a --json file holds, of the cases still asked for (for --resume)."""
+    import json
+
+    by_name = {c.name: c for c in cases}
+    return [Outcome(by_name[r["name"]], r["exit"], r["stderr_tail"], [], r["problems"], r["seconds"])
+            for r in json.loads(Path(path).read_text(encoding="utf-8"))["cases"] if r["name"] in by_name]
+
+
 def main():
     import shutil
     import tempfile
@@ -1604,6 +1613,7 @@ def main():
     ap.add_argument("--kinds", help="comma-separated classes (the table's rows)")
     ap.add_argument("--json", help="also write the table and every case's outcome to this JSON file")
     ap.add_argument("--list", action="store_true", help="list the cases and their classes, run nothing")
+    ap.add_argument("--resume", action="store_true", help="keep the outcomes already in --json, run the rest")
     args = ap.parse_args()
     cases = [c for c in CASES if (not args.only or c.name in args.only.split(","))
              and (not args.kinds or c.kind in args.kinds.split(","))]
@@ -1611,7 +1621,9 @@ def main():
         for c in cases:
             print(f"{c.kind:26s} {c.name}")
         return
-    outcomes = []
+    outcomes = _read_json(args.json, cases) if args.resume and args.json and Path(args.json).is_file() else []
+    done = {o.case.name for o in outcomes}
+    cases = [c for c in cases if c.name not in done]
     base = Path(tempfile.mkdtemp(prefix="rsplan-hostile-"))
     try:
         for i, c in enumerate(cases):
