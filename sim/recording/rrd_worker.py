@@ -141,4 +141,9 @@ def _rrd_worker_main(conn):
             except Exception as exc:  # report, do not die: the parent decides
                 conn.send(("error", f"{type(exc).__name__}: {exc}"))
     except (EOFError, BrokenPipeError, ConnectionError, OSError):
-        return  # the parent closed the pipe or is gone: nothing to report to
+        pass  # the parent closed the pipe or is gone: nothing to report to
+    # Every file this process wrote was flushed and closed before its "ok" (write_rrd flushes
+    # and disconnects), so it ends without the interpreter's teardown: unloading the Rerun SDK
+    # and pyarrow took 0.26-0.30 s, which the parent's close() waited for at the end of every
+    # recorded run.
+    os._exit(0)
