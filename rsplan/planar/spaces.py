@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rsplan.planar.attitude import Annulus, annulus_radii, wrist
-from rsplan.core.grid import GridSpec
+from rsplan.core.grid import GridSpec, sorted_unique
 from rsplan.planar.kinematics import Kinematics, forward
 
 
@@ -204,7 +204,7 @@ def spaces(grid: GridSpec, an: Annulus, practical: tuple[float, float] | None) -
         pgrs = _scatter(grid, cw, pg_c)
         # The practical range's ends need not be multiples of base_step; sample MRS and GRS
         # at them too, so that Eq. 24 (GRS <= PGRS <= CRS(Psi0) <= MRS) holds on the grid.
-        full = np.union1d(full, prac)
+        full = sorted_unique(np.concatenate([full, prac]))
     mrs_c, grs_c = union_intersection(cw, an, full)
     return Spaces(mrs=_scatter(grid, cw, mrs_c), grs=_scatter(grid, cw, grs_c), pgrs=pgrs,
                   full_attitudes=full, practical_attitudes=prac)

@@ -30,6 +30,21 @@ def _version() -> str:
         return "(not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed distribution's version, looked up only when asked for
+    (importlib.metadata and the lookup cost every other command 30 ms)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0,
+                         help=help or "show program's version number and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import sys
+
+        sys.stdout.write(f"rsplan {_version()}\n")
+        parser.exit()
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse with its errors on one line (the command, the message, where the options are),
     exit 2, without the usage block: as every other bad input."""
@@ -45,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
         "in MuJoCo.", formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="exit codes: 0 realizable / pass, 1 fail, 2 bad input, 3 not realizable\n"
                "tasks: the suite is tasks/ in the source tree (rsplan verify runs it; pytest tasks/ too)")
-    ap.add_argument("--version", action="version", version=f"rsplan {_version()}")
+    ap.add_argument("--version", action=_VersionAction)
     sub = ap.add_subparsers(dest="command", required=True)
     for command in (plan, run, view, verify, sweep):  # each subcommand lives in its own module
         command.build(sub)

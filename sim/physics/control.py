@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsplan.core.grid import sorted_unique
 from rsplan.core.splines import Hermite, not_a_knot
 from rsplan.model import dynamics as model_dynamics
 from rsplan.model.dynamics import FreeBase
@@ -182,7 +183,7 @@ def _grid(traj: Trajectory) -> tuple[np.ndarray, list[np.ndarray]]:
         a, b = seg.t0, seg.t0 + seg.profile.duration_s
         k = max(4, int(np.ceil((b - a) / _step(seg) - 1e-9)))
         pieces.append(np.linspace(a, b, k + 1))
-    grid = np.unique(np.concatenate(pieces))
+    grid = sorted_unique(np.concatenate(pieces))
     return grid, pieces
 
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import secrets
 import stat
 import tempfile
 from pathlib import Path
@@ -36,7 +35,7 @@ def temp_beside(final: Path, suffix: str = TEMP_SUFFIX, register=None) -> Path:
     signal arriving between its creation and the caller's bookkeeping cannot leave it behind (a
     SIGTERM under load once did, with the path known only after mkstemp returned)."""
     while True:
-        tmp = Path(final).parent / f".{Path(final).name}.{secrets.token_hex(4)}{suffix}"
+        tmp = Path(final).parent / f".{Path(final).name}.{os.urandom(4).hex()}{suffix}"
         if register is not None:
             register(tmp)
         try:
