@@ -29,7 +29,6 @@ from rsplan.core.jsonio import json_text
 from rsplan.pipeline import with_planner
 
 from sim.recording.files import RunFiles, run_name
-from sim.recording.rrd_worker import RrdWorker
 from sim.physics.verdict import FAIL, judge, precheck
 
 
@@ -117,6 +116,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
 
 def _start_rrd_worker():
     """Start the Rerun writer early (see sim.recording.rrd_worker.RrdWorker); None when it cannot start."""
+    from sim.recording.rrd_worker import RrdWorker  # a run that records only
+
     try:
         return RrdWorker()
     except Exception:  # recording still works in-process, only slower
