@@ -20,11 +20,20 @@ Stages, each timed in ``timings_s``:
    every practical base attitude (exact per point with the shell test; for sampled membership,
    the points' cells are PGRS cells, each holding a certificate configuration).
 5. integration: rsplan.spatial.path with the quintic per segment, joint rates by the
-   generalized Jacobian; a dynamic singularity refuses the path.
+   generalized Jacobian; a dynamic singularity refuses the path. Where the model has collision
+   pairs (rsplan.planners.collision_stage), the lazy reroute: while the integrated path brings a
+   pair within the margin, the grid cells around the end-effector where it does (one cell of
+   dilation, 26-connected) are blocked and stages 3-5 run again, A* forced and no segment
+   certified through a blocked cell, at most MAX_REROUTES times; never around the start's or the
+   goal's own cell.
 6. decision: the paper planner returns that path; the attitude-aware one keeps it when its
    predicted base rotation stays within the limit (and the roll, pitch, yaw bounds), else, for an
    arm with joints to spare (the kind's ``attitude_modes``), integrates it again with the reaction null-space term
    (``min_base_rotation``), and refuses when that does not keep it either.
+7. timing law: for ``law = "limits"``, the path decided on re-timed by TOPP-RA (the same joint path).
+8. collision: the trajectory decided on (whichever it is) checked along its whole length; one
+   that brings a pair within the margin is refused, naming the pair (and, after reroutes, how
+   many times the path was searched again and why that stopped).
 """
 from __future__ import annotations
 
@@ -42,7 +51,7 @@ from rsplan.spatial.kinds import SpatialKind, spatial_kind_of
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, spatial_chain_from_mjmodel
 from rsplan.spatial import ik
-from rsplan.spatial.path import SpatialTrajectory, integrate, segments_through
+from rsplan.spatial.path import SpatialTrajectory, integrate, segment_of, segments_through
 from rsplan.timing.toppra import JointLimits, joint_limits
 from rsplan.spatial.reach import in_shell, wrist_centre
 from rsplan.tasks.spatial import SpatialTask
@@ -96,6 +105,7 @@ class SpatialPlan:
     choice_why: str = ""  # why that one, in words
     collision: object | None = None  # rsplan.model.collision.CollisionSet: the geom pairs kept clear
     collision_check: object | None = None  # rsplan.planners.collision_stage.PathClearance of the path
+    collision_reroutes: int = 0  # searches of the fewest-segment path again around cells where it collided
 
     pipeline = "spatial"  # which pipeline made it (rsplan.pipeline)
 
@@ -285,12 +295,30 @@ class _Certifier:
     certified by inverse kinematics (rsplan.spatial.ik): a joint solution at every practical base
     attitude for every point, followed along the line from the solutions at its start
     (``ik_start``: the practical set's solutions at the task's start), so that a line the sampled
-    map misses is not refused."""
+    map misses is not refused. A line with a point in a ``blocked`` cell (:meth:`around`: where
+    an earlier path collided) is refused, whichever the membership."""
 
     def __init__(self, reach, grid: ss.Grid3, pgrs_flat: np.ndarray, quats, ik_start=None):
         self.reach, self.grid, self.pgrs, self.quats = reach, grid, pgrs_flat, quats
         self.spacing = float(np.min(grid.cell_size)) / 4.0
+        self.ik_start = ik_start
         self.solved: dict = {} if ik_start is None else {ik_start[0]: ik_start[1]}  # point -> (m, n) solutions
+        self.blocked: np.ndarray | None = None  # (total,) bool: cells no certified line enters
+
+    def around(self, blocked: np.ndarray | None) -> None:
+        """Certify from now on around the ``blocked`` cells (total,) (None: none), from the start's
+        solutions alone, as a search that never saw the lines certified before."""
+        self.blocked = blocked
+        self.solved = {} if self.ik_start is None else {self.ik_start[0]: self.ik_start[1]}
+
+    def cells(self, pts) -> np.ndarray:
+        """(k,) the flat indices of the cells of ``pts`` (k, 3) (Eq. 26, as _cell_of), -1 outside the grid."""
+        lo = np.asarray(self.grid.centre) - np.asarray(self.grid.size) / 2.0
+        idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)
+        inside = np.all((idx >= 0) & (idx < np.asarray(self.grid.shape)), axis=1)
+        out = np.full(len(pts), -1, dtype=int)
+        out[inside] = np.ravel_multi_index(idx[inside].T, self.grid.shape)
+        return out
 
     def points(self, a, b):
         k = max(8, int(math.ceil(np.linalg.norm(b - a) / self.spacing)) + 1)
@@ -308,16 +336,17 @@ class _Certifier:
 
     def line(self, a, b, qa=None, qb=None) -> bool:
         s, pts = self.points(a, b)
+        flat = self.cells(pts)
+        if self.blocked is not None and bool(self.blocked[flat[flat >= 0]].any()):
+            return False
         if isinstance(self.reach, ss.ShellReach):
             R_ee = quat_to_mat(_slerp(qa, qb, s)) if qa is not None else self.reach.R_ee
             W = wrist_centre(self.reach.shell, pts, R_ee @ self.reach.chain.site_rot.T) if qa is not None \
                 else self.reach.wrist_points(pts)
             return all(bool(in_shell(self.reach.chain, self.reach.shell, W, quat_to_mat(q)).all()) for q in self.quats)
-        lo = np.asarray(self.grid.centre) - np.asarray(self.grid.size) / 2.0
-        idx = np.floor((pts - lo) / self.grid.cell_size).astype(int)  # Eq. 26, as _cell_of, all points at once
-        if np.any(idx < 0) or np.any(idx >= np.asarray(self.grid.shape)):
+        if np.any(flat < 0):
             return False
-        if bool(self.pgrs[np.ravel_multi_index(idx.T, self.grid.shape)].all()):
+        if bool(self.pgrs[flat].all()):
             return True
         return self._by_ik(s, pts, qa, qb)
 
@@ -355,78 +384,99 @@ SHARED_STAGES = ("model", "spaces", "search", "segments", "integration")  # alik
 @dataclass(frozen=True)
 class _Path:
     """Stages 1-5, which every planner of a task computes alike: a refusal (``early``), or the
-    integrated fewest-segment path (``segs``, ``traj``) with the plan's fields so far (``base``)."""
+    integrated fewest-segment path (``segs``, ``traj``) with the plan's fields so far (``base``)
+    and, where the model has pairs, its collision check after the reroutes."""
 
     early: SpatialPlan | None
     base: dict
     held: bool = False
     segs: tuple = ()
     traj: SpatialTrajectory | None = None
+    check: object | None = None  # rsplan.planners.collision_stage.PathClearance of ``traj``, where checked
+    reroutes: int = 0  # how many times the path was searched again around the cells where it collided
+    stopped: str = ""  # why the rerouting stopped with ``traj`` colliding, in words
 
 
 def plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
     """Plan ``task`` (the module docstring's stages). ``shared``: a rsplan.planners.shared.SharedStages
-    holding this task's stages 1-5 from a plan with another planner, reused instead of computed
-    again (the plan is the same; its ``stages_reused`` name the stages that ran there, and its
-    ``timings_s`` hold only what it computed itself: the null-space integration, ``attitude``,
-    where the attitude-aware decision ran one; the paper planner's decision is not timed)."""
+    holding this task's stages 1-5 (the collision reroute of the fewest-segment path among them)
+    from a plan with another planner, reused instead of computed again (the plan is the same; its
+    ``stages_reused`` name the stages that ran there, and its ``timings_s`` hold only what it
+    computed itself: the null-space integration, ``attitude``, where the attitude-aware decision
+    ran one, and ``collision`` where its final path is another than the one checked there; the
+    paper planner's decision is not timed)."""
     from rsplan.core import compiled
 
     say = progress or (lambda *a, **k: None)
     with compiled.compile_notes("spatial", say):
-        return _collision_stage(task, _plan_spatial(task, progress=progress, shared=shared), say)
+        return _collision_stage(task, *_plan_spatial(task, progress=progress, shared=shared), say)
 
 
-def _collision_stage(task: SpatialTask, p: SpatialPlan, say) -> SpatialPlan:
+def _collision_stage(task: SpatialTask, p: SpatialPlan, path: _Path | None, say) -> SpatialPlan:
     """The plan's geom pairs (rsplan.planners.collision_stage) and its path's clearance along the
-    whole path: a path that brings a pair within the margin is refused, naming the pair (a
-    spatial plan is not searched again around it)."""
+    whole path: a path that brings a pair within the margin is refused, naming the pair. The
+    last word on every trajectory (the null space's and the hold planner's too); the pairs and the
+    check of stages 1-5 (``path``, :func:`_clear_route`) are reused where the plan has them, the
+    check when the plan's trajectory is the very one checked there."""
     from rsplan.core.outcome import REASON_COLLISION
-    from rsplan.planners.collision_stage import check_times, check_trajectory, collision_set, fused_bodies
+    from rsplan.planners.collision_stage import collision_set, fused_bodies
     from rsplan.tasks.collision import CollisionSpec
 
     if p.robot is None:
         return p
     t0 = time.perf_counter()
-    spec = getattr(task, "collision", None) or CollisionSpec()
-    cset = collision_set(p.robot.model, p.chain.body_names, spec, task.source, planar=False,
-                         fused=fused_bodies(getattr(p.robot, "conversions", ())))
+    cset = p.collision
+    if cset is None:
+        spec = getattr(task, "collision", None) or CollisionSpec()
+        cset = collision_set(p.robot.model, p.chain.body_names, spec, task.source, planar=False,
+                             fused=fused_bodies(getattr(p.robot, "conversions", ())))
     if not cset.pairs or p.trajectory is None:
         return dataclasses.replace(p, collision=cset)
-    say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")
-    t = check_times(p.trajectory.duration_s, task.interval_s)
-    theta, quat = p.trajectory.state(t)
-    check = check_trajectory(p.robot.model, p.chain.body_names, cset, t, theta, quat)
-    times = dict(p.timings_s, collision=time.perf_counter() - t0)
+    times = p.timings_s
+    if path is not None and path.check is not None and p.trajectory is path.traj:
+        check = path.check
+    else:
+        say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")
+        check = path_clearance(task, p.chain, p.robot, cset, p.trajectory)
+        times = dict(times, collision=times.get("collision", 0.0) + time.perf_counter() - t0)
     if check.clear:
         return dataclasses.replace(p, collision=cset, collision_check=check, timings_s=times)
     at = check.first_below_t_s if check.first_below_t_s is not None else check.t_s
     detail = (f"the planned path brings {check.first_below_pair or check.pair} within the margin {cset.margin_m:g} m "
               f"at t = {at:.3f} s (least clearance {check.min_m:.4f} m, {check.pair}, at t = {check.t_s:.3f} s)")
+    if path is not None and path.reroutes:
+        detail += (f"; the fewest-segment PGRS path searched {path.reroutes} more time(s) around the cells where it "
+                   "collided")
+    if path is not None and path.stopped:
+        detail += f" ({'not searched again: ' if not path.reroutes else 'then '}{path.stopped})"
     return dataclasses.replace(p, realizable=False, reason=REASON_COLLISION, detail=detail, trajectory=None,
                                collision=cset, collision_check=check, timings_s=times)
 
 
-def _plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> SpatialPlan:
-    """:func:`plan_spatial` with the first-compile note set up."""
+SHARED_LAPS = SHARED_STAGES + ("collision",)  # and the fewest-segment path's check, where the model has pairs
+
+
+def _plan_spatial(task: SpatialTask, *, progress=None, shared=None) -> tuple[SpatialPlan, _Path | None]:
+    """:func:`plan_spatial` but the final collision check: (the plan, stages 1-5's result or None
+    for the hold planner)."""
     say = progress or (lambda *a, **k: None)
     if task.planner == "hold" or task.goal_base_quat is not None:
-        return _hold_plan(task, say)
+        return _hold_plan(task, say), None
     memo = None if shared is None else shared.bind(task)
     got = _path_stages(task, say) if memo is None else memo.get("spatial_path", lambda: _path_stages(task, say))
     ran = got.base["timings_s"]  # the stages 1-5 that ran (a refusal stops them early)
-    reused = tuple(x for x in SHARED_STAGES if x in ran) if memo is not None and "spatial_path" in memo.reused else ()
+    reused = tuple(x for x in SHARED_LAPS if x in ran) if memo is not None and "spatial_path" in memo.reused else ()
     times = {} if reused else dict(ran)
     lap = _lapper(times)
 
     if got.early is not None and got.early.reason == REASON_JOINT_LIMIT and task.planner == "attitude":
         # the straight path takes a joint past its range: a joint path of the hold planner may not
         base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
-        return _hold_stage(task, base, lap, say, f"the fewest-segment PGRS path: {got.early.detail}")
+        return _hold_stage(task, base, lap, say, f"the fewest-segment PGRS path: {got.early.detail}"), got
     if got.early is not None:
-        return dataclasses.replace(got.early, task=task, timings_s=times, stages_reused=reused)
+        return dataclasses.replace(got.early, task=task, timings_s=times, stages_reused=reused), got
     base = dict(got.base, task=task, timings_s=times, stages_reused=reused)
-    return _law_stage(task, _decide(task, base["chain"], got.held, got.segs, got.traj, base, lap, say), lap, say)
+    return _law_stage(task, _decide(task, base["chain"], got.held, got.segs, got.traj, base, lap, say), lap, say), got
 
 
 def _law_stage(task: SpatialTask, p: SpatialPlan, lap, say) -> SpatialPlan:
@@ -476,7 +526,8 @@ def _model_stage(task: SpatialTask, times: dict, say):
 
 
 def _path_stages(task: SpatialTask, say) -> _Path:
-    """Stages 1-5 of the module docstring."""
+    """Stages 1-5 of the module docstring, the fewest-segment path kept clear of collisions where
+    the model has pairs (:func:`_clear_route`)."""
     times = {}
     lap = _lapper(times)
 
@@ -507,42 +558,178 @@ def _path_stages(task: SpatialTask, say) -> _Path:
         return _Path(SpatialPlan(realizable=False, reason=REASON_GOAL, detail=(
             "the goal position is not reachable at every practical base attitude with the goal's end-effector "
             f"attitude ({len(prac)} sampled base attitudes, {reach.method} membership)"), **base), base)
-    cells = _cell_path(cert, grid, pgrs, p_s, task.goal_position, q_es if held else None, q_eg, say)
+    ends = _Ends(chain, mode, avoid, grid, pgrs, p_s, q_es, q_eg)
+    got = _route(task, ends, cert, base, say, lap)
+    if got.early is not None:
+        return got
+    from rsplan.planners.collision_stage import collision_set, fused_bodies
+    from rsplan.tasks.collision import CollisionSpec
+
+    # the pairs, once, on the plan's robot model (the final check, _collision_stage, takes them from here)
+    cset = collision_set(robot.model, chain.body_names, getattr(task, "collision", None) or CollisionSpec(),
+                         task.source, planar=False, fused=fused_bodies(getattr(robot, "conversions", ())))
+    if not cset.pairs:
+        return dataclasses.replace(got, base=dict(got.base, collision=cset))
+    return _clear_route(task, ends, cert, got, cset, robot, say, lap)
+
+
+@dataclass(frozen=True)
+class _Ends:
+    """What stages 3-5 take from stages 1-2: the chain and its rates' rule (``mode``, ``avoid``),
+    the grid and its PGRS (total,), the start's end-effector position and attitude, the goal's
+    end-effector attitude (None: free)."""
+
+    chain: SpatialChain
+    mode: str
+    avoid: bool
+    grid: ss.Grid3
+    pgrs: np.ndarray
+    p_s: np.ndarray
+    q_es: np.ndarray
+    q_eg: np.ndarray | None
+
+    @property
+    def held(self) -> bool:
+        return self.q_eg is not None
+
+
+def _route(task: SpatialTask, ends: _Ends, cert: _Certifier, base: dict, say, lap, blocked=None) -> _Path:
+    """Stages 3-5 from the start to the goal: the cell path, its fewest segments, their
+    integration, the joint ranges along it; around the ``blocked`` cells (total,) where an earlier
+    path collided, when given (the search forced, no line certified through them). ``base`` is
+    not changed: the path's fields go on a copy."""
+    held, grid, p_s, q_es, q_eg = ends.held, ends.grid, ends.p_s, ends.q_es, ends.q_eg
+    base = {k: v for k, v in base.items() if k not in ("cell_path", "waypoints", "waypoint_quats")}
+    cert.around(blocked)
+    cells = _cell_path(cert, grid, ends.pgrs, p_s, task.goal_position, q_es if held else None, q_eg, say, blocked)
     lap("search")
     if cells is None:
         return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, **base), base)
     centres = np.stack([grid.axis_centres(i)[cells[:, i]] for i in range(3)], axis=1)
-    route = np.concatenate([[p_s], centres[1:-1], [task.goal_position]]) if len(cells) > 1 else np.stack(
-        [p_s, task.goal_position])
+    if blocked is not None:  # by the start's and the goal's own cells' centres: a step out of them stays off the blocked
+        route = np.concatenate([[p_s], centres, [task.goal_position]])
+        route = route[np.r_[True, np.linalg.norm(np.diff(route, axis=0), axis=1) > 1e-9]]
+        route[-1] = task.goal_position
+    else:
+        route = np.concatenate([[p_s], centres[1:-1], [task.goal_position]]) if len(cells) > 1 else np.stack(
+            [p_s, task.goal_position])
     waypoints, quats = _fewest_segments(cert, route, q_es, q_eg, held)
     lap("segments")
     if waypoints is None:
         return _Path(SpatialPlan(realizable=False, reason=REASON_NO_PATH, cell_path=cells, detail=(
-            "a step between neighbouring cells of the A* path is not certified in the continuous PGRS"), **base), base)
-    base.update(cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
+            "a step between neighbouring cells of the A* path is not certified in the continuous PGRS"
+            + (" (off the cells blocked where an earlier path collided)" if blocked is not None else "")), **base), base)
+    base = dict(base, cell_path=cells, waypoints=waypoints, waypoint_quats=quats)
     say("planning: integration by the generalized Jacobian")
     segs = segments_through(waypoints, quats, task.segment_duration_s, task.interval_s)
     try:
-        traj = integrate(chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=mode,
-                         avoid_limits=avoid)
+        traj = integrate(ends.chain, segs, task.start_joints, task.start_quat, task.interval_s, mode=ends.mode,
+                         avoid_limits=ends.avoid)
     except SingularityError as exc:
         lap("integration")
         return _Path(SpatialPlan(realizable=False, reason=REASON_SINGULAR, detail=str(exc), **base), base)
     lap("integration")
-    stop = _joint_range_problem(chain, traj)
+    stop = _joint_range_problem(ends.chain, traj)
     if stop is not None:
         return _Path(SpatialPlan(realizable=False, reason=REASON_JOINT_LIMIT, detail=stop, **base), base)
     return _Path(None, base, held, segs, traj)
 
 
-def _cell_path(cert: _Certifier, grid: ss.Grid3, pgrs, start, goal, q_start, q_goal, say) -> np.ndarray | None:
+MAX_REROUTES = 40  # searches of the fewest-segment path again, each around the cells where the last collided
+
+
+def path_clearance(task: SpatialTask, chain: SpatialChain, robot, cset, traj: SpatialTrajectory):
+    """The clearance of ``cset``'s pairs along the spatial trajectory ``traj`` (its joint angles
+    and predicted base attitude at rsplan.planners.collision_stage.check_times, the centre of mass
+    at the origin), certified between the checked configurations: a PathClearance."""
+    from rsplan.planners.collision_stage import check_times, check_trajectory
+
+    t = check_times(traj.duration_s, task.interval_s)
+    theta, quat = traj.state(t)
+    return check_trajectory(robot.model, chain.body_names, cset, t, theta, quat)
+
+
+def ee_positions(traj: SpatialTrajectory, t) -> np.ndarray:
+    """(k, 3) the planned end-effector positions of ``traj`` at times ``t`` (k,), each on its
+    segment's straight line (rsplan.spatial.path.SpatialSegment.pose)."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    which = segment_of(traj.segments, t)
+    out = np.empty((len(t), 3))
+    for i, seg in enumerate(traj.segments):
+        sel = which == i
+        if np.any(sel):
+            out[sel] = seg.pose(np.clip(t[sel], seg.t0, seg.t0 + seg.profile.duration_s))[0]
+    return out
+
+
+def blocked_cells(grid: ss.Grid3, positions, ends) -> tuple[np.ndarray, str | None]:
+    """(cells (total,) bool, None): the cells holding ``positions`` (k, 3) and their 26
+    neighbours (one cell of dilation); or (those, "start" / "goal") when they take in the cell of
+    one of ``ends`` = (the start's position, the goal's), which no path can go around."""
+    lo = np.asarray(grid.centre) - np.asarray(grid.size) / 2.0
+    idx = np.floor((np.asarray(positions, dtype=float).reshape(-1, 3) - lo) / grid.cell_size).astype(int)
+    near = (idx[:, None, :] + np.array([(0, 0, 0), *NEIGHBOURS])[None]).reshape(-1, 3)
+    near = near[np.all((near >= 0) & (near < np.asarray(grid.shape)), axis=1)]
+    out = np.zeros(grid.total, dtype=bool)
+    out[np.ravel_multi_index(near.T, grid.shape)] = True
+    for name, p in zip(("start", "goal"), ends):
+        c = _cell_of(grid, p)
+        if c is not None and out[np.ravel_multi_index(c, grid.shape)]:
+            return out, name
+    return out, None
+
+
+def _clear_route(task: SpatialTask, ends: _Ends, cert: _Certifier, got: _Path, cset, robot, say, lap) -> _Path:
+    """The fewest-segment path kept clear of ``cset``'s pairs (the lazy reroute): while its
+    trajectory brings a pair within the margin, the cells around the end-effector's planned
+    positions at the times it does (:func:`blocked_cells`) are blocked, and stages 3-5 run again
+    around every cell blocked so far (:func:`_route`), at most MAX_REROUTES times. The rerouting
+    stops, keeping the last integrated path, when the cells to block take in the start's or the
+    goal's, add none, or the search around them refuses. The path returned carries its check,
+    the reroutes (also in its ``base``, as ``collision_reroutes``) and, when it collides, why the
+    rerouting stopped."""
+    reroutes, blocked = 0, np.zeros(ends.grid.total, dtype=bool)
+    say(f"planning: the path's clearance from {len(cset.pairs)} geom pair(s)")
+    while True:
+        check = path_clearance(task, ends.chain, robot, cset, got.traj)
+        lap("collision")
+        stopped = ""
+        if check.clear:
+            break
+        if reroutes >= MAX_REROUTES:
+            stopped = f"the limit of {MAX_REROUTES} searches reached"
+            break
+        more, end = blocked_cells(ends.grid, ee_positions(got.traj, check.below_t_s or (check.t_s,)),
+                                  (ends.p_s, task.goal_position))
+        if end is not None:
+            stopped = f"the cells around the end-effector where it collides take in the {end}'s cell"
+            break
+        if not (more & ~blocked).any():
+            stopped = "every cell around the end-effector where it collides is blocked already"
+            break
+        blocked = blocked | more
+        reroutes += 1
+        say(f"planning: the path searched again around {int(blocked.sum())} cells where it collided ({reroutes})")
+        new = _route(task, ends, cert, got.base, say, lap, blocked)
+        if new.early is not None:
+            stopped = (f"around the {int(blocked.sum())} cells blocked, {new.early.reason}"
+                       + (f" ({new.early.detail})" if new.early.detail else ""))
+            break
+        got = new
+    base = dict(got.base, collision=cset, collision_reroutes=reroutes)
+    return dataclasses.replace(got, base=base, check=check, reroutes=reroutes, stopped=stopped)
+
+
+def _cell_path(cert: _Certifier, grid: ss.Grid3, pgrs, start, goal, q_start, q_goal, say,
+               blocked=None) -> np.ndarray | None:
     """Stage 3: the cells (k, 3) from the start's to the goal's: the two alone when the straight
-    line is certified (no search needed), else A* on the PGRS cells; None when there is no path."""
+    line is certified (no search needed), else A* on the PGRS cells; None when there is no path.
+    With ``blocked`` cells (total,), A* on the PGRS cells less them, whatever the straight line."""
     sc, gc = _cell_of(grid, start), _cell_of(grid, goal)
-    if cert.line(start, goal, q_start, q_goal):
+    if blocked is None and cert.line(start, goal, q_start, q_goal):
         return np.array([sc, gc])
     say("planning: A* on the spatial PGRS (26-connected)")
-    free = pgrs.reshape(grid.shape).copy()
+    free = (pgrs if blocked is None else pgrs & ~blocked).reshape(grid.shape).copy()
     free[sc] = free[gc] = True  # the start's and the goal's own cells (each in the PGRS as a point)
     return astar3(free, sc, gc, grid.cell_size)
 
@@ -691,6 +878,21 @@ def _hold_plan(task: SpatialTask, say) -> SpatialPlan:
     return _hold_stage(task, base, lap, say, None)
 
 
+def _hold_clearance(task: SpatialTask, base: dict):
+    """The collision margin as a constraint of the hold planner (rsplan.hold.clearance), on the pairs
+    :func:`_collision_stage` certifies afterwards (the same call); None without pairs to measure."""
+    from rsplan.hold.clearance import spatial_clearance
+    from rsplan.planners.collision_stage import collision_set, fused_bodies
+    from rsplan.tasks.collision import CollisionSpec
+
+    robot, names = base.get("robot"), base["chain"].body_names
+    if robot is None:
+        return None
+    cset = collision_set(robot.model, names, getattr(task, "collision", None) or CollisionSpec(), task.source,
+                         planar=False, fused=fused_bodies(getattr(robot, "conversions", ())))
+    return spatial_clearance(robot.model, names, cset) if cset.pairs else None
+
+
 def _hold_stage(task: SpatialTask, base: dict, lap, say, straight: str | None) -> SpatialPlan:
     """The hold planner (rsplan.hold.spatial_stage): its path timed by the task's law, or the
     refusal. ``straight``: what the straight path and the null space did, when they ran first."""
@@ -698,7 +900,7 @@ def _hold_stage(task: SpatialTask, base: dict, lap, say, straight: str | None) -
 
     chain = base["chain"]
     say("planning: a joint path that holds the base (the hold planner)")
-    found = hs.hold_search(task, chain, bracket_map=_bracket_map, say=say)
+    found = hs.hold_search(task, chain, bracket_map=_bracket_map, say=say, clearance=_hold_clearance(task, base))
     lap("hold")
     if found.path is None:
         if straight is None:

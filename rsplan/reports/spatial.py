@@ -82,7 +82,8 @@ def plan_report(p) -> dict:
             "practical_base_attitudes": int(len(p.practical_quats)), "dropped_by_eq20": int(p.dropped),
             "ball": {"axes": t.ball_axes, "levels": t.ball_levels, "angle_deg": math.degrees(t.rotation_limit)}},
         "path": path, "hold": hold_block(p), "timing": timing_block(p), "predicted": p.predicted(),
-        "collision": collision_report(getattr(p, "collision", None), getattr(p, "collision_check", None)),
+        "collision": collision_report(getattr(p, "collision", None), getattr(p, "collision_check", None),
+                                      getattr(p, "collision_reroutes", 0)),
         "timings_s": {k: float(v) for k, v in p.timings_s.items()},
         "stages_reused": list(p.stages_reused),
     }
