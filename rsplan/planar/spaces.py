@@ -151,44 +151,94 @@ def spread_order(k: int) -> np.ndarray:
     return np.array(order)
 
 
+def _loop_intersection(cw: CellWrists, an: Annulus, psi0s, idx: np.ndarray) -> np.ndarray:
+    """The cells of ``idx`` in every CRS of ``psi0s``, attitude after attitude (:func:`spread_order`),
+    each cell dropped at its first miss (the arrays kept compact, not gathered per attitude)."""
+    wx, wy, lo, hi = (a[idx] for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
+    for k in spread_order(len(psi0s)):
+        if not len(idx):
+            break
+        g = float(psi0s[k]) + an.gamma0
+        dot = wx * np.cos(g) + wy * np.sin(g)
+        keep = (dot >= lo) & (dot <= hi)
+        if not keep.all():
+            idx, wx, wy, lo, hi = (a[keep] for a in (idx, wx, wy, lo, hi))
+    return idx
+
+
+ROUNDING = 1e-9  # relative margin between a cell's test and its bound (the two differ by ~1e-15)
+COVER_GAP = 0.1  # rad: attitudes whose largest gap around the circle is wider are tested one by one
+
+
+def _bounded_intersection(cw: CellWrists, an: Annulus, psi0s) -> np.ndarray | None:
+    """The cells in every CRS of ``psi0s`` (increasing, around the whole circle), decided for most
+    cells by bounds and for the rest by the test itself, so that the answer is the loop's bit for
+    bit; None for attitudes that do not increase or leave a gap wider than COVER_GAP.
+
+    A cell's test at g = Psi0 + gamma0 is lo <= d(g) <= hi with d(g) = wx cos g + wy sin g
+    = r cos(g - phi), between -r and r at every g. Attitudes at most delta apart around the
+    circle come within delta / 2 of phi and of phi + pi, so their largest d is at least
+    r cos(delta / 2) and their smallest at most -r cos(delta / 2). A cell with lo <= -r and
+    hi >= r passes at every attitude; one with hi below r cos(delta / 2) or lo above its
+    negative fails at one; only a cell between, within r (1 - cos(delta / 2)) of a threshold
+    (GRS's rim), is tested at every attitude (:func:`_loop_intersection`)."""
+    g = np.asarray(psi0s, dtype=float) + an.gamma0
+    if len(g) < 2 or not np.all(np.diff(g) > 0):
+        return None
+    delta = max(float(np.diff(g).max()), 2 * np.pi - float(g[-1] - g[0]))
+    if delta > COVER_GAP:
+        return None
+    r = np.hypot(cw.wx, cw.wy)
+    eps = ROUNDING * (1.0 + r)
+    reach = r * np.cos(delta / 2) - eps
+    surely_in = (cw.lo_thr <= -r - eps) & (cw.hi_thr >= r + eps)
+    surely_out = (reach > cw.hi_thr) | (-reach < cw.lo_thr)
+    inter = surely_in.copy()
+    inter[_loop_intersection(cw, an, psi0s, np.flatnonzero(~surely_in & ~surely_out))] = True
+    return inter
+
+
+def _loop_union(cw: CellWrists, an: Annulus, psi0s) -> np.ndarray:
+    """The cells in some CRS of ``psi0s``: attitude after attitude (:func:`spread_order`), a cell
+    no longer tested after its first hit."""
+    union = np.zeros(len(cw.flat), dtype=bool)
+    idx = np.arange(len(cw.flat))
+    wx, wy, lo, hi = cw.wx, cw.wy, cw.lo_thr, cw.hi_thr
+    for k in spread_order(len(psi0s)):
+        if not len(idx):
+            break
+        g = float(psi0s[k]) + an.gamma0
+        dot = wx * np.cos(g) + wy * np.sin(g)
+        hit = (dot >= lo) & (dot <= hi)
+        if hit.any():
+            union[idx[hit]] = True
+            miss = ~hit
+            idx, wx, wy, lo, hi = (a[miss] for a in (idx, wx, wy, lo, hi))
+    return union
+
+
 def union_intersection(cw: CellWrists, an: Annulus, psi0s, *, union: bool = True,
                        intersection: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(union, intersection) of CRS over psi0s, on the candidate cells of ``cw``.
 
     Each cell is tested with exactly the expression of :func:`crs`, but only while its answer
-    can still change: the intersection drops a cell at its first miss and the union stops
-    testing a cell at its first hit. Attitudes are visited in :func:`spread_order`, so both
-    sets settle after a few attitudes; the result equals the plain loop bit for bit.
+    can still change: the union stops testing a cell at its first hit, attitudes visited in
+    :func:`spread_order` so that it settles after a few. The intersection is decided by bounds
+    for the cells far from its thresholds and by the test for the rest
+    (:func:`_bounded_intersection`). The result equals the plain loop over every attitude bit
+    for bit (tests/unit/planar/test_spaces.py).
     """
     m = len(cw.flat)
     psi0s = np.asarray(psi0s, dtype=float)
-    want_union, want_inter = union, intersection
-    union = np.zeros(m, dtype=bool)
+    out_union = _loop_union(cw, an, psi0s) if union and len(psi0s) else np.zeros(m, dtype=bool)
     inter = np.zeros(m, dtype=bool)
-    all_idx = np.arange(m)
-    empty = all_idx[:0]
-    i_idx = all_idx if want_inter else empty
-    u_idx = all_idx if want_union else empty
-    i_wx, i_wy, i_lo, i_hi = (a[i_idx] if not want_inter else a for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
-    u_wx, u_wy, u_lo, u_hi = (a[u_idx] if not want_union else a for a in (cw.wx, cw.wy, cw.lo_thr, cw.hi_thr))
-    for k in spread_order(len(psi0s)):
-        g = float(psi0s[k]) + an.gamma0
-        c, s_ = np.cos(g), np.sin(g)
-        if len(i_idx):
-            dot = i_wx * c + i_wy * s_
-            keep = (dot >= i_lo) & (dot <= i_hi)
-            if not keep.all():
-                i_idx, i_wx, i_wy, i_lo, i_hi = (a[keep] for a in (i_idx, i_wx, i_wy, i_lo, i_hi))
-        if len(u_idx):
-            dot = u_wx * c + u_wy * s_
-            hit = (dot >= u_lo) & (dot <= u_hi)
-            if hit.any():
-                union[u_idx[hit]] = True
-                miss = ~hit
-                u_idx, u_wx, u_wy, u_lo, u_hi = (a[miss] for a in (u_idx, u_wx, u_wy, u_lo, u_hi))
-    if len(psi0s) and want_inter:
-        inter[i_idx] = True
-    return union, inter
+    if intersection and len(psi0s):
+        bounded = _bounded_intersection(cw, an, psi0s)
+        if bounded is None:
+            inter[_loop_intersection(cw, an, psi0s, np.arange(m))] = True
+        else:
+            inter = bounded
+    return out_union, inter
 
 
 def spaces(grid: GridSpec, an: Annulus, practical: tuple[float, float] | None) -> Spaces:

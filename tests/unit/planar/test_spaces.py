@@ -392,3 +392,40 @@ def test_blocked_crs_stack_equals_crs_attitude_by_attitude():
     for k, p in enumerate(psis):
         assert np.array_equal(stack[k], crs(grid, an, float(p)))
     assert np.array_equal(crs_stack_candidates(cw, an, psis, chunk=777), stack.reshape(len(psis), -1)[:, cw.flat])
+
+
+def _plain_union_intersection(cw, an, psi0s):
+    """Union and intersection of the CRS test at every attitude, one after another."""
+    tests = np.array([(lambda d: (d >= cw.lo_thr) & (d <= cw.hi_thr))(
+        cw.wx * np.cos(float(p) + an.gamma0) + cw.wy * np.sin(float(p) + an.gamma0)) for p in psi0s])
+    return tests.any(axis=0), tests.all(axis=0)
+
+
+@SETTINGS
+@given(annuli(), ranges(), st.sampled_from([0.5, 1.0, 3.0, 10.0]), st.booleans())
+def test_union_intersection_is_the_plain_loop_bit_for_bit(an, practical, step_deg, full):
+    """The bounded intersection (most cells decided by the arc's extremes) and the union that
+    stops at a cell's first hit give the plain loop's sets exactly, on full circles and arcs."""
+    from rsplan.planar.spaces import union_intersection
+
+    grid = small_grid(an, step_deg=step_deg)
+    cw = cell_wrists(grid, an)
+    psi0s = grid.base_attitudes(-np.pi, np.pi) if full else grid.base_attitudes(*practical)
+    u, i = union_intersection(cw, an, psi0s)
+    pu, pi_ = _plain_union_intersection(cw, an, psi0s)
+    assert np.array_equal(u, pu) and np.array_equal(i, pi_)
+
+
+def test_union_intersection_on_the_paper_grid_is_the_plain_loop():
+    from rsplan.planar.spaces import union_intersection
+
+    kin = paper_kin()
+    an = annulus(kin)
+    grid = GridSpec(cells=(40, 40, 40))
+    cw = cell_wrists(grid, an)
+    for psi0s in (grid.base_attitudes(-np.pi, np.pi), grid.base_attitudes(math.radians(-20), math.radians(25)),
+                  np.radians([-30.0, 5.0, 2.0, 40.0])):  # not increasing: the loop alone
+        u, i = union_intersection(cw, an, psi0s)
+        pu, pi_ = _plain_union_intersection(cw, an, psi0s)
+        assert np.array_equal(u, pu) and np.array_equal(i, pi_)
+        assert 0 < i.sum() < len(i)  # neither set trivial, or nothing is compared
