@@ -17,8 +17,11 @@ in direct form:
   subject to Psi0(1) = the final attitude (the start's when the base is held, the goal's
   ``base_attitude_deg`` for a reorientation) and Psi0 inside the band at every panel end (with
   :data:`BAND_SHARE` of the half-width, the rest left for what happens between panel ends), and
-  every joint inside its range (linear in b): SciPy's SLSQP with exact gradients (the derivative
-  of J_bm is rsplan.hold.brackets.jbm_derivative).
+  every joint inside its range (linear in b), and with the task's geom pairs the collision margin
+  (rsplan.hold.clearance: each pair's clearance in the base's frame, a function of theta alone,
+  at the ends of 256 segments with the motion bound between them): SciPy's SLSQP with exact
+  gradients (the derivative of J_bm is rsplan.hold.brackets.jbm_derivative; the clearance's by
+  forward differences in theta).
 
 The path found is then checked on its own: Psi0 integrated again on a finer rule
 (:func:`psi0_along`), the band, the joint ranges and the singular-value
@@ -48,6 +51,7 @@ ITERATION_BUDGET = 1500  # SLSQP iterations of one hold search, all its attempts
 FEASIBLE_TURN = 1e-10  # rad: the final base attitude of a solution, against the one asked for
 FEASIBLE_SHARE = 1e-3  # of the band's half-width: how far a solution may pass the band at a panel end
 LIMIT_MARGIN = np.radians(0.5)  # kept inside a joint range
+FEASIBLE_CLEARANCE_M = 1e-6  # how far a solution's segment bound may fall below the collision margin
 CHECK_SAMPLES = 2001  # the final checks along the path
 
 
@@ -139,17 +143,21 @@ def goal_joints(kin: Kinematics, goal_pose, psi0_goal: float, theta_s, ranges=No
 
 @dataclass(frozen=True)
 class Attempt:
-    """One optimisation: the goal's branch, the start, and how it ended (in words)."""
+    """One optimisation: the goal's branch, the start, and how it ended (in words); ``blocked``:
+    (the pair whose collision margin it ended below, or None; whether that alone stopped it),
+    rsplan.hold.clearance.blocked_by."""
 
     elbow: float
     seed: int
     converged: bool
     energy: float
     message: str
+    blocked: tuple = (None, False)
 
 
-def _constraints(kin, theta_s, theta_g, q, turn, band, ranges):
-    """SLSQP's constraints: the final turn (equality), the band at the panel ends, the joint ranges."""
+def _constraints(kin, theta_s, theta_g, q, turn, band, ranges, rows=None):
+    """SLSQP's constraints: the final turn (equality), the band at the panel ends, the joint ranges,
+    and with ``rows`` (rsplan.hold.clearance.Rows) the collision margin, last."""
     mid, half = 0.5 * (band[0] + band[1]), 0.5 * (band[1] - band[0]) * BAND_SHARE
     cache: dict = {}
 
@@ -169,6 +177,8 @@ def _constraints(kin, theta_s, theta_g, q, turn, band, ranges):
         if lin is not None:
             A, c0 = lin
             cons.append({"type": "ineq", "fun": lambda b: c0 + A @ b, "jac": lambda b: A})
+    if rows is not None:
+        cons.append(rows.constraint())
     return cons
 
 
@@ -194,11 +204,15 @@ def range_rows(theta_s, theta_g, q, ranges, points: int = RANGE_POINTS):
 
 
 def optimise(kin: Kinematics, theta_s, theta_g, turn: float, band, ranges, seed: int,
-             harmonics: int = HARMONICS, max_iter: int = MAX_ITER) -> tuple[np.ndarray, object, bool]:
+             harmonics: int = HARMONICS, max_iter: int = MAX_ITER, clearance=None) -> tuple[np.ndarray, object, bool]:
     """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
     (b (K, n), scipy's result, whether b meets every constraint). ``band``: (lo, hi) of
-    Psi0 - Psi0_s, rad."""
+    Psi0 - Psi0_s, rad. ``clearance`` (rsplan.hold.clearance.HoldClearance): the collision
+    margin kept as a constraint too; the result then carries ``clearance`` = (the least segment
+    bound less the margin, m, its pair, whether every other constraint is met) at b, which says
+    whether the margin is what a failed run broke (:func:`rsplan.hold.clearance.Rows.binding`)."""
     from rsplan.core.interrupts import heavy_import
+    from rsplan.hold.clearance import Rows
 
     minimize = heavy_import("scipy.optimize").minimize  # here: the import is 0.3 s, and most plans never hold
 
@@ -206,14 +220,20 @@ def optimise(kin: Kinematics, theta_s, theta_g, turn: float, band, ranges, seed:
     q = quadrature(harmonics)
     weights = np.repeat((np.arange(1, harmonics + 1) * np.pi) ** 2, n)
     b0 = np.zeros(harmonics * n) if seed == 0 else SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n)
-    cons = _constraints(kin, np.asarray(theta_s, float), theta_g, q, turn, band, ranges)
+    rows = None if clearance is None else Rows(clearance, np.asarray(theta_s, float), theta_g, harmonics)
+    cons = _constraints(kin, np.asarray(theta_s, float), theta_g, q, turn, band, ranges, rows)
     res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
                    constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12})
     # SLSQP can stop at a feasible optimum with "positive directional derivative" (its line
     # search at a tolerance it cannot meet): such a point counts when it meets every constraint.
     eq = float(np.abs(cons[0]["fun"](res.x)).max())
-    ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:])
-    return res.x.reshape(harmonics, n), res, eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE * 0.5 * (band[1] - band[0])
+    ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:len(cons) - (rows is not None)])
+    others = eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE * 0.5 * (band[1] - band[0])
+    if rows is None:
+        return res.x.reshape(harmonics, n), res, others
+    low, pair = rows.binding(res.x)
+    res["clearance"] = (low, pair, others)
+    return res.x.reshape(harmonics, n), res, others and low >= -FEASIBLE_CLEARANCE_M
 
 
 CHECK_PANELS = 1000  # panels of the independent integration of Psi0 (5-point Gauss-Legendre each)

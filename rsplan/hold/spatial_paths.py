@@ -17,7 +17,10 @@ The spatial counterpart of rsplan.hold.paths, by optimal control in direct form:
   |log(R_m R_0^T)| <= BAND_SHARE x the limit at every panel end (and the roll, pitch, yaw bounds
   there, BAND_SHARE of each half-width about its middle), and the joint ranges (linear in b,
   a soft minimum over :data:`RANGE_POINTS` positions, two rows a limited joint, see :class:`_Ranges`):
-  SciPy's SLSQP with exact gradients. dA/dtheta is the complex-step
+  and, when the task's geom pairs are given, the collision margin (rsplan.hold.clearance: the
+  clearance in the base's frame, a function of theta alone, at the ends of 64 segments with the
+  motion bound between them): SciPy's SLSQP with exact gradients (forward differences for the
+  clearance). dA/dtheta is the complex-step
   derivative, exact to rounding (rsplan.hold.spatial_brackets.connection); the variation of the product
   of exponentials is delta phi_m = sum_{i <= m} R_i J_r(Omega_i) delta Omega_i (inertial frame, J_r
   the right Jacobian of SO(3)); d |rho|^2 = 2 rho . delta phi for rho = log(R R_0^T).
@@ -37,6 +40,7 @@ from rsplan.core.interrupts import heavy_import
 from rsplan.core.ode import solve_ivp
 
 from rsplan.core import rotation
+from rsplan.hold.clearance import Rows
 from rsplan.hold.paths import LIMIT_MARGIN, joint_path
 from rsplan.hold.spatial_brackets import connection
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, skew, spatial_jacobians
@@ -55,6 +59,7 @@ RANGE_POINTS = 256  # path positions of the joint ranges' soft minimum (at 32 li
 RANGE_SHARPNESS = 400.0  # 1/rad: the soft minimum is below the true one by at most log(RANGE_POINTS) / this (0.8 deg)
 FEASIBLE_TURN = 1e-9  # rad: the optimiser's final attitude against the one asked for
 FEASIBLE_SHARE = 1e-3  # of the limit: how far a solution may pass the ball at a panel end
+FEASIBLE_CLEARANCE_M = 1e-6  # how far a solution's segment bound may fall below the collision margin
 CHECK_SAMPLES = 2001  # the final checks along the path
 CHECK_RTOL, CHECK_ATOL = 1e-12, 1e-14
 RPY_STEP = 1e-6  # rad: central differences of roll, pitch, yaw under a small inertial rotation
@@ -205,12 +210,13 @@ def _rpy_gradient(R) -> np.ndarray:
 class _Problem:
     """SLSQP's functions for one (start, goal configuration, band), evaluated once per b."""
 
-    def __init__(self, chain, theta_s, theta_g, band: Band, ranges, harmonics: int):
+    def __init__(self, chain, theta_s, theta_g, band: Band, ranges, harmonics: int, clearance=None):
         self.chain, self.theta_s, self.theta_g, self.band = chain, np.asarray(theta_s, float), np.asarray(theta_g, float), band
         self.K, self.n = harmonics, chain.n
         self.r = rule(harmonics)
         self.key, self.val = None, None
         self.ranges = None if ranges is None else _Ranges(self.theta_s, self.theta_g, ranges, harmonics)
+        self.clearance = None if clearance is None else Rows(clearance, self.theta_s, self.theta_g, harmonics)
 
     def at(self, b, grad: bool):
         """The attitudes at b; their gradient only when ``grad`` (SLSQP's line search asks for
@@ -265,6 +271,8 @@ class _Problem:
             cons.append({"type": "ineq", "fun": lambda b: self.axes(b, False)[0], "jac": lambda b: self.axes(b)[1]})
         if self.ranges is not None and self.ranges.rows:
             cons.append({"type": "ineq", "fun": lambda b: self.ranges(b)[0], "jac": lambda b: self.ranges(b)[1]})
+        if self.clearance is not None:  # last: rsplan.hold.clearance.Rows, m
+            cons.append(self.clearance.constraint())
         return cons
 
 
@@ -301,7 +309,9 @@ class _Ranges:
 
 @dataclass(frozen=True)
 class Attempt:
-    """One optimisation: which goal configuration, which start, and how it ended (in words)."""
+    """One optimisation: which goal configuration, which start, and how it ended (in words);
+    ``blocked``: (the pair whose collision margin it ended below, or None; whether that alone
+    stopped it), rsplan.hold.clearance.blocked_by."""
 
     goal: int
     seed: int
@@ -309,14 +319,18 @@ class Attempt:
     energy: float
     iterations: int
     message: str
+    blocked: tuple = (None, False)
 
 
 def optimise(chain: SpatialChain, theta_s, theta_g, band: Band, ranges, seed: int,
-             harmonics: int = HARMONICS, max_iter: int = MAX_ITER) -> tuple[np.ndarray, object, bool]:
+             harmonics: int = HARMONICS, max_iter: int = MAX_ITER, clearance=None) -> tuple[np.ndarray, object, bool]:
     """One SLSQP run from the straight joint path (seed 0) or a fixed-seed perturbation of it:
-    (b (K, n), scipy's result, whether b meets every constraint)."""
+    (b (K, n), scipy's result, whether b meets every constraint). ``clearance``
+    (rsplan.hold.clearance.HoldClearance): the collision margin as a constraint too; the result
+    then carries ``clearance`` = (the least segment bound less the margin, m, its pair, whether
+    every other constraint is met), as rsplan.hold.paths.optimise."""
     n = chain.n
-    prob = _Problem(chain, theta_s, theta_g, band, ranges, harmonics)
+    prob = _Problem(chain, theta_s, theta_g, band, ranges, harmonics, clearance)
     weights = np.repeat((np.arange(1, harmonics + 1) * np.pi) ** 2, n)
     b0 = np.zeros(harmonics * n) if seed == 0 else \
         SEED_SCALE * np.random.default_rng(seed).standard_normal(harmonics * n) / np.repeat(np.arange(1, harmonics + 1), n)
@@ -325,8 +339,13 @@ def optimise(chain: SpatialChain, theta_s, theta_g, band: Band, ranges, seed: in
     res = minimize(lambda b: 0.5 * float(weights @ (b * b)), b0, jac=lambda b: weights * b, method="SLSQP",
                    constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12})
     eq = float(np.abs(prob.final(res.x, False)[0]).max())
-    ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:])
-    return res.x.reshape(harmonics, n), res, eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE
+    ineq = max(float(max(0.0, -np.min(c["fun"](res.x)))) for c in cons[1:len(cons) - (clearance is not None)])
+    others = eq <= FEASIBLE_TURN and ineq <= FEASIBLE_SHARE
+    if clearance is None:
+        return res.x.reshape(harmonics, n), res, others
+    low, pair = prob.clearance.binding(res.x)
+    res["clearance"] = (low, pair, others)
+    return res.x.reshape(harmonics, n), res, others and low >= -FEASIBLE_CLEARANCE_M
 
 
 # --- the independent check --------------------------------------------------------------------------

@@ -27,8 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from rsplan.core import rotation
-from rsplan.core.outcome import (REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_HOLD, REASON_NOT_REORIENTABLE,
-    REASON_SPATIAL_FINAL_IK)
+from rsplan.core.outcome import (REASON_COLLISION, REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_HOLD,
+    REASON_NOT_REORIENTABLE, REASON_SPATIAL_FINAL_IK)
+from rsplan.hold import clearance as hc
 from rsplan.hold import spatial_paths as hp
 from rsplan.spatial import ik
 from rsplan.spatial.chain import SpatialChain, frames, quat_to_mat, spatial_vm
@@ -54,6 +55,7 @@ class SpatialHoldSearch:
     attempts: tuple
     chosen: int | None = None
     distribution: object | None = None
+    clearance: object | None = None  # rsplan.hold.clearance.HoldClearance, when the margin was a constraint
 
     def summary(self) -> str:
         k = len(self.goals)
@@ -67,8 +69,10 @@ class SpatialHoldSearch:
                 "final_base_attitude_rpy_deg": [float(x) for x in rotation.rpy_deg(self.final_quat)],
                 "harmonics": hp.HARMONICS, "goal_configurations_deg": np.degrees(self.goals).round(6).tolist(),
                 "attempts": [{"goal": a.goal, "seed": a.seed, "converged": a.converged, "energy_rad2": a.energy,
-                              "iterations": a.iterations, "result": a.message} for a in self.attempts],
-                "chosen": self.chosen,
+                              "iterations": a.iterations, "result": a.message,
+                              "below_margin": a.blocked[0], "only_the_margin": a.blocked[1]}
+                             for a in self.attempts],
+                "chosen": self.chosen, "clearance": None if self.clearance is None else self.clearance.report(),
                 "distribution": None if self.distribution is None else self.distribution.report()}
 
 
@@ -156,15 +160,31 @@ def _proof(task, chain: SpatialChain, q_f, turning: bool, bracket_map):
     return None, None, dist
 
 
-def hold_search(task, chain: SpatialChain, bracket_map=None, say=None) -> HoldFound:
+def _clear_goals(task, goals, clr):
+    """(the goal configurations that keep the margin, (reason, detail) of the refusal when the start's
+    or every goal's does not: no path between can be clear)."""
+    why = hc.end_problem(clr, task.start_joints, "the start's configuration")
+    if why:
+        return goals[:0], (REASON_COLLISION, why)
+    kept = [g for g in goals if not hc.end_problem(clr, g, "")]
+    if not kept:
+        return goals[:0], (REASON_COLLISION, "every goal configuration found at the final base attitude: " + "; ".join(
+            hc.end_problem(clr, g, f"configuration {i + 1}") for i, g in enumerate(goals)))
+    return np.array(kept).reshape(-1, goals.shape[1]), None
+
+
+def hold_search(task, chain: SpatialChain, bracket_map=None, say=None, clearance=None) -> HoldFound:
     """The hold planner on ``task`` (the module docstring). ``bracket_map``: chain -> the spatial
-    bracket map, asked when the base must turn."""
+    bracket map, asked when the base must turn. ``clearance`` (rsplan.hold.clearance.HoldClearance):
+    the collision margin as a constraint of every optimisation, the ends checked first; a search
+    that only the margin stopped is refused for the collision, naming the pair."""
     say = say or (lambda *a, **k: None)
     q_s = np.asarray(task.start_quat, float)
     q_f = final_attitude(task)
     turning = getattr(task, "goal_base_quat", None) is not None
     tol = float(task.goal_base_tol) if turning else None
-    empty = SpatialHoldSearch(task.rotation_limit, dict(task.axis_limits), q_f, np.zeros((0, chain.n)), ())
+    empty = SpatialHoldSearch(task.rotation_limit, dict(task.axis_limits), q_f, np.zeros((0, chain.n)), (),
+                              clearance=clearance)
     reason, detail, dist = _proof(task, chain, q_f, turning, bracket_map)
     empty = dataclasses.replace(empty, distribution=dist)
     if reason is not None:
@@ -175,6 +195,10 @@ def hold_search(task, chain: SpatialChain, bracket_map=None, say=None) -> HoldFo
                                                    f"{np.round(rotation.rpy_deg(q_f), 4).tolist()} deg (roll, pitch, "
                                                    f"yaw), after {GOAL_RESTARTS} restarts; not a proof that none exists"),
                          empty)
+    if clearance is not None:
+        goals, why = _clear_goals(task, goals, clearance)
+        if why is not None:
+            return HoldFound(*why, empty)
     band = hp.band_of(q_s, q_f, task.rotation_limit, task.axis_limits)
     held = task.goal_quat is not None
     attempts = []
@@ -185,19 +209,22 @@ def hold_search(task, chain: SpatialChain, bracket_map=None, say=None) -> HoldFo
                 break
             say(f"planning: the hold planner, goal configuration {g + 1} of {len(goals)}, start {seed + 1}")
             b, res, ok = hp.optimise(chain, task.start_joints, goal, band, chain.joint_ranges, seed,
-                                     max_iter=min(hp.MAX_ITER, left))
+                                     max_iter=min(hp.MAX_ITER, left), clearance=clearance)
             left -= int(res.nit)
             msg = "converged" if ok else f"no solution: {res.message}"
             path = hp.check_path(chain, task.start_joints, goal, b, g, q_s, q_f, held, task.goal_position) if ok else None
             if path is not None:
-                msg = _check(chain, task, path, tol) or "taken"
-            attempts.append(hp.Attempt(g, seed, ok, float(res.fun), int(res.nit), msg))
+                msg = _check(chain, task, path, tol) or hc.path_problem(
+                    clearance, path.at(np.linspace(0.0, 1.0, hc.CHECK_POINTS))[0]) or "taken"
+            attempts.append(hp.Attempt(g, seed, ok, float(res.fun), int(res.nit), msg, hc.blocked_by(res, ok, msg)))
             if msg == "taken":
                 search = dataclasses.replace(empty, goals=goals, attempts=tuple(attempts), chosen=len(attempts) - 1)
                 return HoldFound("", "", search, path)
     search = dataclasses.replace(empty, goals=goals, attempts=tuple(attempts))
     spent = "" if left > 0 else f" within its budget of {hp.ITERATION_BUDGET} iterations"
-    return HoldFound(REASON_HOLD, f"{search.summary()} found none{spent}: not a proof that none exists", search)
+    collides, detail = hc.refusal(search.summary(), [a.blocked for a in attempts],
+                                  0.0 if clearance is None else clearance.margin_m, spent)
+    return HoldFound(REASON_COLLISION if collides else REASON_HOLD, detail, search)
 
 
 # --- the trajectory -------------------------------------------------------------------------------

@@ -22,11 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsplan.hold import clearance as hc
 from rsplan.hold import paths as hold
 from rsplan.hold.brackets import BracketMap, bracket_map
 from rsplan.planar.kinematics import Kinematics, forward, generalized_jacobian, smallest_singular_value
-from rsplan.core.outcome import (REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_GOAL_LIMITS, REASON_HOLD,
-    REASON_NOT_REORIENTABLE, Outcome, found, refused)
+from rsplan.core.outcome import (REASON_COLLISION, REASON_FINAL_ATTITUDE, REASON_FINAL_REACH, REASON_GOAL_LIMITS,
+    REASON_HOLD, REASON_NOT_REORIENTABLE, Outcome, found, refused)
 from rsplan.timing.quintic import quintic
 from rsplan.planar.toppra import PlanarDynamics, SigmaPath, limits_profile
 from rsplan.planar.trajectory import Segment, Trajectory
@@ -41,6 +42,7 @@ class HoldSearch:
     attempts: tuple
     chosen: int | None = None
     distribution: BracketMap | None = None
+    clearance: object | None = None  # rsplan.hold.clearance.HoldClearance, when the margin was a constraint
 
     def summary(self) -> str:
         branches = len({a.elbow for a in self.attempts})
@@ -52,8 +54,10 @@ class HoldSearch:
         return {"band_deg": [d(self.band[0]), d(self.band[1])], "final_base_attitude_deg": d(self.final_attitude),
                 "harmonics": hold.HARMONICS,
                 "attempts": [{"elbow": int(a.elbow), "seed": a.seed, "converged": a.converged,
-                              "energy_rad2": a.energy, "result": a.message} for a in self.attempts],
-                "chosen": self.chosen}
+                              "energy_rad2": a.energy, "result": a.message,
+                              "below_margin": a.blocked[0], "only_the_margin": a.blocked[1]}
+                             for a in self.attempts],
+                "chosen": self.chosen, "clearance": None if self.clearance is None else self.clearance.report()}
 
 
 def band_of(task, practical) -> tuple[float, float]:
@@ -62,8 +66,9 @@ def band_of(task, practical) -> tuple[float, float]:
     return practical[0] - tol, practical[1] + tol
 
 
-def _check(kin: Kinematics, p: hold.HoldPath, band, sigma_req: float) -> str:
-    """Why a converged path is not taken ("" when it is)."""
+def _check(kin: Kinematics, p: hold.HoldPath, band, sigma_req: float, clr=None) -> str:
+    """Why a converged path is not taken ("" when it is); with ``clr`` (rsplan.hold.clearance.
+    HoldClearance) also its clearance at :data:`rsplan.hold.clearance.CHECK_POINTS` points."""
     if p.psi0_range[0] < band[0] - 1e-12 or p.psi0_range[1] > band[1] + 1e-12:
         return f"base attitude reaches [{math.degrees(p.psi0_range[0]):.5f}, {math.degrees(p.psi0_range[1]):.5f}] deg"
     ranges = kin.chain.joint_ranges
@@ -73,6 +78,8 @@ def _check(kin: Kinematics, p: hold.HoldPath, band, sigma_req: float) -> str:
             return "a joint leaves its range"
     if sigma_req > 0 and p.sigma_min < sigma_req:
         return f"sigma_min(J_g) {p.sigma_min:.4g} below the margin {sigma_req:g}"
+    if clr is not None:
+        return hc.path_problem(clr, p.at(np.linspace(0.0, 1.0, hc.CHECK_POINTS))[0])
     return ""
 
 
@@ -104,17 +111,35 @@ def _proofs(task, kin: Kinematics, band, psi_s: float, psi_f: float, dist: Brack
     return None
 
 
-def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, hold.HoldPath | None]:
-    """The hold planner on ``task``: (outcome without trajectory, what was tried, the path)."""
+def _clear_goals(task, goals, clr):
+    """The goals (elbow, theta) whose configuration keeps the margin, or the refusal when the start's
+    or every goal's does not (the collision's reason: nothing in between can be clear then)."""
+    why = hc.end_problem(clr, task.start_joints, "the start's configuration")
+    if why:
+        return None, refused(REASON_COLLISION, why)
+    kept = [(e, g) for e, g in goals if not hc.end_problem(clr, g, "")]
+    if not kept:
+        return None, refused(REASON_COLLISION, "every configuration of the goal found at the final base attitude: "
+                             + "; ".join(hc.end_problem(clr, g, f"elbow {int(e):+d}") for e, g in goals))
+    return kept, None
+
+
+def hold_search(task, kin: Kinematics, practical, clearance=None) -> tuple[Outcome, HoldSearch, hold.HoldPath | None]:
+    """The hold planner on ``task``: (outcome without trajectory, what was tried, the path).
+    ``clearance`` (rsplan.hold.clearance.HoldClearance): the collision margin kept as a constraint
+    of every optimisation, the ends checked first; a search that only the margin stopped is refused
+    for the collision (rsplan.hold.clearance.refusal), naming the pair."""
     band = band_of(task, practical)
     psi_s = float(task.start_base_attitude)
     psi_f = psi_s if task.goal_base_attitude is None else float(task.goal_base_attitude)
     dist = bracket_map(kin)
-    empty = HoldSearch(band, psi_f, (), distribution=dist)
+    empty = HoldSearch(band, psi_f, (), distribution=dist, clearance=clearance)
     why = _proofs(task, kin, band, psi_s, psi_f, dist)
     goals = None
     if why is None:
         goals, why = _goals(kin, task, psi_f)
+    if why is None and clearance is not None:
+        goals, why = _clear_goals(task, goals, clearance)
     if why is not None:
         return why, empty, None
     rel = (band[0] - psi_s, band[1] - psi_s)
@@ -126,21 +151,23 @@ def hold_search(task, kin: Kinematics, practical) -> tuple[Outcome, HoldSearch, 
             if left <= 0:
                 break
             b, res, ok = hold.optimise(kin, task.start_joints, goal, psi_f - psi_s, rel, kin.chain.joint_ranges, seed,
-                                       max_iter=min(hold.MAX_ITER, left))
+                                       max_iter=min(hold.MAX_ITER, left), clearance=clearance)
             left -= int(res.nit)
             msg = "converged" if ok else f"no solution: {res.message}"
             path = hold.check_path(kin, task.start_joints, goal, b, elbow, psi_s) if ok else None
             if path is not None:
-                msg = _check(kin, path, band, sigma_req) or "taken"
-            attempts.append(hold.Attempt(elbow, seed, ok, float(res.fun), msg))
+                msg = _check(kin, path, band, sigma_req, clearance) or "taken"
+            attempts.append(hold.Attempt(elbow, seed, ok, float(res.fun), msg, hc.blocked_by(res, ok, msg)))
             if msg == "taken":
-                search = HoldSearch(band, psi_f, tuple(attempts), len(attempts) - 1, dist)
+                search = HoldSearch(band, psi_f, tuple(attempts), len(attempts) - 1, dist, clearance)
                 return found(None, None, 0, "the hold planner's joint path: the base held inside "
                                             f"[{math.degrees(band[0]):.4f}, {math.degrees(band[1]):.4f}] deg, the "
                                             "end-effector off straight lines"), search, path
-    search = HoldSearch(band, psi_f, tuple(attempts), distribution=dist)
+    search = HoldSearch(band, psi_f, tuple(attempts), distribution=dist, clearance=clearance)
     spent = "" if left > 0 else f" within its budget of {hold.ITERATION_BUDGET} iterations"
-    return refused(REASON_HOLD, f"{search.summary()} found none{spent}: not a proof that none exists"), search, None
+    margin = 0.0 if clearance is None else clearance.margin_m
+    collides, detail = hc.refusal(search.summary(), [a.blocked for a in attempts], margin, spent)
+    return refused(REASON_COLLISION if collides else REASON_HOLD, detail), search, None
 
 
 # --- the trajectory -------------------------------------------------------------------------------
@@ -212,10 +239,11 @@ class _TimedHoldPath(SigmaPath):
 WAYPOINTS = 101  # end-effector poses along a hold path, for the report and the recordings
 
 
-def hold_stage(task, kin: Kinematics, practical, start_pose) -> Outcome:
+def hold_stage(task, kin: Kinematics, practical, start_pose, clearance=None) -> Outcome:
     """The hold planner's outcome: the path timed by the quintic, its end-effector poses as
-    waypoints, and what was searched (``hold``)."""
-    outcome, search, p = hold_search(task, kin, practical)
+    waypoints, and what was searched (``hold``). ``clearance``: the collision margin as a
+    constraint (:func:`hold_search`)."""
+    outcome, search, p = hold_search(task, kin, practical, clearance)
     if p is None:
         return dataclasses.replace(outcome, hold=search)
     traj = hold_trajectory(task, kin, p, start_pose, task.goal_pose)

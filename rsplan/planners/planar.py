@@ -304,7 +304,7 @@ def paper_decision(task: Task, timed: Timed, waypoints, expanded: int) -> Outcom
 
 
 def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, ends: Ends, timed: Timed,
-                      waypoints, expanded: int, clock, shared=_NoSharing) -> Outcome:
+                      waypoints, expanded: int, clock, shared=_NoSharing, coll=None) -> Outcome:
     """The attitude-aware planner: the shortest PGRS path when its predicted Psi0 stays inside
     the practical range (and it meets no singularity or margin), otherwise a rerouted path, and
     when none is found the reason that names what the shortest path broke."""
@@ -333,14 +333,16 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
         return refused(REASON_SIGMA_PATH, f"the shortest PGRS path: {_margin_detail(traj, sigma)}; no path found "
                                           f"that keeps sigma_min(J_g) >= {sigma:g} and the base inside {box}",
                        expanded=expanded)
-    return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock, shared)
+    return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock, shared, coll)
 
 
-def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock, shared=_NoSharing) -> Outcome:
-    """No grid path keeps the base: the hold planner (rsplan.hold.stage) is tried, and when it
-    finds none either the reason says which searches failed (neither is a proof)."""
+def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock, shared=_NoSharing,
+                    coll=None) -> Outcome:
+    """No grid path keeps the base: the hold planner (rsplan.hold.stage) is tried, with the
+    collision margin as a constraint (``coll`` = (pairs, robot)), and when it finds none either
+    the reason says which searches failed (neither is a proof)."""
     # The hold planner joins the start to the goal; it passes no via pose, so with via poses it is not tried.
-    held = (shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
+    held = (shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0], _hold_clearance(kin, coll)))
             if task.hold_fallback and not task.via else None)
     clock.lap("hold")
     if held is not None and held.realizable:
@@ -350,7 +352,9 @@ def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str
     why = f"the shortest PGRS path meets a {timed.singular}; " if timed.singular is not None else ""
     grid = "x".join(str(int(c)) for c in task.grid.cells)
     searched = f"the attitude-aware grid search ({grid} cells) found none"
-    if held is not None and held.hold.attempts:
+    if held is not None and held.reason == REASON_COLLISION:
+        searched += f", and {held.detail}"
+    elif held is not None and held.hold.attempts:
         searched += f", nor did {held.hold.summary()}"
     elif held is not None:
         searched += f"; the hold planner cannot start: {held.reason} ({held.detail})"
@@ -417,6 +421,16 @@ def _collision_stage(task: Task, robot: Robot, chain: Chain) -> CollisionSet:
     spec = getattr(task, "collision", None) or CollisionSpec()
     return collision_set(robot.model, chain.body_names, spec, task.source, planar=True,
                          fused=fused_bodies(robot.conversions))
+
+
+def _hold_clearance(kin: Kinematics, coll):
+    """The collision margin as a constraint of the hold planner (rsplan.hold.clearance.
+    planar_clearance) from ``coll`` = (pairs, robot), or None without pairs to measure."""
+    if coll is None or not coll[0].pairs:
+        return None
+    from rsplan.hold.clearance import planar_clearance
+
+    return planar_clearance(coll[1].model, kin.chain, coll[0])
 
 
 def path_clearance(task: Task, robot: Robot, kin: Kinematics, cset: CollisionSet, traj: Trajectory) -> PathClearance:
@@ -569,7 +583,8 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None
         if task.via:
             raise TaskError(f"{task.source}: path.via: the hold planner joins the start to the goal in joint space "
                             "and passes no via pose (a goal base attitude is planned by it)")
-        held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0]))
+        held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0],
+                                                     _hold_clearance(kin, coll)))
         clock.lap("hold")
         return held, None, None, None
     dom, route, timed, check, (reroutes, removed) = shared.get(
@@ -584,7 +599,8 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None
     if route.waypoints is None:
         return refused(REASON_NO_PATH, expanded=route.expanded), dom, None, checked
     if task.planner == "attitude":
-        return (attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock, shared),
+        return (attitude_decision(task, kin, an, dom, ends, timed, route.waypoints, route.expanded, clock, shared,
+                                  coll),
                 dom, None, checked)
     eq41 = None
     if timed.trajectory is not None and not timed.trajectory.inside(ends.practical):
