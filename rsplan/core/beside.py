@@ -16,13 +16,10 @@ class Beside:
     it). ``result()`` waits and returns its value, or raises its exception; ``seconds`` is the
     wall time it took."""
 
-    def __init__(self, fn, *args, name: str = "rsplan-beside", inline: bool = False):
+    def __init__(self, fn, *args, name: str = "rsplan-beside"):
         self._out, self._exc, self.seconds = None, None, 0.0
         self._thread = threading.Thread(target=self._run, args=(fn, args), name=name, daemon=True)
-        if inline:  # no core to spare: the work done here and now, the same calls
-            self._run(fn, args)
-        else:
-            self._thread.start()
+        self._thread.start()
 
     def _run(self, fn, args):
         t0 = time.perf_counter()
@@ -33,8 +30,7 @@ class Beside:
         self.seconds = time.perf_counter() - t0
 
     def result(self):
-        if self._thread.ident is not None:
-            self._thread.join()
+        self._thread.join()
         if self._exc is not None:
             raise self._exc
         return self._out
@@ -42,16 +38,4 @@ class Beside:
     def wait(self) -> None:
         """Until the work is done, whatever its outcome (a caller that stops early: C code such as
         mujoco.rollout must not be left running on the caller's data while the process ends)."""
-        if self._thread.ident is not None:
-            self._thread.join()
-
-
-def spare_core() -> bool:
-    """Whether this process may run on two cores or more (its CPU affinity): work beside the
-    caller's only pays where it has a core of its own."""
-    import os
-
-    try:
-        return len(os.sched_getaffinity(0)) >= 2
-    except AttributeError:  # not Linux
-        return (os.cpu_count() or 1) >= 2
+        self._thread.join()

@@ -187,104 +187,27 @@ def _grid(traj: Trajectory) -> tuple[np.ndarray, list[np.ndarray]]:
     return grid, pieces
 
 
-def _piece_rows(plant: Plant, traj: Trajectory, piece: np.ndarray, tq: np.ndarray, Kp, Kd) -> tuple[np.ndarray, np.ndarray]:
-    """(the control rows at the steps' midpoints ``tq`` inside ``piece``, the feedforward at its
-    knots): the reference and the feedforward at the piece's knots, the reference interpolated by
-    its cubic Hermite and the feedforward by its not-a-knot spline (the module docstring). Every
-    figure at a knot is computed from that knot alone, and a Hermite cubic depends only on the
-    two knots about it, so a table built a piece at a time is the table of the whole grid."""
-    ref = reference(traj, piece)
-    tau = feedforward(plant, ref)
-    herm = Hermite(piece, ref.theta, ref.theta_dot)
-    return not_a_knot(piece, tau)(tq) + Kp * herm(tq) + Kd * herm(tq, 1), tau
-
-
-class ControlRows:
-    """The control input of every step, computed a trajectory piece after another (each piece:
-    :func:`_piece_rows`), on a thread beside the caller's when ``beside``: ``upto(e)`` waits until
-    the rows of steps [0, e) are there, so that the first chunks of a run are stepped while the
-    later rows are computed (mujoco.rollout runs without the GIL). ``table()`` waits for all of
-    them; ``stop()`` ends the thread after its current piece (a run that stops early)."""
-
-    def __init__(self, plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int, Kp, Kd, *,
-                 beside: bool = False):
-        import threading
-
-        self.Kp, self.Kd, self.seconds = np.asarray(Kp, float), np.asarray(Kd, float), 0.0
-        self.grid, self._pieces = _grid(traj)
-        tq = np.minimum((np.arange(nsteps) + 0.5) * timestep_s, traj.duration_s)
-        starts = np.array([p[0] for p in self._pieces])
-        which = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(self._pieces) - 1)
-        # the steps of each piece: contiguous, in order (tq increases)
-        self._bounds = np.searchsorted(which, np.arange(len(self._pieces) + 1), side="left")
-        self._tq, self.ctrl = tq, np.empty((nsteps, plant.n))
-        self._tau = np.empty((len(self.grid), plant.n))
-        self._ready, self._exc, self._stop = 0, None, False
-        self._cond = threading.Condition()
-        self._args = (plant, traj)
-        self._thread = None
-        if beside:
-            self._thread = threading.Thread(target=self._fill, name="rsplan-control", daemon=True)
-            self._thread.start()
-        else:
-            self._fill()
-            if self._exc is not None:
-                raise self._exc
-
-    def _fill(self):
-        import time
-
-        t0 = time.perf_counter()
-        plant, traj = self._args
-        try:
-            for i, piece in enumerate(self._pieces):
-                if self._stop:
-                    break
-                a, b = int(self._bounds[i]), int(self._bounds[i + 1])
-                rows, tau = _piece_rows(plant, traj, piece, self._tq[a:b], self.Kp, self.Kd)
-                self.ctrl[a:b] = rows
-                self._tau[np.searchsorted(self.grid, piece)] = tau
-                with self._cond:
-                    self._ready = b if i < len(self._pieces) - 1 else len(self.ctrl)
-                    self._cond.notify_all()
-        except BaseException as exc:  # handed to the caller's thread by upto() / table()
-            self._exc = exc
-        finally:
-            self.seconds = time.perf_counter() - t0
-            with self._cond:
-                self._stop = True
-                self._cond.notify_all()
-
-    def upto(self, step: int) -> np.ndarray:
-        """``ctrl``, once the rows of steps [0, ``step``) are computed (the later rows may not be)."""
-        with self._cond:
-            while self._ready < step and self._exc is None and not self._stop:
-                self._cond.wait()
-        if self._exc is not None:
-            raise self._exc
-        if self._ready < step:
-            raise RuntimeError("the control table was stopped before its rows were computed")
-        return self.ctrl
-
-    @property
-    def done(self) -> bool:
-        """Every row computed."""
-        return self._ready >= len(self.ctrl)
-
-    def table(self) -> ControlTable:
-        self.upto(len(self.ctrl))
-        return ControlTable(ctrl=self.ctrl, Kp=self.Kp, Kd=self.Kd, grid=self.grid, tau_ff=self._tau)
-
-    def stop(self):
-        """End the thread after the piece it computes (it runs MuJoCo on its own MjData: it must
-        not be left running while the process ends)."""
-        self._stop = True
-        if self._thread is not None:
-            self._thread.join()
-
-
 def control_table(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int,
                   kp: float, kd: float) -> ControlTable:
-    """The control input of every step (see the module docstring), on the caller's thread."""
+    """The control input of every step (see the module docstring)."""
+    grid, pieces = _grid(traj)
+    ref = reference(traj, grid)
+    tau = feedforward(plant, ref)
     Kp, Kd = torque_gains(plant, traj.theta[0], kp, kd)
-    return ControlRows(plant, traj, timestep_s, nsteps, Kp, Kd).table()
+
+    T = traj.duration_s
+    tq = np.minimum((np.arange(nsteps) + 0.5) * timestep_s, T)
+    herm = Hermite(grid, ref.theta, ref.theta_dot)
+    theta_r = herm(tq)
+    theta_dot_r = herm(tq, 1)
+    tau_q = np.empty((nsteps, plant.n))
+    starts = np.array([p[0] for p in pieces])
+    which = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(pieces) - 1)
+    for i, piece in enumerate(pieces):
+        sel = which == i
+        if not np.any(sel):
+            continue
+        idx = np.searchsorted(grid, piece)
+        tau_q[sel] = not_a_knot(piece, tau[idx])(tq[sel])
+    ctrl = tau_q + Kp * theta_r + Kd * theta_dot_r
+    return ControlTable(ctrl=ctrl, Kp=Kp, Kd=Kd, grid=grid, tau_ff=tau)

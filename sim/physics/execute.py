@@ -42,7 +42,6 @@ that is not free; the task file cannot set it.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import re
 import time
@@ -52,13 +51,12 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core import budget
-from rsplan.core.beside import Beside, spare_core
 from rsplan.core.mjwarnings import captured_warnings
 from rsplan.core.rotation import tilt_of, yaw_of
 from rsplan.tasks.planar import sim_setting_problems
 
 from sim.physics.clearance import ClearanceTracker
-from sim.physics.control import ControlRows, joint_passive, set_gains, torque_gains
+from sim.physics.control import joint_passive, control_table, set_gains
 from sim.errors import DivergenceError, SimError
 from sim.physics.measure import unwrap_near
 from sim.physics.plant import Plant, build_plant, initial_qpos
@@ -308,51 +306,32 @@ def _merge_point_mass(m, b: int, pos: np.ndarray, mass: float):
 def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _Samples, chunk: int, progress,
           messages: list[str]):
     """Step the whole run with mujoco.rollout in chunks (each from the exact state the last one
-    ended in); return the final state. ``controls``: the inputs of every step, or a
-    sim.physics.control.ControlRows still computing them (each chunk waits for its own rows).
-    Each chunk rolls out on a thread beside this one while the chunk before is measured here
-    (mujoco.rollout runs without the GIL). A MuJoCo warning (collected in ``messages``) or a
+    ended in); return the final state. A MuJoCo warning (collected in ``messages``) or a
     non-finite state raises DivergenceError with the step where it happened."""
     import mujoco.rollout
 
-    m, nsteps, pending, job, inline = plant.model, st.nsteps, None, None, not spare_core()
-    try:
-        for s in range(0, nsteps, chunk):
-            e = min(nsteps, s + chunk)
-            ctrl_c = (controls if isinstance(controls, np.ndarray) else controls.upto(e))[s:e]
-            _clear_warnings(d)
-            messages.clear()
-            job = Beside(functools.partial(mujoco.rollout.rollout, m, d, state, ctrl_c[None], control_spec=int(bits),
-                                           nstep=e - s), name="rsplan-rollout", inline=inline)
-            if pending is not None:
-                _measure(samples, pending, nsteps, st.dt, progress)
-            out, sens = job.result()
-            job = None
-            out, sens = out[0], sens[0]
-            if _warning_count(d) or messages or not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
-                k, why = _locate(plant, d, state, ctrl_c, int(bits), s, st.dt, messages)
-                raise DivergenceError(
-                    f"{st.path}: the simulation diverged at t = {k * st.dt:.4f} s (step {k + 1} of {nsteps}): "
-                    f"{why}; check [sim] timestep_s ({st.dt:g} s), integrator ({st.integrator}), kp ({st.kp:g}) "
-                    f"and kd ({st.kd:g})", k * st.dt, why)
-            # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
-            # sensors in mj_forward, before integrating).
-            pending = (sens, np.vstack([state[None, :], out[:-1]]), np.arange(s, e))
-            state = out[-1].copy()
-        if pending is not None:
-            _measure(samples, pending, nsteps, st.dt, progress)
-        return state
-    finally:
-        if job is not None:  # stopped while a chunk rolls out on d: it must not outlive the run
-            job.wait()
-
-
-def _measure(samples: _Samples, chunk, nsteps: int, dt: float, progress):
-    """Measure a rolled-out chunk (sensors, states before each step, steps) and report progress."""
-    samples.add(*chunk)
-    done = int(chunk[2][-1]) + 1
-    if progress is not None:
-        progress(done / nsteps, done * dt)
+    m, s, nsteps = plant.model, 0, st.nsteps
+    while s < nsteps:
+        e = min(nsteps, s + chunk)
+        ctrl_c = controls[s:e]
+        _clear_warnings(d)
+        messages.clear()
+        out, sens = mujoco.rollout.rollout(m, d, state, ctrl_c[None], control_spec=int(bits), nstep=e - s)
+        out, sens = out[0], sens[0]
+        if _warning_count(d) or messages or not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
+            k, why = _locate(plant, d, state, ctrl_c, int(bits), s, st.dt, messages)
+            raise DivergenceError(
+                f"{st.path}: the simulation diverged at t = {k * st.dt:.4f} s (step {k + 1} of {nsteps}): "
+                f"{why}; check [sim] timestep_s ({st.dt:g} s), integrator ({st.integrator}), kp ({st.kp:g}) "
+                f"and kd ({st.kd:g})", k * st.dt, why)
+        # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
+        # sensors in mj_forward, before integrating).
+        samples.add(sens, np.vstack([state[None, :], out[:-1]]), np.arange(s, e))
+        state = out[-1].copy()
+        s = e
+        if progress is not None:
+            progress(s / nsteps, s * st.dt)
+    return state
 
 
 def _final(plant: Plant, d, state, last_ctrl, disturbance: float, st: _Settings, samples: _Samples, messages):
@@ -471,30 +450,14 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     timings = {"build": time.perf_counter() - wall0}
 
     t1 = time.perf_counter()
-    Kp, Kd = torque_gains(ctrl_plant, plan.trajectory.theta[0], st.kp, st.kd)
-    set_gains(plant, Kp, Kd)
-    # The control rows are computed beside the stepping, a trajectory piece ahead of it.
-    rows = ControlRows(ctrl_plant, plan.trajectory, st.dt, st.nsteps, Kp, Kd, beside=spare_core() and not base_disturbance_nm)
-    try:
-        _, samples, table = _stepped(plan, plant, d, rows, st, chunk_steps, progress, base_disturbance_nm, messages,
-                                     timings, t1)
-    finally:
-        rows.stop()
-    return _measured(plan, plant, ctrl_plant, st, samples, table, timings, wall0)
-
-
-def _stepped(plan, plant: Plant, d, rows, st: _Settings, chunk_steps, progress, base_disturbance_nm, messages,
-             timings: dict, t1: float) -> tuple:
-    """The stepping of :func:`_simulate` once the control rows are under way: (the final state, the
-    samples, the control table)."""
-    import mujoco
-
-    controls, bits = rows, mujoco.mjtState.mjSTATE_CTRL
+    table = control_table(ctrl_plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
+    set_gains(plant, table.Kp, table.Kd)
+    controls, bits = table.ctrl, mujoco.mjtState.mjSTATE_CTRL
     if base_disturbance_nm:
         bits |= mujoco.mjtState.mjSTATE_XFRC_APPLIED
         xfrc = np.zeros((st.nsteps, plant.model.nbody * 6))
         xfrc[:, plant.base_body * 6 + 5] = float(base_disturbance_nm)
-        controls = np.hstack([rows.table().ctrl, xfrc])
+        controls = np.hstack([controls, xfrc])
     timings["control"] = time.perf_counter() - t1
 
     t2 = time.perf_counter()
@@ -508,16 +471,9 @@ def _stepped(plan, plant: Plant, d, rows, st: _Settings, chunk_steps, progress, 
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt, float(plan.task.start_base_attitude))
     messages.clear()
     state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
-    table = rows.table()
     _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
     timings["step"] = time.perf_counter() - t2
-    timings["control"] = rows.seconds  # its own time, beside the stepping
-    return state, samples, table
 
-
-def _measured(plan, plant: Plant, ctrl_plant: Plant, st: _Settings, samples: _Samples, table, timings: dict,
-              wall0: float) -> SimResult:
-    """The SimResult of a stepped run (:func:`_result`) with its timings."""
     t3 = time.perf_counter()
     result = _result(plan, plant, st, samples, table, timings)
     if ctrl_plant is not plant:

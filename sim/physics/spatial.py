@@ -22,14 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from rsplan.core import rotation
-from rsplan.core.beside import spare_core
 from rsplan.core.mjwarnings import captured_warnings
 from rsplan.model.robot import robot_spec
 from rsplan.spatial.chain import SpatialChain
 from rsplan.spatial.path import SpatialTrajectory, rotation_angle_deg, segment_of
 from rsplan.tasks.planar import sim_setting_problems
 
-from sim.physics.control import ControlRows, joint_passive, set_gains, torque_gains
+from sim.physics.control import control_table, joint_passive, set_gains
 from sim.errors import SimError
 from sim.physics.clearance import ClearanceRun, ClearanceTracker, active, arm_contacts, clearance_sensors, contacts_off
 from sim.physics.plant import INTEGRATOR_CODES, PREFIX, Plant, add_actuators_and_sensors, base_dofs, sensor_slices
@@ -214,23 +213,28 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
                               robot=robot, collision=collision if same else None)
     dt = float(timestep_s)
     nsteps = max(1, int(math.ceil(traj.duration_s / dt - 1e-9)))
-    Kp, Kd = torque_gains(ctl, traj.theta[0], kp, kd)
-    # The control rows are computed beside the stepping (on a core of their own), a trajectory
-    # piece ahead of it; the actuator gains do not enter the feedforward.
-    rows = ControlRows(ctl, traj, dt, nsteps, Kp, Kd, beside=spare_core())
-    try:
-        plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s,
-                                                     robot=robot, collision=collision)
-        set_gains(plant, Kp, Kd)
-        if changes:
-            plant = perturbed_plant(plant, tuple(changes))
-        m = plant.model
-        d = mujoco.MjData(m)
-        state0 = start_state(plant, d, *executed_start(traj, joint_offsets_deg))
-        out, sens = _rolled(m, d, state0, rows, nsteps, dt, progress)
-        table = rows.table()
-    finally:
-        rows.stop()
+    table = control_table(ctl, traj, dt, nsteps, kp, kd)
+    plant = ctl if same else build_spatial_plant(path, traj.chain, integrator=integrator, timestep_s=timestep_s,
+                                                 robot=robot, collision=collision)
+    set_gains(plant, table.Kp, table.Kd)
+    if changes:
+        plant = perturbed_plant(plant, tuple(changes))
+    m = plant.model
+    d = mujoco.MjData(m)
+    state0 = start_state(plant, d, *executed_start(traj, joint_offsets_deg))
+    spec = int(mujoco.mjtState.mjSTATE_CTRL)
+    if progress is None:
+        out, sens = mujoco.rollout.rollout(m, d, state0[None], table.ctrl[None], control_spec=spec, nstep=nsteps)
+        out, sens = out[0], sens[0]
+    else:
+        outs, senss, state, done = [], [], state0, 0
+        for k in np.array_split(np.arange(nsteps), min(PROGRESS_CHUNKS, nsteps)):
+            o, sd = mujoco.rollout.rollout(m, d, state[None], table.ctrl[None, k], control_spec=spec, nstep=len(k))
+            outs.append(o[0])
+            senss.append(sd[0])
+            state, done = o[0, -1], done + len(k)
+            progress(done / nsteps, done * dt)
+        out, sens = np.concatenate(outs), np.concatenate(senss)
     states = np.vstack([state0[None], out])  # (nsteps + 1, nstate): the start, then after each step
     if not np.all(np.isfinite(states)):
         raise SimError("the simulation diverged (NaN or infinite state)")
@@ -238,30 +242,6 @@ def execute(path, traj: SpatialTrajectory, *, integrator: str = "RK4", timestep_
 
     return dataclasses.replace(measure_run(plant, traj, states, sens, dt, t_wall, last_ctrl=table.ctrl[-1]),
                                passive=joint_passive(plant))
-
-
-def _rolled(m, d, state0, rows, nsteps: int, dt: float, progress) -> tuple[np.ndarray, np.ndarray]:
-    """(states after each step, sensors before each) of the whole run by mujoco.rollout: in one
-    call, or with ``progress`` or while the control rows (sim.physics.control.ControlRows) are
-    still computed, in :data:`PROGRESS_CHUNKS` pieces, each continuing from the state the last
-    ended in (the same steps, the same states)."""
-    import mujoco
-    import mujoco.rollout
-
-    spec = int(mujoco.mjtState.mjSTATE_CTRL)
-    if progress is None and rows.done:
-        out, sens = mujoco.rollout.rollout(m, d, state0[None], rows.ctrl[None], control_spec=spec, nstep=nsteps)
-        return out[0], sens[0]
-    outs, senss, state, done = [], [], state0, 0
-    for k in np.array_split(np.arange(nsteps), min(PROGRESS_CHUNKS, nsteps)):
-        ctrl = rows.upto(int(k[-1]) + 1)
-        o, sd = mujoco.rollout.rollout(m, d, state[None], ctrl[None, k], control_spec=spec, nstep=len(k))
-        outs.append(o[0])
-        senss.append(sd[0])
-        state, done = o[0, -1], done + len(k)
-        if progress is not None:
-            progress(done / nsteps, done * dt)
-    return np.concatenate(outs), np.concatenate(senss)
 
 
 def _clearance(plant: Plant, states, sens, dt: float, keep, last_ctrl) -> ClearanceRun | None:
