@@ -30,7 +30,27 @@ def main():
     from sim.cli.main import main as cli_main
 
     hold_during_imports()  # the command's own imports, mid-run, are not cut by an interrupt
-    sys.exit(cli_main(status=True))
+    code = cli_main(status=True)
+    if len(sys.argv) > 1 and sys.argv[1] in ENDS_AT_ONCE:
+        _end(code)
+    sys.exit(code)
+
+
+# Commands that end without the interpreter's teardown once they are done: every file they
+# write is closed and renamed into place by then, their lock is a descriptor the kernel releases,
+# their Rerun writer has ended, and no atexit handler of theirs is left (a sweep's Ray is, so
+# sweeps end as usual). The teardown (unloading MuJoCo, numpy, SciPy and the plan's arrays) took
+# 76 ms of a paper run, against 35 ms for those three modules alone.
+ENDS_AT_ONCE = ("run", "plan")
+
+
+def _end(code) -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a reader that went away, a closed stream: nothing to flush to
+            pass
+    os._exit(code if isinstance(code, int) else (0 if code is None else 1))
 
 
 if __name__ == "__main__":

@@ -296,29 +296,25 @@ def crs_any_pose(grid: GridSpec, an: Annulus, psi0: float, *, psi_subsamples: in
     out = np.zeros(grid.shape, dtype=bool)
     bx = an.L0 * np.cos(psi0 + an.gamma0)
     by = an.L0 * np.sin(psi0 + an.gamma0)
-    x0 = (xs - g[0] / 2)[:, None]
-    x1 = (xs + g[0] / 2)[:, None]
-    y0 = (ys - g[1] / 2)[None, :]
-    y1 = (ys + g[1] / 2)[None, :]
+    x0, x1 = (xs - g[0] / 2)[None, :, None], (xs + g[0] / 2)[None, :, None]
+    y0, y1 = (ys - g[1] / 2)[None, None, :], (ys + g[1] / 2)[None, None, :]
     offs = np.linspace(-g[2] / 2, g[2] / 2, psi_subsamples)
     band = grid.band()
     for k in range(npsi):
         if not band[k]:
             continue
-        hit = np.zeros((nx, ny), dtype=bool)
-        for o in offs:
-            phi_n = ps[k] + o - an.ee_offset
-            lx = np.cos(phi_n) * an.last[0] - np.sin(phi_n) * an.last[1]
-            ly = np.sin(phi_n) * an.last[0] + np.cos(phi_n) * an.last[1]
-            cx, cy = bx + lx, by + ly
-            ndx = np.maximum(np.maximum(x0 - cx, 0.0), cx - x1)
-            ndy = np.maximum(np.maximum(y0 - cy, 0.0), cy - y1)
-            fdx = np.maximum(np.abs(x0 - cx), np.abs(x1 - cx))
-            fdy = np.maximum(np.abs(y0 - cy), np.abs(y1 - cy))
-            near2 = ndx * ndx + ndy * ndy
-            far2 = fdx * fdx + fdy * fdy
-            hit |= (near2 <= an.r_out ** 2) & (far2 >= an.r_in ** 2)
-        out[:, :, k] = hit
+        # the annulus centre at each Psi_e sample of the cell, (s, 1, 1); then each rectangle's
+        # nearest and farthest squared distance from it, x and y apart: (s, nx, 1) + (s, 1, ny)
+        phi_n = [ps[k] + o - an.ee_offset for o in offs]
+        cx = np.array([bx + (np.cos(f) * an.last[0] - np.sin(f) * an.last[1]) for f in phi_n])[:, None, None]
+        cy = np.array([by + (np.sin(f) * an.last[0] + np.cos(f) * an.last[1]) for f in phi_n])[:, None, None]
+        ndx = np.maximum(np.maximum(x0 - cx, 0.0), cx - x1)
+        ndy = np.maximum(np.maximum(y0 - cy, 0.0), cy - y1)
+        fdx = np.maximum(np.abs(x0 - cx), np.abs(x1 - cx))
+        fdy = np.maximum(np.abs(y0 - cy), np.abs(y1 - cy))
+        near2 = ndx * ndx + ndy * ndy
+        far2 = fdx * fdx + fdy * fdy
+        out[:, :, k] = ((near2 <= an.r_out ** 2) & (far2 >= an.r_in ** 2)).any(axis=0)
     return out
 
 

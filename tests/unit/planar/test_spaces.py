@@ -429,3 +429,35 @@ def test_union_intersection_on_the_paper_grid_is_the_plain_loop():
         pu, pi_ = _plain_union_intersection(cw, an, psi0s)
         assert np.array_equal(u, pu) and np.array_equal(i, pi_)
         assert 0 < i.sum() < len(i)  # neither set trivial, or nothing is compared
+
+
+def _any_pose_one_sample_at_a_time(grid, an, psi0, psi_subsamples=9):
+    """crs_any_pose as the plain loop over every Psi_e layer and sample, one (nx, ny) test each."""
+    nx, ny, npsi = grid.shape
+    g = grid.cell_size
+    xs, ys, ps = (grid.axis_centres(i) for i in range(3))
+    out = np.zeros(grid.shape, dtype=bool)
+    bx, by = an.L0 * np.cos(psi0 + an.gamma0), an.L0 * np.sin(psi0 + an.gamma0)
+    x0, x1 = (xs - g[0] / 2)[:, None], (xs + g[0] / 2)[:, None]
+    y0, y1 = (ys - g[1] / 2)[None, :], (ys + g[1] / 2)[None, :]
+    band = grid.band()
+    for k in range(npsi):
+        if not band[k]:
+            continue
+        hit = np.zeros((nx, ny), dtype=bool)
+        for o in np.linspace(-g[2] / 2, g[2] / 2, psi_subsamples):
+            f = ps[k] + o - an.ee_offset
+            cx = bx + (np.cos(f) * an.last[0] - np.sin(f) * an.last[1])
+            cy = by + (np.sin(f) * an.last[0] + np.cos(f) * an.last[1])
+            near2 = np.maximum(np.maximum(x0 - cx, 0.0), cx - x1) ** 2 + np.maximum(np.maximum(y0 - cy, 0.0), cy - y1) ** 2
+            far2 = np.maximum(np.abs(x0 - cx), np.abs(x1 - cx)) ** 2 + np.maximum(np.abs(y0 - cy), np.abs(y1 - cy)) ** 2
+            hit |= (near2 <= an.r_out ** 2) & (far2 >= an.r_in ** 2)
+        out[:, :, k] = hit
+    return out
+
+
+@SETTINGS
+@given(annuli(), st.floats(-np.pi, np.pi))
+def test_any_pose_is_the_sample_by_sample_loop(an, psi0):
+    grid = small_grid(an)
+    assert np.array_equal(crs_any_pose(grid, an, psi0), _any_pose_one_sample_at_a_time(grid, an, psi0))
