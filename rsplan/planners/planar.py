@@ -21,16 +21,15 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rsplan.planar.advice import plan_warnings
 from rsplan.planar.attitude import Annulus, annulus, base_attitude_ranges, outside_mrs_detail, practical_range
-from rsplan.planar.attitude_search import SearchBudgetExceeded, attitude_route
 from rsplan.planar.kinds import make_kinematics
 from rsplan.planar.crosscheck import CrossCheck, cross_check
 from rsplan.planar.domain import Domain, LimitsReport, MarginReport, domain_stage
-from rsplan.planar.drift import Eq41Search, eq41_search
 from rsplan.core import budget
 from rsplan.model.collision import CollisionSet
 from rsplan.planners.collision_stage import PathClearance, check_times, check_trajectory, collision_set, fused_bodies
@@ -38,8 +37,6 @@ from rsplan.tasks.collision import CollisionSpec
 from rsplan.core.errors import ModelError, TaskError
 from rsplan.model.checks import check_free_floating
 from rsplan.core.grid import GridSpec
-from rsplan.hold.stage import HoldSearch, hold_stage, retime
-from rsplan.hold.brackets import BracketMap
 from rsplan.planar.kinematics import Kinematics, forward
 from rsplan.planar.limits import ranges_of
 from rsplan.planar.chain import Chain, chain_from_mjmodel
@@ -58,6 +55,11 @@ from rsplan.tasks.planar import Task
 from rsplan.planar.toppra import JointLimits, joint_limits
 from rsplan.planar.timing_law import timed_trajectory
 from rsplan.core.errors import JointLimitError, SingularityError
+
+if TYPE_CHECKING:  # the hold planner, the attitude search and Eq. 41's search: imported where they run
+    from rsplan.hold.brackets import BracketMap
+    from rsplan.hold.stage import HoldSearch
+    from rsplan.planar.drift import Eq41Search
 from rsplan.planar.trajectory import Trajectory
 
 
@@ -314,6 +316,8 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
     if traj is not None and task.objective == "length" and traj.inside(practical) and keeps:
         return found(waypoints, traj, expanded, "the shortest PGRS path keeps the base inside its limits")
     box = f"[{np.degrees(practical[0]):.4f}, {np.degrees(practical[1]):.4f}] deg"
+    from rsplan.planar.attitude_search import SearchBudgetExceeded, attitude_route
+
     try:
         alt = attitude_route(kin, task.grid, dom.free, an, ends.stops, practical, clock, theta0=task.start_joints,
                              psi0=task.start_base_attitude, timing=task.timing, objective=task.objective,
@@ -341,6 +345,8 @@ def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str
     """No grid path keeps the base: the hold planner (rsplan.hold.stage) is tried, with the
     collision margin as a constraint (``coll`` = (pairs, robot)), and when it finds none either
     the reason says which searches failed (neither is a proof)."""
+    from rsplan.hold.stage import hold_stage
+
     # The hold planner joins the start to the goal; it passes no via pose, so with via poses it is not tried.
     held = (shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0], _hold_clearance(kin, coll)))
             if task.hold_fallback and not task.via else None)
@@ -376,6 +382,8 @@ def law_stage(task: Task, kin: Kinematics, outcome: Outcome, tlimits: JointLimit
     if task.timing.law != "limits" or outcome.trajectory is None:
         return outcome
     if outcome.hold is not None:  # a hold path: its joint path, re-timed (rsplan.hold.stage)
+        from rsplan.hold.stage import retime
+
         try:
             return dataclasses.replace(outcome, trajectory=retime(task, kin, outcome.trajectory, tlimits,
                                                                   task.sim.timestep_s))
@@ -583,6 +591,8 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None
         if task.via:
             raise TaskError(f"{task.source}: path.via: the hold planner joins the start to the goal in joint space "
                             "and passes no via pose (a goal base attitude is planned by it)")
+        from rsplan.hold.stage import hold_stage
+
         held = shared.get("hold", lambda: hold_stage(task, kin, ends.practical, ends.stops[0],
                                                      _hold_clearance(kin, coll)))
         clock.lap("hold")
@@ -606,6 +616,8 @@ def _decide(task, kin, an, ends, sp, limits, clock, shared=_NoSharing, coll=None
     if timed.trajectory is not None and not timed.trajectory.inside(ends.practical):
         # Eq. 41: the paper's lever, a5, on the path this planner returns; it cannot move the
         # base (rsplan.planar.drift), and the report says so.
+        from rsplan.planar.drift import eq41_search
+
         eq41 = eq41_search(kin, route.waypoints, task.start_joints, task.start_base_attitude, ends.practical,
                            duration_s=task.timing.segment_duration_s, interval_s=task.timing.interval_s)
         clock.lap("eq41")
