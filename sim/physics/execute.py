@@ -311,12 +311,19 @@ def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _
     import mujoco.rollout
 
     m, s, nsteps = plant.model, 0, st.nsteps
+    # The rollout's outputs written into the same arrays chunk after chunk (what is kept is
+    # copied out by the measuring): allocated per call they cost 30 ms of a 40-chunk run.
+    buffers = {}
     while s < nsteps:
         e = min(nsteps, s + chunk)
         ctrl_c = controls[s:e]
         _clear_warnings(d)
         messages.clear()
-        out, sens = mujoco.rollout.rollout(m, d, state, ctrl_c[None], control_spec=int(bits), nstep=e - s)
+        if e - s not in buffers:
+            buffers[e - s] = (np.empty((1, e - s, len(state))), np.empty((1, e - s, m.nsensordata)))
+        out, sens = buffers[e - s]
+        mujoco.rollout.rollout(m, d, state, ctrl_c[None], control_spec=int(bits), nstep=e - s, state=out,
+                               sensordata=sens)
         out, sens = out[0], sens[0]
         if _warning_count(d) or messages or not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
             k, why = _locate(plant, d, state, ctrl_c, int(bits), s, st.dt, messages)
