@@ -49,6 +49,11 @@ class Segment:
         sd = self.profile.progress_rate(np.asarray(t) - self.t0)
         return sd[..., None] * (self.end - self.start)
 
+    def pose_rate_one(self, t: float) -> list[float]:
+        """:meth:`pose_rate` at one time, in Python floats (the same operations)."""
+        sd = self.profile.progress_rate_one(float(t) - float(self.t0))
+        return [sd * (float(e) - float(s)) for e, s in zip(self.end, self.start)]
+
 
 def segment_distance(a, b) -> float:
     """What a segment's profile covers: d_linear, or d_angular for a pure turn (Eq. 38)."""
@@ -159,11 +164,11 @@ def integrate(kin: Kinematics, segments, theta0, psi0_start: float, interval_s: 
         te = seg.profile.duration_s
 
         def rhs(t, yy, seg=seg):
-            xi_dot = seg.pose_rate(t)
             if square:  # Eq. 55 in Python floats; sigma_min exactly only where its bound falls low
-                td, pd, low = square_rates_one(kin, yy[:n], float(yy[n]), xi_dot)
+                td, pd, low = square_rates_one(kin, yy[:n], float(yy[n]), seg.pose_rate_one(t))
                 if low >= SINGULAR_SIGMA:
                     return np.array(td + [pd])
+            xi_dot = seg.pose_rate(t)
             td, pd, sigma = _rates(kin, yy[:n], yy[n], xi_dot)
             if sigma < SINGULAR_SIGMA:
                 raise SingularityError(float(t), float(sigma))

@@ -53,6 +53,18 @@ class Profile:
             return np.zeros_like(np.asarray(t, dtype=float))
         return self.velocity(t) / self.travelled
 
+    def progress_rate_one(self, t: float) -> float:
+        """d sigma / dt at one time, in Python floats: :meth:`progress_rate`'s Horner steps
+        (numpy's polyval, operation for operation) without numpy's per-call cost, for an
+        integrator's right-hand side."""
+        if self.travelled == 0.0:
+            return 0.0
+        c = self.coefficients.tolist()
+        v = c[-1] + t * 0.0
+        for a in reversed(c[:-1]):
+            v = a + v * t
+        return v / self.travelled
+
 
 def quintic(distance: float, duration_s: float, interval_s: float, a5: float = 0.0,
             *, rule: str = "sum") -> Profile:
