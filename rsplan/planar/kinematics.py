@@ -117,11 +117,20 @@ def forward(kin: Kinematics, theta, psi0, *, wrap: bool = True) -> np.ndarray:
       (..., 3) array.
     """
     phi = link_angles(kin, theta, psi0)
-    p = _rotate(kin.vm.vectors, phi).sum(axis=-2)
+    # Sum_k R(phi_k) v_k, the links added one after another: numpy's sum over that axis adds
+    # them in the same order, so this is its answer bit for bit, without the (..., k, 2) stack
+    # (half the time on the cross-check's 64000 poses).
+    c, s = np.cos(phi), np.sin(phi)
+    v = kin.vm.vectors
+    px = c[..., 0] * v[0, 0] - s[..., 0] * v[0, 1]
+    py = s[..., 0] * v[0, 0] + c[..., 0] * v[0, 1]
+    for k in range(1, len(v)):
+        px = px + (c[..., k] * v[k, 0] - s[..., k] * v[k, 1])
+        py = py + (s[..., k] * v[k, 0] + c[..., k] * v[k, 1])
     psi_e = phi[..., -1] + kin.chain.ee_offset
     if wrap:
         psi_e = wrap_angle(psi_e)
-    return np.concatenate([p, psi_e[..., None]], axis=-1)
+    return np.stack([px, py, psi_e], axis=-1)
 
 
 def centroids(kin: Kinematics, theta, psi0) -> np.ndarray:

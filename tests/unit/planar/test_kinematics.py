@@ -160,3 +160,20 @@ def test_jacobians_do_not_depend_on_base_attitude_except_by_rotation():
     np.testing.assert_allclose(J1.Jg[:2], R @ J0.Jg[:2], atol=1e-14)
     np.testing.assert_allclose(J1.Jg[2], J0.Jg[2], atol=1e-14)
     np.testing.assert_allclose(J1.Jbm_psi, J0.Jbm_psi, atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_forward_is_the_stacked_sum_bit_for_bit(seed):
+    """forward adds the rotated link vectors one after another: the (..., k, 2) stack summed over
+    its link axis, exactly (random chains of 2-6 joints, batched shapes)."""
+    from rsplan.planar.kinematics import link_angles, wrap_angle
+
+    rng, _, _, kin = _case(seed)
+    theta = rng.uniform(-np.pi, np.pi, (7, 5, kin.n))
+    psi0 = rng.uniform(-np.pi, np.pi, (7, 5))
+    phi = link_angles(kin, theta, psi0)
+    c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
+    v = kin.vm.vectors
+    p = np.concatenate([c * v[:, :1] - s * v[:, 1:], s * v[:, :1] + c * v[:, 1:]], axis=-1).sum(axis=-2)
+    want = np.concatenate([p, wrap_angle(phi[..., -1] + kin.chain.ee_offset)[..., None]], axis=-1)
+    assert np.array_equal(forward(kin, theta, psi0), want)
