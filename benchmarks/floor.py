@@ -3,7 +3,7 @@
     python benchmarks/floor.py [--repeat 5] [--sweep-samples 8] [--quick]
 
 The floor of a run is what no tool can avoid: a fresh Python process importing numpy, SciPy and
-MuJoCo, plus a bare ``mujoco.rollout`` of the same model and steps (the paper MJCF at its RK4
+MuJoCo and running a bare ``mujoco.rollout`` of the same model and steps, timed as one process (the paper MJCF at its RK4
 1 ms step for the task's 40 s, one thread), with contacts off as the run executes it: the file's
 collision geoms are layered so that no pair can touch (rsplan rules the pairs out by their
 heights), and a run turns contacts on only for the pairs a plan declares. The rollout with the
@@ -95,28 +95,53 @@ print(json.dumps({{"floor_imports_s": t1 - t0, "run_imports_s": t2 - t1, "task_s
 """
 
 
+FLOOR_PROCESS = """
+import numpy, scipy, mujoco, mujoco.rollout
+m = mujoco.MjModel.from_xml_path({path!r})
+m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+m.opt.timestep = 0.001
+m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+d = mujoco.MjData(m)
+full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+s = numpy.zeros(mujoco.mj_stateSize(m, full))
+mujoco.mj_getState(m, d, s, full)
+mujoco.rollout.rollout(m, d, s[None], numpy.zeros((1, {steps}, m.nu)), nstep={steps})
+"""
+
+
 def single_run(repeat: int, tmp: Path) -> dict:
-    """The run against its floor, ``repeat`` times interleaved (medians)."""
+    """The run against its floor, ``repeat`` rounds interleaved: each round times the floor as one
+    fresh process (the imports, the model, one bare rollout: what ``floor_s`` is) and then both
+    runs, so that a machine whose speed drifts between rounds (a shared host's does, by 40 %
+    within minutes) slows both sides alike; a ratio is the median of the rounds' ratios. The
+    floor's two parts are also measured apart (``floor_imports_s``, a fresh process's imports;
+    ``bare_rollout_s``, the median of warm rollouts in one process)."""
     rsplan = [sys.executable, "-m", "sim"]
     floor_cmd = [sys.executable, "-c", "import numpy, scipy, mujoco"]
-    for argv in (floor_cmd, rsplan + ["run", "--no-record", "--out", str(tmp / "w")], rsplan + ["run", "--out", str(tmp / "w")]):
+    floor_process = [sys.executable, "-c", FLOOR_PROCESS.format(path=str(PAPER_MJCF), steps=40000)]
+    for argv in (floor_cmd, floor_process, rsplan + ["run", "--no-record", "--out", str(tmp / "w")],
+                 rsplan + ["run", "--out", str(tmp / "w")]):
         _wall(argv, cwd=tmp)  # warm-up: bytecode written, numba's cache (if any kernel runs) filled
-    rows = {"floor_imports": [], "run_no_record": [], "run_record": []}
+    rows = {"floor_imports": [], "floor_process": [], "run_no_record": [], "run_record": []}
     for i in range(repeat):
         rows["floor_imports"].append(_wall(floor_cmd, cwd=tmp))
+        rows["floor_process"].append(_wall(floor_process, cwd=tmp))
         rows["run_no_record"].append(_wall(rsplan + ["run", "--no-record", "--out", str(tmp / f"n{i}")], cwd=tmp))
         rows["run_record"].append(_wall(rsplan + ["run", "--out", str(tmp / f"r{i}")], cwd=tmp))
     bare = _py(BARE_ROLLOUT.format(path=str(PAPER_MJCF), repeat=max(3, repeat), steps=40000, contacts_off=True))["rollout_s"]
     bare_contacts = _py(BARE_ROLLOUT.format(path=str(PAPER_MJCF), repeat=max(3, repeat), steps=40000,
                                             contacts_off=False))["rollout_s"]
     med = {k: statistics.median(v) for k, v in rows.items()}
-    floor = med["floor_imports"] + bare
+    ratios = {k: statistics.median(r / f for r, f in zip(rows[k], rows["floor_process"]))
+              for k in ("run_no_record", "run_record")}
     stages = [_py(RUN_STAGES.format(root=str(ROOT), imports=RUN_IMPORTS, task=str(ROOT / "tasks" / "paper_3dof.toml"),
                                     out=str(tmp / f"s{i}"))) for i in range(max(1, repeat // 2))]
-    return {"floor_imports_s": med["floor_imports"], "bare_rollout_s": bare, "floor_s": floor,
+    return {"floor_imports_s": med["floor_imports"], "bare_rollout_s": bare, "floor_s": med["floor_process"],
             "bare_rollout_contacts_on_s": bare_contacts,
             "run_no_record_s": med["run_no_record"], "run_record_s": med["run_record"],
-            "ratio_run_no_record": med["run_no_record"] / floor, "ratio_run_record": med["run_record"] / floor,
+            "ratio_run_no_record": ratios["run_no_record"], "ratio_run_record": ratios["run_record"],
+            "rounds": repeat, "ratios_by_round": {k: [round(r / f, 3) for r, f in zip(rows[k], rows["floor_process"])]
+                                                  for k in ("run_no_record", "run_record")},
             "spread_s": {k: [min(v), max(v)] for k, v in rows.items()}, "stages": _median_stages(stages)}
 
 
@@ -194,7 +219,8 @@ def _table(single: dict, sweeps: list[dict]) -> str:
                      f"{w['per_sample_s']:.3f} | {w['bare_per_sample_s']:.3f} | {w['ratio']:.2f} | "
                      f"{GOALS['sweep_per_sample']} |")
     st = s["stages"]
-    lines += ["", f"floor: imports {s['floor_imports_s']:.3f} s + bare rollout {s['bare_rollout_s']:.3f} s "
+    lines += ["", f"floor: one process, {s['floor_s']:.3f} s (median of {s['rounds']} rounds; ratios are the "
+                  f"rounds' medians); apart: imports {s['floor_imports_s']:.3f} s, warm bare rollout {s['bare_rollout_s']:.3f} s "
                   f"(with the file's contacts on: {s['bare_rollout_contacts_on_s']:.3f} s)", "",
               "| stage of `rsplan run --no-record` | s |", "|---|---|",
               f"| numpy, SciPy, MuJoCo imports (the floor's) | {st['floor_imports_s']:.3f} |",
