@@ -11,7 +11,7 @@
 6. timing and integration: the quintic per segment and theta(t), Psi0(t) (rsplan.planar.trajectory);
 7. the planner's decision: the paper planner (§III) takes that path or refuses; the
    attitude-aware planner keeps it when its predicted Psi0 stays in range, else reroutes
-   (rsplan.planar.attitude_search).
+   (rsplan.planar.attitude_search; searched again where the rerouted path collides).
 
 Each stage returns a frozen result; an unrealizable task is an :class:`rsplan.core.outcome.Outcome`,
 a normal value. Errors (a bad model, a bad task) raise.
@@ -308,27 +308,29 @@ def paper_decision(task: Task, timed: Timed, waypoints, expanded: int) -> Outcom
 def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, ends: Ends, timed: Timed,
                       waypoints, expanded: int, clock, shared=_NoSharing, coll=None) -> Outcome:
     """The attitude-aware planner: the shortest PGRS path when its predicted Psi0 stays inside
-    the practical range (and it meets no singularity or margin), otherwise a rerouted path, and
-    when none is found the reason that names what the shortest path broke."""
+    the practical range (and it meets no singularity or margin), otherwise a rerouted path, kept
+    clear of ``coll``'s pairs (:func:`_clear_attitude`), and when none is found the reason that
+    names what the shortest path broke (or that the rerouted paths collided)."""
     sigma = float(task.constraints.min_singular_value)
     traj, practical = timed.trajectory, ends.practical
     keeps = traj is not None and traj.keeps_margin(sigma)
     if traj is not None and task.objective == "length" and traj.inside(practical) and keeps:
         return found(waypoints, traj, expanded, "the shortest PGRS path keeps the base inside its limits")
     box = f"[{np.degrees(practical[0]):.4f}, {np.degrees(practical[1]):.4f}] deg"
-    from rsplan.planar.attitude_search import SearchBudgetExceeded, attitude_route
-
-    try:
-        alt = attitude_route(kin, task.grid, dom.free, an, ends.stops, practical, clock, theta0=task.start_joints,
-                             psi0=task.start_base_attitude, timing=task.timing, objective=task.objective,
-                             sigma_min=sigma)
-    except SearchBudgetExceeded as exc:
-        clock.lap("attitude_search")
-        return refused(REASON_BUDGET, f"{exc}; no verdict on whether a path keeps the base inside {box}",
-                       expanded=expanded + exc.expanded)
-    if alt is not None:
+    res = _clear_attitude(task, kin, an, dom, ends, clock, coll)
+    if res.budget is not None:
+        more = f" (on its search {res.again + 1}, around the cells where the earlier paths collided)" if res.again else ""
+        return refused(REASON_BUDGET, f"{res.budget}{more}; no verdict on whether a path keeps the base inside {box}",
+                       expanded=expanded + res.expanded)
+    if res.path is not None:
         detail = "" if timed.singular is None else f"the shortest PGRS path meets a {timed.singular}; this path avoids it"
-        return found(alt.waypoints, alt.trajectory, expanded + alt.expanded, detail)
+        if res.again:
+            detail += ("; " if detail else "") + (f"the attitude-aware path searched again {res.again} time(s) around "
+                                                  "the cells where the earlier one collided")
+        return found(res.path.waypoints, res.path.trajectory, expanded + res.expanded, detail)
+    if res.collided is not None:
+        return _hold_or_refuse(task, kin, ends, timed, expanded + res.expanded, box, clock, shared, coll,
+                               collided=res.describe(coll[0].margin_m))
     if timed.limit_hit is not None:
         return refused(REASON_JOINT_LIMIT, f"the shortest PGRS path: {timed.limit_hit}; no attitude-aware path found "
                                            "that keeps the joints inside their ranges and the base inside its limits",
@@ -340,11 +342,75 @@ def attitude_decision(task: Task, kin: Kinematics, an: Annulus, dom: Domain, end
     return _hold_or_refuse(task, kin, ends, timed, expanded, box, clock, shared, coll)
 
 
+@dataclass(frozen=True)
+class _AttitudeSearched:
+    """What :func:`_clear_attitude` found: a clear path (None when none), the searches again, the
+    states expanded by all of them; when every path found collides, the last one's check and why
+    it was not searched again; the SearchBudgetExceeded that stopped a search."""
+
+    path: object | None
+    again: int
+    expanded: int
+    collided: PathClearance | None = None
+    stopped: str = ""
+    budget: Exception | None = None
+
+    def describe(self, margin_m: float) -> str:
+        """The colliding paths, in words, for a refusal."""
+        c = self.collided
+        at = c.first_below_t_s if c.first_below_t_s is not None else c.t_s
+        return (f"found only paths that collide ({self.again + 1} search(es), {self.again} of them around the cells "
+                f"where the earlier path collided; the last path found brings {c.first_below_pair or c.pair} within "
+                f"the margin {margin_m:g} m at t = {at:.3f} s, least clearance {c.min_m:.4f} m, {c.pair}; "
+                f"not searched again: {self.stopped})")
+
+
+def _clear_attitude(task, kin, an, dom: Domain, ends: Ends, clock, coll=None) -> _AttitudeSearched:
+    """The attitude-aware search (rsplan.planar.attitude_search.attitude_route) kept clear of the
+    pairs of ``coll`` = (pairs, robot): while its path brings a pair within the margin, the cells
+    around the end-effector where it does (:func:`_blocked`) are removed from the free cells and
+    the search runs again, at most MAX_ATTITUDE_REROUTES times (each can cost far more than an A*)."""
+    from rsplan.planar.attitude_search import SearchBudgetExceeded, attitude_route
+
+    cset, robot = coll if coll is not None else (None, None)
+    free, again, states, check, last = dom.free, 0, 0, None, None
+    while True:
+        try:
+            alt = attitude_route(kin, task.grid, free, an, ends.stops, ends.practical, clock,
+                                 theta0=task.start_joints, psi0=task.start_base_attitude, timing=task.timing,
+                                 objective=task.objective, sigma_min=float(task.constraints.min_singular_value))
+        except SearchBudgetExceeded as exc:
+            clock.lap("attitude_search")
+            return _AttitudeSearched(None, again, states + exc.expanded, budget=exc)
+        if alt is None:
+            return _AttitudeSearched(None, again, states, check, "no path without the cells removed")
+        states += alt.expanded
+        if last is not None and np.array_equal(alt.waypoints, last):  # its cut crosses the cells removed
+            return _AttitudeSearched(None, again, states, check, "the search found the same path again")
+        last = alt.waypoints
+        if cset is None or not cset.pairs:
+            return _AttitudeSearched(alt, again, states)
+        check = path_clearance(task, robot, kin, cset, alt.trajectory)
+        clock.lap("collision")
+        if check.clear:
+            return _AttitudeSearched(alt, again, states)
+        cols = _blocked(task, alt.trajectory, check.below_t_s, ends.stops)
+        if not cols or again >= MAX_ATTITUDE_REROUTES:
+            stopped = (f"the limit of {MAX_ATTITUDE_REROUTES} searches again reached" if cols else
+                       "the cells around the end-effector where it collides take in the start's or the goal's cell")
+            return _AttitudeSearched(None, again, states, check, stopped)
+        free = free.copy()
+        for ix, iy in cols:
+            free[ix, iy, :] = False
+        again += 1
+
+
 def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str, clock, shared=_NoSharing,
-                    coll=None) -> Outcome:
-    """No grid path keeps the base: the hold planner (rsplan.hold.stage) is tried, with the
-    collision margin as a constraint (``coll`` = (pairs, robot)), and when it finds none either
-    the reason says which searches failed (neither is a proof)."""
+                    coll=None, collided: str | None = None) -> Outcome:
+    """No grid path keeps the base (or, ``collided``, those found collide: what they did, in words):
+    the hold planner (rsplan.hold.stage) is tried, with the collision margin as a constraint
+    (``coll`` = (pairs, robot)), and when it finds none either the reason says which searches
+    failed (neither is a proof)."""
     from rsplan.hold.stage import hold_stage
 
     # The hold planner joins the start to the goal; it passes no via pose, so with via poses it is not tried.
@@ -352,20 +418,21 @@ def _hold_or_refuse(task, kin, ends: Ends, timed: Timed, expanded: int, box: str
             if task.hold_fallback and not task.via else None)
     clock.lap("hold")
     if held is not None and held.realizable:
-        return dataclasses.replace(held, expanded=expanded, detail=f"no grid path keeps the base inside {box}; "
-                                                                   + held.detail)
+        lead = "no grid path" if collided is None else "no collision-free grid path"
+        return dataclasses.replace(held, expanded=expanded, detail=f"{lead} keeps the base inside {box}; " + held.detail)
     sigma = float(task.constraints.min_singular_value)
     why = f"the shortest PGRS path meets a {timed.singular}; " if timed.singular is not None else ""
     grid = "x".join(str(int(c)) for c in task.grid.cells)
-    searched = f"the attitude-aware grid search ({grid} cells) found none"
+    searched = f"the attitude-aware grid search ({grid} cells) {collided or 'found none'}"
     if held is not None and held.reason == REASON_COLLISION:
         searched += f", and {held.detail}"
     elif held is not None and held.hold.attempts:
         searched += f", nor did {held.hold.summary()}"
     elif held is not None:
         searched += f"; the hold planner cannot start: {held.reason} ({held.detail})"
-    return refused(REASON_ATTITUDE if timed.singular is None else REASON_SINGULAR,
-                   why + f"no path with the predicted base attitude inside {box}"
+    reason = REASON_COLLISION if collided else REASON_ATTITUDE if timed.singular is None else REASON_SINGULAR
+    what = "no collision-free path" if collided else "no path"
+    return refused(reason, why + f"{what} with the predicted base attitude inside {box}"
                    + (f" and sigma_min(J_g) >= {sigma:g}" if sigma > 0 else "")
                    + (f" (joint rates resolved by {kin.redundancy})" if kin.kind.redundant else "")
                    + f": {searched}; not a proof that none exists", expanded=expanded,
@@ -422,6 +489,7 @@ def _limits_record(kin: Kinematics, grid, an, psi0, with_cross_check: bool) -> L
 
 PRUNE_ATTITUDES = 9  # base attitudes (the practical range's ends among them) at which the collision pruning tests a cell
 MAX_REROUTES = 40  # searches of the shortest PGRS path again, each around the cells where the last collided
+MAX_ATTITUDE_REROUTES = 8  # searches of the attitude-aware path again (each can cost far more than an A*)
 
 
 def _collision_stage(task: Task, robot: Robot, chain: Chain) -> CollisionSet:
@@ -484,7 +552,8 @@ def _clear_route(task, kin, an, ends, dom, route, timed, cset, robot, clock) -> 
         for ix, iy in cols:
             free[ix, iy, :] = False
         reroutes += 1
-        new = paper_route(task.grid, free, an, ends.stops, ends.practical, clock, cell_checked=dom.cell_checked)
+        # cells removed: the straight cut must keep out of them (it sees only the continuous PGRS)
+        new = paper_route(task.grid, free, an, ends.stops, ends.practical, clock, cell_checked=True)
         if new.waypoints is None:
             break
         route = new
