@@ -21,19 +21,27 @@
   The out-of-plane inertias only need to be physical (they do not enter planar motion): each
   link has Ixx = 0.02 kg m^2 and Iyy = Izz.
 
-  Zero gravity, free-joint base, hinge joints about z without limits, contacts off, no damping,
-  no armature. Geoms are visual only (contype/conaffinity 0) and carry no mass: every body has
-  an explicit <inertial>.
+  Zero gravity, free-joint base, hinge joints about z without limits, no damping, no armature.
+  Geoms carry no mass (every body has an explicit <inertial>) and are the collision geometry
+  (contype and conaffinity 1; MuJoCo's parent-child filter leaves each link and its parent alone).
+
+  Layering, as a planar testbed stacks its links (as mjcf/ffsm_3dof.xml does): the bus spans
+  z = [-0.8, 0.8] m; the links' capsules lie in planes above it, each in its own, 0.02 m apart:
+    link 1 at z = 0.90 m (radius 0.08: [0.82, 0.98])    link 2 at z = 1.08 m (0.08: [1.00, 1.16])
+    link 3 at z = 1.25 m (radius 0.07: [1.18, 1.32])    link 4 at z = 1.40 m (0.06: [1.34, 1.46])
+  No two of them, and no link and the bus, share a plane: no planar motion can bring them
+  together, so every pair MuJoCo tests (the bus with links 2, 3 and 4; links 1 / 3, 1 / 4 and
+  2 / 4) is ruled out by its heights, 0.18 m apart at least (links 2 / 4), and the links pass
+  over each other and over the bus. The masses stay in the joint plane z = 0: a mass off that
+  plane would couple the arm's motion to the base's roll and pitch.
 -->
 <mujoco model="ffsm_4dof">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option gravity="0 0 0" timestep="0.001" integrator="RK4">
-    <flag contact="disable"/>
-  </option>
+  <option gravity="0 0 0" timestep="0.001" integrator="RK4"/>
 
   <default>
     <joint damping="0" armature="0" frictionloss="0" limited="false"/>
-    <geom contype="0" conaffinity="0" density="0"/>
+    <geom contype="1" conaffinity="1" density="0"/>
   </default>
 
   <worldbody>
@@ -44,19 +52,19 @@
       <body name="link1" pos="1.3 0 0">
         <joint name="joint1" type="hinge" axis="0 0 1" pos="0 0 0"/>
         <inertial pos="1.0 0 0" mass="14" diaginertia="0.02 4.666666666666667 4.666666666666667"/>
-        <geom name="link1_geom" type="capsule" fromto="0 0 0 2.0 0 0" size="0.08" rgba="0.2 0.5 0.9 1"/>
+        <geom name="link1_geom" type="capsule" fromto="0 0 0.9 2.0 0 0.9" size="0.08" rgba="0.2 0.5 0.9 1"/>
         <body name="link2" pos="2.0 0 0">
           <joint name="joint2" type="hinge" axis="0 0 1" pos="0 0 0"/>
           <inertial pos="1.0 0 0" mass="14" diaginertia="0.02 4.666666666666667 4.666666666666667"/>
-          <geom name="link2_geom" type="capsule" fromto="0 0 0 2.0 0 0" size="0.08" rgba="0.9 0.5 0.2 1"/>
+          <geom name="link2_geom" type="capsule" fromto="0 0 1.08 2.0 0 1.08" size="0.08" rgba="0.9 0.5 0.2 1"/>
           <body name="link3" pos="2.0 0 0">
             <joint name="joint3" type="hinge" axis="0 0 1" pos="0 0 0"/>
             <inertial pos="0.6 0 0" mass="8" diaginertia="0.02 0.96 0.96"/>
-            <geom name="link3_geom" type="capsule" fromto="0 0 0 1.2 0 0" size="0.07" rgba="0.3 0.8 0.4 1"/>
+            <geom name="link3_geom" type="capsule" fromto="0 0 1.25 1.2 0 1.25" size="0.07" rgba="0.3 0.8 0.4 1"/>
             <body name="link4" pos="1.2 0 0">
               <joint name="joint4" type="hinge" axis="0 0 1" pos="0 0 0"/>
               <inertial pos="0.3 0 0" mass="5" diaginertia="0.02 0.15 0.15"/>
-              <geom name="link4_geom" type="capsule" fromto="0 0 0 0.6 0 0" size="0.06" rgba="0.8 0.3 0.7 1"/>
+              <geom name="link4_geom" type="capsule" fromto="0 0 1.4 0.6 0 1.4" size="0.06" rgba="0.8 0.3 0.7 1"/>
               <site name="end_effector" pos="0.6 0 0" size="0.1" rgba="1 0 0 1"/>
             </body>
           </body>

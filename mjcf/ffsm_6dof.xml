@@ -24,19 +24,28 @@
   The out-of-plane inertias only need to be physical (they do not enter planar motion): each
   link has Ixx = 0.02 kg m^2 and Iyy = Izz.
 
-  Zero gravity, free-joint base, hinge joints about z without limits, contacts off, no damping,
-  no armature. Geoms are visual only (contype/conaffinity 0) and carry no mass: every body has
-  an explicit <inertial>.
+  Zero gravity, free-joint base, hinge joints about z without limits, no damping, no armature.
+  Geoms carry no mass (every body has an explicit <inertial>) and are the collision geometry
+  (contype and conaffinity 1; MuJoCo's parent-child filter leaves each link and its parent alone).
+
+  Layering, as a planar testbed stacks its links (as mjcf/ffsm_3dof.xml does): the bus spans
+  z = [-1.0, 1.0] m; the links' capsules lie in planes above it, each in its own, 0.02 m apart:
+    link 1 at z = 1.10 m (radius 0.08: [1.02, 1.18])    link 2 at z = 1.28 m (0.08: [1.20, 1.36])
+    link 3 at z = 1.45 m (radius 0.07: [1.38, 1.52])    link 4 at z = 1.61 m (0.07: [1.54, 1.68])
+    link 5 at z = 1.76 m (radius 0.06: [1.70, 1.82])    link 6 at z = 1.89 m (0.05: [1.84, 1.94])
+  No two of them, and no link and the bus, share a plane: no planar motion can bring them
+  together, so every pair MuJoCo tests (the bus with links 2 to 6, and each link with every link
+  but its neighbours: 15 pairs) is ruled out by its heights, 0.16 m apart at least (links 4 / 6),
+  and the links pass over each other and over the bus. The masses stay in the joint plane z = 0:
+  a mass off that plane would couple the arm's motion to the base's roll and pitch.
 -->
 <mujoco model="ffsm_6dof">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option gravity="0 0 0" timestep="0.001" integrator="RK4">
-    <flag contact="disable"/>
-  </option>
+  <option gravity="0 0 0" timestep="0.001" integrator="RK4"/>
 
   <default>
     <joint damping="0" armature="0" frictionloss="0" limited="false"/>
-    <geom contype="0" conaffinity="0" density="0"/>
+    <geom contype="1" conaffinity="1" density="0"/>
   </default>
 
   <worldbody>
@@ -47,27 +56,27 @@
       <body name="link1" pos="1.5 0 0">
         <joint name="joint1" type="hinge" axis="0 0 1" pos="0 0 0"/>
         <inertial pos="0.75 0 0" mass="12" diaginertia="0.02 2.25 2.25"/>
-        <geom name="link1_geom" type="capsule" fromto="0 0 0 1.5 0 0" size="0.08" rgba="0.2 0.5 0.9 1"/>
+        <geom name="link1_geom" type="capsule" fromto="0 0 1.1 1.5 0 1.1" size="0.08" rgba="0.2 0.5 0.9 1"/>
         <body name="link2" pos="1.5 0 0">
           <joint name="joint2" type="hinge" axis="0 0 1" pos="0 0 0"/>
           <inertial pos="0.75 0 0" mass="12" diaginertia="0.02 2.25 2.25"/>
-          <geom name="link2_geom" type="capsule" fromto="0 0 0 1.5 0 0" size="0.08" rgba="0.9 0.5 0.2 1"/>
+          <geom name="link2_geom" type="capsule" fromto="0 0 1.28 1.5 0 1.28" size="0.08" rgba="0.9 0.5 0.2 1"/>
           <body name="link3" pos="1.5 0 0">
             <joint name="joint3" type="hinge" axis="0 0 1" pos="0 0 0"/>
             <inertial pos="0.6 0 0" mass="9" diaginertia="0.02 1.08 1.08"/>
-            <geom name="link3_geom" type="capsule" fromto="0 0 0 1.2 0 0" size="0.07" rgba="0.3 0.8 0.4 1"/>
+            <geom name="link3_geom" type="capsule" fromto="0 0 1.45 1.2 0 1.45" size="0.07" rgba="0.3 0.8 0.4 1"/>
             <body name="link4" pos="1.2 0 0">
               <joint name="joint4" type="hinge" axis="0 0 1" pos="0 0 0"/>
               <inertial pos="0.6 0 0" mass="9" diaginertia="0.02 1.08 1.08"/>
-              <geom name="link4_geom" type="capsule" fromto="0 0 0 1.2 0 0" size="0.07" rgba="0.8 0.8 0.2 1"/>
+              <geom name="link4_geom" type="capsule" fromto="0 0 1.61 1.2 0 1.61" size="0.07" rgba="0.8 0.8 0.2 1"/>
               <body name="link5" pos="1.2 0 0">
                 <joint name="joint5" type="hinge" axis="0 0 1" pos="0 0 0"/>
                 <inertial pos="0.4 0 0" mass="6" diaginertia="0.02 0.32 0.32"/>
-                <geom name="link5_geom" type="capsule" fromto="0 0 0 0.8 0 0" size="0.06" rgba="0.8 0.3 0.7 1"/>
+                <geom name="link5_geom" type="capsule" fromto="0 0 1.76 0.8 0 1.76" size="0.06" rgba="0.8 0.3 0.7 1"/>
                 <body name="link6" pos="0.8 0 0">
                   <joint name="joint6" type="hinge" axis="0 0 1" pos="0 0 0"/>
                   <inertial pos="0.2 0 0" mass="3" diaginertia="0.02 0.04 0.04"/>
-                  <geom name="link6_geom" type="capsule" fromto="0 0 0 0.4 0 0" size="0.05" rgba="0.3 0.7 0.9 1"/>
+                  <geom name="link6_geom" type="capsule" fromto="0 0 1.89 0.4 0 1.89" size="0.05" rgba="0.3 0.7 0.9 1"/>
                   <site name="end_effector" pos="0.4 0 0" size="0.1" rgba="1 0 0 1"/>
                 </body>
               </body>

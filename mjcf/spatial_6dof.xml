@@ -28,18 +28,23 @@
   1-2 cm off the link axes (harness, motors on one side), so the off-axis terms are exercised.
   Joints: hinges without damping, ranges +-170 deg (joint stops), each driven by a motor with
   ctrlrange +-1 and gear 60 / 60 / 40 / 20 / 20 / 10 (torque limits in N m, chosen).
-  Zero gravity, free-joint base, contacts off; geoms are visual only (no mass), every body has
-  an explicit <inertial>.
+  Zero gravity, free-joint base. Geoms carry no mass (every body has an explicit <inertial>) and
+  are the collision geometry (contype and conaffinity 1): the bus box, the shoulder, the upper
+  arm, the forearm and the wrist. MuJoCo's parent-child filter leaves each body and its parent
+  alone. The wrist's three bodies and the forearm's end overlap by construction (the joints'
+  housings nest in the wrist centre W: forearm / wrist 2, wrist 1 / hand and forearm / hand touch
+  at every configuration), so those pairs are <exclude>d. What MuJoCo tests (12 pairs): the upper
+  arm, the forearm and the wrist's three bodies against the bus; the shoulder against the
+  forearm and the wrist; the upper arm against the wrist. At the "start" keyframe the least
+  clearance is the upper arm's over the bus's top face, 0.13 m.
 -->
 <mujoco model="spatial_6dof">
   <compiler angle="degree" inertiafromgeom="false" autolimits="true"/>
-  <option gravity="0 0 0" timestep="0.001" integrator="RK4">
-    <flag contact="disable"/>
-  </option>
+  <option gravity="0 0 0" timestep="0.001" integrator="RK4"/>
 
   <default>
     <joint type="hinge" damping="0" armature="0" frictionloss="0" range="-170 170"/>
-    <geom contype="0" conaffinity="0" density="0"/>
+    <geom contype="1" conaffinity="1" density="0"/>
   </default>
 
   <worldbody>
@@ -80,6 +85,12 @@
       </body>
     </body>
   </worldbody>
+
+  <contact>
+    <exclude body1="forearm" body2="wrist2"/>
+    <exclude body1="wrist1" body2="hand"/>
+    <exclude body1="forearm" body2="hand"/>
+  </contact>
 
   <actuator>
     <motor name="m1" joint="joint1" gear="60" ctrlrange="-1 1"/>

@@ -1,12 +1,14 @@
 <!--
-  The 6-DOF arm on its 2.5 t satellite of mjcf/spatial_6dof.xml (masses, inertias, joints and
-  geometry as there) with its geoms as collision geometry (contype and conaffinity 1): the bus
-  box, the shoulder, the upper arm, the forearm and the wrist. The wrist's three bodies and the
+  The 6-DOF arm on its 2.5 t satellite of mjcf/spatial_6dof.xml, under its own name: masses,
+  inertias, joints and collision geometry as there, the same file but for the model's name
+  (tests/unit/model/test_mjcf_collision_geometry.py checks it). Its geoms are the collision
+  geometry (contype and conaffinity 1): the bus box, the shoulder, the upper arm, the forearm
+  and the wrist. The wrist's three bodies and the
   forearm's end overlap by construction (the joints' housings nest: forearm / wrist 2, wrist 1
   / hand and forearm / hand touch at every configuration), so those pairs are excluded here, as
   MuJoCo's own <exclude> says; MuJoCo's parent-child filter leaves each body and its parent
-  alone. What can collide: the upper arm, the forearm and the wrist against the bus, and the
-  wrist against the upper arm.
+  alone. What can collide: the upper arm, the forearm and the wrist against the bus, the
+  forearm and the wrist against the shoulder, and the wrist against the upper arm.
 -->
 <mujoco model="spatial_6dof_bus">
   <compiler angle="degree" inertiafromgeom="false" autolimits="true"/>

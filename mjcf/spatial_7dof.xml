@@ -27,17 +27,24 @@
   0.15 m between the wrist hinges.
   Joints: hinges without damping, ranges +-175 deg, motors with ctrlrange +-1 and gear
   30 / 30 / 20 / 20 / 10 / 10 / 5 (torque limits in N m, chosen).
-  Zero gravity, free-joint base, contacts off; geoms are visual only (no mass).
+  Zero gravity, free-joint base. Geoms carry no mass (every body has an explicit <inertial>) and
+  are the collision geometry (contype and conaffinity 1): the bus box and every link's cylinder
+  or capsule. MuJoCo's parent-child filter leaves each body and its parent alone; no two other
+  bodies overlap by construction (the wrist's 0.15 m offsets keep its housings apart when the
+  wrist is straight), so nothing is <exclude>d. What MuJoCo tests (21 pairs): the bus against
+  every link but the shoulder roll (mounted on it); every link against every link but its
+  neighbours. Folded far enough, the arm meets itself or the bus (the shoulder yaw's housing
+  meets the bus's face with joint 2 past about 147 deg; the wrist's links meet the forearm's end
+  when the wrist bends back); at the "start" keyframe the least clearance is 0.085 m (the wrist
+  straight: forearm / wrist yaw and wrist pitch / wrist roll).
 -->
 <mujoco model="spatial_7dof">
   <compiler angle="degree" inertiafromgeom="false" autolimits="true"/>
-  <option gravity="0 0 0" timestep="0.001" integrator="RK4">
-    <flag contact="disable"/>
-  </option>
+  <option gravity="0 0 0" timestep="0.001" integrator="RK4"/>
 
   <default>
     <joint type="hinge" damping="0" armature="0" frictionloss="0" range="-175 175"/>
-    <geom contype="0" conaffinity="0" density="0"/>
+    <geom contype="1" conaffinity="1" density="0"/>
   </default>
 
   <worldbody>

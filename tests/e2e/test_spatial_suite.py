@@ -84,7 +84,7 @@ def _check_mcap(path: Path, report: dict):
 
     from mcap.reader import make_reader
 
-    from sim.recording.mcapfile import message_classes
+    from sim.recording.mcapfile import CLEARANCE_TOPICS, message_classes
     from sim.recording.spatial import SPATIAL, TOPICS
 
     Base = message_classes("rsplan/spatial.proto", SPATIAL)["SpatialBase"]
@@ -92,7 +92,9 @@ def _check_mcap(path: Path, report: dict):
         reader = make_reader(fh)
         msgs = [(ch.topic, schema.name, m.data) for schema, ch, m in reader.iter_messages()]
     counts = Counter(t for t, _, _ in msgs)
-    assert set(counts) == set(TOPICS) and counts["/tf"] == counts["/base"] == 1000
+    # The model's geoms collide (mjcf/spatial_6dof.xml), so the run measures its pairs and records them.
+    assert set(counts) == set(TOPICS) | set(CLEARANCE_TOPICS) and counts["/tf"] == counts["/base"] == 1000
+    assert counts["/clearance"] == 1000 and counts["/scene/clearance"] == 1
     assert {n for t, n, _ in msgs if t == "/tf"} == {"foxglove.FrameTransforms"}
     base = [Base.FromString(d) for t, _, d in msgs if t == "/base"]
     assert abs(max(b.rotation_measured_deg for b in base) - report["measured"]["base_rotation_deg_max"]) < 1e-3

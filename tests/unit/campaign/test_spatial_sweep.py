@@ -68,7 +68,11 @@ def test_the_worst_sample_replays_alone_bit_for_bit(swept, tmp_path):
     worst = next(r for r in _rows(out / "s6-sweep.sweep.jsonl") if r["sample"] == s["worst"]["sample"])
     assert main(["run", str(out / "s6-sweep.worst.toml"), "--out", str(tmp_path), "--no-record"]) == 0
     run = json.loads((tmp_path / "s6-sweep.worst.json").read_text())
-    assert run["measured"] == worst["measured"]
+    # The run also measures the model's collision pairs (a sweep's samples do not): the rest is the
+    # sample's, bit for bit (no step is in contact, so the contacts switched on change nothing).
+    clearance = {"min_clearance_m", "clearance_m_by_pair", "contacts"}
+    assert set(run["measured"]) - set(worst["measured"]) == clearance and run["measured"]["contacts"]["steps"] == 0
+    assert {k: v for k, v in run["measured"].items() if k not in clearance} == worst["measured"]
     assert run["sim"]["perturb"]["payload_kg"] == worst["values"]["payload_kg"]
     assert main(["sweep", str(out / "s6-sweep.worst.toml"), "--out", str(tmp_path / "again")]) == 0
     again = _rows(tmp_path / "again" / "s6-sweep.worst.sweep.jsonl")

@@ -58,7 +58,7 @@ def test_another_task_cannot_use_them():
 def test_a_spatial_tasks_planners_share_stages_1_to_5_and_plan_as_alone(name):
     """The paper planner refuses the tight task's path, the attitude-aware one keeps it by the null
     space: different plans from the same stages 1-5; a refusal before them is shared too."""
-    from rsplan.planners.spatial import SHARED_STAGES, plan_spatial
+    from rsplan.planners.spatial import SHARED_LAPS, plan_spatial
     from rsplan.tasks.spatial import load_spatial_task
     from rsplan.reports.spatial import plan_report as spatial_report
 
@@ -74,7 +74,8 @@ def test_a_spatial_tasks_planners_share_stages_1_to_5_and_plan_as_alone(name):
     for a, b in zip(together, alone):
         assert untimed(a) == untimed(b)
     assert together[0].stages_reused == ()
-    assert together[1].stages_reused == (SHARED_STAGES if name.endswith("tight_limit") else ("model", "spaces"))
+    # the tight task's path is planned, and its check of the model's pairs is shared too
+    assert together[1].stages_reused == (SHARED_LAPS if name.endswith("tight_limit") else ("model", "spaces"))
     assert "spaces" in together[0].timings_s and "spaces" not in together[1].timings_s
     if name.endswith("tight_limit"):
         assert together[0].redundancy == "pinv" and together[1].redundancy == "min_base_rotation"

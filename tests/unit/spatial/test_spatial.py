@@ -90,7 +90,8 @@ def test_model_loads_with_its_documented_shape(name):
     model, data, chain = _load(name)
     assert chain.n == MODELS[name]
     assert np.allclose(model.opt.gravity, 0.0)
-    assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT  # the geoms are its collision geometry
+    assert np.all(model.geom_contype == 1) and np.all(model.geom_conaffinity == 1)
     assert chain.body_names[0] == "base" and chain.site_name == "end_effector"
     assert np.all(chain.masses > 0) and np.isfinite(chain.joint_ranges).all()
     assert chain.masses[0] > 5 * chain.masses[1:].sum()  # a base heavier than the arm
@@ -175,6 +176,9 @@ def test_jacobians_predict_an_integrated_motion(name):
     J_g theta_dot T and J_b theta_dot T at the mid-point of the motion (error third order)."""
     model, data, chain = _load(name)
     model.opt.timestep = 1e-4
+    # The free-floating motion alone: a random configuration may put the arm into its bus, whose
+    # contact forces are not the Jacobians' business.
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     rng = np.random.default_rng(7)
     theta, quat = _random_config(rng, chain.n, 1)
     _set(model, data, 0.8 * theta[0], quat[0])  # inside the joint stops (+-170 deg)
