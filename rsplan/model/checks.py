@@ -4,7 +4,8 @@ A free-floating manipulator conserves its momentum (Eq. 50-51), which the whole 
 and which the sim checks physically. A model in which something outside the system can act on
 it is not one: gravity, fluid forces (density, viscosity, wind), equality constraints,
 damping, stiffness, friction loss, armature or a range on the base joints, tendons attached to
-the world or running over a base joint, and collidable world geoms with contacts enabled.
+the world or running over a base joint. (A world geom that can collide is an obstacle the
+planners keep clear of and the run checks for contact, rsplan.planners.collision_stage.)
 :func:`check_free_floating` refuses each with one line; ``rsplan plan`` and ``rsplan run`` both
 call it, so a model is not planned for that cannot be executed.
 
@@ -83,13 +84,9 @@ def check_free_floating(model, path, base_name: str = "base") -> None:
             raise ModelError(f"{path}: the base joint '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)}'"
                            " has a range; a limit would push the base from outside")
     _check_tendons(model, path, base_dofs)
-    contacts_on = not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    if contacts_on:
-        for gid in range(model.ngeom):
-            if model.geom_bodyid[gid] == 0 and (model.geom_contype[gid] or model.geom_conaffinity[gid]):
-                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, gid) or f"#{gid}"
-                raise ModelError(f"{path}: world geom '{name}' can collide with the robot while contacts are "
-                               "enabled; contacts with the world are external forces")
+    # A world geom that can collide (a target, a fixture fixed to the world) is an obstacle, not
+    # an external force: the planners keep the margin from it (rsplan.planners.collision_stage),
+    # and the MuJoCo run arms contacts for the declared pairs alone and fails on any contact.
 
 
 def _check_tendons(model, path, base_dofs: list[int]):

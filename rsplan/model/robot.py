@@ -386,6 +386,11 @@ def _remove_users(spec, joints) -> list[str]:
     return out
 
 
+def _holds_the_chain(body) -> bool:
+    """Whether ``body`` (a spec body) or one of its descendants has a joint."""
+    return len(list(body.joints)) > 0 or any(_holds_the_chain(b) for b in body.bodies)
+
+
 def fuse_static_bodies(spec, path: Path) -> list[str]:
     """Fuse every body without a joint into its parent (MuJoCo's ``MjSpec.fuse_static``: masses,
     centroids and inertias combined exactly, geoms and sites kept where they were); one line per
@@ -400,6 +405,10 @@ def fuse_static_bodies(spec, path: Path) -> list[str]:
             walk(child, host if static else child.name)
 
     for top in spec.worldbody.bodies:
+        if len(list(top.joints)) == 0 and top.bodies is not None and not _holds_the_chain(top):
+            # a body fixed to the world beside the chain (a target, a docking fixture): its geoms
+            # become the world's, as MuJoCo's fuse_static makes them
+            into.setdefault("world", []).append(top.name)
         walk(top, top.name)
     if not into:
         return []

@@ -100,7 +100,10 @@ REFUSALS = {
                            ["end_effector", "l1", "last body", "l2"]),
     "no_base_two_roots": (chain_xml(base_name="hub", extra_world=f'<body name="rock">{INERT}</body>'),
                           ["no body named 'base'", "2 bodies at the top", "[robot] base_body"]),
-    "second_root": (chain_xml(extra_world=f'<body name="rock">{INERT}</body>'), ["rock", "one free-floating chain"]),
+    # a second body on joints of its own is a second system (a body without one is the world's:
+    # fused into it on reading, tests/e2e/test_world_target.py)
+    "second_root": (chain_xml(extra_world=f'<body name="rock"><freejoint/>{INERT}</body>'),
+                    ["rock", "one free-floating chain"]),
     "hinge_base": (chain_xml(base_joints='<joint type="hinge" axis="0 0 1"/>'), ["base", "hinge", "free joint"]),
     "planar_base_wrong_order": (chain_xml(base_joints='<joint type="slide" axis="0 1 0"/>'
                                                       '<joint type="slide" axis="1 0 0"/>'
