@@ -16,34 +16,31 @@ class RrdWorker:
 
     ``import rerun`` (with pyarrow) takes ~0.3 s, about as long as a whole paper simulation; a
     run that will record starts this worker first, so the import happens on the other core while
-    the task is planned and simulated. The worker is a fresh interpreter ("spawn"): it shares no
-    state with MuJoCo. It receives the :class:`RunData` bundle by pipe, writes the file and
-    answers "ok" or the error; closing the pipe ends it.
+    the task is planned and simulated. The worker is a fresh interpreter in a process group of its
+    own: it shares no state with MuJoCo, and a Ctrl-C at the terminal reaches the run alone, which
+    stops it. It receives the :class:`RunData` bundle over a socket pair, writes the file and
+    answers "ok" or the error; closing the pipe ends it (and the kernel ends it when the run
+    dies).
     """
 
     def __init__(self):
         import multiprocessing
+        import os
+        import subprocess
+        import sys
 
-        import signal
-
-        ctx = multiprocessing.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_rrd_worker_main, args=(child,), daemon=True,
-                                 name="rsplan-rrd-writer")
-        # The child inherits an ignored SIGINT through fork and exec (Python keeps an inherited
-        # SIG_IGN), so a Ctrl-C while its interpreter starts and imports this module does not
-        # end it with a traceback on the run's stderr; _rrd_worker_main keeps ignoring it. A
-        # blocked signal mask alone is not enough: the child's start-up unblocks it. A Ctrl-C
-        # in the few milliseconds of the start is ignored by the parent too.
-        import threading
-
-        main = threading.current_thread() is threading.main_thread()
-        handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-        try:
-            self._proc.start()
-        finally:
-            if main:
-                signal.signal(signal.SIGINT, handler)
+        # The child runs in a process group of its own, so a Ctrl-C at the terminal (sent to the
+        # foreground group) reaches the run alone, which stops the child: no traceback from a
+        # child cut while its interpreter starts, and no window in which the run itself ignores
+        # SIGINT (ignoring it while a child started, so that the child inherited the ignore,
+        # lost a Ctrl-C that came in those milliseconds). The pipe is a socket pair.
+        self._conn, child = multiprocessing.Pipe()
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+        fd = child.fileno()
+        self._proc = subprocess.Popen(
+            [sys.executable, "-c", "import sys; from sim.recording.rrd_worker import child_main; "
+                                   "child_main(int(sys.argv[1]))", str(fd)],
+            pass_fds=(fd,), env=env, process_group=0, stdin=subprocess.DEVNULL)
         child.close()
 
     def submit(self, data, path: Path):
@@ -60,19 +57,27 @@ class RrdWorker:
 
     def close(self):
         """End the worker when it is idle (it has answered every submission)."""
+        import subprocess
+
         try:
             self._conn.close()
         finally:
-            self._proc.join(timeout=5)
-            if self._proc.is_alive():
+            try:
+                self._proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
                 self.stop()
 
     def stop(self):
         """End the worker now, whatever it is doing (a run that stops: its file is abandoned)."""
+        import subprocess
+
         self._conn.close()
-        if self._proc.is_alive():
+        if self._proc.poll() is None:
             self._proc.kill()
-        self._proc.join(timeout=5)
+        try:
+            self._proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            pass
 
 
 def _die_with_parent():
@@ -113,6 +118,13 @@ class _StderrLog:
     def tell(self) -> int:
         self._f.seek(0, 2)
         return self._f.tell()
+
+
+def child_main(fd: int) -> None:
+    """The worker process's entry (``python -c``): its end of the pipe is the socket ``fd``."""
+    from multiprocessing.connection import Connection
+
+    _rrd_worker_main(Connection(fd))
 
 
 def _rrd_worker_main(conn):
