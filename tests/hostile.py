@@ -55,7 +55,10 @@ def task_text(*, model: Path = PAPER_MJCF, name: str | None = None, extra: str =
 
 
 def _toml_string(s: str) -> str:
-    out = "".join(c if c.isprintable() and c not in '"\\' else f"\\u{ord(c):04X}" for c in s)
+    """A TOML basic string of ``s``: what is not printable escaped, lone surrogates (which no file
+    can hold in UTF-8) dropped."""
+    out = "".join(c if c.isprintable() and c not in '"\\' else f"\\u{ord(c):04X}"
+                  for c in s if ord(c) < 0xD800 or ord(c) > 0xDFFF)
     return f'"{out}"'
 
 

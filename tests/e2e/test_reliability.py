@@ -115,27 +115,11 @@ SCHEMA = {
 }
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
-    if isinstance(v, str):
-        return '"' + "".join(c if c.isprintable() and c not in '"\\' else f"\\u{ord(c):04X}"
-                             for c in v if ord(c) < 0xD800 or ord(c) > 0xDFFF) + '"'
-    return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-
-
 BASE = tomllib.loads(hostile.task_text(edits=[("cells = [80, 80, 80]", "cells = [20, 20, 16]"),
                                               ("base_step_deg = 1.0", "base_step_deg = 5.0")]))
 
 
-def _toml(data: dict) -> str:
-    top = "".join(f"{k} = {_toml_value(v)}\n" for k, v in data.items() if not isinstance(v, dict))
-    return top + "".join(f"\n[{k}]\n" + "".join(f"{kk} = {_toml_value(vv)}\n" for kk, vv in v.items())
-                         for k, v in data.items() if isinstance(v, dict))
+_toml = hostile.toml_doc  # the harness's own TOML writer
 
 
 @st.composite
