@@ -419,17 +419,11 @@ def _collision_stage(task: SpatialTask, p: SpatialPlan, path: _Path | None, say)
     check of stages 1-5 (``path``, :func:`_clear_route`) are reused where the plan has them, the
     check when the plan's trajectory is the very one checked there."""
     from rsplan.core.outcome import REASON_COLLISION
-    from rsplan.planners.collision_stage import collision_set, fused_bodies
-    from rsplan.tasks.collision import CollisionSpec
 
     if p.robot is None:
         return p
     t0 = time.perf_counter()
-    cset = p.collision
-    if cset is None:
-        spec = getattr(task, "collision", None) or CollisionSpec()
-        cset = collision_set(p.robot.model, p.chain.body_names, spec, task.source, planar=False,
-                             fused=fused_bodies(getattr(p.robot, "conversions", ())))
+    cset = p.collision if p.collision is not None else task_pairs(task, p.robot, p.chain.body_names)
     if not cset.pairs or p.trajectory is None:
         return dataclasses.replace(p, collision=cset)
     times = p.timings_s
@@ -562,12 +556,8 @@ def _path_stages(task: SpatialTask, say) -> _Path:
     got = _route(task, ends, cert, base, say, lap)
     if got.early is not None:
         return got
-    from rsplan.planners.collision_stage import collision_set, fused_bodies
-    from rsplan.tasks.collision import CollisionSpec
-
     # the pairs, once, on the plan's robot model (the final check, _collision_stage, takes them from here)
-    cset = collision_set(robot.model, chain.body_names, getattr(task, "collision", None) or CollisionSpec(),
-                         task.source, planar=False, fused=fused_bodies(getattr(robot, "conversions", ())))
+    cset = task_pairs(task, robot, chain.body_names)
     if not cset.pairs:
         return dataclasses.replace(got, base=dict(got.base, collision=cset))
     return _clear_route(task, ends, cert, got, cset, robot, say, lap)
@@ -878,19 +868,28 @@ def _hold_plan(task: SpatialTask, say) -> SpatialPlan:
     return _hold_stage(task, base, lap, say, None)
 
 
-def _hold_clearance(task: SpatialTask, base: dict):
-    """The collision margin as a constraint of the hold planner (rsplan.hold.clearance), on the pairs
-    :func:`_collision_stage` certifies afterwards (the same call); None without pairs to measure."""
-    from rsplan.hold.clearance import spatial_clearance
+def task_pairs(task: SpatialTask, robot, chain_names):
+    """The geom pairs ``task`` keeps clear on ``robot``'s model (rsplan.planners.collision_stage.
+    collision_set with the task's ``[collision]``): one reading for the reroute, the hold planner's
+    constraint and the final check."""
     from rsplan.planners.collision_stage import collision_set, fused_bodies
     from rsplan.tasks.collision import CollisionSpec
 
+    return collision_set(robot.model, chain_names, getattr(task, "collision", None) or CollisionSpec(), task.source,
+                         planar=False, fused=fused_bodies(getattr(robot, "conversions", ())))
+
+
+def _hold_clearance(task: SpatialTask, base: dict) -> tuple:
+    """(the plan's pairs, or None without a robot; the collision margin as a constraint of the hold
+    planner, rsplan.hold.clearance, or None without pairs to measure). The pairs are the ones
+    :func:`_collision_stage` certifies afterwards: it takes them from the plan."""
+    from rsplan.hold.clearance import spatial_clearance
+
     robot, names = base.get("robot"), base["chain"].body_names
     if robot is None:
-        return None
-    cset = collision_set(robot.model, names, getattr(task, "collision", None) or CollisionSpec(), task.source,
-                         planar=False, fused=fused_bodies(getattr(robot, "conversions", ())))
-    return spatial_clearance(robot.model, names, cset) if cset.pairs else None
+        return None, None
+    cset = base.get("collision") or task_pairs(task, robot, names)
+    return cset, (spatial_clearance(robot.model, names, cset) if cset.pairs else None)
 
 
 def _hold_stage(task: SpatialTask, base: dict, lap, say, straight: str | None) -> SpatialPlan:
@@ -900,7 +899,10 @@ def _hold_stage(task: SpatialTask, base: dict, lap, say, straight: str | None) -
 
     chain = base["chain"]
     say("planning: a joint path that holds the base (the hold planner)")
-    found = hs.hold_search(task, chain, bracket_map=_bracket_map, say=say, clearance=_hold_clearance(task, base))
+    cset, clearance = _hold_clearance(task, base)
+    if cset is not None:
+        base = dict(base, collision=cset)
+    found = hs.hold_search(task, chain, bracket_map=_bracket_map, say=say, clearance=clearance)
     lap("hold")
     if found.path is None:
         if straight is None:
