@@ -509,14 +509,26 @@ def _hold_clearance(kin: Kinematics, coll):
     return planar_clearance(coll[1].model, kin.chain, coll[0])
 
 
+_CHECKED: list = []  # (trajectory, pairs, interval, check) of the latest checks, newest last
+
+
 def path_clearance(task: Task, robot: Robot, kin: Kinematics, cset: CollisionSet, traj: Trajectory) -> PathClearance:
     """The clearance of ``cset``'s pairs along the planar trajectory ``traj`` (joint angles and the
-    predicted base attitude, CoM at the origin), certified between the checked configurations."""
+    predicted base attitude, CoM at the origin), certified between the checked configurations.
+    A trajectory checked already (the very object, with the same pairs: the reroutes' last check
+    and the final one) is not checked again."""
     from rsplan.core import rotation
 
-    t = check_times(traj.duration_s, task.timing.interval_s)
+    interval = task.timing.interval_s
+    for seen, pairs, dt, check in reversed(_CHECKED):
+        if seen is traj and pairs is cset and dt == interval:
+            return check
+    t = check_times(traj.duration_s, interval)
     theta, _, psi0 = traj.evaluate(t)
-    return check_trajectory(robot.model, kin.chain.body_names, cset, t, theta, rotation.from_yaw(psi0))
+    check = check_trajectory(robot.model, kin.chain.body_names, cset, t, theta, rotation.from_yaw(psi0))
+    _CHECKED.append((traj, cset, interval, check))
+    del _CHECKED[:-4]
+    return check
 
 
 def _blocked(task: Task, traj: Trajectory, times, stops) -> list[tuple[int, int]] | None:
