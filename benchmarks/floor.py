@@ -55,7 +55,7 @@ def _py(code: str) -> dict:
 
 
 BARE_ROLLOUT = """
-import json, time, numpy as np, mujoco, mujoco.rollout
+import json, time, numpy as np, scipy, mujoco, mujoco.rollout
 m = mujoco.MjModel.from_xml_path({path!r})
 m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
 m.opt.timestep = 0.001
@@ -95,20 +95,6 @@ print(json.dumps({{"floor_imports_s": t1 - t0, "run_imports_s": t2 - t1, "task_s
 """
 
 
-FLOOR_PROCESS = """
-import numpy, scipy, mujoco, mujoco.rollout
-m = mujoco.MjModel.from_xml_path({path!r})
-m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-m.opt.timestep = 0.001
-m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-d = mujoco.MjData(m)
-full = mujoco.mjtState.mjSTATE_FULLPHYSICS
-s = numpy.zeros(mujoco.mj_stateSize(m, full))
-mujoco.mj_getState(m, d, s, full)
-mujoco.rollout.rollout(m, d, s[None], numpy.zeros((1, {steps}, m.nu)), nstep={steps})
-"""
-
-
 def single_run(repeat: int, tmp: Path) -> dict:
     """The run against its floor, ``repeat`` rounds interleaved: each round times the floor as one
     fresh process (the imports, the model, one bare rollout: what ``floor_s`` is) and then both
@@ -118,7 +104,8 @@ def single_run(repeat: int, tmp: Path) -> dict:
     ``bare_rollout_s``, the median of warm rollouts in one process)."""
     rsplan = [sys.executable, "-m", "sim"]
     floor_cmd = [sys.executable, "-c", "import numpy, scipy, mujoco"]
-    floor_process = [sys.executable, "-c", FLOOR_PROCESS.format(path=str(PAPER_MJCF), steps=40000)]
+    floor_process = [sys.executable, "-c", BARE_ROLLOUT.format(path=str(PAPER_MJCF), repeat=1, steps=40000,
+                                                               contacts_off=True)]
     for argv in (floor_cmd, floor_process, rsplan + ["run", "--no-record", "--out", str(tmp / "w")],
                  rsplan + ["run", "--out", str(tmp / "w")]):
         _wall(argv, cwd=tmp)  # warm-up: bytecode written, numba's cache (if any kernel runs) filled

@@ -405,7 +405,7 @@ def fuse_static_bodies(spec, path: Path) -> list[str]:
             walk(child, host if static else child.name)
 
     for top in spec.worldbody.bodies:
-        if len(list(top.joints)) == 0 and top.bodies is not None and not _holds_the_chain(top):
+        if not _holds_the_chain(top):
             # a body fixed to the world beside the chain (a target, a docking fixture): its geoms
             # become the world's, as MuJoCo's fuse_static makes them
             into.setdefault("world", []).append(top.name)
