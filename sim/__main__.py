@@ -23,6 +23,9 @@ def main():
     # command runs (restoring the old ones here left argparse's set-up unguarded).
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, _quit)
+    # No command renders with MuJoCo (the viewers are Rerun's and Foxglove's): without an OpenGL
+    # backend `import mujoco` does not load GLFW, 50 ms of a paper run. A MUJOCO_GL the user set stays.
+    os.environ.setdefault("MUJOCO_GL", "disable")
     from sim.cli.console import announce
 
     announce()

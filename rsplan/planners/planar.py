@@ -743,11 +743,57 @@ def plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = Tr
                      shared=shared)
 
 
+def plan_checks_later(task: Task, *, progress=None, shared: SharedStages | None = None) -> tuple[Plan, object]:
+    """:func:`plan` in two steps: the plan without its cross-checks (the stage that decides
+    nothing, rsplan.planar.crosscheck, with the joint limits' membership check), and a function
+    that computes them and returns the whole plan, the one ``plan(task, progress=progress,
+    shared=shared)`` returns but for the time they took. ``rsplan run`` computes them beside
+    the simulation (sim.runs.planar). The cross-checks are shared through ``shared`` as
+    :func:`plan`'s are."""
+    from rsplan.core import compiled
+
+    with compiled.compile_notes("planar", progress or (lambda description, fraction=None: None)):
+        return _plan(task, progress=progress, shared=shared, checks_later=True)
+
+
+def _checks_later(p: Plan, kin: Kinematics, an: Annulus, memo):
+    """The function :func:`plan_checks_later` returns: ``p`` with :func:`plan`'s cross-checks."""
+
+    def finish() -> Plan:
+        t0 = time.perf_counter()
+        task, key, reused = p.task, (p.spaces is not None, True), []
+
+        def get(name, compute):
+            before = len(memo.reused)
+            value = memo.get((name, key), compute)
+            if len(memo.reused) > before:
+                reused.append(name)
+            return value
+
+        xc = get("cross_check", lambda: cross_check(task.grid, kin, an, task.start_base_attitude))
+        record = get("limits", lambda: _limits_record(kin, task.grid, an, task.start_base_attitude, True))
+        times = dict(p.timings_s)
+        if len(reused) == 2:  # as plan's: a lap taken from an earlier plan is not this plan's
+            times.pop("cross_check", None)
+        else:
+            times["cross_check"] = time.perf_counter() - t0
+        order = list(STAGE_LAPS)
+        stages = tuple(sorted({*p.stages_reused, *reused}, key=lambda k: order.index(k) if k in order else len(order)))
+        limits = p.joint_limits
+        if record is not None and limits is not None:
+            limits = dataclasses.replace(limits, membership=record.membership)
+        return dataclasses.replace(p, cross_check=xc, joint_limits=limits, timings_s=times, stages_reused=stages)
+
+    return finish
+
+
 def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None,
-         shared: SharedStages | None = None) -> Plan:
-    """:func:`plan` with the first-compile note set up."""
+         shared: SharedStages | None = None, checks_later: bool = False):
+    """:func:`plan` with the first-compile note set up; with ``checks_later``,
+    :func:`plan_checks_later`'s pair."""
     say = progress or (lambda description, fraction=None: None)
     memo = _NoSharing if shared is None else shared.bind(task)
+    with_cross_check = with_cross_check and not checks_later
     opts = (bool(compute_spaces), bool(with_cross_check))
     clock = _Clock(progress)
     say(f"planning: reading the model {task.model_path.name}")
@@ -760,14 +806,18 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")
     sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
     clock.lap("spaces")
-    say("planning: cross-checks (CRS three ways, joint limits)")
-    xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
-                  if with_cross_check else None)
-    clock.lap("cross_check")
-    limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
-                                                               with_cross_check))
-    if limits is not None and with_cross_check:
+    if checks_later:  # neither memoized: the checks' own entries are plan's (_checks_later)
+        xc, limits = None, _limits_record(kin, task.grid, an, task.start_base_attitude, False)
         clock.lap("cross_check")
+    else:
+        say("planning: cross-checks (CRS three ways, joint limits)")
+        xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
+                      if with_cross_check else None)
+        clock.lap("cross_check")
+        limits = memo.get(("limits", opts), lambda: _limits_record(kin, task.grid, an, task.start_base_attitude,
+                                                                   with_cross_check))
+        if limits is not None and with_cross_check:
+            clock.lap("cross_check")
     if task.planner == "hold" or task.goal_base_attitude is not None:
         say("planning: a joint path that holds the base (the hold planner)")
     else:
@@ -794,7 +844,7 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     if outcome.trajectory is not None:
         margin = margin.with_path(outcome.trajectory)
         limits = limits if limits is None else limits.with_path(kin, outcome.trajectory)
-    return Plan(task=task, kin=kin, realizable=outcome.realizable, reason=outcome.reason, detail=outcome.detail,
+    p = Plan(task=task, kin=kin, realizable=outcome.realizable, reason=outcome.reason, detail=outcome.detail,
                 start_pose=ends.stops[0], goal_pose=ends.stops[-1], start_ranges=ends.start_ranges,
                 goal_ranges=ends.goal_ranges, practical=ends.practical, spaces=sp, waypoints=outcome.waypoints,
                 trajectory=outcome.trajectory, timings_s=_own_times(clock.times, reused),
@@ -804,3 +854,4 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
                 hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution,
                 collision=cset, collision_check=ccheck, collision_reroutes=reroutes, collision_cells_removed=removed)
+    return (p, _checks_later(p, kin, an, memo)) if checks_later else p

@@ -405,7 +405,7 @@ def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings
 def simulate(plan, *, model_path: str | Path | None = None, integrator: str | None = None,
              timestep_s: float | None = None, kp: float | None = None, kd: float | None = None,
              sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S, chunk_steps: int | None = None,
-             progress=None, base_disturbance_nm: float = 0.0) -> SimResult:
+             progress=None, base_disturbance_nm: float = 0.0, on_stepping=None) -> SimResult:
     """Run ``plan`` in MuJoCo with a free-floating base and measure it.
 
     Args:
@@ -417,6 +417,8 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
       progress: called as ``progress(0.0, 0.0)`` when the simulation starts (the zero of its
         ``wall_s``) and as ``progress(fraction_done, t_sim_s)`` after each chunk.
       base_disturbance_nm: test hook, an external torque about z on the base (see module doc).
+      on_stepping: called with no argument just before the first rollout chunk (the rollout leaves
+        a core free: sim.runs.beside).
     Raises:
       SimError: invalid settings or model, or (DivergenceError) a diverging simulation.
       ModelError: a model that is missing, broken or not a planar free-floating chain.
@@ -428,7 +430,7 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
     if progress is not None:
         progress(0.0, 0.0)
     with captured_warnings() as messages:
-        return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0)
+        return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0, on_stepping)
 
 
 def _plants(plan, st: _Settings) -> tuple[Plant, Plant]:
@@ -448,7 +450,8 @@ def _plants(plan, st: _Settings) -> tuple[Plant, Plant]:
     return plant, plant if spec.controller_model is None else build(spec.controller_model)
 
 
-def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, messages, wall0) -> SimResult:
+def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, messages, wall0,
+              on_stepping=None) -> SimResult:
     """:func:`simulate` once its settings are checked, with MuJoCo's warnings in ``messages``."""
     import mujoco
 
@@ -477,6 +480,8 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt, float(plan.task.start_base_attitude))
     messages.clear()
+    if on_stepping is not None:
+        on_stepping()
     state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
     _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
     timings["step"] = time.perf_counter() - t2

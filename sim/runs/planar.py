@@ -29,6 +29,7 @@ from rsplan.core.jsonio import json_text
 from rsplan.pipeline import with_planner
 
 from sim.recording.files import RunFiles, run_name
+from sim.runs.beside import Beside
 from sim.physics.verdict import FAIL, judge, precheck
 
 
@@ -128,25 +129,31 @@ def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None):
     """(report, plan, SimResult or None): the plan report with the measured blocks."""
     # The CLI has imported these already (sim.cli.main: in one piece, so that a Ctrl-C cannot cut
     # one in the middle); for a library caller they load here.
-    from rsplan.planners.planar import plan
+    from rsplan.planners.planar import plan_checks_later
 
     from sim.physics.execute import simulate
     from sim.physics.measure import measure
 
-    if p is None:
-        p = plan(task, progress=progress, shared=shared)
-    report = p.report()
-    report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
+    checks = None
+    if p is None:  # the cross-checks decide nothing: computed beside the simulation
+        p, checks = plan_checks_later(task, progress=progress, shared=shared)
     pre = precheck(p)
-    result = None
-    if pre is not None:
-        report["verdict"] = pre.status
-        report["failures"] = list(pre.failures)
-        report["predicted_leaves_limits"] = pre.status == FAIL
     if on_plan is not None:
-        on_plan(report)
+        on_plan(_plan_report(p, pre))  # its cross_check block null until the checks are done
+    result = None
     if p.trajectory is not None and p.realizable:
-        result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s))
+        beside = []  # started with the rollout: before it, the thread would slow the control table's Python
+        try:
+            result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s),
+                              on_stepping=None if checks is None else lambda: beside.append(Beside(checks)))
+        finally:
+            for b in beside:
+                b.close()
+        p = beside[0].result() if beside else (p if checks is None else checks())
+    elif checks is not None:
+        p = checks()
+    report = _plan_report(p, pre)
+    if result is not None:
         measured = measure(result)
         v = judge(p, measured)
         report["measured"] = measured.report()
@@ -157,5 +164,16 @@ def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None):
         report["checks"] = [{"figure": c.figure, "value": c.value, "limit": c.limit, "ok": c.ok}
                             for c in v.checks]
     return report, p, result
+
+
+def _plan_report(p, pre) -> dict:
+    """The plan's report with the measured blocks empty and the precheck's verdict, if any."""
+    report = p.report()
+    report.update(measured=None, verdict=None, failures=[], sim=None, simulated=False)
+    if pre is not None:
+        report["verdict"] = pre.status
+        report["failures"] = list(pre.failures)
+        report["predicted_leaves_limits"] = pre.status == FAIL
+    return report
 
 
