@@ -19,6 +19,33 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def polyval(x, c):
+    """numpy.polynomial.polynomial.polyval(x, c) for 1-D coefficients ``c`` (lowest power first),
+    operation for operation (Horner's steps from ``c[-1] + x * 0``), without importing
+    numpy.polynomial (4 ms of a run's start). tests/unit/timing/test_profile_one.py compares them."""
+    c0 = c[-1] + x * 0
+    for i in range(2, len(c) + 1):
+        c0 = c[-i] + c0 * x
+    return c0
+
+
+def polyint(c) -> np.ndarray:
+    """numpy.polynomial.polynomial.polyint(c) for 1-D coefficients: the antiderivative that is 0
+    at 0, operation for operation as numpy computes it (its constant from polyval at 0)."""
+    c = np.array(c, dtype=float)
+    n = len(c)
+    if n == 1 and c[0] == 0:
+        c[0] += 0  # as numpy's: a -0.0 becomes 0.0
+        return c
+    tmp = np.empty(n + 1)
+    tmp[0] = c[0] * 0
+    tmp[1] = c[0]
+    for j in range(1, n):
+        tmp[j + 1] = c[j] / (j + 1)
+    tmp[0] += 0 - polyval(0, tmp)
+    return tmp
+
+
 @dataclass(frozen=True)
 class Profile:
     """Timing of one segment.
@@ -37,15 +64,15 @@ class Profile:
     travelled: float
 
     def velocity(self, t) -> np.ndarray:
-        return np.polynomial.polynomial.polyval(np.asarray(t, dtype=float), self.coefficients)
+        return polyval(np.asarray(t, dtype=float), self.coefficients)
 
     def progress(self, t) -> np.ndarray:
         """sigma(t) in [0, 1]: the fraction of the segment covered at time t."""
-        integ = np.polynomial.polynomial.polyint(self.coefficients)
+        integ = polyint(self.coefficients)
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration_s)
         if self.travelled == 0.0:
             return np.where(t >= self.duration_s, 1.0, 0.0) * 0.0
-        return np.polynomial.polynomial.polyval(t, integ) / self.travelled
+        return polyval(t, integ) / self.travelled
 
     def progress_rate(self, t) -> np.ndarray:
         """d sigma / dt."""
@@ -90,7 +117,7 @@ def quintic(distance: float, duration_s: float, interval_s: float, a5: float = 0
     rhs = np.array([-a5 * te ** 5, -5 * a5 * te ** 4, distance - a5 * S[5]])
     a2, a3, a4 = np.linalg.solve(A, rhs)
     coef = np.array([0.0, 0.0, a2, a3, a4, a5])
-    travelled = float(np.polynomial.polynomial.polyval(te, np.polynomial.polynomial.polyint(coef)))
+    travelled = float(polyval(te, polyint(coef)))
     return Profile(coefficients=coef, duration_s=te, distance=float(distance), travelled=travelled)
 
 

@@ -195,14 +195,11 @@ def control_table(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int
     tau = feedforward(plant, ref)
     Kp, Kd = torque_gains(plant, traj.theta[0], kp, kd)
 
-    T = traj.duration_s
-    tq = np.minimum((np.arange(nsteps) + 0.5) * timestep_s, T)
+    tq, which = _step_times(traj, timestep_s, nsteps, pieces)
     herm = Hermite(grid, ref.theta, ref.theta_dot)
     theta_r = herm(tq)
     theta_dot_r = herm(tq, 1)
     tau_q = np.empty((nsteps, plant.n))
-    starts = np.array([p[0] for p in pieces])
-    which = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(pieces) - 1)
     for i, piece in enumerate(pieces):
         sel = which == i
         if not np.any(sel):
@@ -211,3 +208,44 @@ def control_table(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int
         tau_q[sel] = not_a_knot(piece, tau[idx])(tq[sel])
     ctrl = tau_q + Kp * theta_r + Kd * theta_dot_r
     return ControlTable(ctrl=ctrl, Kp=Kp, Kd=Kd, grid=grid, tau_ff=tau)
+
+
+def _step_times(traj: Trajectory, timestep_s: float, nsteps: int, pieces) -> tuple[np.ndarray, np.ndarray]:
+    """(nsteps,) the midpoint of each step (clamped to the trajectory), and the piece it is in."""
+    tq = np.minimum((np.arange(nsteps) + 0.5) * timestep_s, traj.duration_s)
+    starts = np.array([p[0] for p in pieces])
+    return tq, np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(pieces) - 1)
+
+
+def control_table_in_parts(plant: Plant, traj: Trajectory, timestep_s: float, nsteps: int,
+                           kp: float, kd: float) -> tuple[ControlTable, int, object]:
+    """(table, rows, rest): :func:`control_table`'s table with the rows of its first segment's
+    steps (``ctrl[:rows]``) computed, and ``rest()``, which fills in the other rows and the
+    feedforward of the other segments' grid in place (None when none is left). Each segment's
+    feedforward and splines are its own (they join at the segment boundaries, the grid's shared
+    knots), so piece by piece the table is :func:`control_table`'s bit for bit; a trajectory whose
+    segments do not meet on a shared knot is computed whole. A run steps its first segment while
+    ``rest`` runs beside it (sim.physics.beside)."""
+    grid, pieces = _grid(traj)
+    if len(pieces) < 2 or any(a[-1] != b[0] for a, b in zip(pieces, pieces[1:])):
+        return control_table(plant, traj, timestep_s, nsteps, kp, kd), nsteps, None
+    Kp, Kd = torque_gains(plant, traj.theta[0], kp, kd)
+    tq, which = _step_times(traj, timestep_s, nsteps, pieces)
+    ctrl, tau = np.empty((nsteps, plant.n)), np.empty((len(grid), plant.n))
+
+    def fill(i: int):
+        idx = np.searchsorted(grid, pieces[i])  # a run of the grid: the piece's own knots
+        ref = reference(traj, grid[idx])
+        tau[idx] = feedforward(plant, ref)
+        sel = which == i
+        if np.any(sel):
+            t = tq[sel]
+            herm = Hermite(grid[idx], ref.theta, ref.theta_dot)
+            ctrl[sel] = not_a_knot(pieces[i], tau[idx])(t) + Kp * herm(t) + Kd * herm(t, 1)
+
+    def rest():
+        for i in range(1, len(pieces)):
+            fill(i)
+
+    fill(0)
+    return ControlTable(ctrl=ctrl, Kp=Kp, Kd=Kd, grid=grid, tau_ff=tau), int(np.count_nonzero(which == 0)), rest

@@ -56,14 +56,17 @@ from rsplan.core.rotation import tilt_of, yaw_of
 from rsplan.tasks.planar import sim_setting_problems
 
 from sim.physics.clearance import ClearanceTracker
-from sim.physics.control import joint_passive, control_table, set_gains
+from sim.physics.control import control_table, control_table_in_parts, joint_passive, set_gains
 from sim.errors import DivergenceError, SimError
 from sim.physics.measure import unwrap_near
 from sim.physics.plant import Plant, build_plant, initial_qpos
 from sim.physics.result import SimResult
 
 DEFAULT_SAMPLE_INTERVAL_S = 0.01  # recorded samples, s of simulated time
-PROGRESS_CHUNKS = 40  # rollout chunks of a run (progress is reported after each)
+PROGRESS_CHUNKS = 10  # rollout chunks of a run (progress is reported after each) ...
+MAX_CHUNK_STEPS = 5000  # ... of at most this many steps (a Ctrl-C waits for the chunk being stepped)
+# Few chunks: between two, the rollout takes Python's lock back from the work beside it (sim.physics.beside);
+# at 40 chunks that cost the paper run more (70 ms) than the work moved beside it saved.
 CONTROLLER = "feedforward free-base inverse dynamics (MuJoCo M, qfrc_bias) + joint PD in the actuators"
 
 
@@ -303,22 +306,51 @@ def _merge_point_mass(m, b: int, pos: np.ndarray, mass: float):
     m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = total, c, w, q
 
 
+class _Work:
+    """Where a run's work beside the rollout goes: a sim.physics.beside.Lane, or (None) done at once."""
+
+    def __init__(self, lane=None):
+        self.lane, self.tickets = lane, []
+
+    def submit(self, fn):
+        if self.lane is None:
+            fn()
+        else:
+            self.tickets.append(self.lane.submit(fn))
+
+    def wait(self):
+        """Every piece of work given so far done (what one raised, raised here)."""
+        for t in self.tickets:
+            t.result()
+        self.tickets.clear()
+
+
 def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _Samples, chunk: int, progress,
-          messages: list[str]):
+          messages: list[str], work: _Work, rows_ready=None):
     """Step the whole run with mujoco.rollout in chunks (each from the exact state the last one
     ended in); return the final state. A MuJoCo warning (collected in ``messages``) or a
-    non-finite state raises DivergenceError with the step where it happened."""
+    non-finite state raises DivergenceError with the step where it happened. Each chunk's
+    measuring goes to ``work`` (beside the next chunks, with a lane); ``rows_ready``: the control
+    rows computed so far and a function that waits for the rest (sim.physics.control.control_table_in_parts)."""
     import mujoco.rollout
 
     m, s, nsteps = plant.model, 0, st.nsteps
-    # The rollout's outputs written into the same arrays chunk after chunk (what is kept is
-    # copied out by the measuring): allocated per call they cost 30 ms of a 40-chunk run.
-    buffers = {}
+    # The rollout's outputs: a few sets of arrays used in turn (a set is written again only once
+    # the measuring of the chunk it held is done), not fresh arrays for every chunk.
+    ring, turn = [], 0
     while s < nsteps:
         e = min(nsteps, s + chunk)
+        if rows_ready is not None and e > rows_ready[0]:
+            rows_ready[1]()
+            rows_ready = None
         ctrl_c = controls[s:e]
         _clear_warnings(d)
         messages.clear()
+        if len(ring) < RING:
+            ring.append({})
+        buffers = ring[turn % len(ring)]
+        if len(work.tickets) >= RING:
+            work.tickets.pop(0).result()  # that set's measuring done before the set is written again
         if e - s not in buffers:
             buffers[e - s] = (np.empty((1, e - s, len(state))), np.empty((1, e - s, m.nsensordata)))
         out, sens = buffers[e - s]
@@ -326,6 +358,7 @@ def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _
                                sensordata=sens)
         out, sens = out[0], sens[0]
         if _warning_count(d) or messages or not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
+            work.wait()
             k, why = _locate(plant, d, state, ctrl_c, int(bits), s, st.dt, messages)
             raise DivergenceError(
                 f"{st.path}: the simulation diverged at t = {k * st.dt:.4f} s (step {k + 1} of {nsteps}): "
@@ -333,12 +366,21 @@ def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _
                 f"and kd ({st.kd:g})", k * st.dt, why)
         # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
         # sensors in mj_forward, before integrating).
-        samples.add(sens, np.vstack([state[None, :], out[:-1]]), np.arange(s, e))
+        work.submit(_measuring(samples, sens, state, out, s, e))
         state = out[-1].copy()
-        s = e
+        s, turn = e, turn + 1
         if progress is not None:
             progress(s / nsteps, s * st.dt)
+    work.wait()
     return state
+
+
+RING = 3  # sets of rollout output arrays a run steps into in turn
+
+
+def _measuring(samples: _Samples, sens, state, out, s: int, e: int):
+    """The measuring of one chunk, as a function of nothing (to run beside the next chunk)."""
+    return lambda: samples.add(sens, np.vstack([state[None, :], out[:-1]]), np.arange(s, e))
 
 
 def _final(plant: Plant, d, state, last_ctrl, disturbance: float, st: _Settings, samples: _Samples, messages):
@@ -405,7 +447,7 @@ def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings
 def simulate(plan, *, model_path: str | Path | None = None, integrator: str | None = None,
              timestep_s: float | None = None, kp: float | None = None, kd: float | None = None,
              sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S, chunk_steps: int | None = None,
-             progress=None, base_disturbance_nm: float = 0.0, on_stepping=None) -> SimResult:
+             progress=None, base_disturbance_nm: float = 0.0, lane=None, on_stepping=None) -> SimResult:
     """Run ``plan`` in MuJoCo with a free-floating base and measure it.
 
     Args:
@@ -413,12 +455,15 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
       model_path: MJCF to execute; default ``[sim] model`` of the task, else the planning model.
       integrator, timestep_s, kp, kd: default to the task's ``[sim]`` settings.
       sample_interval_s: spacing of the recorded samples (rounded to whole steps).
-      chunk_steps: physics steps per rollout chunk (default: about PROGRESS_CHUNKS chunks).
+      chunk_steps: physics steps per rollout chunk (default: PROGRESS_CHUNKS chunks, of at most
+        MAX_CHUNK_STEPS steps).
       progress: called as ``progress(0.0, 0.0)`` when the simulation starts (the zero of its
         ``wall_s``) and as ``progress(fraction_done, t_sim_s)`` after each chunk.
       base_disturbance_nm: test hook, an external torque about z on the base (see module doc).
-      on_stepping: called with no argument just before the first rollout chunk (the rollout leaves
-        a core free: sim.runs.beside).
+      lane: a sim.physics.beside.Lane, open: the control table's later segments and the measuring of
+        each chunk run on it, beside the rollout (None: all in this thread). The result is the same.
+      on_stepping: called with no argument just before the first rollout chunk, once the
+        simulation's own work is on the lane (a run adds its own then).
     Raises:
       SimError: invalid settings or model, or (DivergenceError) a diverging simulation.
       ModelError: a model that is missing, broken or not a planar free-floating chain.
@@ -430,7 +475,7 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
     if progress is not None:
         progress(0.0, 0.0)
     with captured_warnings() as messages:
-        return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0, on_stepping)
+        return _simulate(plan, st, chunk_steps, progress, base_disturbance_nm, messages, wall0, on_stepping, lane)
 
 
 def _plants(plan, st: _Settings) -> tuple[Plant, Plant]:
@@ -451,7 +496,7 @@ def _plants(plan, st: _Settings) -> tuple[Plant, Plant]:
 
 
 def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, messages, wall0,
-              on_stepping=None) -> SimResult:
+              on_stepping=None, lane=None) -> SimResult:
     """:func:`simulate` once its settings are checked, with MuJoCo's warnings in ``messages``."""
     import mujoco
 
@@ -460,7 +505,14 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     timings = {"build": time.perf_counter() - wall0}
 
     t1 = time.perf_counter()
-    table = control_table(ctrl_plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
+    work, rows_ready = _Work(lane), None
+    if lane is not None and not base_disturbance_nm:
+        table, rows, rest = control_table_in_parts(ctrl_plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
+        if rest is not None:
+            ticket = lane.submit(rest)
+            rows_ready = (rows, ticket.result)
+    else:
+        table = control_table(ctrl_plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
     set_gains(plant, table.Kp, table.Kd)
     controls, bits = table.ctrl, mujoco.mjtState.mjSTATE_CTRL
     if base_disturbance_nm:
@@ -475,14 +527,14 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     state, com0 = start_state(plant, d, *executed_start(plan.task.start_joints, plan.task.start_base_attitude,
                                                           sim.start_joints_offset_deg, sim.start_base_attitude_offset_deg))
     chunk = (int(chunk_steps) if chunk_steps else
-             st.every * max(1, math.ceil(st.nsteps / (PROGRESS_CHUNKS * st.every))))
+             st.every * max(1, math.ceil(min(math.ceil(st.nsteps / PROGRESS_CHUNKS), MAX_CHUNK_STEPS) / st.every)))
     if chunk < 1:
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt, float(plan.task.start_base_attitude))
     messages.clear()
     if on_stepping is not None:
         on_stepping()
-    state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages)
+    state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages, work, rows_ready)
     _final(plant, d, state, table.ctrl[-1], base_disturbance_nm, st, samples, messages)
     timings["step"] = time.perf_counter() - t2
 

@@ -16,7 +16,6 @@ report names the recordings beside it. :class:`RunFiles` keeps them so:
 """
 from __future__ import annotations
 
-import hashlib
 import os
 import stat
 import tempfile
@@ -27,6 +26,19 @@ from sim.errors import SimError
 SUFFIXES = {"json": ".json", "mcap": ".mcap", "rrd": ".rrd"}
 TEMP_SUFFIX = ".tmp"  # temporaries: .<final name>.XXXXXXXX.tmp
 OLD_SUFFIX = ".old"  # the older set while a commit runs: .<final name>.XXXXXXXX.old
+
+
+def sha256_hex(data: bytes) -> str:
+    """hashlib.sha256(data).hexdigest() from CPython's own SHA-256 module: importing hashlib loads
+    OpenSSL, 11 ms of a run's start, for a lock's name."""
+    try:
+        from _sha2 import sha256  # CPython 3.12 and later
+    except ImportError:
+        try:
+            from _sha256 import sha256  # CPython 3.11
+        except ImportError:  # pragma: no cover - another Python
+            from hashlib import sha256
+    return sha256(data).hexdigest()
 
 
 def temp_beside(final: Path, suffix: str = TEMP_SUFFIX, register=None) -> Path:
@@ -101,7 +113,7 @@ class WriterLock:
             import fcntl
         except ImportError:  # pragma: no cover - not POSIX
             return self
-        key = hashlib.sha256(str(self.out_dir.resolve() / self.name).encode()).hexdigest()[:24]
+        key = sha256_hex(str(self.out_dir.resolve() / self.name).encode())[:24]
         folder = Path(tempfile.gettempdir()) / LOCK_DIR
         try:
             folder.mkdir(mode=0o777, exist_ok=True)

@@ -29,7 +29,7 @@ from rsplan.core.jsonio import json_text
 from rsplan.pipeline import with_planner
 
 from sim.recording.files import RunFiles, run_name
-from sim.runs.beside import Beside
+from sim.physics.beside import Lane
 from sim.physics.verdict import FAIL, judge, precheck
 
 
@@ -142,14 +142,11 @@ def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None):
         on_plan(_plan_report(p, pre))  # its cross_check block null until the checks are done
     result = None
     if p.trajectory is not None and p.realizable:
-        beside = []  # started with the rollout: before it, the thread would slow the control table's Python
-        try:
+        later = []  # the checks go on the lane with the rollout: before it, they would slow the control table
+        with Lane() as lane:
             result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s),
-                              on_stepping=None if checks is None else lambda: beside.append(Beside(checks)))
-        finally:
-            for b in beside:
-                b.close()
-        p = beside[0].result() if beside else (p if checks is None else checks())
+                              lane=lane, on_stepping=None if checks is None else lambda: later.append(lane.submit(checks)))
+            p = later[0].result() if later else (p if checks is None else checks())
     elif checks is not None:
         p = checks()
     report = _plan_report(p, pre)

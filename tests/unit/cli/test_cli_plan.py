@@ -309,3 +309,20 @@ def test_unrealizable_exits_3(tmp_path, capsys, monkeypatch, case, edit, reason)
     assert rep["reason"].startswith(reason)
     assert rep["path"] is None and rep["predicted"] is None
     assert rep["planner_choice"]["path"] is None and rep["planner_choice"]["why"].startswith(f"no path: {reason}")
+
+
+@pytest.mark.parametrize("user_gl, loaded", [(None, False), ("glfw", True)])
+def test_the_cli_loads_no_opengl_backend_unless_asked(tmp_path, user_gl, loaded):
+    """No command renders with MuJoCo: `import mujoco` in the CLI skips GLFW (MUJOCO_GL=disable),
+    unless the user's MUJOCO_GL asks for one, which stays."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    if user_gl is not None:
+        env["MUJOCO_GL"] = user_gl
+    r = subprocess.run([sys.executable, "-X", "importtime", "-m", "sim", "plan", str(PAPER_TASK), "--json", str(tmp_path / "p.json")],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-500:]
+    modules = {line.rsplit("|", 1)[-1].strip() for line in r.stderr.splitlines() if line.startswith("import time:")}
+    assert "mujoco._functions" in modules  # MuJoCo itself is imported
+    assert ("glfw" in modules) == loaded

@@ -48,3 +48,13 @@ def test_the_lock_goes_with_the_process(tmp_path):
             f"WriterLock({str(tmp_path)!r}, 'x', 'run').acquire(); sys.exit(0)")
     assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0
     WriterLock(tmp_path, "x", "run").acquire().release()  # free again: the kernel dropped the dead process's lock
+
+
+def test_the_locks_digest_is_sha256():
+    """The lock's name comes from CPython's builtin SHA-256 (hashlib would load OpenSSL): the same digest."""
+    import hashlib
+
+    from sim.recording.files import sha256_hex
+
+    for data in (b"", b"/tmp/x/paper_3dof", "é/ü".encode()):
+        assert sha256_hex(data) == hashlib.sha256(data).hexdigest()
