@@ -302,6 +302,17 @@ def path_samples(corners, spacing: float = 0.05) -> np.ndarray:
 PATH_RGBA = (250, 210, 30, 255)
 
 
+def preload() -> None:
+    """Import what :func:`write_mcap` uses: mcap's writer, Foxglove's and Google's Protobuf
+    modules (0.1 s in a fresh process), so that a run can do it beside its rollout
+    (sim.physics.beside) instead of after it."""
+    import mcap.records  # noqa: F401
+    import mcap.writer  # noqa: F401
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2  # noqa: F401
+
+    _foxglove()
+
+
 def _foxglove():
     """Foxglove's generated message classes, by name (imported when a file is written)."""
     from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms

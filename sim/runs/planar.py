@@ -91,7 +91,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
     files.check()
     worker = _start_rrd_worker() if record else None
     try:
-        report, p, result = _plan_and_simulate(task, plan, progress=progress, on_plan=on_plan, shared=shared)
+        report, p, result = _plan_and_simulate(task, plan, progress=progress, on_plan=on_plan, shared=shared,
+                                               beside=_recording_imports if record else None)
         if result is not None and record:
             from sim.recording.record import write_recordings
 
@@ -125,8 +126,15 @@ def _start_rrd_worker():
         return None
 
 
-def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None):
-    """(report, plan, SimResult or None): the plan report with the measured blocks."""
+def _recording_imports():
+    from sim.recording import mcapfile
+
+    mcapfile.preload()
+
+
+def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None, beside=None):
+    """(report, plan, SimResult or None): the plan report with the measured blocks. ``beside``:
+    work of the caller's to run beside the rollout, after the plan's cross-checks."""
     # The CLI has imported these already (sim.cli.main: in one piece, so that a Ctrl-C cannot cut
     # one in the middle); for a library caller they load here.
     from rsplan.planners.planar import plan_checks_later
@@ -142,11 +150,16 @@ def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None):
         on_plan(_plan_report(p, pre))  # its cross_check block null until the checks are done
     result = None
     if p.trajectory is not None and p.realizable:
-        later = []  # the checks go on the lane with the rollout: before it, they would slow the control table
+        later = []  # on the lane with the rollout: before it, this work would slow the control table's
+
+        def stepping():
+            later.extend(lane.submit(fn) for fn in (checks, beside) if fn is not None)
+
         with Lane() as lane:
             result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s),
-                              lane=lane, on_stepping=None if checks is None else lambda: later.append(lane.submit(checks)))
-            p = later[0].result() if later else (p if checks is None else checks())
+                              lane=lane, on_stepping=stepping)
+            if checks is not None:  # the caller's own work is not waited for: it fails, if at all, where it is used
+                p = later[0].result()
     elif checks is not None:
         p = checks()
     report = _plan_report(p, pre)
