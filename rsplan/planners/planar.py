@@ -773,10 +773,8 @@ def _checks_later(p: Plan, kin: Kinematics, an: Annulus, memo):
         xc = get("cross_check", lambda: cross_check(task.grid, kin, an, task.start_base_attitude))
         record = get("limits", lambda: _limits_record(kin, task.grid, an, task.start_base_attitude, True))
         times = dict(p.timings_s)
-        if len(reused) == 2:  # as plan's: a lap taken from an earlier plan is not this plan's
-            times.pop("cross_check", None)
-        else:
-            times["cross_check"] = time.perf_counter() - t0
+        if len(reused) < 2:  # as plan's: a lap taken from an earlier plan is not this plan's
+            times = _with_lap(times, "cross_check", time.perf_counter() - t0)
         order = list(STAGE_LAPS)
         stages = tuple(sorted({*p.stages_reused, *reused}, key=lambda k: order.index(k) if k in order else len(order)))
         limits = p.joint_limits
@@ -785,6 +783,18 @@ def _checks_later(p: Plan, kin: Kinematics, an: Annulus, memo):
         return dataclasses.replace(p, cross_check=xc, joint_limits=limits, timings_s=times, stages_reused=stages)
 
     return finish
+
+
+def _with_lap(times: dict, name: str, seconds: float) -> dict:
+    """``times`` with the lap ``name`` where plan's clock takes it, after the stages before it."""
+    order = [lap for laps in STAGE_LAPS.values() for lap in laps]
+    before = set(order[:order.index(name)])
+    keys = list(times)
+    at = max((i + 1 for i, k in enumerate(keys) if k in before), default=0)
+    out = {k: times[k] for k in keys[:at]}
+    out[name] = seconds
+    out.update((k, times[k]) for k in keys[at:])
+    return out
 
 
 def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = True, progress=None,
@@ -854,4 +864,7 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
                 hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution,
                 collision=cset, collision_check=ccheck, collision_reroutes=reroutes, collision_cells_removed=removed)
-    return (p, _checks_later(p, kin, an, memo)) if checks_later else p
+    if not checks_later:
+        return p
+    p = dataclasses.replace(p, timings_s={k: v for k, v in p.timings_s.items() if k != "cross_check"})
+    return p, _checks_later(p, kin, an, memo)

@@ -27,7 +27,7 @@ def test_the_finished_plan_is_plans(name):
     """A task without limits, one with them (its membership check is a cross-check too), one refused."""
     task = load_task(ROOT / "tasks" / f"{name}.toml")
     early, finish = plan_checks_later(task)
-    assert early.cross_check is None
+    assert early.cross_check is None and "cross_check" not in early.timings_s  # not computed yet: not timed
     whole = finish()
     alone = plan(task)
     assert _untimed(whole) == _untimed(alone)
