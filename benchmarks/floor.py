@@ -139,6 +139,8 @@ def _median_stages(rows: list[dict]) -> dict:
     for part in ("plan", "sim"):
         out[part] = {k: statistics.median(r[part][k] for r in rows) for k in rows[0][part]}
     out["kernels_loaded"] = any(r["kernels_loaded"] for r in rows)
+    out["notes"] = {**{f"plan: {k}": v for k, v in BESIDE.items()}, **{f"sim: {k}": v for k, v in SIM_NOTES.items()}}
+    out["beside"] = [f"plan: {k}" for k in BESIDE]  # not on the run's path: left out of "the rest"
     return out
 
 
@@ -194,6 +196,12 @@ def machine() -> dict:
             "loadavg_1_5_15": [round(x, 2) for x in load]}
 
 
+# Stages that run on the lane beside the rollout (sim.physics.beside): timed there, not on the run's path.
+BESIDE = {"cross_check": " (on the second thread, beside the rollout)"}
+SIM_NOTES = {"control": " (the first segment's; the others beside the rollout)",
+             "step": " (the rollout; each chunk measured beside the next)"}
+
+
 def _table(single: dict, sweeps: list[dict]) -> str:
     s = single
     lines = ["| what | rsplan s | floor s | ratio | goal |", "|---|---|---|---|---|",
@@ -213,9 +221,10 @@ def _table(single: dict, sweeps: list[dict]) -> str:
               f"| numpy, SciPy, MuJoCo imports (the floor's) | {st['floor_imports_s']:.3f} |",
               f"| rsplan's and sim's modules | {st['run_imports_s']:.3f} |",
               f"| reading the task | {st['task_s']:.3f} |"]
-    lines += [f"| plan: {k} | {v:.3f} |" for k, v in st["plan"].items()]
-    lines += [f"| sim: {k} | {v:.3f} |" for k, v in st["sim"].items()]
-    rest = st["run_s"] - sum(st["plan"].values()) - sum(st["sim"].values())
+    lines += [f"| plan: {k}{BESIDE.get(k, '')} | {v:.3f} |" for k, v in st["plan"].items()]
+    lines += [f"| sim: {k}{SIM_NOTES.get(k, '')} | {v:.3f} |" for k, v in st["sim"].items()]
+    on_path = {k: v for k, v in st["plan"].items() if k not in BESIDE}
+    rest = st["run_s"] - sum(on_path.values()) - sum(st["sim"].values())
     lines.append(f"| the rest of sim.api.run (verdict, report, files) | {rest:.3f} |")
     lines.append(f"\nnumba loaded: {st['kernels_loaded']}")
     for w in sweeps:

@@ -314,9 +314,10 @@ def render_floor_stages(data: dict) -> str:
     st = data["single_run"]["stages"]
     rows = [["numpy, SciPy and MuJoCo imported (the floor's)", f"{st['floor_imports_s'] * 1e3:.0f} ms"],
             ["rsplan's and sim's modules", f"{st['run_imports_s'] * 1e3:.0f} ms"]]
-    rows += [[f"plan: {k}", f"{v * 1e3:.1f} ms"] for k, v in st["plan"].items()]
-    rows += [[f"sim: {k}", f"{v * 1e3:.1f} ms"] for k, v in st["sim"].items()]
-    rest = st["run_s"] - sum(st["plan"].values()) - sum(st["sim"].values())
+    notes, beside = st.get("notes", {}), set(st.get("beside", ()))
+    stages = {**{f"plan: {k}": v for k, v in st["plan"].items()}, **{f"sim: {k}": v for k, v in st["sim"].items()}}
+    rows += [[f"{k}{notes.get(k, '')}", f"{v * 1e3:.1f} ms"] for k, v in stages.items()]
+    rest = st["run_s"] - sum(v for k, v in stages.items() if k not in beside)  # work beside the rollout is not on the path
     rows.append(["the rest of the run (verdict, report, files)", f"{rest * 1e3:.1f} ms"])
     return _table(["stage", "time"], rows)
 

@@ -408,15 +408,20 @@ def step_extremes(plant: Plant, com0, states, sens, dt: float, psi_start: float)
     return dict(samples.step_max.best)
 
 
-def sampled_result(plan, plant: Plant, pre, sens, t, **run) -> SimResult:
+def plan_reference(traj, t) -> tuple:
+    """(theta, theta_dot, psi0, ee pose) the plan holds at the sample times ``t`` (clamped to it)."""
+    tref = np.minimum(t, float(traj.duration_s))
+    return (*traj.evaluate(tref), traj.desired_pose(tref))
+
+
+def sampled_result(plan, plant: Plant, pre, sens, t, *, reference=None, **run) -> SimResult:
     """A SimResult of the kept samples ``pre`` (full physics states) and ``sens`` at times ``t``,
-    with the plan's reference at the same times; ``run``: the SimResult fields of the run itself
-    (integrator, timestep_s, steps, model_path, record_every, step_max, ...)."""
+    with the plan's reference at the same times (``reference``: :func:`plan_reference`'s, when
+    computed already); ``run``: the SimResult fields of the run itself (integrator, timestep_s,
+    steps, model_path, record_every, step_max, ...)."""
     m, task, traj, sl = plant.model, plan.task, plan.trajectory, plant.sensors
     qpos, qvel = pre[:, 1:1 + m.nq], pre[:, 1 + m.nq:1 + m.nq + m.nv]
-    tref = np.minimum(t, float(traj.duration_s))
-    theta_ref, theta_dot_ref, psi0_pred = traj.evaluate(tref)
-    ee_ref = traj.desired_pose(tref)
+    theta_ref, theta_dot_ref, psi0_pred, ee_ref = plan_reference(traj, t) if reference is None else reference
     com, base_q, site = sens[:, sl["com"]], sens[:, sl["body_quat"][0]], sens[:, sl["ee_pos"]]
     ee = np.column_stack([site[:, :2] - com[:, :2], unwrap_near(yaw_of(sens[:, sl["ee_quat"]]), float(ee_ref[0, 2]))])
     return SimResult(
@@ -430,12 +435,20 @@ def sampled_result(plan, plant: Plant, pre, sens, t, **run) -> SimResult:
         site_pos=site.copy(), body_names=plant.chain.body_names, wall_s=0.0, **run)
 
 
-def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings) -> SimResult:
+def kept_steps(every: int, nsteps: int) -> np.ndarray:
+    """The steps whose state a run keeps (:class:`_Samples`): every ``every``-th and the last."""
+    return np.append(np.arange(0, nsteps, every), nsteps)
+
+
+def _result(plan, plant: Plant, st: _Settings, samples: _Samples, table, timings, reference=None) -> SimResult:
     """The SimResult of the kept samples (:func:`sampled_result`) and the run's own fields."""
-    pre, sens, t = np.concatenate(samples.pre), np.concatenate(samples.sens), np.concatenate(samples.k) * st.dt
+    k = np.concatenate(samples.k)
+    pre, sens, t = np.concatenate(samples.pre), np.concatenate(samples.sens), k * st.dt
     extra = {} if samples.clearance is None else {"clearance": samples.clearance.result(plant.model, t, sens)}
+    if reference is not None:  # computed beside the rollout for kept_steps: those it kept, or computed here
+        reference = reference.result() if np.array_equal(k, kept_steps(st.every, st.nsteps)) else None
     return sampled_result(
-        plan, plant, pre, sens, t, integrator=st.integrator, timestep_s=st.dt,
+        plan, plant, pre, sens, t, reference=reference, integrator=st.integrator, timestep_s=st.dt,
         steps=st.nsteps, model_path=str(st.path), record_every=st.every, step_max=dict(samples.step_max.best),
         timings_s=timings, **extra,
         controller={"kind": CONTROLLER, "kp_per_s2": float(st.kp), "kd_per_s": float(st.kd),
@@ -532,6 +545,9 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt, float(plan.task.start_base_attitude))
     messages.clear()
+    reference = None
+    if lane is not None:  # the plan at the times the run keeps: known before a step is taken
+        reference = lane.submit(lambda: plan_reference(plan.trajectory, kept_steps(st.every, st.nsteps) * st.dt))
     if on_stepping is not None:
         on_stepping()
     state = _step(plant, d, state, controls, bits, st, samples, chunk, progress, messages, work, rows_ready)
@@ -539,7 +555,7 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     timings["step"] = time.perf_counter() - t2
 
     t3 = time.perf_counter()
-    result = _result(plan, plant, st, samples, table, timings)
+    result = _result(plan, plant, st, samples, table, timings, reference)
     if ctrl_plant is not plant:
         result.controller["model"] = str(ctrl_plant.path)
     timings["measure"] = time.perf_counter() - t3

@@ -51,8 +51,9 @@ def test_a_run_with_work_beside_it_is_the_run_in_line():
         beside = execute.simulate(paper_plan(), lane=lane, on_stepping=lambda: done.append(lane.submit(lambda: 42)))
     assert done[0].result() == 42
     for name in ("t", "base_attitude", "theta", "theta_dot", "angular_momentum", "linear_momentum", "ee_pose",
-                 "torque", "com", "body_quat"):
+                 "torque", "com", "body_quat", "theta_ref", "theta_dot_ref", "psi0_pred", "ee_ref"):
         assert getattr(beside, name).tobytes() == getattr(inline, name).tobytes(), name
+    assert np.array_equal(execute.kept_steps(inline.record_every, inline.steps) * inline.timestep_s, inline.t)
     assert set(beside.step_max) == set(inline.step_max)
     for key, (v, t) in inline.step_max.items():
         assert np.array_equal(beside.step_max[key][0], v) and np.array_equal(beside.step_max[key][1], t), key
