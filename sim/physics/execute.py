@@ -18,7 +18,10 @@ model (the planning model, or ``[sim] model`` when the task names another one, e
 4. Stepping: ``mujoco.rollout`` in chunks, open loop on the precomputed actuator inputs. A chunk
    starts from the exact state the previous one ended in (MuJoCo's full physics state, copied
    bit for bit), so chunking changes nothing; it only lets progress be reported and a divergence
-   be caught early.
+   be caught early. The rollout leaves Python's lock free, so a run given a lane
+   (sim.physics.beside) hands it what the next chunk does not wait for: the control table's later
+   segments, each chunk's measuring, the plan's reference at the kept times. The numbers are
+   those computed in line, bit for bit (tests/unit/physics/test_beside.py).
 5. Measuring: MuJoCo's own sensors at every step (subtree centre of mass, linear velocity and
    angular momentum of the whole system, body and end-effector frames, actuator forces), kept at
    every ``record_every``-th step (10 ms of simulated time by default) as a
