@@ -16,9 +16,10 @@ Both planners' results satisfy :class:`Plan`.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Callable, Protocol, runtime_checkable
 
 from rsplan.core.errors import TaskError
 from rsplan.planar.chain import Chain
@@ -27,8 +28,10 @@ from rsplan.planners.shared import SharedStages
 from rsplan.tasks import load
 from rsplan.tasks.planar import PLANNERS as PLANAR_PLANNERS
 from rsplan.tasks.planar import Task
-from rsplan.tasks.spatial import PLANNERS as SPATIAL_PLANNERS
-from rsplan.tasks.spatial import SpatialTask
+from rsplan.tasks.reader import PLANNERS as SPATIAL_PLANNERS  # rsplan.tasks.spatial.PLANNERS, without importing it
+
+if TYPE_CHECKING:  # the spatial task module is imported by the spatial reader (rsplan.tasks.load), not here
+    from rsplan.tasks.spatial import SpatialTask
 
 
 @runtime_checkable
@@ -87,7 +90,8 @@ SPATIAL = Pipeline("spatial", SPATIAL_PLANNERS, _plan_spatial)
 
 def pipeline_of(task: Task | SpatialTask) -> Pipeline:
     """The pipeline of ``task``: the one choice (see the module docstring)."""
-    if isinstance(task, SpatialTask):
+    spatial = sys.modules.get("rsplan.tasks.spatial")  # a spatial task exists only once its module is loaded
+    if spatial is not None and isinstance(task, spatial.SpatialTask):
         return SPATIAL
     if isinstance(task, Task):
         return PLANAR

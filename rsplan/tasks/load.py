@@ -5,10 +5,20 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from rsplan.tasks.planar import Task
 from rsplan.tasks.planar import load_task as load_planar_task
 from rsplan.tasks.reader import file_problem
-from rsplan.tasks.spatial import SpatialTask, is_spatial, load_spatial_task
+
+if TYPE_CHECKING:  # the spatial reader is imported for a spatial file only (a planar run does not load it)
+    from rsplan.tasks.spatial import SpatialTask
+
+
+def is_spatial(data: dict) -> bool:
+    """Whether parsed task TOML ``data`` is a spatial task (its [goal] has position_m)."""
+    goal = data.get("goal")
+    return isinstance(goal, dict) and "position_m" in goal
 
 
 def load_task(path: str | Path) -> Task | SpatialTask:
@@ -23,5 +33,7 @@ def load_task(path: str | Path) -> Task | SpatialTask:
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
             data = None  # the planar reader says what is wrong, in its words
         if isinstance(data, dict) and is_spatial(data):
+            from rsplan.tasks.spatial import load_spatial_task
+
             return load_spatial_task(path)
     return load_planar_task(path)

@@ -8,6 +8,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,13 +18,13 @@ from rsplan.core.grid import GridSpec
 from rsplan.core.kind import MODES
 from rsplan.core.outcome import VERDICTS  # noqa: F401 (the [expect] verdict values)
 from rsplan.model.robot import RobotSpec
+from rsplan.tasks.reader import PLANNERS as TASK_PLANNERS
 from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, expect_table, file_problem,  # noqa: F401
     joint_angles, model_file, robot_table, sim_perturb, sim_setting_problems, start_offsets, step_problems, task_name,
     timing_limit, unprintable)
 from rsplan.tasks.collision import COLLISION_KEYS, CollisionSpec, collision_table
-from rsplan.tasks.sweep import SweepSpec, parse_sweep
 
-PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, or holding the base
+PLANNERS = TASK_PLANNERS  # a planar and a spatial task name the same planners (rsplan.tasks.reader)
 OBJECTIVES = ("length", "peak")
 MAX_CELLS = 16_777_216  # 256^3: the grid's boolean and float arrays stay within a few GB
 MAX_DURATION_S = 1e6  # one segment; t^5 of the quintic stays far from overflow
@@ -34,6 +35,20 @@ GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
 # verification": RK4 1.5e-8 deg, implicitfast 2.2e-3 deg), scaled by the step to the method's order.
 HOLD_STEP_MAX_S = 0.01
 HOLD_RESOLUTION_DEG = {"RK4": (1.5e-7, 4), "implicitfast": (2.2e-2, 1), "implicit": (2.2e-2, 1), "Euler": (2.2e-2, 1)}
+
+
+if TYPE_CHECKING:  # the [sweep] reader is imported for a file that has the table
+    from rsplan.tasks.sweep import SweepSpec
+
+
+def _sweep(table, origin: str) -> SweepSpec | None:
+    """The ``[sweep]`` table (rsplan.tasks.sweep.parse_sweep), None without one; its reader is
+    imported for a file that has the table only."""
+    if table is None:
+        return None
+    from rsplan.tasks.sweep import parse_sweep
+
+    return parse_sweep(table, origin)
 
 
 @dataclass(frozen=True)
@@ -390,7 +405,7 @@ def parse_task(text: str, origin: str, base_dir: Path) -> Task:
                                              steps, budget.MAX_PHYSICS_STEPS))
     return Task(source=origin, text=text, **top, **ends, grid=grid, timing=timing, sim=sim,
                 constraints=_constraints(r, data), expect=expect_table(r, data), robot=robot_table(r, data),
-                sweep=parse_sweep(data.get("sweep"), origin), collision=collision_table(r, data))
+                sweep=_sweep(data.get("sweep"), origin), collision=collision_table(r, data))
 
 
 def load_task(path: str | Path) -> Task:

@@ -14,9 +14,13 @@ from pathlib import Path
 from rsplan.core.errors import TaskError
 from rsplan.core.outcome import VERDICTS
 from rsplan.model.robot import RobotSpec
-from rsplan.tasks.sweep import BODY_KEYS, PERTURB_KEYS
 
 LAWS = ("quintic", "limits")  # [timing] law: the paper's quintic, or TOPP-RA under the joint limits
+PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, holding the base
+# [sim.perturb]'s keys (and [sweep.perturb]'s, rsplan.tasks.sweep), in the order they are applied:
+BODY_KEYS = ("mass_rel", "mass_kg", "inertia_rel", "inertia_kgm2", "centroid_m")
+PLAIN_KEYS = ("payload_kg", "start_joints_offset_deg", "start_base_attitude_offset_deg")
+PERTURB_KEYS = BODY_KEYS + PLAIN_KEYS
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 MAX_OFFSET_M = 100.0  # [robot] end_effector_offset_m, each coordinate
 ROBOT_KEYS = {"base_body", "end_effector", "end_effector_offset_m", "locked_joints"}  # [robot], every schema
@@ -306,3 +310,4 @@ def step_problems(r: Reader, timestep_s: float, kp: float, kd: float, interval_s
             r.fail(f"sim.{key}", f"{value:g} at timestep_s {timestep_s:g} s gives {key} dt{'^2' if key == 'kp' else ''} "
                                  f"= {product:.3g} > {MAX_GAIN_STEP:g}: the PD would move faster than the integrator "
                                  "steps (lower it, or the step)")
+

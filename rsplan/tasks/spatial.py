@@ -65,6 +65,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -72,12 +73,12 @@ from rsplan.core import budget
 from rsplan.core import rotation
 from rsplan.core.errors import TaskError
 from rsplan.tasks.collision import COLLISION_KEYS, CollisionSpec, collision_table
-from rsplan.tasks.sweep import SweepSpec, parse_sweep
 from rsplan.model.robot import RobotSpec
+from rsplan.tasks.reader import PLANNERS as TASK_PLANNERS
 from rsplan.tasks.reader import (INTEGRATORS, LAWS, ROBOT_KEYS, Reader, expect_table, file_problem, model_file,
     joint_angles, robot_table, sim_perturb, sim_setting_problems, start_offsets, step_problems, task_name, timing_limit)
 
-PLANNERS = ("attitude", "paper", "hold")  # attitude-aware (default), the plain paper planner, holding the base
+PLANNERS = TASK_PLANNERS  # a planar and a spatial task name the same planners (rsplan.tasks.reader)
 REDUNDANCY = ("pinv", "min_base_rotation", "auto")  # auto: min_base_rotation with joints to spare
 UNIT_TOL = 1e-6  # how far from 1 a quaternion's norm may be
 GOAL_ATTITUDE_TOL_DEG = 0.01  # [goal] base_attitude_tol_deg by default
@@ -103,10 +104,8 @@ _REQUIRED = {"": {"name", "model", "start", "goal", "limits"}, "start": {"joints
              "goal": {"position_m"}, "limits": {"base_rotation_deg"}}
 
 
-def is_spatial(data: dict) -> bool:
-    """Whether parsed task TOML ``data`` is a spatial task (its [goal] has position_m)."""
-    goal = data.get("goal")
-    return isinstance(goal, dict) and "position_m" in goal
+if TYPE_CHECKING:  # the [sweep] reader is imported for a file that has the table
+    from rsplan.tasks.sweep import SweepSpec
 
 
 @dataclass(frozen=True)
@@ -242,7 +241,11 @@ def _sim(r: Reader, st: dict, n: int, base_dir: Path) -> SpatialSim:
 
 def _sweep(r: Reader, data: dict, origin: str) -> SweepSpec | None:
     """``[sweep]`` (rsplan.tasks.sweep), without the planar base's one-angle start offset."""
-    sweep = parse_sweep(data.get("sweep"), origin)
+    if data.get("sweep") is None:
+        return None
+    from rsplan.tasks.sweep import parse_sweep  # for a file that has the table only
+
+    sweep = parse_sweep(data["sweep"], origin)
     for q in (sweep.perturb if sweep is not None else ()):
         if q.key == "start_base_attitude_offset_deg":
             r.fail("sweep.perturb.start_base_attitude_offset_deg", "one angle offsets a planar base; a spatial "

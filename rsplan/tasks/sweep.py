@@ -44,10 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rsplan.core.errors import TaskError
-
-BODY_KEYS = ("mass_rel", "mass_kg", "inertia_rel", "inertia_kgm2", "centroid_m")
-PLAIN_KEYS = ("payload_kg", "start_joints_offset_deg", "start_base_attitude_offset_deg")
-PERTURB_KEYS = BODY_KEYS + PLAIN_KEYS
+from rsplan.tasks.reader import BODY_KEYS, PERTURB_KEYS, PLAIN_KEYS  # noqa: F401 ([sim.perturb]'s keys, the reader's)
 SWEEP_KEYS = ("samples", "seed", "require_pass_rate", "perturb")
 DIST_KEYS = ("uniform", "normal_sd", "mean", "fixed")
 MAX_SAMPLES = 1_000_000

@@ -326,3 +326,6 @@ def test_the_cli_loads_no_opengl_backend_unless_asked(tmp_path, user_gl, loaded)
     modules = {line.rsplit("|", 1)[-1].strip() for line in r.stderr.splitlines() if line.startswith("import time:")}
     assert "mujoco._functions" in modules  # MuJoCo itself is imported
     assert ("glfw" in modules) == loaded
+    # nor what a planar task without [sweep] does not use: the spatial task reader, the sweep
+    # reader, numpy.polynomial, OpenSSL behind hashlib
+    assert not modules & {"rsplan.tasks.spatial", "rsplan.tasks.sweep", "numpy.polynomial", "_hashlib"}, modules
