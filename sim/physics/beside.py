@@ -34,14 +34,16 @@ class Ticket:
 class Lane:
     """A daemon thread that runs the functions given to :meth:`submit` one after another, in the
     order given. Used as a context manager: on leaving, the interpreter's own switch interval is
-    back; work still queued or running then runs on and ends with the process (it holds nothing
-    that must be released)."""
+    back, and the thread ends once the work given to it is done (work still queued then runs on,
+    or ends with the process: it holds nothing that must be released), so that a process running
+    many runs (rsplan verify) keeps no thread of theirs."""
 
     def __init__(self):
         self._queue: deque[Ticket] = deque()
         self._wake = threading.Condition()
         self._thread = None
         self._switch = None
+        self._closing = False
 
     def __enter__(self) -> "Lane":
         self._switch = sys.getswitchinterval()
@@ -50,7 +52,15 @@ class Lane:
 
     def __exit__(self, *exc):
         sys.setswitchinterval(self._switch)
+        with self._wake:
+            self._closing = True
+            self._wake.notify()
         return False
+
+    @property
+    def thread(self) -> threading.Thread | None:
+        """The lane's thread, once work was given to it."""
+        return self._thread
 
     def submit(self, fn) -> Ticket:
         ticket = Ticket(fn)
@@ -65,8 +75,10 @@ class Lane:
     def _work(self):
         while True:
             with self._wake:
-                while not self._queue:
+                while not self._queue and not self._closing:
                     self._wake.wait()
+                if not self._queue:  # closed, and nothing left to do
+                    return
                 ticket = self._queue.popleft()
             try:
                 ticket.value = ticket.fn()

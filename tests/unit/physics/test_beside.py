@@ -73,3 +73,16 @@ def test_the_lane_runs_in_order_hands_back_errors_and_restores_the_switch_interv
         assert after.result() == "still running"
     assert sys.getswitchinterval() == before
     assert [k for k, _ in seen] == list(range(5)) and {n for _, n in seen} == {"rsplan-lane"}
+    lane.thread.join(timeout=10)  # closed with nothing left: its thread ends
+    assert not lane.thread.is_alive()
+
+
+def test_work_queued_when_the_lane_closes_still_runs():
+    gate, done = threading.Event(), []
+    with Lane() as lane:
+        lane.submit(gate.wait)
+        last = lane.submit(lambda: done.append(1))
+    gate.set()
+    last.result()
+    lane.thread.join(timeout=10)
+    assert done == [1] and not lane.thread.is_alive()
