@@ -100,7 +100,9 @@ def run(task_or_plan, *, out: str | Path | None = None, record: bool = True, pla
       record: also write the recordings ``<name>.mcap`` (Foxglove) and ``<name>.rrd`` (Rerun).
       planner: overrides the task's planner (not with a plan).
       progress: hears each stage as ``progress(description, fraction=None)``.
-      on_plan: called with the plan's report before the simulation starts.
+      on_plan: called with the plan's report before the simulation starts (a dict of its own;
+        for a planar plan its ``cross_check`` and ``joint_limits.membership`` are null there: the
+        cross-checks run beside the simulation, and the returned report has them).
       shared: rsplan.planners.shared.SharedStages of this task's runs with other planners.
     Returns:
       a :class:`Run`.

@@ -748,8 +748,10 @@ def plan_checks_later(task: Task, *, progress=None, shared: SharedStages | None 
     nothing, rsplan.planar.crosscheck, with the joint limits' membership check), and a function
     that computes them and returns the whole plan, the one ``plan(task, progress=progress,
     shared=shared)`` returns but for the time they took. ``rsplan run`` computes them beside
-    the simulation (sim.runs.planar). The cross-checks are shared through ``shared`` as
-    :func:`plan`'s are."""
+    the simulation (sim.runs.planar). The cross-checks are shared through ``shared`` with
+    :func:`plan`'s; the other stages are shared between plans made by this function (their
+    entries, made without the membership check, are kept apart from :func:`plan`'s, so with a
+    ``shared`` used by both, each computes its own and ``stages_reused`` differs)."""
     from rsplan.core import compiled
 
     with compiled.compile_notes("planar", progress or (lambda description, fraction=None: None)):

@@ -1,10 +1,11 @@
 """Work that a run does on a second thread while MuJoCo steps.
 
 MuJoCo's rollout (sim.physics.execute) steps without holding Python's interpreter lock, so one core
-is free while it runs. A :class:`Lane` hands that core, in order, what the next rollout chunk does
-not wait for: the control table's later pieces (sim.physics.control.control_table_in_parts), the
-measuring of each chunk stepped, and a run's plan cross-checks (rsplan.planners.planar.plan_checks_later).
-Between its chunks the rollout needs the lock back for a moment; while a lane is open the
+is free while it runs. A :class:`Lane` hands that core, in order, work that the rollout does not
+wait for at once: the control table's later pieces (sim.physics.control.control_table_in_parts,
+waited for before the first chunk that needs their rows), the measuring of each chunk stepped, the
+plan's reference at the kept times, a run's plan cross-checks (rsplan.planners.planar.plan_checks_later).
+Between its chunks the rollout needs the lock back for a moment; while any lane is open the
 interpreter switches threads every :data:`SWITCH_S` instead of every 5 ms, so that the rollout
 never waits long for it.
 """
@@ -15,6 +16,26 @@ import threading
 from collections import deque
 
 SWITCH_S = 1e-4  # the interpreter's switch interval while a lane is open, s
+
+# The switch interval is the process's: lowered by the first lane opened, restored by the last one
+# closed (lanes of runs on several threads at once overlap).
+_OPEN = {"lanes": 0, "switch": None}
+_OPEN_LOCK = threading.Lock()
+
+
+def _opened():
+    with _OPEN_LOCK:
+        if _OPEN["lanes"] == 0:
+            _OPEN["switch"] = sys.getswitchinterval()
+            sys.setswitchinterval(min(_OPEN["switch"], SWITCH_S))
+        _OPEN["lanes"] += 1
+
+
+def _closed():
+    with _OPEN_LOCK:
+        _OPEN["lanes"] -= 1
+        if _OPEN["lanes"] == 0:
+            sys.setswitchinterval(_OPEN["switch"])
 
 
 class Ticket:
@@ -30,31 +51,37 @@ class Ticket:
             raise self.error
         return self.value
 
+    def wait(self):
+        """Until the work is done, whatever it did (its error, if any, is left for :meth:`result`)."""
+        self.done.wait()
+
 
 class Lane:
     """A daemon thread that runs the functions given to :meth:`submit` one after another, in the
-    order given. Used as a context manager: on leaving, the interpreter's own switch interval is
-    back, and the thread ends once the work given to it is done (work still queued then runs on,
-    or ends with the process: it holds nothing that must be released), so that a process running
-    many runs (rsplan verify) keeps no thread of theirs."""
+    order given. Used once, as a context manager: on leaving, the interpreter's own switch interval
+    is back (once no other lane is open), and the thread ends when the work given to it is done.
+    Work still queued then runs on; whoever gave it waits for it where its result matters (a run
+    that stops waits for its plan's cross-checks, which write a task's shared stages), the rest
+    ends with the process. A closed lane takes no more work."""
 
     def __init__(self):
         self._queue: deque[Ticket] = deque()
         self._wake = threading.Condition()
         self._thread = None
-        self._switch = None
-        self._closing = False
+        self._state = "new"
 
     def __enter__(self) -> "Lane":
-        self._switch = sys.getswitchinterval()
-        sys.setswitchinterval(min(self._switch, SWITCH_S))
+        if self._state != "new":
+            raise RuntimeError("a Lane is opened once")
+        self._state = "open"
+        _opened()
         return self
 
     def __exit__(self, *exc):
-        sys.setswitchinterval(self._switch)
         with self._wake:
-            self._closing = True
+            self._state = "closed"
             self._wake.notify()
+        _closed()
         return False
 
     @property
@@ -65,6 +92,8 @@ class Lane:
     def submit(self, fn) -> Ticket:
         ticket = Ticket(fn)
         with self._wake:
+            if self._state != "open":
+                raise RuntimeError(f"work given to a lane that is {self._state}, not open")
             self._queue.append(ticket)
             self._wake.notify()
         if self._thread is None:
@@ -75,7 +104,7 @@ class Lane:
     def _work(self):
         while True:
             with self._wake:
-                while not self._queue and not self._closing:
+                while not self._queue and self._state == "open":
                     self._wake.wait()
                 if not self._queue:  # closed, and nothing left to do
                     return

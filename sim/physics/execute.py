@@ -67,7 +67,7 @@ from sim.physics.result import SimResult
 
 DEFAULT_SAMPLE_INTERVAL_S = 0.01  # recorded samples, s of simulated time
 PROGRESS_CHUNKS = 10  # rollout chunks of a run (progress is reported after each) ...
-MAX_CHUNK_STEPS = 5000  # ... of at most this many steps (a Ctrl-C waits for the chunk being stepped)
+MAX_CHUNK_STEPS = 5000  # ... of at most this many steps, or one recording interval (a Ctrl-C waits for the chunk)
 # Few chunks: between two, the rollout takes Python's lock back from the work beside it (sim.physics.beside);
 # at 40 chunks that cost the paper run more (70 ms) than the work moved beside it saved.
 CONTROLLER = "feedforward free-base inverse dynamics (MuJoCo M, qfrc_bias) + joint PD in the actuators"
@@ -316,16 +316,50 @@ class _Work:
         self.lane, self.tickets = lane, []
 
     def submit(self, fn):
+        """``fn`` given to the lane (None: run here); its ticket, or None."""
         if self.lane is None:
             fn()
-        else:
-            self.tickets.append(self.lane.submit(fn))
+            return None
+        ticket = self.lane.submit(fn)
+        self.tickets.append(ticket)
+        return ticket
 
     def wait(self):
         """Every piece of work given so far done (what one raised, raised here)."""
         for t in self.tickets:
             t.result()
         self.tickets.clear()
+
+    def drain(self):
+        """Every piece of work given so far done, whatever it did (a run that stops for another reason)."""
+        for t in self.tickets:
+            t.wait()
+        self.tickets.clear()
+
+
+class _Outputs:
+    """The rollout's output arrays, reused: a set is written again once the measuring of the chunk
+    it held is done, and a new set is made while every set is still being measured (the lane runs
+    its work in order, so a chunk's measuring can wait behind the plan's checks), up to
+    :data:`MAX_OUTPUT_SETS` sets, then the oldest one is waited for."""
+
+    def __init__(self, nstate: int, nsensor: int):
+        self.nstate, self.nsensor, self.sets = nstate, nsensor, []  # [{length: (out, sens)}, ticket, chunk]
+
+    def take(self, n: int) -> list:
+        free = next((x for x in self.sets if x[1] is None or x[1].done.is_set()), None)
+        if free is None and len(self.sets) < MAX_OUTPUT_SETS:
+            free = [{}, None, -1]
+            self.sets.append(free)
+        elif free is None:
+            free = min(self.sets, key=lambda x: x[2])
+            free[1].wait()
+        if n not in free[0]:
+            free[0][n] = (np.empty((1, n, self.nstate)), np.empty((1, n, self.nsensor)))
+        return free
+
+
+MAX_OUTPUT_SETS = 8  # of the rollout's outputs a run keeps while their chunks are measured
 
 
 def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _Samples, chunk: int, progress,
@@ -334,13 +368,12 @@ def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _
     ended in); return the final state. A MuJoCo warning (collected in ``messages``) or a
     non-finite state raises DivergenceError with the step where it happened. Each chunk's
     measuring goes to ``work`` (beside the next chunks, with a lane); ``rows_ready``: the control
-    rows computed so far and a function that waits for the rest (sim.physics.control.control_table_in_parts)."""
+    rows computed so far and a function that waits for the rest (sim.physics.control.control_table_in_parts),
+    called before the first chunk that needs them, and at the end in any case."""
     import mujoco.rollout
 
     m, s, nsteps = plant.model, 0, st.nsteps
-    # The rollout's outputs: a few sets of arrays used in turn (a set is written again only once
-    # the measuring of the chunk it held is done), not fresh arrays for every chunk.
-    ring, turn = [], 0
+    outputs, turn = _Outputs(len(state), m.nsensordata), 0
     while s < nsteps:
         e = min(nsteps, s + chunk)
         if rows_ready is not None and e > rows_ready[0]:
@@ -349,19 +382,13 @@ def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _
         ctrl_c = controls[s:e]
         _clear_warnings(d)
         messages.clear()
-        if len(ring) < RING:
-            ring.append({})
-        buffers = ring[turn % len(ring)]
-        if len(work.tickets) >= RING:
-            work.tickets.pop(0).result()  # that set's measuring done before the set is written again
-        if e - s not in buffers:
-            buffers[e - s] = (np.empty((1, e - s, len(state))), np.empty((1, e - s, m.nsensordata)))
-        out, sens = buffers[e - s]
+        slot = outputs.take(e - s)
+        out, sens = slot[0][e - s]
         mujoco.rollout.rollout(m, d, state, ctrl_c[None], control_spec=int(bits), nstep=e - s, state=out,
                                sensordata=sens)
         out, sens = out[0], sens[0]
         if _warning_count(d) or messages or not (np.all(np.isfinite(out)) and np.all(np.isfinite(sens))):
-            work.wait()
+            work.drain()  # the measuring of the chunks before: no longer of use, and not to be reported
             k, why = _locate(plant, d, state, ctrl_c, int(bits), s, st.dt, messages)
             raise DivergenceError(
                 f"{st.path}: the simulation diverged at t = {k * st.dt:.4f} s (step {k + 1} of {nsteps}): "
@@ -369,16 +396,15 @@ def _step(plant: Plant, d, state, controls, bits: int, st: _Settings, samples: _
                 f"and kd ({st.kd:g})", k * st.dt, why)
         # sensordata row i belongs to the state before step s + i (MuJoCo evaluates the
         # sensors in mj_forward, before integrating).
-        work.submit(_measuring(samples, sens, state, out, s, e))
+        slot[1:] = [work.submit(_measuring(samples, sens, state, out, s, e)), turn]
         state = out[-1].copy()
         s, turn = e, turn + 1
         if progress is not None:
             progress(s / nsteps, s * st.dt)
+    if rows_ready is not None:  # every row was the first segment's: the rest is the feedforward's
+        rows_ready[1]()
     work.wait()
     return state
-
-
-RING = 3  # sets of rollout output arrays a run steps into in turn
 
 
 def _measuring(samples: _Samples, sens, state, out, s: int, e: int):
@@ -471,8 +497,8 @@ def simulate(plan, *, model_path: str | Path | None = None, integrator: str | No
       model_path: MJCF to execute; default ``[sim] model`` of the task, else the planning model.
       integrator, timestep_s, kp, kd: default to the task's ``[sim]`` settings.
       sample_interval_s: spacing of the recorded samples (rounded to whole steps).
-      chunk_steps: physics steps per rollout chunk (default: PROGRESS_CHUNKS chunks, of at most
-        MAX_CHUNK_STEPS steps).
+      chunk_steps: physics steps per rollout chunk (default: PROGRESS_CHUNKS chunks of whole
+        recording intervals, of at most MAX_CHUNK_STEPS steps unless one interval is more).
       progress: called as ``progress(0.0, 0.0)`` when the simulation starts (the zero of its
         ``wall_s``) and as ``progress(fraction_done, t_sim_s)`` after each chunk.
       base_disturbance_nm: test hook, an external torque about z on the base (see module doc).
@@ -521,6 +547,9 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     timings = {"build": time.perf_counter() - wall0}
 
     t1 = time.perf_counter()
+    # With a lane, "control" times the first segment's rows; the rest are computed beside the
+    # rollout, on the controller's plant (set_gains below writes only the actuators' gains, which
+    # its free-base dynamics do not read).
     work, rows_ready = _Work(lane), None
     if lane is not None and not base_disturbance_nm:
         table, rows, rest = control_table_in_parts(ctrl_plant, plan.trajectory, st.dt, st.nsteps, st.kp, st.kd)
@@ -542,8 +571,8 @@ def _simulate(plan, st: _Settings, chunk_steps, progress, base_disturbance_nm, m
     sim = plan.task.sim
     state, com0 = start_state(plant, d, *executed_start(plan.task.start_joints, plan.task.start_base_attitude,
                                                           sim.start_joints_offset_deg, sim.start_base_attitude_offset_deg))
-    chunk = (int(chunk_steps) if chunk_steps else
-             st.every * max(1, math.ceil(min(math.ceil(st.nsteps / PROGRESS_CHUNKS), MAX_CHUNK_STEPS) / st.every)))
+    chunk = (int(chunk_steps) if chunk_steps else  # whole recording intervals, one at least
+             st.every * max(1, min(math.ceil(st.nsteps / PROGRESS_CHUNKS), MAX_CHUNK_STEPS) // st.every))
     if chunk < 1:
         raise SimError(f"chunk_steps must be positive, got {chunk_steps}")
     samples = _Samples(plant, com0, st.every, st.nsteps, st.dt, float(plan.task.start_base_attitude))

@@ -77,7 +77,8 @@ def run(task, out_dir, *, planner: str | None = None, plan=None, record: bool = 
 
     ``progress``, when given, hears every stage as ``progress(description, fraction=None)``
     (planning, simulating, the recordings: a sim.cli.console.Status). ``on_plan`` is called with
-    the plan's report before the simulation starts (the console prints its summary then).
+    the plan's report before the simulation starts (the console prints its summary then; its
+    cross-check blocks are null there, the cross-checks running beside the simulation).
     A plan whose predicted base attitude already leaves the limits is reported as such first
     (its failures lead the list) and then simulated all the same, so that the report also
     holds what physics measured. The output folder is checked before any work; the report and
@@ -156,8 +157,13 @@ def _plan_and_simulate(task, p=None, *, progress, on_plan, shared=None, beside=N
             later.extend(lane.submit(fn) for fn in (checks, beside) if fn is not None)
 
         with Lane() as lane:
-            result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s),
-                              lane=lane, on_stepping=stepping)
+            try:
+                result = simulate(p, progress=None if progress is None else SimProgress(progress, p.trajectory.duration_s),
+                                  lane=lane, on_stepping=stepping)
+            except Exception:  # a run that stops (a divergence rsplan verify reports, then goes on) leaves
+                for ticket in later:  # no work of its own behind it: the checks write the task's shared stages
+                    ticket.wait()
+                raise
             if checks is not None:  # the caller's own work is not waited for: it fails, if at all, where it is used
                 p = later[0].result()
     elif checks is not None:

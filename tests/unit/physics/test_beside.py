@@ -3,8 +3,10 @@ later control rows, chunk measuring and plan cross-checks go to a second thread,
 computed in line, bit for bit."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -86,3 +88,53 @@ def test_work_queued_when_the_lane_closes_still_runs():
     last.result()
     lane.thread.join(timeout=10)
     assert done == [1] and not lane.thread.is_alive()
+
+
+def test_lanes_open_on_two_threads_give_the_switch_interval_back():
+    before = sys.getswitchinterval()
+    inside, release = threading.Event(), threading.Event()
+
+    def other():
+        with Lane():
+            inside.set()
+            release.wait(10)
+
+    t = threading.Thread(target=other)
+    t.start()
+    inside.wait(10)
+    with Lane():  # opened after the other one, closed before it
+        pass
+    assert sys.getswitchinterval() == pytest.approx(min(before, SWITCH_S))  # the other lane is still open
+    release.set()
+    t.join(10)
+    assert sys.getswitchinterval() == before
+
+
+def test_a_closed_lane_takes_no_work():
+    lane = Lane()
+    with lane:
+        lane.submit(lambda: None).result()
+    with pytest.raises(RuntimeError, match="closed"):
+        lane.submit(lambda: None)
+    with pytest.raises(RuntimeError, match="opened once"):
+        lane.__enter__()
+
+
+def test_a_diverging_run_leaves_no_check_writing_its_tasks_shared_stages(tmp_path):
+    """rsplan verify reports a divergence and plans the task's next planner on the same shared
+    stages: the run waits for its cross-checks before it raises, so nothing writes them after."""
+    from rsplan.planners.shared import SharedStages
+    from rsplan.tasks.planar import load_task
+    from sim.errors import DivergenceError
+    from sim.runs.planar import run
+    from sim_helpers import write_task
+
+    task = load_task(write_task(tmp_path))
+    task = dataclasses.replace(task, sim=dataclasses.replace(task.sim, kp=1e9))  # past what a task file may say
+    shared = SharedStages()
+    with pytest.raises(DivergenceError):
+        run(task, tmp_path / "out", record=False, shared=shared)
+    written = dict(shared.values)
+    assert any(isinstance(k, tuple) and k[0] == "cross_check" for k in written)  # done before the raise
+    time.sleep(0.2)
+    assert shared.values.keys() == written.keys()

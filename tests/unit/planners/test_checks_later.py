@@ -1,5 +1,5 @@
 """rsplan.planners.planar.plan_checks_later: the plan without its cross-checks, then the whole plan,
-the one plan() returns (rsplan run computes the checks beside its simulation, sim.runs.beside)."""
+the one plan() returns (rsplan run computes the checks beside its simulation, sim.runs.planar)."""
 from __future__ import annotations
 
 import dataclasses
