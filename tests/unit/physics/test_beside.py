@@ -120,9 +120,11 @@ def test_a_closed_lane_takes_no_work():
         lane.__enter__()
 
 
-def test_a_diverging_run_leaves_no_check_writing_its_tasks_shared_stages(tmp_path):
+def test_a_diverging_run_leaves_no_check_writing_its_tasks_shared_stages(tmp_path, monkeypatch):
     """rsplan verify reports a divergence and plans the task's next planner on the same shared
-    stages: the run waits for its cross-checks before it raises, so nothing writes them after."""
+    stages: the run waits for its cross-checks before it raises, so nothing writes them after.
+    The checks are slowed to 0.5 s so that they are still running when the first chunk diverges."""
+    import rsplan.planners.planar as planner
     from rsplan.planners.shared import SharedStages
     from rsplan.tasks.planar import load_task
     from sim.errors import DivergenceError
@@ -132,6 +134,8 @@ def test_a_diverging_run_leaves_no_check_writing_its_tasks_shared_stages(tmp_pat
     task = load_task(write_task(tmp_path))
     task = dataclasses.replace(task, sim=dataclasses.replace(task.sim, kp=1e9))  # past what a task file may say
     shared = SharedStages()
+    check = planner.cross_check
+    monkeypatch.setattr(planner, "cross_check", lambda *a, **k: (time.sleep(0.5), check(*a, **k))[1])
     with pytest.raises(DivergenceError):
         run(task, tmp_path / "out", record=False, shared=shared)
     written = dict(shared.values)
