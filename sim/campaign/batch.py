@@ -30,8 +30,8 @@ import numpy as np
 from rsplan.tasks.sweep import SweepSpec, draws
 
 from sim.physics.control import control_table, set_gains
-from sim.physics.execute import (DEFAULT_SAMPLE_INTERVAL_S, executed_start, perturbed_plant, sampled_result,
-    start_state, step_extremes)
+from sim.physics.execute import (DEFAULT_SAMPLE_INTERVAL_S, executed_start, kept_steps, perturbed_plant,
+    sampled_result, start_state, step_extremes)
 from sim.physics.measure import measure
 from sim.physics.plant import Plant, build_plant
 from sim.physics.result import SimResult
@@ -108,9 +108,8 @@ class RolloutCampaign:
         self.nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         per_sample = self.nsteps * (self.nstate + m.nsensordata) * 8
         self.batch = int(max(1, min(4 * len(self.datas), BATCH_BYTES // max(1, per_sample))))
-        steps = np.arange(self.nsteps + 1)
-        self.keep = (steps % self.every == 0) | (steps == self.nsteps)
-        self.t_s = steps[self.keep] * self.dt  # the recorded times
+        self.keep = kept_steps(self.every, self.nsteps)  # the recorded steps, as a run keeps them
+        self.t_s = self.keep * self.dt  # the recorded times
 
     def __getstate__(self):
         """Pickled for another process (sim.campaign.on_ray): everything but the MjData, which are per
@@ -232,8 +231,7 @@ def sample_result(plan, plant: Plant, states, sens, com0, dt: float, every: int)
     :func:`sim.physics.execute.sampled_result` and :func:`sim.physics.execute.step_extremes`)."""
     task = plan.task
     nsteps = len(states) - 1
-    steps = np.arange(nsteps + 1)
-    keep = (steps % every == 0) | (steps == nsteps)
-    return sampled_result(plan, plant, states[keep], sens[keep], steps[keep] * dt, integrator=task.sim.integrator,
+    keep = kept_steps(every, nsteps)
+    return sampled_result(plan, plant, states[keep], sens[keep], keep * dt, integrator=task.sim.integrator,
                           timestep_s=dt, steps=nsteps, model_path=str(plant.path), record_every=every,
                           step_max=step_extremes(plant, com0, states, sens, dt, float(task.start_base_attitude)))
