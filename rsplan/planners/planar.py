@@ -818,9 +818,8 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
     say(f"planning: MRS, GRS and PGRS on {task.grid.total} cells")
     sp = memo.get(("spaces", opts), lambda: spaces(task.grid, an, ends.practical) if compute_spaces else None)
     clock.lap("spaces")
-    if checks_later:  # neither memoized: the checks' own entries are plan's (_checks_later)
+    if checks_later:  # neither memoized nor timed: the checks' own entries and lap are plan's (_checks_later)
         xc, limits = None, _limits_record(kin, task.grid, an, task.start_base_attitude, False)
-        clock.lap("cross_check")
     else:
         say("planning: cross-checks (CRS three ways, joint limits)")
         xc = memo.get(("cross_check", opts), lambda: cross_check(task.grid, kin, an, task.start_base_attitude)
@@ -866,7 +865,4 @@ def _plan(task: Task, *, compute_spaces: bool = True, with_cross_check: bool = T
                 timing_limits=tlimits, warnings=plan_warnings(kin, outcome.trajectory, task.start_base_attitude),
                 hold=outcome.hold, distribution=None if outcome.hold is None else outcome.hold.distribution,
                 collision=cset, collision_check=ccheck, collision_reroutes=reroutes, collision_cells_removed=removed)
-    if not checks_later:
-        return p
-    p = dataclasses.replace(p, timings_s={k: v for k, v in p.timings_s.items() if k != "cross_check"})
-    return p, _checks_later(p, kin, an, memo)
+    return (p, _checks_later(p, kin, an, memo)) if checks_later else p
